@@ -1,0 +1,102 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled only because FindHDF5 probes the HDF5 C compiler wrapper.
+project(shearcell VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Discrete-element simulator for cyclically sheared frictionless grains")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# Portable -O2 by default; -O3 -march=native is the user's choice (the benchmark
+# prints which flags it was built with).
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags")
+option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
+option(SHEARCELL_OPENMP "Use OpenMP threads" ON)
+option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
+
+# ---- options and warnings, linked PRIVATE to every target of ours -----------
+add_library(shearcell_options INTERFACE)
+target_compile_options(shearcell_options INTERFACE
+  -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+  # errno is never read; without this every sqrt in the pair loop carries a
+  # branch to the errno-setting libm call.
+  -fno-math-errno)
+if(SHEARCELL_NATIVE)
+  target_compile_options(shearcell_options INTERFACE -O3 -march=native)
+endif()
+
+# ---- dependencies: each one is linked only where it is used -----------------
+# Eigen: grain state (3xN columns), small vectors, the 3x3 contact blocks.
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+# toml++: the config file (src/io/config.cpp only).
+find_package(tomlplusplus 3 REQUIRED CONFIG)
+# fmt: messages and the text formats (extended XYZ, LAMMPS data).
+find_package(fmt REQUIRED CONFIG)
+# CLI11: the command line (src/app only).
+find_package(CLI11 REQUIRED CONFIG)
+# HDF5 (C API): run output (src/io/hdf5_*.cpp only).
+find_package(HDF5 REQUIRED COMPONENTS C)
+# SUNDIALS CVODE + KLU: the stiff bottom-wall load law and the implicit
+# whole-system integrator (issues 3 and 5). Found now so a missing package fails
+# at configure time, not after the first week of work.
+find_package(SUNDIALS 6 REQUIRED CONFIG)
+# OpenMP: threaded loops in the engine, when enabled.
+if(SHEARCELL_OPENMP)
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
+endif()
+
+# ---- the library ------------------------------------------------------------
+add_library(shearcell_lib STATIC
+  src/core/grains.cpp
+  src/core/derived.cpp
+  src/core/packing.cpp
+  src/core/scene.cpp
+  src/core/engine.cpp
+  src/core/guards.cpp
+  src/core/observables.cpp
+  src/neighbor/cell_list.cpp
+  src/neighbor/verlet_list.cpp
+  src/integrate/verlet.cpp
+  src/integrate/fire.cpp
+  src/io/config.cpp
+  src/io/xyz.cpp
+  src/io/lammps_data.cpp
+  src/io/import.cpp
+  src/io/text_file.cpp
+  src/io/frame_io.cpp
+  src/io/scene_setup.cpp
+  src/io/hdf5_file.cpp
+  src/io/run_output.cpp
+  src/io/progress.cpp
+  src/app/run.cpp
+  src/app/bench.cpp
+  src/app/info.cpp
+  src/app/convert.cpp
+)
+target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
+target_link_libraries(shearcell_lib
+  PUBLIC Eigen3::Eigen fmt::fmt
+  PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5)
+if(SHEARCELL_OPENMP)
+  target_link_libraries(shearcell_lib PUBLIC OpenMP::OpenMP_CXX)
+endif()
+# The flags the benchmark reports.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
+set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}}")
+if(SHEARCELL_NATIVE)
+  string(APPEND _flags " -O3 -march=native")
+endif()
+set_source_files_properties(src/app/bench.cpp PROPERTIES
+  COMPILE_DEFINITIONS "SHEARCELL_BUILD_FLAGS=\"${CMAKE_BUILD_TYPE}: ${_flags}\"")
+
+add_executable(shearcell src/app/main.cpp)
+target_link_libraries(shearcell PRIVATE shearcell_lib shearcell_options CLI11::CLI11)
+
+if(SHEARCELL_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,44 @@
+#pragma once
+// The commands behind the CLI. Each returns the process exit code; errors are
+// reported by exception (InputError, BlowUpError) and printed by main.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace shearcell {
+
+struct RunOptions {
+    std::filesystem::path config;
+    std::filesystem::path out;          // default: out/<config stem>
+    std::vector<std::string> overrides; // --set key=value
+    bool force = false;
+};
+int run_command(const RunOptions& opt);
+
+int info_command(const std::filesystem::path& config, const std::vector<std::string>& overrides);
+
+struct BenchOptions {
+    std::int64_t grains = 5000;
+    std::int64_t steps = 2000;
+    int repeat = 5;
+    int threads = 1;
+    double volume_fraction = 0.64;
+    std::uint64_t seed = 1;
+};
+int bench_command(const BenchOptions& opt);
+
+}  // namespace shearcell
+
+namespace shearcell {
+
+// `shearcell convert IN OUT`: IN is a run file (.h5, frame `frame`), an extended
+// XYZ or a LAMMPS data file; OUT's extension picks the format.
+struct ConvertOptions {
+    std::filesystem::path in, out;
+    std::string frame = "final";
+    bool force = false;
+};
+int convert_command(const ConvertOptions& opt);
+
+}  // namespace shearcell

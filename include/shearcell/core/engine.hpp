@@ -1,0 +1,69 @@
+#pragma once
+// The engine advances a scene by fixed steps. The step pipeline, in order:
+//   1. drift      x_{n+1} from x_n, v_n, a_n (free); driven grains move; fixed stay
+//   2. neighbours rebuild (wrap, spatial reorder, cell list, Verlet list) when the
+//                 largest displacement since the last build exceeds skin / 2
+//   3. contacts   F_c(x_{n+1}) from the one pair loop
+//   4. kick       v_{n+1}, a_{n+1} (implicit trapezoidal drag, gravity, fluid)
+//   5. ledger     state energies and trapezoidal path integrals
+//   6. guards     non-finite values, hard overlap bound, energy without a source
+// See notes/ARCHITECTURE.md for how to add a force term or an observable.
+#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/guards.hpp"
+#include "shearcell/core/scene.hpp"
+#include "shearcell/integrate/ledger.hpp"
+#include "shearcell/integrate/verlet.hpp"
+#include "shearcell/neighbor/verlet_list.hpp"
+
+#include <cstdint>
+
+namespace shearcell {
+
+struct EngineSettings {
+    double dt;             // s
+    double skin;           // m, Verlet list skin
+    double hard_overlap;   // in d: overlap that stops the run
+    double energy_growth;  // fraction of the energy scale the ledger residual may reach
+};
+
+class Engine {
+public:
+    Engine(Scene scene, const EngineSettings& settings);
+
+    void step();
+    void run(std::int64_t steps) {
+        for (std::int64_t s = 0; s < steps; ++s) step();
+    }
+
+    [[nodiscard]] const Grains& grains() const { return scene_.grains; }
+    [[nodiscard]] const Scene& scene() const { return scene_; }
+    [[nodiscard]] const Box& box() const { return scene_.box; }
+    [[nodiscard]] const EnergyLedger& ledger() const { return ledger_; }
+    [[nodiscard]] const ContactStats& contacts() const { return contacts_; }
+    [[nodiscard]] const VerletList& neighbors() const { return nl_; }
+    [[nodiscard]] std::int64_t step_index() const { return step_; }
+    [[nodiscard]] double time() const { return static_cast<double>(step_) * params_.dt; }
+    [[nodiscard]] double dt() const { return params_.dt; }
+    // J: the energy the ledger residual is measured against (guards, reports).
+    [[nodiscard]] double energy_scale() const { return energy_scale_; }
+
+private:
+    void update_contacts();
+    void update_energy_scale();
+
+    Scene scene_;
+    EngineSettings settings_;
+    StepParams params_;
+    LinearSpring law_;
+    VerletList nl_;
+    EnergyLedger ledger_;
+    ContactStats contacts_;
+    KickResult last_kick_{};
+    std::int64_t step_ = 0;
+    double gravity0_ = 0.0;      // J, gravitational energy at the start
+    double energy_scale_ = 0.0;  // J
+    double energy_floor_ = 0.0;  // J
+};
+
+}  // namespace shearcell

@@ -1,0 +1,30 @@
+#pragma once
+// A scene: the grains, the box and the force terms a run needs, and nothing else.
+// Terms that are zero (g = 0, b = 0, a still fluid) are not built: the integrator
+// is instantiated without them.
+#include "shearcell/core/box.hpp"
+#include "shearcell/core/grains.hpp"
+#include "shearcell/core/material.hpp"
+
+#include <string>
+
+namespace shearcell {
+
+struct Scene {
+    Grains grains;
+    Box box;
+    Material material;
+    double gravity = 0.0;   // m/s^2 along -y
+    Fluid fluid;
+    std::string description;  // one line for logs: "periodic box, 500 free grains"
+
+    [[nodiscard]] bool has_gravity() const { return gravity != 0.0; }
+    [[nodiscard]] bool has_drag() const { return material.drag != 0.0; }
+};
+
+// Sanity checks every scene must pass before a run: a periodic axis at least two
+// list radii long (minimum image is unique), at least one free grain, finite
+// values, no two grains at the same position. Throws InputError naming the cause.
+void validate_scene(const Scene& scene, double list_radius);
+
+}  // namespace shearcell

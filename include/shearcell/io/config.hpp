@@ -1,0 +1,103 @@
+#pragma once
+// The run configuration: plain validated structs. TOML is parsed in exactly one
+// place (src/io/config.cpp) and nothing else in the program sees strings.
+// Every key, its unit, its default and its range are declared once, in
+// `describe()` in config.cpp; parsing, the resolved-config dump stored in every
+// output file and `notes/config-keys.md` all come from that one table.
+#include "shearcell/core/grains.hpp"
+#include "shearcell/core/material.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace shearcell {
+
+inline constexpr int kConfigSchemaVersion = 1;
+
+enum class SceneKind { box, import };
+enum class FileFormat { automatic, xyz, lammps };
+
+struct BoxSceneConfig {
+    std::int64_t grains = 500;            // number of free grains
+    double volume_fraction = 0.60;        // sets the cubic box side, dimensionless
+    std::uint64_t seed = 1;               // random positions and velocities
+    double initial_speed = 0.0;           // m/s, rms speed of random initial velocities
+    double max_overlap = 1e-3;            // in d: the random packing is relaxed (FIRE) below this
+};
+
+struct ImportSceneConfig {
+    std::filesystem::path file;           // relative paths are relative to the config file
+    FileFormat format = FileFormat::automatic;
+    std::map<std::string, Role> type_roles;  // type label (LAMMPS type number, XYZ species or type) -> role; unlisted: free
+    std::array<bool, 3> periodic{true, true, true};  // for LAMMPS data (XYZ carries pbc)
+};
+
+struct SceneConfig {
+    SceneKind kind = SceneKind::box;
+    BoxSceneConfig box;
+    ImportSceneConfig import;
+};
+
+struct ForcesConfig {
+    double gravity = 9.81;                // m/s^2 along -y; 0 removes the term
+    Fluid fluid;
+};
+
+struct TimeConfig {
+    double dt = 2.0 / 45600.0;            // s: the paper's period 2 pi / omega = 2 s over 45600 steps
+    std::int64_t steps = 1000;
+};
+
+struct NeighborConfig {
+    double skin = 0.1;                    // in d: Verlet list radius is d (1 + skin)
+};
+
+struct GuardConfig {
+    double hard_overlap = 0.2;            // in d: overlap that stops the run
+    double energy_growth = 0.5;           // ledger residual (energy created without a source), as a fraction of the run's energy scale, that stops the run
+    double safe_dt_fraction = 0.2;        // `info` warns when dt > this * t_c
+};
+
+struct OutputConfig {
+    std::int64_t sample_every = 100;      // steps between time-series rows
+    bool final_frame = true;
+};
+
+struct Config {
+    int schema_version = kConfigSchemaVersion;
+    Material material;
+    SceneConfig scene;
+    ForcesConfig forces;
+    TimeConfig time;
+    NeighborConfig neighbor;
+    GuardConfig guard;
+    OutputConfig output;
+
+    std::filesystem::path source;         // the file it came from (for messages and relative paths)
+};
+
+// Parse and validate. `overrides` are "dotted.key=value" strings (from --set),
+// applied before validation; the value is TOML (strings need quotes unless they
+// are bare words). Throws InputError naming the key, the file and the value.
+// Messages read "file: dotted.key = value: rule (line N)", or "(from --set)";
+// syntax errors read "file:line:column: TOML syntax error: ...". An override on a
+// table key merges into the file's table (type_roles.3=fixed adds one label).
+// load_config sets Config::source to `file`; parse_config sets it to `source`.
+[[nodiscard]] Config load_config(const std::filesystem::path& file,
+                                 const std::vector<std::string>& overrides = {});
+[[nodiscard]] Config parse_config(std::string_view toml_text, const std::filesystem::path& source,
+                                  const std::vector<std::string>& overrides = {});
+
+// The fully resolved config (every key, defaults included) as TOML text.
+// Lossless: parse_config(to_toml(c)) gives back every field of c exactly.
+[[nodiscard]] std::string to_toml(const Config& cfg);
+
+// Markdown table of every key: name, unit, default, range, meaning.
+[[nodiscard]] std::string describe_keys_markdown();
+
+}  // namespace shearcell

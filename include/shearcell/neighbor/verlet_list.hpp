@@ -1,0 +1,54 @@
+#pragma once
+// Neighbour search: a cell list bins the grains, a Verlet (half) list with a skin
+// keeps every pair closer than d (1 + skin). The list is rebuilt when the largest
+// displacement of any mobile grain (free or driven) since the last build exceeds
+// half the skin, which guarantees no pair within d was missed.
+//
+// Pairs in which neither grain is free (fixed-fixed, fixed-driven, driven-driven:
+// wall-wall pairs) are never listed. Every pair with at least one free grain is.
+//
+// At each rebuild the grains are wrapped into the box and reordered by cell
+// (spatial sort), so neighbours in the list are mostly neighbours in memory.
+#include "shearcell/core/box.hpp"
+#include "shearcell/core/grains.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace shearcell {
+
+class VerletList {
+public:
+    // `diameter` and `skin` in m; the list radius is diameter + skin.
+    VerletList(double diameter, double skin);
+
+    // Wrap, reorder and rebuild. `reorder` may be false for tests that track indices.
+    void build(Grains& grains, const Box& box, bool reorder = true);
+
+    // Neighbours j > i of grain i (indices into the current order).
+    [[nodiscard]] std::int64_t begin(std::size_t i) const { return offsets_[i]; }
+    [[nodiscard]] std::int64_t end(std::size_t i) const { return offsets_[i + 1]; }
+    [[nodiscard]] const std::uint32_t* neighbors() const { return neighbors_.data(); }
+    [[nodiscard]] std::size_t pairs() const { return neighbors_.size(); }
+    [[nodiscard]] std::size_t offsets_size() const { return offsets_.size(); }
+
+    // Displacement of every grain since the last build, m. The integrator adds to
+    // it each step; needs_rebuild() compares its largest norm with skin / 2.
+    [[nodiscard]] Eigen::Matrix3Xd& displacement() { return since_build_; }
+    [[nodiscard]] bool needs_rebuild(double max_displacement2) const {
+        return max_displacement2 > 0.25 * skin_ * skin_;
+    }
+
+    [[nodiscard]] std::int64_t builds() const { return builds_; }
+    [[nodiscard]] double radius() const { return radius_; }
+    [[nodiscard]] double skin() const { return skin_; }
+
+private:
+    double radius_, skin_;
+    std::vector<std::int64_t> offsets_;
+    std::vector<std::uint32_t> neighbors_;
+    Eigen::Matrix3Xd since_build_;
+    std::int64_t builds_ = 0;
+};
+
+}  // namespace shearcell

@@ -1,0 +1,90 @@
+// `shearcell bench`: grain-steps per second of the engine on a dense random
+// packing (phi ~ 0.64) with the paper's k, m, d, b and dt, g = 0 (a periodic box
+// has no floor), and small random velocities so the contact network evolves.
+#include "shearcell/app/commands.hpp"
+
+#include "shearcell/core/engine.hpp"
+#include "shearcell/core/error.hpp"
+#include "shearcell/core/packing.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <fmt/format.h>
+#include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#ifndef SHEARCELL_BUILD_FLAGS
+#define SHEARCELL_BUILD_FLAGS "unknown"
+#endif
+
+namespace shearcell {
+
+int bench_command(const BenchOptions& opt) {
+    if (opt.grains < 20) throw InputError(fmt::format("bench: --grains {} is too few (at least 20)", opt.grains));
+    if (opt.steps < 1 || opt.repeat < 1) throw InputError("bench: --steps and --repeat must be >= 1");
+    if (opt.threads < 1) throw InputError(fmt::format("bench: --threads {} must be >= 1", opt.threads));
+#ifdef _OPENMP
+    omp_set_num_threads(opt.threads);
+#else
+    if (opt.threads > 1) throw InputError("bench: this build has no OpenMP; --threads must be 1");
+#endif
+    Scene scene;
+    scene.material = Material{};  // the paper's Table I
+    scene.gravity = 0.0;
+    scene.grains.resize(static_cast<std::size_t>(opt.grains));
+    scene.box = cubic_box(scene.grains.size(), scene.material.diameter, opt.volume_fraction);
+    const auto t_pack = std::chrono::steady_clock::now();
+    const PackingResult pack =
+        random_packing(scene.grains, scene.box, scene.material, 1e-2, opt.seed);
+    const double pack_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count();
+
+    const EngineSettings settings{2.0 / 45600.0, 0.1 * scene.material.diameter, 0.2, 0.5};
+    fmt::print("bench: {} free grains, phi = {:.3f}, periodic box, k = {} N/m, dt = {:.4g} s, skin = 0.1 d\n",
+               opt.grains, opt.volume_fraction, scene.material.stiffness, settings.dt);
+    fmt::print("bench: packing relaxed in {} FIRE iterations ({:.2f} s), max overlap {:.2e} d\n",
+               pack.fire_iterations, pack_s, pack.max_overlap);
+    fmt::print("bench: build {}; threads {}\n", SHEARCELL_BUILD_FLAGS, opt.threads);
+
+    // FIRE relaxes the packing only to 1e-2 d (it is slow near jamming). A quench
+    // with 100x the paper's drag (overdamped: k / b = 5e3 1/s) then removes the
+    // remaining stored energy, and fresh random velocities start the timed steps
+    // in the slow, dense motion of a production run.
+    {
+        Scene quench = scene;
+        quench.material.drag *= 100.0;
+        Engine q(quench, settings);
+        q.run(2000);
+        scene.grains = q.grains();
+        random_velocities(scene.grains, 6e-3, opt.seed + 1);
+    }
+    const Engine warm(scene, settings);
+    fmt::print("bench: after the quench: max overlap {:.2e} d, {:.2f} contacts/grain\n",
+               warm.contacts().max_overlap,
+               static_cast<double>(warm.contacts().contacts) / static_cast<double>(opt.grains));
+
+    std::vector<double> rates;
+    for (int r = 0; r < opt.repeat; ++r) {
+        Engine engine = warm;
+        const std::int64_t builds0 = engine.neighbors().builds();
+        const auto t0 = std::chrono::steady_clock::now();
+        engine.run(opt.steps);
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double rate = static_cast<double>(opt.grains) * static_cast<double>(opt.steps) / secs;
+        rates.push_back(rate);
+        fmt::print("bench: repeat {}: {:.3f} s, {:.4g} grain-steps/s, {} list builds, {:.2f} pairs/grain, "
+                   "{:.2f} contacts/grain, max overlap {:.2e} d\n",
+                   r + 1, secs, rate, engine.neighbors().builds() - builds0,
+                   static_cast<double>(engine.neighbors().pairs()) / static_cast<double>(opt.grains),
+                   static_cast<double>(engine.contacts().contacts) / static_cast<double>(opt.grains),
+                   engine.contacts().max_overlap);
+    }
+    std::sort(rates.begin(), rates.end());
+    const std::size_t m = rates.size();
+    const double median = m % 2 ? rates[m / 2] : 0.5 * (rates[m / 2 - 1] + rates[m / 2]);
+    fmt::print("grain-steps/s: {:.4g}\n", median);
+    return 0;
+}
+
+}  // namespace shearcell

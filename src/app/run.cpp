@@ -1,0 +1,78 @@
+// `shearcell run CONFIG`: build the scene the config asks for, step it, and
+// write DIR/run.h5 (resolved config, time series, final frame).
+#include "shearcell/app/commands.hpp"
+
+#include "shearcell/core/error.hpp"
+#include "shearcell/core/observables.hpp"
+#include "shearcell/io/progress.hpp"
+#include "shearcell/io/run_output.hpp"
+#include "shearcell/io/scene_setup.hpp"
+
+#include <chrono>
+#include <fmt/format.h>
+
+namespace shearcell {
+
+int run_command(const RunOptions& opt) {
+    const Config cfg = load_config(opt.config, opt.overrides);
+    const std::filesystem::path dir = opt.out.empty() ? std::filesystem::path("out") / opt.config.stem() : opt.out;
+
+    RunOutputInfo info;
+    info.resolved_config = to_toml(cfg);
+    for (const Column& c : engine_columns()) {
+        info.columns.push_back(c.name);
+        info.units.push_back(c.unit);
+    }
+    info.columns.emplace_back("grain_steps_per_s");
+    info.units.emplace_back("1/s");
+    // Opening the output first: a refusal to overwrite costs nothing.
+    RunOutput out(dir, info, opt.force);
+
+    Engine engine(build_scene(cfg), engine_settings(cfg));
+    const std::size_t n = engine.grains().size();
+    fmt::print("shearcell run: {}; {} steps of {:.4g} s\n", engine.scene().description, cfg.time.steps, engine.dt());
+
+    auto sample = [&](double rate) {
+        std::vector<double> row;
+        row.reserve(info.columns.size());
+        for (const Column& c : engine_columns()) row.push_back(c.get(engine));
+        row.push_back(rate);
+        out.append_row(row);
+    };
+    using clock = std::chrono::steady_clock;
+    auto t_last = clock::now();
+    std::int64_t step_last = 0;
+    Progress progress(cfg.time.steps, n);
+    try {
+        sample(0.0);
+        for (std::int64_t s = 0; s < cfg.time.steps; ++s) {
+            engine.step();
+            if (engine.step_index() % cfg.output.sample_every == 0 || s + 1 == cfg.time.steps) {
+                const auto now = clock::now();
+                const double secs = std::chrono::duration<double>(now - t_last).count();
+                const double rate = secs > 0.0 ? static_cast<double>(n) *
+                                                     static_cast<double>(engine.step_index() - step_last) / secs
+                                               : 0.0;
+                sample(rate);
+                t_last = now;
+                step_last = engine.step_index();
+            }
+            progress.update(s + 1);
+        }
+    } catch (const BlowUpError& e) {
+        // The time series up to the last good sample is kept; the state with the
+        // bad values is not written.
+        const auto path = out.finish(std::string("failed: ") + e.what());
+        fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
+        throw;
+    }
+    if (cfg.output.final_frame) out.write_frame("final", engine.grains(), engine.box(), engine.step_index(), engine.time());
+    const auto path = out.finish("completed");
+    const EnergyLedger& L = engine.ledger();
+    fmt::print("shearcell run: done; kinetic {:.4g} J, spring {:.4g} J, drag dissipated {:.4g} J, ledger residual {:.3g} J\n",
+               L.kinetic, L.spring, L.drag_dissipated, L.residual());
+    fmt::print("output: {}\n", path.string());
+    return 0;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,79 @@
+#include "shearcell/core/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace shearcell {
+
+Engine::Engine(Scene scene, const EngineSettings& settings)
+    : scene_(std::move(scene)),
+      settings_(settings),
+      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
+      law_{scene_.material.stiffness, scene_.material.diameter},
+      nl_(scene_.material.diameter, settings.skin) {
+    validate_scene(scene_, nl_.radius());
+    nl_.build(scene_.grains, scene_.box);
+    update_contacts();
+    last_kick_ = initial_acceleration(scene_.grains, params_);
+    if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
+
+    double sum_y = 0.0;
+    const double ly = scene_.box.length().y();
+    for (std::size_t i = 0; i < scene_.grains.size(); ++i)
+        if (scene_.grains.role[i] == Role::free)
+            sum_y += scene_.grains.x(1, static_cast<Eigen::Index>(i)) +
+                     scene_.grains.image(1, static_cast<Eigen::Index>(i)) * ly;
+    ledger_.kinetic = last_kick_.kinetic;
+    ledger_.spring = contacts_.energy;
+    ledger_.gravity = gravity0_ = params_.mass * params_.gravity * sum_y;
+    ledger_.initial_mechanical = ledger_.mechanical();
+    // Below this energy scale the residual is rounding: the energy of a 1e-3 d
+    // overlap per free grain.
+    const double d = scene_.material.diameter;
+    energy_floor_ = static_cast<double>(scene_.grains.count(Role::free)) * 0.5 * law_.k * (1e-3 * d) * (1e-3 * d);
+    update_energy_scale();
+}
+
+void Engine::update_contacts() {
+    contacts_ = compute_contacts(law_, scene_.box, nl_, scene_.grains.x, scene_.grains.f);
+    if (contacts_.max_overlap > settings_.hard_overlap) {
+        const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
+        report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,
+                       {step_, time()});
+    }
+}
+
+void Engine::update_energy_scale() {
+    // The energy the run legitimately has or exchanged. A blow-up makes the
+    // residual approach the whole kinetic energy, so a residual above a fixed
+    // fraction of this scale means energy appeared from nothing.
+    const double state = ledger_.kinetic + ledger_.spring + std::abs(ledger_.gravity - gravity0_);
+    const double exchanged = std::abs(ledger_.work_driven) + std::abs(ledger_.work_load) +
+                             std::abs(ledger_.fluid_work) + ledger_.drag_dissipated;
+    energy_scale_ = std::max({energy_scale_, state + exchanged, std::abs(ledger_.initial_mechanical - gravity0_),
+                              energy_floor_});
+}
+
+void Engine::step() {
+    Grains& g = scene_.grains;
+    const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
+    ++step_;
+    if (!dr.finite) report_non_finite(g, {step_, time()});
+    if (nl_.needs_rebuild(dr.max_displacement2)) nl_.build(g, scene_.box);
+    update_contacts();
+    const KickResult kr = kick(g, params_);
+    if (!kr.finite) report_non_finite(g, {step_, time()});
+
+    const double half_dt = 0.5 * params_.dt;
+    ledger_.kinetic = kr.kinetic;
+    ledger_.spring = contacts_.energy;
+    ledger_.gravity = dr.gravity_energy;
+    ledger_.drag_dissipated += half_dt * (last_kick_.drag_power + kr.drag_power);
+    ledger_.fluid_work += half_dt * (last_kick_.fluid_power + kr.fluid_power);
+    ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
+    last_kick_ = kr;
+    update_energy_scale();
+    check_energy(ledger_, energy_scale_, settings_.energy_growth, {step_, time()});
+}
+
+}  // namespace shearcell

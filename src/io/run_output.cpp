@@ -1,0 +1,206 @@
+#include "shearcell/io/run_output.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <ctime>
+#include <set>
+#include <stdexcept>
+#include <system_error>
+
+namespace shearcell {
+
+namespace {
+
+constexpr std::int64_t format_version = 1;
+
+#ifdef SHEARCELL_VERSION
+constexpr const char* program_version = SHEARCELL_VERSION;
+#else
+constexpr const char* program_version = "unknown";
+#endif
+
+std::string utc_now_iso8601() {
+    const std::time_t now = std::time(nullptr);
+    std::tm utc{};
+    gmtime_r(&now, &utc);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &utc);
+    return buf;
+}
+
+// A name that becomes one HDF5 link: "a/b" would silently create a group and
+// "," would break the comma-joined `columns` attribute.
+bool bad_link_name(const std::string& name, bool allow_comma) {
+    return name.empty() || name == "." || name.find('/') != std::string::npos ||
+           (!allow_comma && name.find(',') != std::string::npos);
+}
+
+void validate(const RunOutputInfo& info, const std::filesystem::path& file) {
+    if (info.units.size() != info.columns.size())
+        throw InputError(fmt::format("{}: {} time-series columns but {} units", file.string(), info.columns.size(),
+                                     info.units.size()));
+    std::set<std::string> seen;
+    for (const auto& c : info.columns) {
+        if (bad_link_name(c, false))
+            throw InputError(fmt::format("{}: bad time-series column name '{}' (empty, '.', or contains '/' or ',')",
+                                         file.string(), c));
+        if (!seen.insert(c).second)
+            throw InputError(fmt::format("{}: time-series column '{}' appears twice", file.string(), c));
+    }
+}
+
+}  // namespace
+
+RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, bool force)
+    : tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), force_(force), columns_(info.columns) {
+    // Refuse before creating anything, so a refused run leaves no trace.
+    std::error_code ec;
+    if (std::filesystem::exists(final_, ec) && !force)
+        throw InputError(fmt::format("{} exists; use --force to overwrite", final_.string()));
+    validate(info, final_);
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw InputError(fmt::format("{}: cannot create output directory: {}", dir.string(), ec.message()));
+
+    file_ = std::make_unique<h5::File>(tmp_, h5::File::Mode::create_truncate);
+    const h5::Group root = file_->root();
+    root.set_attr("format", "shearcell-run");
+    root.set_attr("format_version", format_version);
+    root.set_attr("program_version", program_version);
+    root.set_attr("created", utc_now_iso8601());
+    // Overwritten by finish() or the destructor; still "running" in the .tmp
+    // of a killed process.
+    root.set_attr("status", "running");
+    root.write_string("config", info.resolved_config);
+
+    const h5::Group ts = root.create_group("timeseries");
+    std::string joined;
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
+        ts.create_column(columns_[k]);
+        ts.set_attr_of(columns_[k], "unit", info.units[k]);
+        joined += (k ? "," : "") + columns_[k];
+    }
+    ts.set_attr("columns", joined);
+    (void)root.create_group("frames");
+    pending_.assign(columns_.size(), {});
+    file_->flush();
+}
+
+RunOutput::~RunOutput() {
+    if (finished_ || !file_) return;
+    // Best effort only: we may be unwinding from an HDF5 failure (disk full),
+    // and a destructor must not throw.
+    try {
+        write_pending();
+        file_->root().set_attr("status", "interrupted: RunOutput destroyed before finish()");
+        file_->flush();
+    } catch (...) {
+    }
+    file_.reset();
+}
+
+void RunOutput::require_open(const char* what) const {
+    if (finished_ || !file_) throw std::logic_error(fmt::format("RunOutput::{} after finish()", what));
+}
+
+void RunOutput::write_pending() {
+    if (pending_.empty() || pending_.front().empty()) return;
+    const h5::Group ts = file_->root().open_group("timeseries");
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
+        ts.append(columns_[k], pending_[k]);
+        pending_[k].clear();
+    }
+}
+
+void RunOutput::append_row(const std::vector<double>& values) {
+    require_open("append_row");
+    if (values.size() != columns_.size())
+        throw InputError(fmt::format("{}: time-series row has {} values, expected {} ({})", tmp_.string(),
+                                     values.size(), columns_.size(), fmt::join(columns_, ",")));
+    for (std::size_t k = 0; k < values.size(); ++k)
+        if (!std::isfinite(values[k]))
+            throw InputError(fmt::format("{}: time-series column '{}' is {} (row {})", tmp_.string(), columns_[k],
+                                         values[k], rows_));
+    for (std::size_t k = 0; k < values.size(); ++k) pending_[k].push_back(values[k]);
+    ++rows_;
+    if (!pending_.empty() && pending_.front().size() >= flush_every_rows) {
+        write_pending();
+        file_->flush();
+    }
+}
+
+void RunOutput::write_frame(const std::string& name, const Grains& grains, const Box& box, std::int64_t step,
+                            double time) {
+    require_open("write_frame");
+    if (bad_link_name(name, true))
+        throw InputError(fmt::format("{}: bad frame name '{}' (empty, '.', or contains '/')", tmp_.string(), name));
+    const h5::Group frames = file_->root().open_group("frames");
+    if (frames.exists(name)) throw InputError(fmt::format("{}: frame '{}' already written", tmp_.string(), name));
+    if (!std::isfinite(time))
+        throw InputError(fmt::format("{}: frame '{}': time is {}", tmp_.string(), name, time));
+
+    const std::vector<std::size_t> order = grains.id_order();
+    const std::size_t n = order.size();
+    std::vector<std::int64_t> id(n), type(n), image(3 * n);
+    std::vector<std::uint8_t> role(n);
+    std::vector<double> x(3 * n), v(3 * n);
+    // Gather (and check) everything first, so a refused frame writes nothing.
+    for (std::size_t k = 0; k < n; ++k) {
+        const auto j = static_cast<Eigen::Index>(order[k]);
+        id[k] = grains.id[order[k]];
+        type[k] = grains.type[order[k]];
+        role[k] = static_cast<std::uint8_t>(grains.role[order[k]]);
+        for (Eigen::Index c = 0; c < 3; ++c) {
+            const std::size_t at = 3 * k + static_cast<std::size_t>(c);
+            x[at] = grains.x(c, j);
+            v[at] = grains.v(c, j);
+            image[at] = grains.image(c, j);
+            if (!std::isfinite(x[at]) || !std::isfinite(v[at]))
+                throw InputError(fmt::format(
+                    "{}: frame '{}' (step {}): grain id {} has non-finite {}: position ({}, {}, {}) m, "
+                    "velocity ({}, {}, {}) m/s",
+                    tmp_.string(), name, step, id[k], std::isfinite(x[at]) ? "velocity" : "position",
+                    grains.x(0, j), grains.x(1, j), grains.x(2, j), grains.v(0, j), grains.v(1, j), grains.v(2, j)));
+        }
+    }
+
+    write_pending();
+    const h5::Group f = frames.create_group(name);
+    f.set_attr("step", step);
+    f.set_attr("time", time);
+    f.set_attr("box_lo", std::vector<double>{box.lo.x(), box.lo.y(), box.lo.z()});
+    f.set_attr("box_hi", std::vector<double>{box.hi.x(), box.hi.y(), box.hi.z()});
+    f.set_attr("periodic", std::vector<std::uint8_t>{box.periodic[0], box.periodic[1], box.periodic[2]});
+    f.write("id", id, n, 1);
+    f.write("role", role);
+    f.set_attr_of("role", "legend", "0 free, 1 fixed, 2 driven");
+    f.write("type", type, n, 1);
+    f.write("position", x, n, 3);
+    f.set_attr_of("position", "unit", "m");
+    f.write("velocity", v, n, 3);
+    f.set_attr_of("velocity", "unit", "m/s");
+    f.write("image", image, n, 3);
+    file_->flush();
+}
+
+std::filesystem::path RunOutput::finish(const std::string& status) {
+    require_open("finish");
+    finished_ = true;  // whatever happens below, the destructor must not touch the file again
+    write_pending();
+    file_->root().set_attr("status", status);
+    file_->flush();
+    file_.reset();
+    std::error_code ec;
+    // A run.h5 may have appeared while we ran (another process); keep the promise.
+    if (!force_ && std::filesystem::exists(final_, ec))
+        throw InputError(fmt::format("{} exists; use --force to overwrite (this run is in {})", final_.string(),
+                                     tmp_.string()));
+    std::filesystem::rename(tmp_, final_, ec);
+    if (ec)
+        throw InputError(fmt::format("cannot rename {} to {}: {}", tmp_.string(), final_.string(), ec.message()));
+    return final_;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,42 @@
+#include "shearcell/io/scene_setup.hpp"
+
+#include "shearcell/core/packing.hpp"
+#include "shearcell/io/import.hpp"
+
+#include <fmt/format.h>
+
+namespace shearcell {
+
+Scene build_scene(const Config& cfg) {
+    Scene scene;
+    scene.material = cfg.material;
+    scene.gravity = cfg.forces.gravity;
+    scene.fluid = cfg.forces.fluid;
+    switch (cfg.scene.kind) {
+        case SceneKind::box: {
+            const BoxSceneConfig& b = cfg.scene.box;
+            scene.grains.resize(static_cast<std::size_t>(b.grains));
+            scene.box = cubic_box(scene.grains.size(), cfg.material.diameter, b.volume_fraction);
+            random_packing(scene.grains, scene.box, cfg.material, b.max_overlap, b.seed);
+            random_velocities(scene.grains, b.initial_speed, b.seed);
+            scene.description = fmt::format("periodic box, {} free grains, phi = {:.4g}", b.grains, b.volume_fraction);
+            break;
+        }
+        case SceneKind::import: {
+            Snapshot snap = import_configuration(cfg.scene.import, cfg.source.parent_path());
+            scene.grains = std::move(snap.grains);
+            scene.box = snap.box;
+            scene.description = fmt::format("imported from {}: {} free, {} fixed, {} driven grains",
+                                            cfg.scene.import.file.string(), scene.grains.count(Role::free),
+                                            scene.grains.count(Role::fixed), scene.grains.count(Role::driven));
+            break;
+        }
+    }
+    return scene;
+}
+
+EngineSettings engine_settings(const Config& cfg) {
+    return {cfg.time.dt, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap, cfg.guard.energy_growth};
+}
+
+}  // namespace shearcell

@@ -1,0 +1,68 @@
+#include "shearcell/neighbor/cell_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace shearcell {
+
+CellList::CellList(const Eigen::Matrix3Xd& x, const Box& box, double radius) : periodic_(box.periodic) {
+    const Eigen::Vector3d len = box.length();
+    for (int a = 0; a < 3; ++a)
+        n_[static_cast<std::size_t>(a)] = std::max(1, static_cast<int>(std::floor(len[a] / radius)));
+    const auto cells = static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) *
+                       static_cast<std::size_t>(n_[2]);
+    const auto n = static_cast<std::size_t>(x.cols());
+    cell_of_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        std::size_t c = 0;
+        for (int a = 2; a >= 0; --a) {
+            const auto ua = static_cast<std::size_t>(a);
+            const double s = (x(a, static_cast<Eigen::Index>(i)) - box.lo[a]) / len[a];
+            const int k = std::clamp(static_cast<int>(std::floor(s * n_[ua])), 0, n_[ua] - 1);
+            c = c * static_cast<std::size_t>(n_[ua]) + static_cast<std::size_t>(k);
+        }
+        cell_of_[i] = c;
+    }
+    // Counting sort: start_[c] is the first slot of cell c in order_.
+    start_.assign(cells + 1, 0);
+    for (std::size_t c : cell_of_) ++start_[c + 1];
+    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
+    order_.resize(n);
+    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+std::vector<std::size_t> CellList::stencil(std::size_t c) const {
+    std::array<int, 3> k{};
+    std::size_t rest = c;
+    for (std::size_t a = 0; a < 3; ++a) {
+        k[a] = static_cast<int>(rest % static_cast<std::size_t>(n_[a]));
+        rest /= static_cast<std::size_t>(n_[a]);
+    }
+    std::vector<std::size_t> out;
+    out.reserve(27);
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const std::array<int, 3> dk{dx, dy, dz};
+                std::size_t idx = 0;
+                bool inside = true;
+                for (int a = 2; a >= 0 && inside; --a) {
+                    const auto ua = static_cast<std::size_t>(a);
+                    int m = k[ua] + dk[ua];
+                    if (m < 0 || m >= n_[ua]) {
+                        if (!periodic_[ua]) inside = false;
+                        m = (m + n_[ua]) % n_[ua];
+                    }
+                    idx = idx * static_cast<std::size_t>(n_[ua]) + static_cast<std::size_t>(m);
+                }
+                if (inside) out.push_back(idx);
+            }
+    // With fewer than three cells on a periodic axis the wrap maps two offsets
+    // onto the same cell: keep each cell once.
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,360 @@
+// The HDF5 layer (io/hdf5_file) and the run file (io/run_output): every kind
+// of dataset and attribute round-trips bit-for-bit, refusals leave files
+// untouched, and bad files fail with the file name.
+#include "shearcell/core/error.hpp"
+#include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/run_output.hpp"
+#include "support/tolerance.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using shearcell::InputError;
+using shearcell::h5::File;
+
+namespace {
+
+// The InputError message of f(), or a marker if it threw nothing.
+template <class F>
+std::string input_error(F&& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "<no InputError>";
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const fs::path& p, const std::string& bytes) {
+    std::ofstream out(p, std::ios::binary);
+    out << bytes;
+}
+
+shearcell::RunOutputInfo small_info() {
+    return {"[run]\nsteps = 10 # ü\n", {"time", "energy", "pressure"}, {"s", "J", "Pa"}};
+}
+
+// Five grains with awkward values (negative zero, a subnormal, extremes), then
+// permuted so that storage order differs from id order.
+shearcell::Grains scrambled_grains(shearcell::Grains& original) {
+    original.resize(5);
+    for (Eigen::Index j = 0; j < 5; ++j)
+        for (Eigen::Index c = 0; c < 3; ++c) {
+            original.x(c, j) = 0.1 * static_cast<double>(j) + 1e-3 * static_cast<double>(c) + 1.0 / 3.0;
+            original.v(c, j) = -0.7 * static_cast<double>(j * 3 + c);
+            original.image(c, j) = static_cast<int>(j - 2 + c);
+        }
+    original.x(0, 1) = -0.0;
+    original.x(1, 2) = std::numeric_limits<double>::denorm_min();
+    original.v(2, 3) = std::numeric_limits<double>::max();
+    original.role = {shearcell::Role::free, shearcell::Role::fixed, shearcell::Role::driven, shearcell::Role::free,
+                     shearcell::Role::fixed};
+    original.type = {1, 2, 3, 1, 7};
+    shearcell::Grains g = original;
+    g.permute({3, 0, 4, 2, 1});
+    return g;
+}
+
+}  // namespace
+
+TEST_CASE("h5 layer: attributes, strings, arrays and columns round-trip", "[io][hdf5]") {
+    const fs::path path = fs::path(shearcell::test::scratch_dir("h5_roundtrip")) / "t.h5";
+    const std::string text = "line 1\nünïcødé ✓\n\ttab";
+    const std::vector<double> xyz{1.0, -0.0, 1e-310, 4.0, 5.5, std::numeric_limits<double>::max()};
+    const std::vector<std::int64_t> ints{std::numeric_limits<std::int64_t>::min(), -1, 0, 1, 2,
+                                         std::numeric_limits<std::int64_t>::max()};
+    const std::vector<std::uint8_t> bytes{0, 1, 2, 255};
+    std::vector<double> long_column(2500);
+    for (std::size_t k = 0; k < long_column.size(); ++k) long_column[k] = 0.1 * static_cast<double>(k);
+    {
+        File f(path, File::Mode::create_truncate);
+        const auto root = f.root();
+        root.set_attr("s", "first");
+        root.set_attr("s", text);  // replaces
+        root.set_attr("d", 0.1);
+        root.set_attr("i", std::int64_t{-42});
+        root.set_attr("small", 7);
+        root.set_attr("dv", std::vector<double>{0.5, -0.25, 1e300});
+        root.set_attr("uv", std::vector<std::uint8_t>{1, 0, 1});
+        const auto g = root.create_group("a/b");  // intermediate group created
+        CHECK(g.path() == "/a/b");
+        g.write_string("text", text);
+        g.write("xyz", xyz, 2, 3);
+        g.write("flat", xyz, 6, 1);
+        g.write("ints", ints, 3, 2);
+        g.write("bytes", bytes);
+        g.write("empty", std::vector<double>{}, 0, 3);
+        g.set_attr_of("xyz", "unit", "m");
+        g.create_column("col", 1024);
+        g.append("col", {long_column.begin(), long_column.begin() + 1000});
+        g.append("col", {});
+        g.append("col", {long_column.begin() + 1000, long_column.end()});  // crosses two chunk boundaries
+        CHECK(input_error([&] { g.write("bad", xyz, 4, 2); }).find("/a/b/bad") != std::string::npos);
+        f.flush();
+    }
+    File f(path, File::Mode::read_only);
+    const auto root = f.root();
+    CHECK(root.attr_string("s") == text);
+    CHECK(root.attr_double("d") == 0.1);
+    CHECK(root.attr_int("i") == -42);
+    CHECK(root.attr_int("small") == 7);
+    CHECK(same_bits(root.attr_doubles("dv"), {0.5, -0.25, 1e300}));
+    CHECK(root.attr_ints("uv") == std::vector<std::int64_t>{1, 0, 1});
+    CHECK(root.exists("a/b/xyz"));
+    CHECK_FALSE(root.exists("a/zz/xyz"));  // missing intermediate: false, not an error
+    CHECK_FALSE(root.exists("nope"));
+    const auto g = root.open_group("a/b");
+    CHECK(g.read_string("text") == text);
+    CHECK(g.shape("xyz") == std::vector<std::size_t>{2, 3});
+    CHECK(g.shape("flat") == std::vector<std::size_t>{6});
+    CHECK(same_bits(g.read_doubles("xyz"), xyz));
+    CHECK(same_bits(g.read_doubles("flat"), xyz));
+    CHECK(g.shape("ints") == std::vector<std::size_t>{3, 2});
+    CHECK(g.read_ints("ints") == ints);
+    CHECK(g.read_ints("bytes") == std::vector<std::int64_t>{0, 1, 2, 255});
+    CHECK(g.shape("empty") == std::vector<std::size_t>{0, 3});
+    CHECK(g.read_doubles("empty").empty());
+    CHECK(g.attr_string_of("xyz", "unit") == "m");
+    CHECK(g.shape("col") == std::vector<std::size_t>{2500});
+    CHECK(same_bits(g.read_doubles("col"), long_column));
+
+    // Errors name the file and the object, and carry HDF5's reason.
+    const std::string missing = input_error([&] { (void)g.read_doubles("missing"); });
+    CHECK(missing.find(path.string()) != std::string::npos);
+    CHECK(missing.find("/a/b/missing") != std::string::npos);
+    CHECK(missing.find("HDF5:") != std::string::npos);
+    CHECK(input_error([&] { (void)g.read_ints("xyz"); }).find("not an integer") != std::string::npos);
+    CHECK(input_error([&] { (void)g.read_string("xyz"); }).find("not a string") != std::string::npos);
+    CHECK(input_error([&] { (void)root.attr_double("dv"); }).find("/@dv") != std::string::npos);
+    CHECK(input_error([&] { (void)root.attr_string("none"); }).find("@none") != std::string::npos);
+    CHECK(input_error([&] { root.set_attr("x", 1.0); }).find(path.string()) != std::string::npos);  // read-only
+}
+
+TEST_CASE("h5 layer: unreadable files fail with the file name", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_bad_files");
+    const fs::path garbage = dir / "garbage.h5";
+    write_bytes(garbage, std::string(4096, 'x'));
+    const fs::path good = dir / "good.h5";
+    {
+        File f(good, File::Mode::create_truncate);
+        f.root().write("data", std::vector<double>(10000, 1.5), 10000, 1);
+    }
+    const std::string all = slurp(good);
+    const fs::path truncated = dir / "truncated.h5";
+    write_bytes(truncated, all.substr(0, all.size() / 2));
+    const fs::path empty = dir / "empty.h5";
+    write_bytes(empty, "");
+
+    for (const fs::path& p : {garbage, truncated, empty}) {
+        for (const auto mode : {File::Mode::read_only, File::Mode::read_write}) {
+            const std::string msg = input_error([&] { File f(p, mode); });
+            INFO(msg);
+            CHECK(msg.find(p.string()) != std::string::npos);
+            CHECK(msg.find("not a readable HDF5 file") != std::string::npos);
+        }
+    }
+    const std::string msg = input_error([&] { File f(dir / "absent.h5", File::Mode::read_only); });
+    CHECK(msg.find("absent.h5: no such file") != std::string::npos);
+    CHECK(input_error([&] { File f(dir / "no/such/dir/x.h5", File::Mode::create_truncate); })
+              .find("no/such/dir/x.h5") != std::string::npos);
+}
+
+TEST_CASE("RunOutput writes the documented layout, bit-identical and in id order", "[io][hdf5]") {
+    const fs::path dir = fs::path(shearcell::test::scratch_dir("run_output_layout")) / "out";  // created by RunOutput
+    const auto info = small_info();
+    shearcell::Grains original;
+    const shearcell::Grains grains = scrambled_grains(original);
+    shearcell::Box box;
+    box.lo = {-1.0, 0.0, 0.25};
+    box.hi = {1.0, 2.0, 1.0 / 3.0};
+    box.periodic = {false, true, true};
+
+    std::vector<std::vector<double>> cols(3);
+    {
+        shearcell::RunOutput out(dir, info, false);
+        CHECK(fs::exists(dir / "run.h5.tmp"));
+        for (int r = 0; r < 150; ++r) {  // crosses the 64-row flush twice, leaves some pending
+            const std::vector<double> row{1e-4 * r, std::sqrt(2.0) * r, -0.0 - r / 7.0};
+            for (std::size_t k = 0; k < 3; ++k) cols[k].push_back(row[k]);
+            out.append_row(row);
+        }
+        out.write_frame("initial", grains, box, 1234, 0.125);
+        CHECK(out.finish("completed") == dir / "run.h5");
+        CHECK_THROWS_AS(out.append_row({1, 2, 3}), std::logic_error);
+    }
+    CHECK_FALSE(fs::exists(dir / "run.h5.tmp"));
+
+    File f(dir / "run.h5", File::Mode::read_only);
+    const auto root = f.root();
+    CHECK(root.attr_string("format") == "shearcell-run");
+    CHECK(root.attr_int("format_version") == 1);
+    CHECK_FALSE(root.attr_string("program_version").empty());
+    const std::string created = root.attr_string("created");
+    CHECK(created.size() == 20);
+    CHECK(created.back() == 'Z');
+    CHECK(root.attr_string("status") == "completed");
+    CHECK(root.read_string("config") == info.resolved_config);
+
+    const auto ts = root.open_group("timeseries");
+    CHECK(ts.attr_string("columns") == "time,energy,pressure");
+    for (std::size_t k = 0; k < 3; ++k) {
+        INFO(info.columns[k]);
+        CHECK(ts.attr_string_of(info.columns[k], "unit") == info.units[k]);
+        CHECK(same_bits(ts.read_doubles(info.columns[k]), cols[k]));
+    }
+
+    const auto fr = root.open_group("frames/initial");
+    CHECK(fr.attr_int("step") == 1234);
+    CHECK(fr.attr_double("time") == 0.125);
+    CHECK(same_bits(fr.attr_doubles("box_lo"), {-1.0, 0.0, 0.25}));
+    CHECK(same_bits(fr.attr_doubles("box_hi"), {1.0, 2.0, 1.0 / 3.0}));
+    CHECK(fr.attr_ints("periodic") == std::vector<std::int64_t>{0, 1, 1});
+    CHECK(fr.read_ints("id") == std::vector<std::int64_t>{0, 1, 2, 3, 4});
+    CHECK(fr.read_ints("role") == std::vector<std::int64_t>{0, 1, 2, 0, 1});
+    CHECK(fr.attr_string_of("role", "legend") == "0 free, 1 fixed, 2 driven");
+    CHECK(fr.read_ints("type") == std::vector<std::int64_t>{1, 2, 3, 1, 7});
+    CHECK(fr.shape("position") == std::vector<std::size_t>{5, 3});
+    CHECK(fr.shape("image") == std::vector<std::size_t>{5, 3});
+    // Matrix3Xd is column-major with one column per grain: exactly N x 3 row-major.
+    const std::vector<double> x0(original.x.data(), original.x.data() + 15);
+    const std::vector<double> v0(original.v.data(), original.v.data() + 15);
+    const std::vector<std::int64_t> i0(original.image.data(), original.image.data() + 15);
+    CHECK(same_bits(fr.read_doubles("position"), x0));
+    CHECK(same_bits(fr.read_doubles("velocity"), v0));
+    CHECK(fr.read_ints("image") == i0);
+}
+
+TEST_CASE("RunOutput refuses to overwrite run.h5 without force", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("run_output_force");
+    const std::string sentinel = "not touched\n";
+    write_bytes(dir / "run.h5", sentinel);
+
+    const std::string msg = input_error([&] { shearcell::RunOutput out(dir, small_info(), false); });
+    CHECK(msg == (dir / "run.h5").string() + " exists; use --force to overwrite");
+    CHECK(slurp(dir / "run.h5") == sentinel);
+    CHECK_FALSE(fs::exists(dir / "run.h5.tmp"));
+
+    {
+        shearcell::RunOutput out(dir, small_info(), true);
+        out.append_row({1.0, 2.0, 3.0});
+        CHECK(slurp(dir / "run.h5") == sentinel);  // still the old file until finish
+        out.finish("completed");
+    }
+    File f(dir / "run.h5", File::Mode::read_only);
+    CHECK(f.root().open_group("timeseries").read_doubles("energy") == std::vector<double>{2.0});
+}
+
+TEST_CASE("RunOutput refuses non-finite values and malformed rows", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("run_output_nan");
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    shearcell::RunOutput out(dir, small_info(), false);
+    out.append_row({0.0, 1.0, 2.0});
+
+    CHECK(input_error([&] { out.append_row({0.0, nan, 2.0}); }).find("column 'energy' is nan (row 1)") !=
+          std::string::npos);
+    CHECK(input_error([&] { out.append_row({0.0, 1.0, -inf}); }).find("'pressure' is -inf") != std::string::npos);
+    CHECK(input_error([&] { out.append_row({0.0, 1.0}); }).find("has 2 values, expected 3") != std::string::npos);
+
+    shearcell::Grains original;
+    shearcell::Grains grains = scrambled_grains(original);
+    // Storage index 3 holds the grain with id 2.
+    REQUIRE(grains.id[3] == 2);
+    grains.v(1, 3) = nan;
+    shearcell::Box box;
+    const std::string msg = input_error([&] { out.write_frame("f1", grains, box, 7, 1.0); });
+    CHECK(msg.find("grain id 2 has non-finite velocity") != std::string::npos);
+    grains.v(1, 3) = 0.0;
+    grains.x(0, 0) = inf;  // id 3
+    CHECK(input_error([&] { out.write_frame("f1", grains, box, 7, 1.0); }).find("grain id 3 has non-finite position") !=
+          std::string::npos);
+    grains.x(0, 0) = 0.5;
+    out.write_frame("f1", grains, box, 7, 1.0);
+    CHECK(input_error([&] { out.write_frame("f1", grains, box, 8, 2.0); }).find("already written") != std::string::npos);
+    CHECK(input_error([&] { out.write_frame("a/b", grains, box, 8, 2.0); }).find("bad frame name") != std::string::npos);
+    out.finish("completed");
+
+    File f(dir / "run.h5", File::Mode::read_only);
+    CHECK(f.root().open_group("timeseries").read_doubles("energy") == std::vector<double>{1.0});
+    CHECK(f.root().open_group("frames").exists("f1"));
+}
+
+TEST_CASE("RunOutput rejects bad column definitions before creating anything", "[io][hdf5]") {
+    const fs::path dir = fs::path(shearcell::test::scratch_dir("run_output_columns")) / "out";
+    auto info = small_info();
+    info.units.pop_back();
+    CHECK(input_error([&] { shearcell::RunOutput out(dir, info, false); }).find("3 time-series columns but 2 units") !=
+          std::string::npos);
+    info = small_info();
+    info.columns[1] = "time";
+    CHECK(input_error([&] { shearcell::RunOutput out(dir, info, false); }).find("'time' appears twice") !=
+          std::string::npos);
+    info.columns[1] = "a,b";
+    CHECK(input_error([&] { shearcell::RunOutput out(dir, info, false); }).find("bad time-series column name") !=
+          std::string::npos);
+    CHECK_FALSE(fs::exists(dir));
+}
+
+TEST_CASE("RunOutput destroyed without finish leaves only run.h5.tmp", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("run_output_unwind");
+    try {
+        shearcell::RunOutput out(dir, small_info(), false);
+        for (int r = 0; r < 10; ++r) out.append_row({1.0 * r, 2.0, 3.0});  // below the flush threshold
+        throw std::runtime_error("engine failed");
+    } catch (const std::runtime_error&) {
+    }
+    CHECK_FALSE(fs::exists(dir / "run.h5"));
+    REQUIRE(fs::exists(dir / "run.h5.tmp"));
+    File f(dir / "run.h5.tmp", File::Mode::read_only);
+    CHECK(f.root().attr_string("status").rfind("interrupted", 0) == 0);
+    CHECK(f.root().open_group("timeseries").shape("time") == std::vector<std::size_t>{10});
+}
+
+TEST_CASE("A killed run leaves a readable run.h5.tmp", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("run_output_killed");
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        // The child dies with the RunOutput alive, as if killed: no destructor runs.
+        try {
+            shearcell::RunOutput out(dir, small_info(), false);
+            for (int r = 0; r < 100; ++r) out.append_row({1.0 * r, 2.0, 3.0});
+            std::_Exit(0);
+        } catch (...) {
+            std::_Exit(2);
+        }
+    }
+    int wstatus = 0;
+    REQUIRE(waitpid(pid, &wstatus, 0) == pid);
+    REQUIRE(WIFEXITED(wstatus));
+    REQUIRE(WEXITSTATUS(wstatus) == 0);
+    CHECK_FALSE(fs::exists(dir / "run.h5"));
+    File f(dir / "run.h5.tmp", File::Mode::read_only);
+    CHECK(f.root().attr_string("status") == "running");
+    const auto ts = f.root().open_group("timeseries");
+    CHECK(ts.shape("time") == std::vector<std::size_t>{shearcell::RunOutput::flush_every_rows});
+    CHECK(ts.read_doubles("time")[63] == 63.0);
+}

@@ -43,6 +43,14 @@ void Engine::update_contacts() {
     }
 }
 
+const ContactStats& Engine::contacts() const {
+    if (full_stats_step_ != step_) {
+        full_stats_ = contact_statistics(law_, scene_.box, nl_, scene_.grains.x);
+        full_stats_step_ = step_;
+    }
+    return full_stats_;
+}
+
 void Engine::update_energy_scale() {
     // The energy the run legitimately has or exchanged. A blow-up makes the
     // residual approach the whole kinetic energy, so a residual above a fixed

@@ -11,21 +11,26 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     double* x = g.x.data();
     const double* v = g.v.data();
     const double* a = g.a.data();
+    const int* img = g.image.data();
     double* s = since_build.data();
     double max2 = 0.0, sum_y = 0.0, check = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const Role r = g.role[i];
         if (r == Role::fixed) continue;
-        double d2 = 0.0;
-        for (std::size_t c = 3 * i; c < 3 * i + 3; ++c) {
-            const double dx = r == Role::free ? v[c] * dt + a[c] * half_dt2 : v[c] * dt;
-            x[c] += dx;
-            s[c] += dx;
-            d2 += s[c] * s[c];
-            check += x[c];
-        }
+        // Free grains: x += v dt + a dt^2 / 2. Driven grains: prescribed velocity.
+        const double h = r == Role::free ? half_dt2 : 0.0;
+        const std::size_t c = 3 * i;
+        const double dx = v[c] * dt + a[c] * h, dy = v[c + 1] * dt + a[c + 1] * h, dz = v[c + 2] * dt + a[c + 2] * h;
+        x[c] += dx;
+        x[c + 1] += dy;
+        x[c + 2] += dz;
+        s[c] += dx;
+        s[c + 1] += dy;
+        s[c + 2] += dz;
+        const double d2 = s[c] * s[c] + s[c + 1] * s[c + 1] + s[c + 2] * s[c + 2];
         max2 = d2 > max2 ? d2 : max2;
-        if (r == Role::free) sum_y += x[3 * i + 1] + g.image(1, static_cast<Eigen::Index>(i)) * ly;
+        check += x[c] + x[c + 1] + x[c + 2];
+        if (r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
     }
     return {max2, p.mass * p.gravity * sum_y, std::isfinite(check)};
 }
@@ -36,8 +41,9 @@ namespace {
 // affine fluid pays nothing for them inside the loop.
 template <bool Drag, bool Affine, bool Update>
 KickResult kick_impl(Grains& g, const StepParams& p) {
-    const double m = p.mass, b = p.drag, dt = p.dt, inv_m = 1.0 / m;
+    const double m = p.mass, b = p.drag, dt = p.dt, inv_m = 1.0 / m, half_dt = 0.5 * p.dt;
     const double denom = 1.0 / (1.0 + b * dt / (2.0 * m));
+    const double b_over_m = b * inv_m;
     const double gy = -p.gravity;  // gravity acceleration along y
     const double rate = p.fluid.shear_rate, y_ref = p.fluid.y_ref;
     const auto n = static_cast<std::size_t>(g.cols());
@@ -47,31 +53,40 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
     double* a = g.a.data();
     double v2 = 0.0, drag_p = 0.0, fluid_p = 0.0, driven_p = 0.0, check = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
+        const std::size_t c = 3 * i;
         const Role r = g.role[i];
         if (r != Role::free) {
-            if (r == Role::driven)
-                driven_p -= f[3 * i] * v[3 * i] + f[3 * i + 1] * v[3 * i + 1] + f[3 * i + 2] * v[3 * i + 2];
+            if (r == Role::driven) driven_p -= f[c] * v[c] + f[c + 1] * v[c + 1] + f[c + 2] * v[c + 2];
             continue;
         }
-        const double ux = Affine ? rate * (x[3 * i + 1] - y_ref) : 0.0;
-        const double u[3] = {ux, 0.0, 0.0};
-        const double grav[3] = {0.0, gy, 0.0};
-        for (std::size_t c = 0; c < 3; ++c) {
-            const std::size_t k = 3 * i + c;
-            const double fa = f[k] * inv_m + grav[c];  // contact + gravity acceleration
-            if constexpr (Update) {
-                const double num = v[k] + 0.5 * dt * (a[k] + fa + (Drag ? b * u[c] * inv_m : 0.0));
-                v[k] = Drag ? num * denom : num;
-            }
-            const double rel = v[k] - u[c];
-            a[k] = Drag ? fa - b * rel * inv_m : fa;
-            v2 += v[k] * v[k];
-            check += v[k];
+        // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
+        const double fax = f[c] * inv_m, fay = f[c + 1] * inv_m + gy, faz = f[c + 2] * inv_m;
+        const double ux = Affine ? rate * (x[c + 1] - y_ref) : 0.0;
+        if constexpr (Update) {
             if constexpr (Drag) {
-                drag_p += b * rel * rel;
-                if constexpr (Affine) fluid_p -= b * rel * u[c];
+                v[c] = (v[c] + half_dt * (a[c] + fax + b_over_m * ux)) * denom;
+                v[c + 1] = (v[c + 1] + half_dt * (a[c + 1] + fay)) * denom;
+                v[c + 2] = (v[c + 2] + half_dt * (a[c + 2] + faz)) * denom;
+            } else {
+                v[c] += half_dt * (a[c] + fax);
+                v[c + 1] += half_dt * (a[c + 1] + fay);
+                v[c + 2] += half_dt * (a[c + 2] + faz);
             }
         }
+        const double relx = v[c] - ux;
+        if constexpr (Drag) {
+            a[c] = fax - b_over_m * relx;
+            a[c + 1] = fay - b_over_m * v[c + 1];
+            a[c + 2] = faz - b_over_m * v[c + 2];
+            drag_p += b * (relx * relx + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2]);
+            if constexpr (Affine) fluid_p -= b * relx * ux;
+        } else {
+            a[c] = fax;
+            a[c + 1] = fay;
+            a[c + 2] = faz;
+        }
+        v2 += v[c] * v[c] + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2];
+        check += v[c] + v[c + 1] + v[c + 2];
     }
     return {0.5 * m * v2, drag_p, fluid_p, driven_p, std::isfinite(check)};
 }

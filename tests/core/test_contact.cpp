@@ -1,1 +1,180 @@
+// The contact law (eq. 1) and the binary collision it produces under drag.
+#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/engine.hpp"
+#include "shearcell/core/packing.hpp"
+#include "support/scenes.hpp"
+#include "support/tolerance.hpp"
+
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+
+using namespace shearcell;
+using namespace shearcell::test;
+
+namespace {
+
+// A head-on collision of two free grains along x, measured by interpolating
+// between steps to the instants where the centre distance r crosses d.
+struct Collision {
+    double duration;     // s, time with r < d
+    double v_in, v_out;  // m/s, relative normal velocity r' at contact start and end
+    double restitution;  // |v_out| / |v_in|
+    long steps;          // engine steps taken
+};
+
+Collision head_on(double drag, double steps_per_contact) {
+    Material mat = paper_material();
+    mat.drag = drag;
+    const double m = mat.mass, d = mat.diameter, k = mat.stiffness;
+    const double gamma = drag / (2.0 * m);
+    const double tc = std::numbers::pi / std::sqrt(2.0 * k / m - gamma * gamma);
+    const double dt = tc / steps_per_contact;
+    const double v0 = 0.1;  // m/s closing speed: peak overlap v0 / (omega0 d) ~ 4e-3
+
+    // Open box of 20 d, the pair in the middle; they start 2.5 steps of travel
+    // apart so drag barely acts before contact (it is interpolated out anyway).
+    Scene s = empty_scene(2, open_box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(20 * d)), mat);
+    const Eigen::Vector3d c = Eigen::Vector3d::Constant(10 * d);
+    const double half = 0.5 * (d + 2.5 * v0 * dt);
+    s.grains.x.col(0) = c - half * Eigen::Vector3d::UnitX();
+    s.grains.x.col(1) = c + half * Eigen::Vector3d::UnitX();
+    s.grains.v(0, 0) = 0.5 * v0;
+    s.grains.v(0, 1) = -0.5 * v0;
+    Engine e(s, settings(dt, 0.2 * d));
+
+    // r and r' = (v1 - v0).x̂ of the grains with ids 1 and 0.
+    auto relative = [&e]() {
+        const Grains& g = e.grains();
+        const Eigen::Index i0 = index_of(g, 0), i1 = index_of(g, 1);
+        return std::pair{g.x(0, i1) - g.x(0, i0), g.v(0, i1) - g.v(0, i0)};
+    };
+    auto [r_prev, v_prev] = relative();
+    double t_prev = e.time();
+    double t_in = -1.0, v_in = 0.0;
+    Collision out{};
+    for (long n = 0; n < 10 * static_cast<long>(steps_per_contact); ++n) {
+        e.step();
+        const auto [r, v] = relative();
+        const double t = e.time();
+        // Linear interpolation to r = d: with r smooth to O(dt^2) across the step
+        // the crossing time is exact to O(dt^2) and so is r' there.
+        if ((r_prev >= d) != (r >= d)) {
+            const double w = (r_prev - d) / (r_prev - r);
+            const double tx = t_prev + w * (t - t_prev), vx = v_prev + w * (v - v_prev);
+            if (t_in < 0.0) {
+                t_in = tx;
+                v_in = vx;
+            } else {
+                out = {tx - t_in, v_in, vx, std::abs(vx) / std::abs(v_in), n + 1};
+                return out;
+            }
+        }
+        r_prev = r;
+        v_prev = v;
+        t_prev = t;
+    }
+    FAIL("the grains did not separate within ten contact times");
+    return out;
+}
+
+}  // namespace
+
+// Relative coordinate r = x_1 - x_0 of two equal grains in contact:
+//   m r'' = -2 k (r - d) - b r'
+// (the spring k d delta = k (d - r) acts on both, the drag -b v_i on each). With
+// omega0^2 = 2k/m and gamma = b / (2m), entering at r = d with r' = -v:
+//   r - d = -(v / omega_d) exp(-gamma t) sin(omega_d t),   omega_d = sqrt(omega0^2 - gamma^2),
+// so the contact lasts t_c = pi / omega_d and leaves with r' = v exp(-gamma t_c):
+//   e = exp(-(b / 2m) t_c).
+// Outside contact the drag slows both grains too, which is why the velocities are
+// taken exactly at r = d (interpolated between steps), not at the end of the run.
+TEST_CASE("binary collision under drag: contact time and restitution", "[engine][contact]") {
+    const Material mat = paper_material();
+    const double m = mat.mass, k = mat.stiffness;
+    for (const double b : {0.1, mat.drag}) {
+        const double gamma = b / (2.0 * m);
+        const double wd = std::sqrt(2.0 * k / m - gamma * gamma);
+        const double tc = std::numbers::pi / wd;
+        const double e_exact = std::exp(-gamma * tc);
+        const Collision c = head_on(b, 200.0);
+        INFO("b = " << b << " kg/s: t_c measured " << c.duration << " s, analytic " << tc
+                    << " s; e measured " << c.restitution << ", analytic " << e_exact);
+        CHECK(c.v_in < 0.0);
+        CHECK(c.v_out > 0.0);
+        // Velocity-Verlet with the trapezoidal drag is second order: phase and
+        // amplitude errors ~ (omega0 dt)^2 = (pi/200)^2 = 2.5e-4 (times a
+        // coefficient <= 1/12 for the phase), and the linear interpolation to
+        // r = d adds (omega0 dt)^2 / 8. 1e-3 is four times the largest estimate.
+        SHEARCELL_CHECK_CLOSE(c.duration, tc, 1e-3);
+        SHEARCELL_CHECK_CLOSE(c.restitution, e_exact, 1e-3);
+        // ln e = -gamma t_c tests the damping itself (for the paper's b, 1 - e is
+        // only 1.2e-2, so e alone is insensitive to it); same O(dt^2) budget.
+        SHEARCELL_CHECK_CLOSE(std::log(c.restitution), -gamma * tc, 1e-3, 0.0);
+        // The scheme is O(dt^2): halving dt must cut the restitution error (not
+        // rounding here: it is ~1e-5 against ~1e-13 rounding).
+        const Collision fine = head_on(b, 400.0);
+        const double err = std::abs(c.restitution - e_exact), err_fine = std::abs(fine.restitution - e_exact);
+        INFO("restitution error at t_c/200: " << err << ", at t_c/400: " << err_fine);
+        CHECK(err_fine < 0.5 * err);
+    }
+}
+
+// LinearSpring at distance r: delta = 1 - r/d, |F| = k d delta, U = (1/2) k d^2 delta^2,
+// all zero for r >= d. dU/dr = -k d delta = -|F| (repulsive), so the force is
+// minus the derivative of the energy.
+TEST_CASE("linear spring law: force, energy, overlap and zero beyond contact", "[contact]") {
+    const double k = 654.0, d = 3e-3;
+    const LinearSpring law(k, d);
+    CHECK(law.cutoff2() == d * d);
+    for (const double delta : {1e-4, 1e-2, 0.1, 0.5}) {
+        const double r = d * (1.0 - delta);
+        const PairForce pf = law(r * r);
+        // 1 - r/d loses log10(1/delta) digits to cancellation: relative error
+        // ~ eps / delta <= 2.2e-12 at delta = 1e-4.
+        const double tol = 1e-11;
+        SHEARCELL_CHECK_CLOSE(pf.overlap, delta, tol, 0.0);
+        SHEARCELL_CHECK_CLOSE(pf.f_over_r * r, k * d * delta, tol, 0.0);
+        SHEARCELL_CHECK_CLOSE(pf.energy, 0.5 * k * d * d * delta * delta, 2 * tol, 0.0);
+
+        // Central difference of U with h = 1e-7 d: U is quadratic, so the
+        // truncation error is zero and what remains is rounding,
+        // ~ eps U / (h |F|) ~ eps (delta / 2) / (h / d) + eps / delta <= 1e-9 relative.
+        const double h = 1e-7 * d;
+        const double dudr = (law((r + h) * (r + h)).energy - law((r - h) * (r - h)).energy) / (2.0 * h);
+        SHEARCELL_CHECK_CLOSE(-dudr, pf.f_over_r * r, 1e-7, 0.0);
+    }
+    for (const double r : {d, d * (1.0 + 1e-12), 1.01 * d, 2.0 * d}) {
+        const PairForce pf = law(r * r);
+        CHECK(pf.f_over_r == 0.0);
+        CHECK(pf.energy == 0.0);
+        CHECK(pf.overlap == 0.0);
+    }
+}
+
+// The pair loop adds +F to i and -F to j for every pair, so sum_i f_i = 0 up to
+// rounding. Tested on a random dense packing with wall grains mixed in (their
+// pairs with free grains carry force too; wall-wall pairs carry none).
+TEST_CASE("total internal force is zero on a dense random packing (Newton's third law)", "[engine][contact]") {
+    const Material mat = paper_material();
+    // FIRE stops at overlaps below 5e-2 d: ~ a thousand contacts with large forces.
+    Scene s = dense_packing(400, 0.62, 5e-2, 7);
+    for (std::size_t i = 0; i < s.grains.size(); i += 7) s.grains.role[i] = Role::fixed;
+    for (std::size_t i = 3; i < s.grains.size(); i += 11) s.grains.role[i] = Role::driven;
+    Engine e(s, settings(1e-6, 0.2 * mat.diameter, 0.9));
+    const Grains& g = e.grains();
+    REQUIRE(e.contacts().contacts > 200);
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double sum_abs = 0.0;
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        sum += g.f.col(i);
+        sum_abs += g.f.col(i).norm();
+    }
+    INFO("|sum f| = " << sum.norm() << " N, sum |f| = " << sum_abs << " N, contacts " << e.contacts().contacts);
+    // Each f_i is a sum of ~ 12 pair terms and the total a sum of N = 400
+    // columns: naive summation error <= (12 + 400) eps sum|f| ~ 1e-13 sum|f|.
+    CHECK(sum.norm() <= 1e-12 * sum_abs);
+    // The check can fail: the forces are not all zero.
+    CHECK(sum_abs > 1e3 * mat.stiffness * mat.diameter * 1e-6);
+}

@@ -1,1 +1,301 @@
+// The commands behind the CLI, end to end on tiny scenes: `run` writes a
+// complete run file whose config reads back, refuses to overwrite without
+// force, names the key and file of a bad config, keeps a failed run's file
+// (finite, with the reason); `convert` exports the final frame losslessly.
+#include "shearcell/app/commands.hpp"
+
+#include "shearcell/core/error.hpp"
+#include "shearcell/io/config.hpp"
+#include "shearcell/io/frame_io.hpp"
+#include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/lammps_data.hpp"
+#include "shearcell/io/xyz.hpp"
+#include "support/tolerance.hpp"
+
 #include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace shearcell;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+// 100 free grains in a periodic box, no gravity, 200 steps of the paper's dt:
+// about 20 collision times, a few milliseconds of work.
+const char* const tiny_box = R"(# tiny box for tests/io/test_run_command.cpp
+[scene.box]
+grains = 100
+volume_fraction = 0.5
+seed = 3
+initial_speed = 0.05   # m/s
+[forces]
+gravity = 0.0
+[time]
+steps = 200
+[output]
+sample_every = 20
+)";
+
+fs::path write_file(const fs::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+    return p;
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+template <class Error, class F>
+std::string message_of(F&& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "<nothing of the expected kind was thrown>";
+}
+
+std::vector<std::string> split_commas(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+    return out;
+}
+
+struct Series {
+    std::vector<std::string> names;
+    std::vector<std::vector<double>> columns;
+    [[nodiscard]] std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
+    [[nodiscard]] const std::vector<double>& operator[](const std::string& name) const {
+        for (std::size_t k = 0; k < names.size(); ++k)
+            if (names[k] == name) return columns[k];
+        FAIL("no column " << name);
+        return columns.front();
+    }
+};
+
+Series read_series(const fs::path& file) {
+    const h5::File f(file, h5::File::Mode::read_only);
+    const h5::Group ts = f.root().open_group("timeseries");
+    Series s;
+    s.names = split_commas(ts.attr_string("columns"));
+    for (const std::string& n : s.names) s.columns.push_back(ts.read_doubles(n));
+    return s;
+}
+
+// Index of the first non-finite value of any column, as "name[row]", or "".
+std::string first_non_finite(const Series& s) {
+    for (std::size_t k = 0; k < s.names.size(); ++k)
+        for (std::size_t r = 0; r < s.columns[k].size(); ++r)
+            if (!std::isfinite(s.columns[k][r])) return s.names[k] + "[" + std::to_string(r) + "]";
+    return "";
+}
+
+bool same_bits(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+    return a.cols() == b.cols() &&
+           std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(double)) == 0;
+}
+
+RunOptions options(const fs::path& config, const fs::path& out, std::vector<std::string> overrides = {},
+                   bool force = false) {
+    RunOptions o;
+    o.config = config;
+    o.out = out;
+    o.overrides = std::move(overrides);
+    o.force = force;
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("run writes a complete run file: finite time series, config that parses back", "[app][run]") {
+    const fs::path dir = test::scratch_dir("run_command_basic");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+
+    const fs::path file = dir / "out" / "run.h5";
+    REQUIRE(fs::exists(file));
+    CHECK_FALSE(fs::exists(dir / "out" / "run.h5.tmp"));
+    {
+        const h5::File f(file, h5::File::Mode::read_only);
+        CHECK(f.root().attr_string("format") == "shearcell-run");
+        CHECK(f.root().attr_string("status") == "completed");
+        CHECK(f.root().exists("frames/final/position"));
+
+        // The stored config is the fully resolved one: it parses back to the
+        // same text, and holds what the file and the defaults said.
+        const std::string stored = f.root().read_string("config");
+        const Config back = parse_config(stored, "run.h5:/config");
+        CHECK(to_toml(back) == stored);
+        CHECK(back.scene.box.grains == 100);
+        CHECK(back.time.steps == 200);
+        CHECK(back.forces.gravity == 0.0);
+        CHECK(back.material.stiffness == 654.0);  // a default, written out
+    }
+
+    const Series s = read_series(file);
+    CHECK(first_non_finite(s).empty());
+    // One row at step 0, then one every sample_every = 20 steps.
+    REQUIRE(s.rows() == 11);
+    CHECK(s["step"].front() == 0.0);
+    CHECK(s["step"].back() == 200.0);
+    SHEARCELL_CHECK_CLOSE(s["time"].back(), 200 * (2.0 / 45600.0), 1e-12);
+    // Drag only removes energy, and the ledger closes to a small fraction of it.
+    CHECK(s["kinetic"].back() < s["kinetic"].front());
+    CHECK(s["drag_dissipated"].back() > 0.0);
+    CHECK(std::abs(s["ledger_residual"].back()) < 0.05 * s["kinetic"].front());
+}
+
+TEST_CASE("run refuses to overwrite without --force and leaves the old file as it was", "[app][run]") {
+    const fs::path dir = test::scratch_dir("run_command_overwrite");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    const fs::path file = dir / "out" / "run.h5";
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const std::string before = slurp(file);
+    REQUIRE_FALSE(before.empty());
+
+    const std::string msg =
+        message_of<InputError>([&] { (void)run_command(options(cfg, dir / "out", {"time.steps=100"})); });
+    CHECK_THAT(msg, Contains("--force"));
+    CHECK_THAT(msg, Contains("run.h5"));
+    CHECK(slurp(file) == before);
+    CHECK_FALSE(fs::exists(dir / "out" / "run.h5.tmp"));
+
+    // With force the new run replaces it.
+    REQUIRE(run_command(options(cfg, dir / "out", {"time.steps=100"}, true)) == 0);
+    CHECK(slurp(file) != before);
+    const Series s = read_series(file);
+    CHECK(s.rows() == 6);
+    CHECK(s["step"].back() == 100.0);
+    const h5::File f(file, h5::File::Mode::read_only);
+    CHECK(parse_config(f.root().read_string("config"), "run.h5:/config").time.steps == 100);
+}
+
+TEST_CASE("run names the key and the file of a bad config, and writes nothing", "[app][run]") {
+    const fs::path dir = test::scratch_dir("run_command_bad_config");
+    const fs::path out = dir / "out";
+
+    SECTION("an unknown key") {
+        const fs::path cfg = write_file(dir / "typo.toml", std::string(tiny_box) + "[neighbor]\nskim = 0.1\n");
+        const std::string msg = message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
+        CHECK_THAT(msg, Contains("neighbor.skim"));
+        CHECK_THAT(msg, Contains("typo.toml"));
+    }
+    SECTION("k <= 0 in the file") {
+        const fs::path cfg = write_file(dir / "soft.toml", std::string(tiny_box) + "[material]\nstiffness = 0.0\n");
+        const std::string msg = message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
+        CHECK_THAT(msg, Contains("material.stiffness"));
+        CHECK_THAT(msg, Contains("soft.toml"));
+    }
+    SECTION("k <= 0 from --set") {
+        const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+        const std::string msg =
+            message_of<InputError>([&] { (void)run_command(options(cfg, out, {"material.stiffness=-654"})); });
+        CHECK_THAT(msg, Contains("material.stiffness"));
+        CHECK_THAT(msg, Contains("-654"));
+        CHECK_THAT(msg, Contains("tiny.toml"));
+    }
+    SECTION("info checks the same way") {
+        const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+        const std::string msg =
+            message_of<InputError>([&] { (void)info_command(cfg, {"time.dt=0"}); });
+        CHECK_THAT(msg, Contains("time.dt"));
+        CHECK_THAT(msg, Contains("tiny.toml"));
+    }
+    CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("a run stopped by a guard keeps a finite file whose status says why", "[app][run][guard]") {
+    // dt = 1 ms is four times the pair stability limit 2/sqrt(2k/m) = 0.25 ms:
+    // contact oscillations grow by ~(omega dt)^2 per step.
+    const fs::path dir = test::scratch_dir("run_command_blow_up");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    std::vector<std::string> overrides{"time.dt=1e-3", "guard.hard_overlap=0.05", "output.sample_every=1"};
+    std::string guard_key;
+    SECTION("the energy guard") { guard_key = "guard.energy_growth"; }
+    SECTION("the overlap guard, with the energy guard out of the way") {
+        overrides.emplace_back("guard.energy_growth=1e300");
+        guard_key = "guard.hard_overlap";
+    }
+    const std::string msg = message_of<BlowUpError>([&] { (void)run_command(options(cfg, dir / "out", overrides)); });
+    CHECK_THAT(msg, Contains(guard_key));
+    CHECK_THAT(msg, Contains("step "));
+
+    const fs::path file = dir / "out" / "run.h5";
+    REQUIRE(fs::exists(file));
+    CHECK_FALSE(fs::exists(dir / "out" / "run.h5.tmp"));
+    const Series s = read_series(file);
+    CHECK(s.rows() >= 1);
+    CHECK(first_non_finite(s).empty());
+    const h5::File f(file, h5::File::Mode::read_only);
+    const std::string status = f.root().attr_string("status");
+    CHECK_THAT(status, StartsWith("failed"));
+    CHECK_THAT(status, Contains(guard_key));
+    CHECK_FALSE(f.root().exists("frames/final"));  // the bad state is not written
+}
+
+TEST_CASE("convert exports the final frame to extended XYZ and LAMMPS data losslessly", "[app][convert]") {
+    const fs::path dir = test::scratch_dir("run_command_convert");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const fs::path run = dir / "out" / "run.h5";
+    const Snapshot frame = read_run_frame(run, "final");
+    REQUIRE(frame.grains.size() == 100);
+
+    ConvertOptions conv;
+    conv.in = run;
+
+    conv.out = dir / "final.xyz";
+    REQUIRE(convert_command(conv) == 0);
+    const Snapshot xyz = read_xyz(conv.out);
+    REQUIRE(xyz.grains.size() == frame.grains.size());
+    CHECK(same_bits(xyz.grains.x, frame.grains.x));
+    CHECK(same_bits(xyz.grains.v, frame.grains.v));
+    CHECK(xyz.grains.id == frame.grains.id);
+    CHECK(xyz.box.periodic == frame.box.periodic);
+    CHECK(xyz.box.lo == frame.box.lo);
+
+    conv.out = dir / "final.data";
+    REQUIRE(convert_command(conv) == 0);
+    const Snapshot lmp = read_lammps_data(conv.out, frame.box.periodic);
+    REQUIRE(lmp.grains.size() == frame.grains.size());
+    CHECK(same_bits(lmp.grains.x, frame.grains.x));
+    CHECK(same_bits(lmp.grains.v, frame.grains.v));
+    CHECK(lmp.grains.image == frame.grains.image);
+    CHECK(lmp.grains.type == frame.grains.type);
+    CHECK(lmp.box.lo == frame.box.lo);
+    CHECK(lmp.box.hi == frame.box.hi);
+
+    // An existing output is not overwritten without force.
+    const std::string before = slurp(conv.out);
+    CHECK_THAT(message_of<InputError>([&] { (void)convert_command(conv); }), Contains("--force"));
+    CHECK(slurp(conv.out) == before);
+    conv.force = true;
+    CHECK(convert_command(conv) == 0);
+}
+
+TEST_CASE("the example configs load, and the imported bed runs a few steps", "[app][run][examples]") {
+    // The source tree, found from this file (tests/io/ -> the repository root).
+    const fs::path root = fs::path(__FILE__).parent_path().parent_path().parent_path();
+    const fs::path dir = test::scratch_dir("run_command_examples");
+    for (const char* name : {"configs/demo.toml", "configs/examples/bed.toml"}) {
+        INFO(name);
+        CHECK_NOTHROW((void)load_config(root / name));
+    }
+    REQUIRE(run_command(options(root / "configs/examples/bed.toml", dir / "bed", {"time.steps=50"})) == 0);
+    const Snapshot s = read_run_frame(dir / "bed" / "run.h5", "final");
+    CHECK(s.grains.count(Role::fixed) == 64);
+    CHECK(s.grains.count(Role::free) == 200);
+    CHECK(s.box.periodic == std::array<bool, 3>{true, false, true});
+}

@@ -26,11 +26,15 @@ concept ContactLaw = requires(const L law, double r2) {
 // r̂_ij pointing from j to i. Purely repulsive, frictionless, undamped.
 // Energy U = (1/2) k d^2 delta^2. k in N/m, d in m.
 struct LinearSpring {
-    double k;      // N/m
-    double d;      // m
-    double inv_d;  // 1/m, kept so the hot loop multiplies instead of dividing
+    double k;        // N/m
+    double d;        // m
+    double inv_d;    // 1/m  } derived, kept so the hot loop multiplies
+    double kd;       // N    } instead of dividing and recomputing
+    double half_kd2; // J    }
 
-    LinearSpring(double stiffness, double diameter) : k(stiffness), d(diameter), inv_d(1.0 / diameter) {}
+    LinearSpring(double stiffness, double diameter)
+        : k(stiffness), d(diameter), inv_d(1.0 / diameter), kd(stiffness * diameter),
+          half_kd2(0.5 * stiffness * diameter * diameter) {}
 
     [[nodiscard]] double cutoff2() const { return d * d; }
 
@@ -39,9 +43,12 @@ struct LinearSpring {
     [[nodiscard]] PairForce operator()(double r2) const {
         const double inv_r = 1.0 / std::sqrt(r2);
         const double raw = 1.0 - r2 * inv_r * inv_d;  // 1 - r/d
-        const double delta = std::max(raw, 0.0);  // compiles to maxsd, not a branch
+        // max(raw, 0) as arithmetic (exact for both signs): compilers turn the
+        // ternary into an unpredictable branch, and a quarter of the listed
+        // pairs do not touch.
+        const double delta = 0.5 * (raw + std::abs(raw));
         // F/r = k d delta / r
-        return {k * d * delta * inv_r, 0.5 * k * d * d * delta * delta, delta};
+        return {kd * delta * inv_r, half_kd2 * delta * delta, delta};
     }
 };
 

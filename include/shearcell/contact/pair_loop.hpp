@@ -14,71 +14,98 @@
 
 namespace shearcell {
 
+// What the per-step force loop reports (energy for the ledger, the largest
+// overlap for the guard) and, from contact_statistics() at sampling time only,
+// the contact count and mean overlap, which the hot loop does not pay for.
 struct ContactStats {
     double energy = 0.0;         // J, sum of pair energies
     double max_overlap = 0.0;    // largest delta over all contacts
-    double sum_overlap = 0.0;    // sum of delta over contacts (mean = sum / contacts)
-    std::int64_t contacts = 0;   // pairs with delta > 0
+    double sum_overlap = 0.0;    // sum of delta over contacts (mean = sum / contacts); 0 from the force loop
+    std::int64_t contacts = 0;   // pairs with delta > 0; 0 from the force loop
 
     [[nodiscard]] double mean_overlap() const {
         return contacts > 0 ? sum_overlap / static_cast<double>(contacts) : 0.0;
     }
 };
 
-// Overwrites f (N) with the contact forces at positions x (m). The inner loop is
-// branch-free: listed pairs that do not touch get a zero force from the clamped
-// law rather than a mispredicted branch, and a non-periodic axis gets an
-// infinite half-length so its minimum-image test never fires.
+namespace detail {
+// One listed pair: the law, Newton's third law, and the statistics. Separate so
+// the two loops below (inside the box / across a face) share it.
+struct PairAccumulator {
+    double energy = 0.0, max_overlap = 0.0;
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+
+    template <class Law>
+    void add(const Law& law, double dx, double dy, double dz, double* fj) {
+        const PairForce pf = law(dx * dx + dy * dy + dz * dz);
+        const double fx = pf.f_over_r * dx, fy = pf.f_over_r * dy, fz = pf.f_over_r * dz;
+        fxi += fx;
+        fyi += fy;
+        fzi += fz;
+        fj[0] -= fx;
+        fj[1] -= fy;
+        fj[2] -= fz;
+        energy += pf.energy;
+        max_overlap = max_overlap > pf.overlap ? max_overlap : pf.overlap;
+    }
+};
+}  // namespace detail
+
+// Overwrites f (N) with the contact forces at positions x (m), which must be the
+// positions the list was built from plus moves since (not re-wrapped). Pairs
+// that do not touch get a zero force from the clamped law rather than a branch.
 template <ContactLaw Law>
-ContactStats compute_contacts(const Law& law, const Box& box, const VerletList& nl,
+ContactStats compute_contacts(const Law& law, const Box& /*box: images are in the list*/, const VerletList& nl,
                               const Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& f) {
     const Law lw = law;  // a local copy: the compiler cannot assume f does not alias it
     f.setZero(3, x.cols());
     const double* xp = x.data();
     double* fp = f.data();
     const std::uint32_t* nb = nl.neighbors();
-    const Eigen::Vector3d len = box.length();
-    const double inf = std::numeric_limits<double>::infinity();
-    const double Lx = len.x(), Ly = len.y(), Lz = len.z();
-    const double Hx = box.periodic[0] ? 0.5 * Lx : inf;
-    const double Hy = box.periodic[1] ? 0.5 * Ly : inf;
-    const double Hz = box.periodic[2] ? 0.5 * Lz : inf;
+    const std::uint8_t* codes = nl.codes();
+    const double* shift = nl.shift_table();
     const auto n = static_cast<std::size_t>(x.cols());
 
-    double energy = 0.0, sum_overlap = 0.0, max_overlap = 0.0;
-    double contacts = 0.0;
+    detail::PairAccumulator acc;
     for (std::size_t i = 0; i < n; ++i) {
         const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
-        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-        const std::int64_t kend = nl.end(i);
-        for (std::int64_t k = nl.begin(i); k < kend; ++k) {
+        acc.fxi = acc.fyi = acc.fzi = 0.0;
+        const std::int64_t kshift = nl.shifted(i), kend = nl.end(i);
+        for (std::int64_t k = nl.begin(i); k < kshift; ++k) {
             const std::size_t j = nb[k];
-            double dx = xi - xp[3 * j], dy = yi - xp[3 * j + 1], dz = zi - xp[3 * j + 2];
-            dx -= Lx * static_cast<double>(static_cast<int>(dx > Hx) - static_cast<int>(dx < -Hx));
-            dy -= Ly * static_cast<double>(static_cast<int>(dy > Hy) - static_cast<int>(dy < -Hy));
-            dz -= Lz * static_cast<double>(static_cast<int>(dz > Hz) - static_cast<int>(dz < -Hz));
-            const PairForce pf = lw(dx * dx + dy * dy + dz * dz);
-            const double fx = pf.f_over_r * dx, fy = pf.f_over_r * dy, fz = pf.f_over_r * dz;
-            fxi += fx;
-            fyi += fy;
-            fzi += fz;
-            fp[3 * j] -= fx;
-            fp[3 * j + 1] -= fy;
-            fp[3 * j + 2] -= fz;
-            energy += pf.energy;
-            sum_overlap += pf.overlap;
-            contacts += pf.overlap > 0.0 ? 1.0 : 0.0;  // a masked add, not a branch
-            max_overlap = std::max(max_overlap, pf.overlap);
+            acc.add(lw, xi - xp[3 * j], yi - xp[3 * j + 1], zi - xp[3 * j + 2], fp + 3 * j);
         }
-        fp[3 * i] += fxi;
-        fp[3 * i + 1] += fyi;
-        fp[3 * i + 2] += fzi;
+        for (std::int64_t k = kshift; k < kend; ++k) {
+            const std::size_t j = nb[k];
+            const double* s = shift + 3 * codes[k];
+            acc.add(lw, xi - xp[3 * j] - s[0], yi - xp[3 * j + 1] - s[1], zi - xp[3 * j + 2] - s[2], fp + 3 * j);
+        }
+        fp[3 * i] += acc.fxi;
+        fp[3 * i + 1] += acc.fyi;
+        fp[3 * i + 2] += acc.fzi;
     }
     ContactStats st;
-    st.energy = energy;
-    st.sum_overlap = sum_overlap;
-    st.max_overlap = max_overlap;
-    st.contacts = static_cast<std::int64_t>(contacts);
+    st.energy = acc.energy;
+    st.max_overlap = acc.max_overlap;
+    return st;
+}
+
+// Every statistic of the contacts (count and mean overlap included), read-only.
+// For samples and tests; the per-step loop above skips the count.
+template <ContactLaw Law>
+ContactStats contact_statistics(const Law& law, const Box& box, const VerletList& nl, const Eigen::Matrix3Xd& x) {
+    ContactStats st;
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::uint32_t j = nl.neighbors()[k];
+            const Eigen::Vector3d dr = box.min_image(Eigen::Vector3d(x.col(static_cast<Eigen::Index>(i)) - x.col(j)));
+            const PairForce pf = law(dr.squaredNorm());
+            if (pf.overlap <= 0.0) continue;
+            st.energy += pf.energy;
+            st.sum_overlap += pf.overlap;
+            st.max_overlap = std::max(st.max_overlap, pf.overlap);
+            ++st.contacts;
+        }
     return st;
 }
 

@@ -40,7 +40,9 @@ public:
     [[nodiscard]] const Scene& scene() const { return scene_; }
     [[nodiscard]] const Box& box() const { return scene_.box; }
     [[nodiscard]] const EnergyLedger& ledger() const { return ledger_; }
-    [[nodiscard]] const ContactStats& contacts() const { return contacts_; }
+    // All statistics of the current contacts (count and mean overlap are
+    // computed on first use after each step: the force loop does not count).
+    [[nodiscard]] const ContactStats& contacts() const;
     [[nodiscard]] const VerletList& neighbors() const { return nl_; }
     [[nodiscard]] std::int64_t step_index() const { return step_; }
     [[nodiscard]] double time() const { return static_cast<double>(step_) * params_.dt; }
@@ -58,7 +60,9 @@ private:
     LinearSpring law_;
     VerletList nl_;
     EnergyLedger ledger_;
-    ContactStats contacts_;
+    ContactStats contacts_;              // from the force loop: energy, max overlap
+    mutable ContactStats full_stats_;
+    mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};
     std::int64_t step_ = 0;
     double gravity0_ = 0.0;      // J, gravitational energy at the start

@@ -9,9 +9,14 @@
 //
 // At each rebuild the grains are wrapped into the box and reordered by cell
 // (spatial sort), so neighbours in the list are mostly neighbours in memory.
+// Positions are wrapped only at rebuilds, so the periodic image a pair uses is
+// fixed until the next one: each grain's neighbours are stored as the pairs
+// inside the box first, then the pairs across a periodic face with the image
+// shift they need. The pair loop then needs no minimum-image test at all.
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -25,10 +30,17 @@ public:
     // Wrap, reorder and rebuild. `reorder` may be false for tests that track indices.
     void build(Grains& grains, const Box& box, bool reorder = true);
 
-    // Neighbours j > i of grain i (indices into the current order).
+    // Neighbours j > i of grain i (indices into the current order): entries
+    // [begin, shifted) are within the box (x_i - x_j is the separation), entries
+    // [shifted, end) cross a periodic face: the separation is
+    // x_i - x_j - shift(code(k)).
     [[nodiscard]] std::int64_t begin(std::size_t i) const { return offsets_[i]; }
+    [[nodiscard]] std::int64_t shifted(std::size_t i) const { return shifted_[i]; }
     [[nodiscard]] std::int64_t end(std::size_t i) const { return offsets_[i + 1]; }
     [[nodiscard]] const std::uint32_t* neighbors() const { return neighbors_.data(); }
+    [[nodiscard]] const std::uint8_t* codes() const { return codes_.data(); }
+    // 27 image shifts, 3 doubles each (m): code = (sx+1) + 3 (sy+1) + 9 (sz+1).
+    [[nodiscard]] const double* shift_table() const { return shift_table_.data(); }
     [[nodiscard]] std::size_t pairs() const { return neighbors_.size(); }
     [[nodiscard]] std::size_t offsets_size() const { return offsets_.size(); }
 
@@ -45,8 +57,10 @@ public:
 
 private:
     double radius_, skin_;
-    std::vector<std::int64_t> offsets_;
+    std::vector<std::int64_t> offsets_, shifted_;
     std::vector<std::uint32_t> neighbors_;
+    std::vector<std::uint8_t> codes_;
+    std::array<double, 81> shift_table_{};
     Eigen::Matrix3Xd since_build_;
     std::int64_t builds_ = 0;
 };

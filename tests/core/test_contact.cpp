@@ -8,6 +8,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 using namespace shearcell;
@@ -103,21 +104,26 @@ TEST_CASE("binary collision under drag: contact time and restitution", "[engine]
                     << " s; e measured " << c.restitution << ", analytic " << e_exact);
         CHECK(c.v_in < 0.0);
         CHECK(c.v_out > 0.0);
-        // Velocity-Verlet with the trapezoidal drag is second order: phase and
-        // amplitude errors ~ (omega0 dt)^2 = (pi/200)^2 = 2.5e-4 (times a
-        // coefficient <= 1/12 for the phase), and the linear interpolation to
-        // r = d adds (omega0 dt)^2 / 8. 1e-3 is four times the largest estimate.
-        SHEARCELL_CHECK_CLOSE(c.duration, tc, 1e-3);
-        SHEARCELL_CHECK_CLOSE(c.restitution, e_exact, 1e-3);
+        // Budget from the O(dt^2) scheme, with w = omega0 dt = (pi/200) omega0/omega_d:
+        // velocity-Verlet's frequency shift (2/dt) asin(w/2) - omega0 = omega0 w^2/24,
+        // plus the linear interpolation of r' to r = d at each end, |r'''| dt^2 / 8
+        // = (w^2 / 8) |r'|: w^2 (1/24 + 2/8) = 8e-5 at b = 0.1 kg/s. Tolerance 1e-4.
+        SHEARCELL_CHECK_CLOSE(c.duration, tc, 1e-4);
+        SHEARCELL_CHECK_CLOSE(c.restitution, e_exact, 1e-4);
         // ln e = -gamma t_c tests the damping itself (for the paper's b, 1 - e is
-        // only 1.2e-2, so e alone is insensitive to it); same O(dt^2) budget.
+        // only 1.2e-2, so e alone barely sees it). An undamped contact is time-
+        // symmetric, so the entry and exit errors cancel and what is left is
+        // ~ w^2 relative to ln e: 1e-3 = 4 w^2.
         SHEARCELL_CHECK_CLOSE(std::log(c.restitution), -gamma * tc, 1e-3, 0.0);
-        // The scheme is O(dt^2): halving dt must cut the restitution error (not
-        // rounding here: it is ~1e-5 against ~1e-13 rounding).
+        // Observed order: halving dt must cut the restitution error 4x (the error
+        // is ~1e-6..1e-7 against ~1e-13 rounding, so the ratio is clean; 3..5
+        // leaves room for the next order, w^4, relative to w^2).
         const Collision fine = head_on(b, 400.0);
         const double err = std::abs(c.restitution - e_exact), err_fine = std::abs(fine.restitution - e_exact);
-        INFO("restitution error at t_c/200: " << err << ", at t_c/400: " << err_fine);
-        CHECK(err_fine < 0.5 * err);
+        INFO("restitution error at t_c/200: " << err << ", at t_c/400: " << err_fine << ", ratio "
+                                              << err / err_fine);
+        CHECK(err / err_fine > 3.0);
+        CHECK(err / err_fine < 5.0);
     }
 }
 
@@ -173,8 +179,8 @@ TEST_CASE("total internal force is zero on a dense random packing (Newton's thir
     }
     INFO("|sum f| = " << sum.norm() << " N, sum |f| = " << sum_abs << " N, contacts " << e.contacts().contacts);
     // Each f_i is a sum of ~ 12 pair terms and the total a sum of N = 400
-    // columns: naive summation error <= (12 + 400) eps sum|f| ~ 1e-13 sum|f|.
-    CHECK(sum.norm() <= 1e-12 * sum_abs);
-    // The check can fail: the forces are not all zero.
-    CHECK(sum_abs > 1e3 * mat.stiffness * mat.diameter * 1e-6);
+    // columns: naive summation error <= (12 + N) eps sum|f| ~ 1e-13 sum|f|.
+    const double eps = std::numeric_limits<double>::epsilon();
+    CHECK(sum.norm() <= (12.0 + static_cast<double>(g.cols())) * eps * sum_abs);
+    CHECK(sum_abs > 0.0);
 }

@@ -14,7 +14,6 @@ endif()
 # prints which flags it was built with).
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags")
 option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
-option(SHEARCELL_OPENMP "Use OpenMP threads" ON)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
 
 # ---- options and warnings, linked PRIVATE to every target of ours -----------
@@ -43,10 +42,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # whole-system integrator (issues 3 and 5). Found now so a missing package fails
 # at configure time, not after the first week of work.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
-# OpenMP: threaded loops in the engine, when enabled.
-if(SHEARCELL_OPENMP)
-  find_package(OpenMP REQUIRED COMPONENTS CXX)
-endif()
+# OpenMP (threads) and voro++ (analysis) are not used yet: they are found and
+# linked by the code that will use them.
 
 # ---- the library ------------------------------------------------------------
 add_library(shearcell_lib STATIC
@@ -81,9 +78,6 @@ target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VER
 target_link_libraries(shearcell_lib
   PUBLIC Eigen3::Eigen fmt::fmt
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5)
-if(SHEARCELL_OPENMP)
-  target_link_libraries(shearcell_lib PUBLIC OpenMP::OpenMP_CXX)
-endif()
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}}")

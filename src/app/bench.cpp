@@ -11,9 +11,6 @@
 #include <chrono>
 #include <fmt/format.h>
 #include <vector>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #ifndef SHEARCELL_BUILD_FLAGS
 #define SHEARCELL_BUILD_FLAGS "unknown"
@@ -25,11 +22,10 @@ int bench_command(const BenchOptions& opt) {
     if (opt.grains < 20) throw InputError(fmt::format("bench: --grains {} is too few (at least 20)", opt.grains));
     if (opt.steps < 1 || opt.repeat < 1) throw InputError("bench: --steps and --repeat must be >= 1");
     if (opt.threads < 1) throw InputError(fmt::format("bench: --threads {} must be >= 1", opt.threads));
-#ifdef _OPENMP
-    omp_set_num_threads(opt.threads);
-#else
-    if (opt.threads > 1) throw InputError("bench: this build has no OpenMP; --threads must be 1");
-#endif
+    // The engine is single-threaded in this version; say so rather than time
+    // one thread under another name.
+    if (opt.threads > 1)
+        throw InputError(fmt::format("bench: --threads {}: the engine runs on one thread in this version", opt.threads));
     Scene scene;
     scene.material = Material{};  // the paper's Table I
     scene.gravity = 0.0;
@@ -37,7 +33,7 @@ int bench_command(const BenchOptions& opt) {
     scene.box = cubic_box(scene.grains.size(), scene.material.diameter, opt.volume_fraction);
     const auto t_pack = std::chrono::steady_clock::now();
     const PackingResult pack =
-        random_packing(scene.grains, scene.box, scene.material, 1e-2, opt.seed);
+        random_packing(scene.grains, scene.box, scene.material, 1e-2, opt.seed, 1e-6);
     const double pack_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count();
 
     const EngineSettings settings{2.0 / 45600.0, 0.1 * scene.material.diameter, 0.2, 0.5};

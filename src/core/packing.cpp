@@ -26,7 +26,7 @@ Box cubic_box(std::size_t n, double diameter, double phi) {
 }
 
 PackingResult random_packing(Grains& g, const Box& box, const Material& mat, double max_overlap,
-                             std::uint64_t seed) {
+                             std::uint64_t seed, double force_tolerance) {
     Random rng(seed);
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
         if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
@@ -42,8 +42,7 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
     fs.dt_max = 0.1 * period;
     fs.max_step = 0.05 * d;
     fs.overlap_tolerance = max_overlap;
-    // A force this small against k d means the packing is at a (jammed) minimum.
-    fs.force_tolerance = 1e-7 * mat.stiffness * d;
+    fs.force_tolerance = force_tolerance * mat.stiffness * d;
     const FireResult r = fire_minimize(g, box, law, nl, fs);
     return {r.iterations, r.max_overlap};
 }

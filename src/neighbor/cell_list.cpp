@@ -65,4 +65,43 @@ std::vector<std::size_t> CellList::stencil(std::size_t c) const {
     return out;
 }
 
+int CellList::neighbors(std::size_t c, Neighbor* out, bool half) const {
+    const int kx = static_cast<int>(c % static_cast<std::size_t>(n_[0]));
+    const int ky = static_cast<int>((c / static_cast<std::size_t>(n_[0])) % static_cast<std::size_t>(n_[1]));
+    const int kz = static_cast<int>(c / (static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1])));
+    // Per axis: the neighbour index along it and its image, or skip.
+    auto axis = [this](int k, int d, std::size_t a, int& m, int& s) {
+        m = k + d;
+        s = 0;
+        if (m < 0 || m >= n_[a]) {
+            if (!periodic_[a]) return false;
+            s = m < 0 ? -1 : 1;
+            m = m < 0 ? m + n_[a] : m - n_[a];
+        }
+        return true;
+    };
+    // With one cell along an axis, only the offset 0 exists (the scene check
+    // guarantees two cells on periodic axes).
+    const int rx = n_[0] > 1 ? 1 : 0, ry = n_[1] > 1 ? 1 : 0, rz = n_[2] > 1 ? 1 : 0;
+    int count = 0;
+    if (half) out[count++] = {static_cast<std::uint32_t>(c), 13};
+    for (int dz = -rz; dz <= rz; ++dz) {
+        int mz, sz;
+        if (!axis(kz, dz, 2, mz, sz)) continue;
+        for (int dy = -ry; dy <= ry; ++dy) {
+            int my, sy;
+            if (!axis(ky, dy, 1, my, sy)) continue;
+            for (int dx = -rx; dx <= rx; ++dx) {
+                const bool forward = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)));
+                if (half && !forward) continue;
+                int mx, sx;
+                if (!axis(kx, dx, 0, mx, sx)) continue;
+                out[count++] = {static_cast<std::uint32_t>(mx + n_[0] * (my + n_[1] * mz)),
+                                static_cast<std::uint8_t>((sx + 1) + 3 * (sy + 1) + 9 * (sz + 1))};
+            }
+        }
+    }
+    return count;
+}
+
 }  // namespace shearcell

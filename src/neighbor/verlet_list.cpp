@@ -34,30 +34,34 @@ void VerletList::build(Grains& g, const Box& box, bool reorder) {
     neighbors_.reserve(n * 8);
     codes_.reserve(n * 8);
 
-    std::vector<std::vector<std::size_t>> stencils(cells.cell_count());
+    // Cells are visited in order; with the spatial sort their grains are
+    // contiguous, so both loops below walk memory mostly forwards.
+    CellList::Neighbor around[27];
     std::vector<std::pair<std::uint32_t, std::uint8_t>> across;  // pairs of grain i across a face
+    const double* xp = g.x.data();
     for (std::size_t i = 0; i < n; ++i) {
-        const std::size_t ci = cells.cell_of(i);
-        if (stencils[ci].empty()) stencils[ci] = cells.stencil(ci);
+        // Half stencil: grain i's own cell (partners j > i) and the 13 forward
+        // cells (all partners), so each pair is examined once.
+        const int count = cells.neighbors(cells.cell_of(i), around, true);
         const bool i_free = g.role[i] == Role::free;
-        const Eigen::Vector3d xi = g.x.col(static_cast<Eigen::Index>(i));
+        const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
         across.clear();
-        for (std::size_t c : stencils[ci]) {
-            for (std::uint32_t s = cells.start(c); s < cells.start(c + 1); ++s) {
+        for (int q = 0; q < count; ++q) {
+            const std::uint8_t code = around[q].code;
+            const double* sh = shift_table_.data() + 3 * code;
+            const bool own = q == 0;
+            for (std::uint32_t s = cells.start(around[q].cell); s < cells.start(around[q].cell + 1); ++s) {
                 const std::uint32_t j = cells.order()[s];
-                if (j <= i) continue;
+                if (own && j <= i) continue;
                 if (!i_free && g.role[j] != Role::free) continue;  // wall-wall: never computed
-                const Eigen::Vector3d raw = xi - g.x.col(j);
-                const Eigen::Vector3d dr = box.min_image(raw);
-                if (dr.squaredNorm() >= r2max) continue;
-                // raw - dr is the image shift, a multiple of the box length per axis.
-                int code = 0;
-                for (int a = 2; a >= 0; --a) code = 3 * code + static_cast<int>(std::lround((raw[a] - dr[a]) / len[a])) + 1;
+                const double dx = xi - xp[3 * j] - sh[0], dy = yi - xp[3 * j + 1] - sh[1],
+                             dz = zi - xp[3 * j + 2] - sh[2];
+                if (dx * dx + dy * dy + dz * dz >= r2max) continue;
                 if (code == 13) {
                     neighbors_.push_back(j);
                     codes_.push_back(13);
                 } else {
-                    across.emplace_back(j, static_cast<std::uint8_t>(code));
+                    across.emplace_back(j, code);
                 }
             }
         }

@@ -33,9 +33,11 @@ struct PackingResult {
 
 // Places all free grains of g uniformly at random in the box and relaxes them
 // (FIRE on the contact energy) until the largest overlap is below max_overlap
-// (in d) or the forces vanish (a jammed packing keeps small overlaps).
+// (in d) or the largest force is below force_tolerance k d (a jammed packing
+// keeps small overlaps).
+// force_tolerance is in units of k d.
 PackingResult random_packing(Grains& g, const Box& box, const Material& mat, double max_overlap,
-                             std::uint64_t seed);
+                             std::uint64_t seed, double force_tolerance = 1e-7);
 
 // Gaussian velocities of rms speed `rms` (m/s) on free grains, net momentum zero.
 void random_velocities(Grains& g, double rms, std::uint64_t seed);

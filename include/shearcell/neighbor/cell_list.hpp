@@ -26,6 +26,22 @@ public:
     // The distinct cells around c (c itself included).
     [[nodiscard]] std::vector<std::size_t> stencil(std::size_t c) const;
 
+    // The 27 neighbour cells of c with the periodic image each one is seen
+    // through: shift code (sx+1) + 3 (sy+1) + 9 (sz+1), where s = -1 when the
+    // cell index wrapped from -1 to n-1 (its grains are seen at x - L), +1 when
+    // it wrapped from n to 0. Cells beyond an open face are skipped. With two
+    // cells on a periodic axis the same cell appears through both images.
+    struct Neighbor {
+        std::uint32_t cell;
+        std::uint8_t code;
+    };
+    // Returns the number of entries written to out (at most 27). With `half`,
+    // only c itself (first) and the 13 forward offsets (dz > 0, or dz = 0 and
+    // dy > 0, or dz = dy = 0 and dx > 0): visiting those from every cell meets
+    // each pair of cells once.
+    int neighbors(std::size_t c, Neighbor* out, bool half = false) const;
+    [[nodiscard]] const std::array<int, 3>& dims() const { return n_; }
+
 private:
     std::array<int, 3> n_{};
     std::array<bool, 3> periodic_{};

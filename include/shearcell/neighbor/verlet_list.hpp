@@ -30,7 +30,8 @@ public:
     // Wrap, reorder and rebuild. `reorder` may be false for tests that track indices.
     void build(Grains& grains, const Box& box, bool reorder = true);
 
-    // Neighbours j > i of grain i (indices into the current order): entries
+    // Partners j of grain i (indices into the current order; each pair is
+    // listed once, under one of its two grains): entries
     // [begin, shifted) are within the box (x_i - x_j is the separation), entries
     // [shifted, end) cross a periodic face: the separation is
     // x_i - x_j - shift(code(k)).

@@ -10,9 +10,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-# Portable -O2 by default; -O3 -march=native is the user's choice (the benchmark
-# prints which flags it was built with).
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags")
+# Portable -O2 by default in place of CMake's -O3; -O3 -march=native is the
+# user's choice (SHEARCELL_NATIVE=ON), and the benchmark prints the flags it ran with.
+string(REPLACE "-O3" "-O2" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
 

@@ -33,7 +33,7 @@ int bench_command(const BenchOptions& opt) {
     scene.box = cubic_box(scene.grains.size(), scene.material.diameter, opt.volume_fraction);
     const auto t_pack = std::chrono::steady_clock::now();
     const PackingResult pack =
-        random_packing(scene.grains, scene.box, scene.material, 1e-2, opt.seed, 1e-6);
+        random_packing(scene.grains, scene.box, scene.material, 1e-6, opt.seed, 1e-5);
     const double pack_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count();
 
     const EngineSettings settings{2.0 / 45600.0, 0.1 * scene.material.diameter, 0.2, 0.5};

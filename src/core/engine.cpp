@@ -1,6 +1,9 @@
 #include "shearcell/core/engine.hpp"
 
+#include "shearcell/core/error.hpp"
+
 #include <algorithm>
+#include <fmt/format.h>
 #include <cmath>
 
 namespace shearcell {
@@ -13,6 +16,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings)
       nl_(scene_.material.diameter, settings.skin) {
     validate_scene(scene_, nl_.radius());
     nl_.build(scene_.grains, scene_.box);
+    reject_coincident_grains();
     update_contacts();
     last_kick_ = initial_acceleration(scene_.grains, params_);
     if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
@@ -41,6 +45,22 @@ void Engine::update_contacts() {
         report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,
                        {step_, time()});
     }
+}
+
+void Engine::reject_coincident_grains() const {
+    // Two centres closer than 1e-9 d have no defined contact normal (r = 0 gives
+    // a NaN force): that is bad input, not a blow-up.
+    const double tol2 = 1e-18 * scene_.material.diameter * scene_.material.diameter;
+    const Grains& g = scene_.grains;
+    for (std::size_t i = 0; i + 1 < nl_.offsets_size(); ++i)
+        for (std::int64_t k = nl_.begin(i); k < nl_.end(i); ++k) {
+            const std::uint32_t j = nl_.neighbors()[k];
+            const Eigen::Vector3d dr = scene_.box.min_image(Eigen::Vector3d(g.x.col(static_cast<Eigen::Index>(i)) - g.x.col(j)));
+            if (dr.squaredNorm() < tol2)
+                throw InputError(fmt::format("scene: grains {} and {} are at the same position ({:.6g}, {:.6g}, {:.6g}) m",
+                                             g.id[i], g.id[j], g.x(0, static_cast<Eigen::Index>(i)),
+                                             g.x(1, static_cast<Eigen::Index>(i)), g.x(2, static_cast<Eigen::Index>(i))));
+        }
 }
 
 const ContactStats& Engine::contacts() const {

@@ -67,12 +67,22 @@ void wrap_positions(Grains& g, const Box& box) {
     for (Eigen::Index i = 0; i < g.cols(); ++i)
         for (int a = 0; a < 3; ++a) {
             if (!box.periodic[static_cast<std::size_t>(a)]) continue;
-            const double shift = std::floor((g.x(a, i) - box.lo[a]) / len[a]);
+            double& x = g.x(a, i);
+            int& image = g.image(a, i);
+            const double shift = std::floor((x - box.lo[a]) / len[a]);
             if (shift != 0.0) {
-                g.x(a, i) -= shift * len[a];
-                g.image(a, i) += static_cast<int>(shift);
-                // Rounding can leave x == hi after the shift; keep the interval half-open.
-                if (g.x(a, i) >= box.hi[a]) g.x(a, i) = box.lo[a];
+                x -= shift * len[a];
+                image += static_cast<int>(shift);
+            }
+            // The division and the subtraction round: a grain a hair outside can
+            // land on hi, or just below lo. One more image step fixes either,
+            // keeping x + image * L unchanged.
+            if (x >= box.hi[a]) {
+                x -= len[a];
+                ++image;
+            } else if (x < box.lo[a]) {
+                x += len[a];
+                --image;
             }
         }
 }

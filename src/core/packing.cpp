@@ -4,7 +4,11 @@
 #include "shearcell/integrate/fire.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
+#include "shearcell/core/error.hpp"
+
+#include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 #include <numbers>
 
 namespace shearcell {
@@ -34,7 +38,13 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
     }
     const double d = mat.diameter;
     const LinearSpring law{mat.stiffness, d};
-    VerletList nl(d, 0.2 * d);
+    // A generous skin for the large moves of the relaxation, but small enough
+    // that a small periodic box still holds two list radii.
+    const double skin = std::min(0.2 * d, 0.9 * (0.5 * box.length().minCoeff() - d));
+    if (!(skin > 0.0))
+        throw InputError(fmt::format("random packing: the box ({:.4g} m) is too small for grains of {:.4g} m",
+                                     box.length().minCoeff(), d));
+    VerletList nl(d, skin);
     const double period = 2.0 * std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);
     FireSettings fs{};
     fs.mass = mat.mass;

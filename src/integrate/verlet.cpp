@@ -86,7 +86,7 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
             a[c + 2] = faz;
         }
         v2 += v[c] * v[c] + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2];
-        check += v[c] + v[c + 1] + v[c + 2];
+        check += v[c] + v[c + 1] + v[c + 2] + a[c] + a[c + 1] + a[c + 2];
     }
     return {0.5 * m * v2, drag_p, fluid_p, driven_p, std::isfinite(check)};
 }

@@ -1,6 +1,9 @@
 #include "shearcell/neighbor/verlet_list.hpp"
 
+#include "shearcell/core/error.hpp"
 #include "shearcell/neighbor/cell_list.hpp"
+
+#include <fmt/format.h>
 
 #include <cmath>
 
@@ -10,6 +13,14 @@ VerletList::VerletList(double diameter, double skin) : radius_(diameter + skin),
 
 
 void VerletList::build(Grains& g, const Box& box, bool reorder) {
+    // The cell stencil sees one image per cell offset, which is complete only
+    // if a periodic axis holds at least two list radii (minimum image unique).
+    for (int a = 0; a < 3; ++a)
+        if (box.periodic[static_cast<std::size_t>(a)] && box.length()[a] < 2.0 * radius_)
+            throw InputError(fmt::format(
+                "neighbour list: the periodic box is {:.4g} m along {}, shorter than two list radii "
+                "({:.4g} m = 2 (d + skin)); use a larger box or a smaller skin",
+                box.length()[a], "xyz"[a], 2.0 * radius_));
     wrap_positions(g, box);
     {
         const CellList cells(g.x, box, radius_);

@@ -8,8 +8,10 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 using namespace shearcell;
 using namespace shearcell::test;
@@ -100,7 +102,7 @@ TEST_CASE("binary collision under drag: contact time and restitution", "[engine]
         const double tc = std::numbers::pi / wd;
         const double e_exact = std::exp(-gamma * tc);
         const Collision c = head_on(b, 200.0);
-        INFO("b = " << b << " kg/s: t_c measured " << c.duration << " s, analytic " << tc
+        INFO("b = " << b << " kg/s: t_c measured " << std::setprecision(10) << c.duration << " s, analytic " << tc
                     << " s; e measured " << c.restitution << ", analytic " << e_exact);
         CHECK(c.v_in < 0.0);
         CHECK(c.v_out > 0.0);

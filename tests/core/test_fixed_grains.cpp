@@ -6,6 +6,7 @@
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -201,4 +202,53 @@ TEST_CASE("wall-wall pairs are never listed, every free-wall pair within the rad
             CHECK((a_free || b_free));
         }
     }
+}
+
+// A driven wall grain moving at constant velocity u through free grains does work
+// on them: the ledger's trapezoidal integral of its power -F_j . u must balance
+//   dE_kin + dE_spring = W_driven - D_drag
+// to O(dt^2), like every other path integral. Three free grains in a row ahead of
+// it in a periodic box, paper's b, no gravity: the driven grain knocks them on,
+// drag slows them, it catches up again, for 20 ms. The residual at one instant
+// depends on where that instant falls in a collision (it changes sign between
+// runs), so the measure is its largest magnitude over the run, which falls as
+// dt^2: measured ratios 4.05 and 3.65 (t_c/20 -> /40 -> /80), 3.65..3.8 further on.
+TEST_CASE("a driven wall grain's work closes the energy ledger to O(dt^2)", "[engine]") {
+    const Material mat = paper_material();
+    const double d = mat.diameter, tc = collision_time(mat);
+    Scene s = empty_scene(4, cube(10 * d, {true, true, true}), mat, 0.0);
+    s.grains.role[0] = Role::driven;
+    s.grains.x.col(0) = Eigen::Vector3d(1 * d, 5 * d, 5 * d);
+    s.grains.v.col(0) = Eigen::Vector3d(0.3, 0.0, 0.0);  // m/s
+    // Slightly off the line so the collisions are oblique.
+    for (Eigen::Index i = 1; i < 4; ++i)
+        s.grains.x.col(i) = Eigen::Vector3d((1.0 + 1.5 * static_cast<double>(i)) * d,
+                                            5 * d + 0.1 * d * static_cast<double>(i % 2),
+                                            5 * d - 0.07 * d * static_cast<double>(i));
+    double worst[3] = {};
+    for (int k = 0; k < 3; ++k) {
+        const int per_tc = 20 << k;
+        Engine e(s, settings(tc / per_tc, 0.2 * d, 0.2));
+        const auto steps = static_cast<std::int64_t>(std::lround(0.02 / (tc / per_tc)));
+        for (std::int64_t n = 0; n < steps; ++n) {
+            e.step();
+            worst[k] = std::max(worst[k], std::abs(e.ledger().residual()));
+        }
+        const EnergyLedger& l = e.ledger();
+        INFO("dt = t_c/" << per_tc << ": W_driven " << l.work_driven << " J, D " << l.drag_dissipated
+                         << " J, kinetic " << l.kinetic << " J, max |residual| " << worst[k] << " J");
+        CHECK(l.work_driven > 0.0);
+        CHECK(l.drag_dissipated > 0.0);
+        // O((omega0 dt)^2) relative to the work done, coefficient below 1
+        // (measured: 0.04).
+        const double w = std::numbers::pi / per_tc;
+        CHECK(worst[k] < w * w * l.work_driven);
+    }
+    const double r1 = worst[0] / worst[1], r2 = worst[1] / worst[2];
+    INFO("max |residual| ratios on halving dt: " << r1 << ", " << r2);
+    // Second order; the collision sequence shifts a little between runs: 4 +- 20%.
+    CHECK(r1 > 3.2);
+    CHECK(r1 < 4.8);
+    CHECK(r2 > 3.2);
+    CHECK(r2 < 4.8);
 }

@@ -5,13 +5,13 @@
 #include "shearcell/core/packing.hpp"
 #include "support/scenes.hpp"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
-#include <utility>
-#include <algorithm>
 #include <string>
+#include <utility>
 
 using namespace shearcell;
 using namespace shearcell::test;
@@ -132,7 +132,6 @@ TEST_CASE("overlap past the hard bound stops the run naming step, grains and ove
     const double d = mat.diameter;
     Scene s = row(6, mat);
     s.grains.x.col(5) = s.grains.x.col(2) + Eigen::Vector3d(1.05 * d, 0.0, 0.0);
-    s.grains.x.col(3) = Eigen::Vector3d(11.5 * d, 3.5 * d, 3.5 * d);  // out of the way
     s.grains.v(0, 2) = 2.0;
     s.grains.v(0, 5) = -2.0;
     const EngineSettings set = settings(4.386e-5 / 8.0, 0.2 * d, 0.05);
@@ -147,6 +146,11 @@ TEST_CASE("overlap past the hard bound stops the run naming step, grains and ove
     Engine e(s, set);
     const Stop stop = run_until_error(e, 200);
     CHECK_THAT(stop.message, Contains(step_text(stop.step)));
+    REQUIRE(stop.step > 1);
+    Engine before(s, set);
+    REQUIRE_NOTHROW(before.run(stop.step - 1));
+    CHECK(before.contacts().max_overlap > 0.0);
+    CHECK(before.contacts().max_overlap <= 0.05);
     const double overlap = 1.0 - (e.grains().x.col(index_of(e.grains(), 5)) -
                                   e.grains().x.col(index_of(e.grains(), 2))).norm() / d;
     CHECK(overlap > 0.05);
@@ -155,53 +159,82 @@ TEST_CASE("overlap past the hard bound stops the run naming step, grains and ove
     CHECK_THAT(stop.message, Contains(fmt::format("overlap {:.4g} d", overlap)));
 }
 
-// b = g = 0 on a dense random packing: nothing may create energy. With dt twice
-// the pair stability limit 2 / sqrt(2k/m) (velocity-Verlet is unstable above it,
-// and the stiffest modes of a packing are stiffer than a pair), oscillations in
-// contact grow each step and the ledger residual (E - E0) soon exceeds
-// energy_growth = 0.1 of the energy scale. The hard overlap bound is set to 0.99
-// so that the energy guard, not the overlap guard, is the one that fires.
-TEST_CASE("energy rising without a source stops the run naming step and energies", "[guards]") {
+// b = g = 0 on a dense random packing: nothing may create energy. With dt above
+// the pair stability limit 2 / sqrt(2k/m) (velocity-Verlet's oscillations in
+// contact grow by |lambda| = 2.4 per step at 1.1x the limit, more at 2x, and the
+// stiffest modes of a packing are stiffer than a pair), the first step already
+// multiplies the energy several times over and the ledger residual (E - E0)
+// exceeds energy_growth = 0.1 of the energy scale. The hard overlap bound is set
+// to 0.99 so that it cannot pre-empt the energy guard (a one-step overlap here is
+// ~ v dt / d ~ 1e-2).
+namespace {
+Scene hot_packing() {
     Scene s = dense_packing(128, 0.62, 1e-3, 3);
     random_velocities(s.grains, 0.05, 3);
+    return s;
+}
+}  // namespace
+
+TEST_CASE("energy rising without a source stops the run naming step and energies", "[guards]") {
+    const Scene s = hot_packing();
     const double d = s.material.diameter;
     const double limit = 2.0 / pair_omega(s.material);
     const double factor = GENERATE(2.0, 1.1);
-    SECTION("dt above the stability limit") {
-        INFO("dt = " << factor << " x the pair stability limit");
-        const EngineSettings set = settings(factor * limit, 0.3 * d, 0.99, 0.1);
-        Engine e(s, set);
-        const Stop stop = run_until_error(e, 2000);
-        INFO("stopped at step " << stop.step << ": " << stop.message);
-        CHECK_THAT(stop.message, Contains("kinetic energy is rising without a source") &&
-                                     Contains(step_text(stop.step)) && Contains("guard.energy_growth") &&
-                                     Contains("stability limit"));
-        // It fired early, within a few dozen steps, not after the state was garbage.
-        CHECK(stop.step < 200);
-        CHECK(e.ledger().residual() > 0.1 * e.energy_scale());
-        auto run = [&] {
-            Engine again(s, set);
-            again.run(2000);
+    INFO("dt = " << factor << " x the pair stability limit");
+    const EngineSettings set = settings(factor * limit, 0.3 * d, 0.99, 0.1);
+    Engine e(s, set);
+    const Stop stop = run_until_error(e, 2000);
+    INFO("stopped at step " << stop.step << ": " << stop.message);
+    CHECK_THAT(stop.message, Contains("kinetic energy is rising without a source") &&
+                                 Contains(step_text(stop.step)) && Contains("guard.energy_growth") &&
+                                 Contains("stability limit"));
+    // It fired at once, before anything non-finite or a hard overlap appeared.
+    CHECK(stop.step < 10);
+    CHECK(e.ledger().residual() > 0.1 * e.energy_scale());
+    CHECK(e.contacts().max_overlap < 0.99);
+    auto run = [&] {
+        Engine again(s, set);
+        again.run(2000);
+    };
+    CHECK_THROWS_AS(run(), BlowUpError);
+    CHECK_THROWS_WITH(run(), Contains("energy ledger residual"));
+}
+
+// The other side of the guard: sound runs are never stopped by it.
+TEST_CASE("the energy guard lets stable steps run: t_c/20 with growth 0.1, the paper's dt with 0.5", "[guards]") {
+    const Scene s = hot_packing();
+    const double d = s.material.diameter;
+    for (const auto& [dt, growth] : {std::pair{collision_time(s.material) / 20.0, 0.1}, std::pair{4.386e-5, 0.5}}) {
+        Engine e(s, settings(dt, 0.3 * d, 0.99, growth));
+        double worst = 0.0;
+        auto go = [&] {
+            for (int step = 0; step < 2000; ++step) {
+                e.step();
+                worst = std::max(worst, std::abs(e.ledger().residual()) / e.energy_scale());
+            }
         };
-        CHECK_THROWS_AS(run(), BlowUpError);
-        CHECK_THROWS_WITH(run(), Contains("energy ledger residual"));
+        REQUIRE_NOTHROW(go());
+        INFO("dt = " << dt << " s: largest |residual| / energy scale " << worst);
+        // Velocity-Verlet keeps |E - E0| / E ~ (omega0 dt)^2 / 4 (measured
+        // 4.8e-3 at t_c/20, 3.3e-2 at the paper's t_c/8.9): at least a factor
+        // 4 below the guard.
+        CHECK(worst < growth / 4);
     }
-    SECTION("stable steps run through: t_c/20 with growth 0.1, the paper's dt with the default 0.5") {
-        for (const auto& [dt, growth] : {std::pair{collision_time(s.material) / 20.0, 0.1}, std::pair{4.386e-5, 0.5}}) {
-            Engine e(s, settings(dt, 0.3 * d, 0.99, growth));
-            double worst = 0.0;
-            auto go = [&] {
-                for (int step = 0; step < 2000; ++step) {
-                    e.step();
-                    worst = std::max(worst, std::abs(e.ledger().residual()) / e.energy_scale());
-                }
-            };
-            REQUIRE_NOTHROW(go());
-            INFO("dt = " << dt << " s: largest |residual| / energy scale " << worst);
-            // Velocity-Verlet keeps |E - E0| / E ~ (omega0 dt)^2 / 4 (measured
-            // 4.8e-3 at t_c/20, 3.3e-2 at the paper's t_c/8.9): at least a factor
-            // 4 below the guard, so a sound run is never stopped.
-            CHECK(worst < growth / 4);
-        }
-    }
+}
+
+// r = 0 has no contact normal: coincident grains are bad input, named as such,
+// not a blow-up at step 1.
+TEST_CASE("coincident grains are refused with InputError naming both ids", "[guards]") {
+    using namespace shearcell;
+    Scene s;
+    s.gravity = 0.0;
+    s.grains.resize(3);
+    const double d = s.material.diameter;
+    s.box = test::cube(10.0 * d, {true, true, true});
+    s.grains.x.col(0) = Eigen::Vector3d(2 * d, 2 * d, 2 * d);
+    s.grains.x.col(1) = Eigen::Vector3d(5 * d, 5 * d, 5 * d);
+    s.grains.x.col(2) = Eigen::Vector3d(5 * d, 5 * d, 5 * d);
+    CHECK_THROWS_AS(Engine(s, EngineSettings{1e-5, 0.1 * d, 0.2, 0.5}), InputError);
+    CHECK_THROWS_WITH(Engine(s, EngineSettings{1e-5, 0.1 * d, 0.2, 0.5}),
+                      Catch::Matchers::Contains("grains") && Catch::Matchers::Contains("same position"));
 }

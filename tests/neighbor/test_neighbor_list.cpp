@@ -32,6 +32,7 @@ struct BoxCase {
     std::string name;
     Eigen::Vector3d cells;  // box length in list radii along x, y, z
     std::array<bool, 3> periodic;
+    bool reflect = true;    // false: grains may leave through the open faces
 };
 
 // Grains at uniform random positions (overlaps allowed: this is geometry only)
@@ -85,10 +86,13 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
         {"x and z periodic, 3-4 cells per axis", {4.3, 3.1, 3.6}, {true, false, true}},
         {"z-only periodic, 3 cells per axis", {3.3, 3.6, 3.4}, {false, false, true}},
         {"fully periodic, 2 cells per axis", {2.4, 2.7, 2.2}, {true, true, true}},
+        // Nothing stops a grain leaving a box scene through an open face; the
+        // cell list clamps it into the end cell, which must still find its pairs.
+        {"z-only periodic, grains leaving the open faces", {4.5, 3.5, 4.2}, {false, false, true}, false},
     };
     const LinearSpring law(654.0, d);
     const double sigma = 0.005 * d;                     // m, random step per component
-    const Eigen::Vector3d drift(0.011 * d, 0.0, -0.007 * d);  // m per step, driven grains
+    const Eigen::Vector3d drift(0.011 * d, 0.004 * d, -0.007 * d);  // m per step, driven grains
     for (const BoxCase& bc : cases) {
         Box box;
         box.lo = Eigen::Vector3d(-1.0 * d, 0.5 * d, 2.0 * d);  // not at the origin
@@ -106,7 +110,7 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
         };
         collect();
         Random rng(7);
-        std::size_t missing = 0, close_pairs = 0, crossed = 0;
+        std::size_t missing = 0, close_pairs = 0, crossed = 0, outside = 0;
         double worst_force = 0.0;
         const std::int64_t builds0 = nl.builds();
         for (int step = 0; step < 300; ++step) {
@@ -118,7 +122,7 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
                 if (r == Role::driven) dx += drift;
                 for (int a = 0; a < 3; ++a) {
                     const double xa = g.x(a, i) + dx[a];
-                    if (!box.periodic[static_cast<std::size_t>(a)] && (xa < box.lo[a] || xa >= box.hi[a]))
+                    if (bc.reflect && !box.periodic[static_cast<std::size_t>(a)] && (xa < box.lo[a] || xa >= box.hi[a]))
                         dx[a] = -dx[a];  // reflect at a closed face
                     if (box.periodic[static_cast<std::size_t>(a)] && (xa < box.lo[a] || xa >= box.hi[a])) ++crossed;
                 }
@@ -126,6 +130,10 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
                 nl.displacement().col(i) += dx;
                 max2 = std::max(max2, nl.displacement().col(i).squaredNorm());
             }
+            for (Eigen::Index i = 0; i < g.cols(); ++i)
+                for (int a = 0; a < 3; ++a)
+                    if (!box.periodic[static_cast<std::size_t>(a)] && (g.x(a, i) < box.lo[a] || g.x(a, i) >= box.hi[a]))
+                        ++outside;
             if (nl.needs_rebuild(max2)) {
                 nl.build(g, box);
                 collect();
@@ -145,9 +153,11 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
         }
         INFO(bc.name << ": " << n << " grains, " << nl.builds() - builds0 << " rebuilds, " << close_pairs
                      << " close pair-steps, " << missing << " missing; periodic crossings " << crossed
-                     << "; worst force error " << worst_force << " k d");
+                     << "; grain-steps outside an open face " << outside << "; worst force error " << worst_force
+                     << " k d");
         CHECK(nl.builds() - builds0 >= 3);  // the walk did cross the rebuild threshold
         CHECK(close_pairs > 1000);
+        CHECK((bc.reflect ? outside == 0 : outside > 100));
         CHECK(missing == 0);
         // Same pair terms in a different summation order: ~ (pairs per grain) eps
         // of the largest force k d; 1e-12 leaves a factor 100.
@@ -241,4 +251,52 @@ TEST_CASE("reordering at a rebuild is a consistent permutation", "[neighbor]") {
     for (std::size_t i = 1; i < g.size(); ++i) CHECK(cells.cell_of(i - 1) <= cells.cell_of(i));
     CHECK(nl.displacement().cols() == g.cols());
     CHECK(nl.displacement().isZero(0.0));
+}
+
+// Regressions found by fuzzing the wrap: a grain a hair outside a periodic face
+// used to land on hi (then lo with the wrong image), or just below lo.
+TEST_CASE("wrapping keeps x in [lo, hi) and x + image * L unchanged at the rounding edge", "[neighbor]") {
+    using shearcell::test::cube;
+    shearcell::Grains g;
+    g.resize(1);
+    g.x.col(0) = Eigen::Vector3d(-1e-17, 0.5, 0.5);
+    shearcell::wrap_positions(g, cube(1.0, {true, true, true}));
+    CHECK(g.x(0, 0) >= 0.0);
+    CHECK(g.x(0, 0) < 1.0);
+    CHECK(g.x(0, 0) + g.image(0, 0) * 1.0 == Approx(-1e-17).margin(1e-15));
+
+    shearcell::Box b;
+    b.lo = Eigen::Vector3d::Constant(0.3);
+    b.hi = Eigen::Vector3d::Constant(1.0);
+    g.resize(1);
+    g.x.col(0) = Eigen::Vector3d(std::nextafter(1.0, 0.0), 0.5, 0.5);
+    shearcell::wrap_positions(g, b);
+    CHECK(g.x(0, 0) >= 0.3);
+    CHECK(g.x(0, 0) < 1.0);
+    CHECK(g.x(0, 0) + g.image(0, 0) * 0.7 == Approx(std::nextafter(1.0, 0.0)).margin(1e-15));
+}
+
+// A periodic axis shorter than two list radii has more than one image of a
+// partner within reach; the list refuses it instead of silently missing pairs.
+TEST_CASE("a periodic box shorter than two list radii is refused, and small packings see every image", "[neighbor]") {
+    const shearcell::Material mat;
+    const double d = mat.diameter;
+    shearcell::Grains g;
+    g.resize(4);
+    for (Eigen::Index i = 0; i < 4; ++i) g.x.col(i) = Eigen::Vector3d::Constant(0.4 * d * static_cast<double>(i));
+    shearcell::VerletList nl(d, 0.1 * d);
+    CHECK_THROWS_WITH(nl.build(g, shearcell::test::cube(2.1 * d, {true, true, true})),
+                      Catch::Matchers::Contains("shorter than two list radii"));
+
+    // 14 grains at phi = 0.6: a box of 2.3 d, two list radii of the default
+    // 0.1 d skin but not of a 0.2 d one. The relaxed packing must have no
+    // hidden overlaps across the periodic faces.
+    g.resize(14);
+    const shearcell::Box box = shearcell::cubic_box(14, d, 0.6);
+    const auto res = shearcell::random_packing(g, box, mat, 1e-3, 3);
+    double worst = 0.0;
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        for (Eigen::Index j = i + 1; j < g.cols(); ++j)
+            worst = std::max(worst, 1.0 - box.min_image(Eigen::Vector3d(g.x.col(i) - g.x.col(j))).norm() / d);
+    CHECK(worst <= res.max_overlap + 1e-12);
 }

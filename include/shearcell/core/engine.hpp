@@ -53,6 +53,7 @@ public:
 private:
     void update_contacts();
     void update_energy_scale();
+    void reject_coincident_grains() const;
 
     Scene scene_;
     EngineSettings settings_;

@@ -24,7 +24,8 @@ struct Scene {
 
 // Sanity checks every scene must pass before a run: a periodic axis at least two
 // list radii long (minimum image is unique), at least one free grain, finite
-// values, no two grains at the same position. Throws InputError naming the cause.
+// values, grains inside the box on open axes. Throws InputError naming the cause.
+// (Coincident grains are refused by the Engine once its neighbour list exists.)
 void validate_scene(const Scene& scene, double list_radius);
 
 }  // namespace shearcell

@@ -23,7 +23,7 @@ struct BenchOptions {
     std::int64_t steps = 2000;
     int repeat = 5;
     int threads = 1;
-    double volume_fraction = 0.64;
+    double volume_fraction = 0.645;  // jammed: see notes/performance.md
     std::uint64_t seed = 1;
 };
 int bench_command(const BenchOptions& opt);

@@ -29,26 +29,29 @@ struct LinearSpring {
     double k;        // N/m
     double d;        // m
     double inv_d;    // 1/m  } derived, kept so the hot loop multiplies
-    double kd;       // N    } instead of dividing and recomputing
+    double half_k;   // N/m  } instead of dividing and recomputing
+    double half_kd;  // N    }
     double half_kd2; // J    }
 
     LinearSpring(double stiffness, double diameter)
-        : k(stiffness), d(diameter), inv_d(1.0 / diameter), kd(stiffness * diameter),
-          half_kd2(0.5 * stiffness * diameter * diameter) {}
+        : k(stiffness), d(diameter), inv_d(1.0 / diameter), half_k(0.5 * stiffness),
+          half_kd(0.5 * stiffness * diameter), half_kd2(0.5 * stiffness * diameter * diameter) {}
 
     [[nodiscard]] double cutoff2() const { return d * d; }
 
     // Written without branches (the pair loop calls it for every listed pair):
     // beyond contact the overlap clamps to 0 and so do force and energy.
+    // max(x, 0) is written (x + |x|) / 2, exact for both signs: compilers turn
+    // the ternary into an unpredictable branch, and a quarter of the listed
+    // pairs do not touch. The force, F/r = k d delta / r = k (d/r - 1), is
+    // computed from 1/r in two operations, apart from the overlap, so the
+    // dependency chain behind the square root and the division stays short.
     [[nodiscard]] PairForce operator()(double r2) const {
         const double inv_r = 1.0 / std::sqrt(r2);
+        const double t = half_kd * inv_r - half_k;     // k (d/r - 1) / 2
         const double raw = 1.0 - r2 * inv_r * inv_d;  // 1 - r/d
-        // max(raw, 0) as arithmetic (exact for both signs): compilers turn the
-        // ternary into an unpredictable branch, and a quarter of the listed
-        // pairs do not touch.
         const double delta = 0.5 * (raw + std::abs(raw));
-        // F/r = k d delta / r
-        return {kd * delta * inv_r, half_kd2 * delta * delta, delta};
+        return {t + std::abs(t), half_kd2 * delta * delta, delta};
     }
 };
 

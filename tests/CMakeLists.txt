@@ -22,3 +22,19 @@ target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Ca
 target_compile_definitions(shearcell_tests PRIVATE
   SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 catch_discover_tests(shearcell_tests)
+
+# The command line itself, end to end (exit codes and messages).
+add_test(NAME cli.version COMMAND shearcell --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "shearcell [0-9]+\\.[0-9]+\\.[0-9]+")
+add_test(NAME cli.info_demo COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/demo.toml)
+set_tests_properties(cli.info_demo PROPERTIES PASS_REGULAR_EXPRESSION "steps per collision t_c/dt +8\\.86")
+add_test(NAME cli.info_warns_large_dt
+         COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/demo.toml --set time.dt=2e-4)
+set_tests_properties(cli.info_warns_large_dt PROPERTIES PASS_REGULAR_EXPRESSION "warning: dt = 0.0002 s")
+add_test(NAME cli.unknown_key_exits_2
+         COMMAND sh -c "$<TARGET_FILE:shearcell> run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set material.stifness=1 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_unknown; test $? -eq 2")
+add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --repeat 1)
+set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
+add_test(NAME cli.demo_runs
+         COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
+set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "output: .*run.h5")

@@ -80,7 +80,7 @@ target_link_libraries(shearcell_lib
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
-set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}}")
+set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")
 if(SHEARCELL_NATIVE)
   string(APPEND _flags " -O3 -march=native")
 endif()

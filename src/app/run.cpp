@@ -59,7 +59,9 @@ int run_command(const RunOptions& opt) {
             }
             progress.update(s + 1);
         }
+        progress.done();
     } catch (const BlowUpError& e) {
+        progress.done();
         // The time series up to the last good sample is kept; the state with the
         // bad values is not written.
         const auto path = out.finish(std::string("failed: ") + e.what());

@@ -101,7 +101,7 @@ void Engine::step() {
     ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
     last_kick_ = kr;
     update_energy_scale();
-    check_energy(ledger_, energy_scale_, settings_.energy_growth, {step_, time()});
+    check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
 }
 
 }  // namespace shearcell

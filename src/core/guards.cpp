@@ -2,6 +2,7 @@
 
 #include "shearcell/core/error.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -32,14 +33,23 @@ void report_overlap(double overlap, std::int64_t id_i, std::int64_t id_j, double
         when.step, when.time, overlap, id_i, id_j, hard_bound));
 }
 
-void check_energy(const EnergyLedger& ledger, double energy_scale, double growth, StepClock when) {
+void check_energy(const EnergyLedger& ledger, const Grains& g, double energy_scale, double growth, StepClock when) {
     const double r = ledger.residual();
     if (!(r > growth * energy_scale)) return;
+    Eigen::Index fastest = 0;
+    double v2max = -1.0;
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        if (g.role[static_cast<std::size_t>(i)] == Role::free && g.v.col(i).squaredNorm() > v2max) {
+            v2max = g.v.col(i).squaredNorm();
+            fastest = i;
+        }
     throw BlowUpError(fmt::format(
         "step {} (t = {:.6g} s): kinetic energy is rising without a source: the energy ledger residual "
         "{:.4g} J exceeds {:.3g} of the run's energy scale {:.4g} J (guard.energy_growth); "
-        "kinetic {:.4g} J, spring {:.4g} J. The time step is likely above the stability limit",
-        when.step, when.time, r, growth, energy_scale, ledger.kinetic, ledger.spring));
+        "kinetic {:.4g} J, spring {:.4g} J; fastest grain {} at {:.4g} m/s. The time step is likely above "
+        "the stability limit",
+        when.step, when.time, r, growth, energy_scale, ledger.kinetic, ledger.spring,
+        g.id[static_cast<std::size_t>(fastest)], std::sqrt(std::max(v2max, 0.0))));
 }
 
 }  // namespace shearcell

@@ -13,8 +13,11 @@ Progress::Progress(std::int64_t total_steps, std::size_t grains)
       start_(std::chrono::steady_clock::now()),
       last_(start_) {}
 
-Progress::~Progress() {
+Progress::~Progress() { done(); }
+
+void Progress::done() {
     if (drawn_) std::fputc('\n', stderr);
+    drawn_ = false;
 }
 
 void Progress::update(std::int64_t done) {

@@ -23,7 +23,8 @@ struct StepClock {
                                  StepClock when);
 
 // Energy created without a source: the ledger residual (positive: energy appeared)
-// exceeds `growth` times the run's energy scale (J).
-void check_energy(const EnergyLedger& ledger, double energy_scale, double growth, StepClock when);
+// exceeds `growth` times the run's energy scale (J). The message names the
+// fastest free grain, where an instability usually starts.
+void check_energy(const EnergyLedger& ledger, const Grains& g, double energy_scale, double growth, StepClock when);
 
 }  // namespace shearcell

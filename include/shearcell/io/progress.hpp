@@ -12,6 +12,8 @@ public:
     Progress(std::int64_t total_steps, std::size_t grains);
     ~Progress();
     void update(std::int64_t steps_done);
+    // Ends the line (so what is printed next starts on its own line).
+    void done();
 
 private:
     std::int64_t total_;

@@ -21,7 +21,12 @@ target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Catch2::Catch2)
 target_compile_definitions(shearcell_tests PRIVATE
   SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-catch_discover_tests(shearcell_tests)
+# --warn NoTests: a test name the filter fails to match must fail, not pass
+# silently (a ";" or "[" in a name once hid 40 tests from ctest).
+catch_discover_tests(shearcell_tests EXTRA_ARGS --warn NoTests)
+# And the whole binary once (about 2 s), so a case that discovery mis-parses
+# still runs.
+add_test(NAME catch.all_cases COMMAND shearcell_tests --warn NoTests)
 
 # The command line itself, end to end (exit codes and messages).
 add_test(NAME cli.version COMMAND shearcell --version)

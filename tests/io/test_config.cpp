@@ -40,7 +40,7 @@ TEST_CASE("defaults are the paper's Table I", "[config]") {
     }
 }
 
-TEST_CASE("values are read from their tables; an integer is accepted for a float key", "[config]") {
+TEST_CASE("values are read from their tables, and an integer is accepted for a float key", "[config]") {
     const Config c = parse(R"(
 schema_version = 1
 [material]
@@ -142,7 +142,7 @@ TEST_CASE("an import scene needs a file", "[config]") {
                       Contains("scene.import.file") && Contains("required"));
 }
 
-TEST_CASE("type_roles maps labels to roles; periodic is 3 booleans", "[config]") {
+TEST_CASE("type_roles maps labels to roles and periodic is 3 booleans", "[config]") {
     const Config c = parse(R"(
 [scene.import]
 type_roles = { "1" = "free", "2" = "fixed", wall = "fixed", top = "driven" }

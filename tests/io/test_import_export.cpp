@@ -411,7 +411,7 @@ TEST_CASE("import: roles from type_roles, paths relative to the config", "[io][i
     }
 }
 
-TEST_CASE("import: xyz species or type numbers select roles; format by extension or config", "[io][import]") {
+TEST_CASE("import: xyz species or type numbers select roles, format by extension or config", "[io][import]") {
     const fs::path dir = test::scratch_dir("import_xyz");
     const std::string text =
         "3\nLattice=\"1 0 0 0 1 0 0 0 1\" pbc=\"T T F\"\n"

@@ -255,7 +255,7 @@ TEST_CASE("reordering at a rebuild is a consistent permutation", "[neighbor]") {
 
 // Regressions found by fuzzing the wrap: a grain a hair outside a periodic face
 // used to land on hi (then lo with the wrong image), or just below lo.
-TEST_CASE("wrapping keeps x in [lo, hi) and x + image * L unchanged at the rounding edge", "[neighbor]") {
+TEST_CASE("wrapping keeps x inside the box and the unwrapped position unchanged at the rounding edge", "[neighbor]") {
     using shearcell::test::cube;
     shearcell::Grains g;
     g.resize(1);

@@ -4,6 +4,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/run_output.hpp"
+#include "support/messages.hpp"
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
@@ -27,25 +28,12 @@ using shearcell::h5::File;
 
 namespace {
 
-// The InputError message of f(), or a marker if it threw nothing.
-template <class F>
-std::string input_error(F&& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "<no InputError>";
-}
+using shearcell::test::input_error;
+
 
 template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 void write_bytes(const fs::path& p, const std::string& bytes) {
@@ -162,7 +150,7 @@ TEST_CASE("h5 layer: unreadable files fail with the file name", "[io][hdf5]") {
         File f(good, File::Mode::create_truncate);
         f.root().write("data", std::vector<double>(10000, 1.5), 10000, 1);
     }
-    const std::string all = slurp(good);
+    const std::string all = shearcell::test::file_bytes(good);
     const fs::path truncated = dir / "truncated.h5";
     write_bytes(truncated, all.substr(0, all.size() / 2));
     const fs::path empty = dir / "empty.h5";
@@ -254,13 +242,13 @@ TEST_CASE("RunOutput refuses to overwrite run.h5 without force", "[io][hdf5]") {
 
     const std::string msg = input_error([&] { shearcell::RunOutput out(dir, small_info(), false); });
     CHECK(msg == (dir / "run.h5").string() + " exists; use --force to overwrite");
-    CHECK(slurp(dir / "run.h5") == sentinel);
+    CHECK(shearcell::test::file_bytes(dir / "run.h5") == sentinel);
     CHECK_FALSE(fs::exists(dir / "run.h5.tmp"));
 
     {
         shearcell::RunOutput out(dir, small_info(), true);
         out.append_row({1.0, 2.0, 3.0});
-        CHECK(slurp(dir / "run.h5") == sentinel);  // still the old file until finish
+        CHECK(shearcell::test::file_bytes(dir / "run.h5") == sentinel);  // still the old file until finish
         out.finish("completed");
     }
     File f(dir / "run.h5", File::Mode::read_only);

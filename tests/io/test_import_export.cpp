@@ -5,6 +5,7 @@
 #include "shearcell/io/import.hpp"
 #include "shearcell/io/lammps_data.hpp"
 #include "shearcell/io/xyz.hpp"
+#include "support/messages.hpp"
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
@@ -25,6 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using shearcell::test::input_error;
+
 void write_text(const fs::path& file, const std::string& text) {
     std::ofstream(file, std::ios::binary) << text;
 }
@@ -36,16 +39,6 @@ std::string read_text(const fs::path& file) {
     return os.str();
 }
 
-// The message of the InputError `f` throws, so a test can check what it names.
-template <class F>
-std::string input_error(F&& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "(no InputError thrown)";
-}
 
 bool same_bits(const Eigen::Matrix3Xd& p, const Eigen::Matrix3Xd& q) {
     if (p.cols() != q.cols()) return false;

@@ -10,6 +10,7 @@
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/lammps_data.hpp"
 #include "shearcell/io/xyz.hpp"
+#include "support/messages.hpp"
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
@@ -49,21 +50,6 @@ sample_every = 20
 fs::path write_file(const fs::path& p, const std::string& text) {
     std::ofstream(p) << text;
     return p;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-template <class Error, class F>
-std::string message_of(F&& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "<nothing of the expected kind was thrown>";
 }
 
 std::vector<std::string> split_commas(const std::string& s) {
@@ -162,19 +148,19 @@ TEST_CASE("run refuses to overwrite without --force and leaves the old file as i
     const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
     const fs::path file = dir / "out" / "run.h5";
     REQUIRE(run_command(options(cfg, dir / "out")) == 0);
-    const std::string before = slurp(file);
+    const std::string before = shearcell::test::file_bytes(file);
     REQUIRE_FALSE(before.empty());
 
     const std::string msg =
-        message_of<InputError>([&] { (void)run_command(options(cfg, dir / "out", {"time.steps=100"})); });
+        shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, dir / "out", {"time.steps=100"})); });
     CHECK_THAT(msg, Contains("--force"));
     CHECK_THAT(msg, Contains("run.h5"));
-    CHECK(slurp(file) == before);
+    CHECK(shearcell::test::file_bytes(file) == before);
     CHECK_FALSE(fs::exists(dir / "out" / "run.h5.tmp"));
 
     // With force the new run replaces it.
     REQUIRE(run_command(options(cfg, dir / "out", {"time.steps=100"}, true)) == 0);
-    CHECK(slurp(file) != before);
+    CHECK(shearcell::test::file_bytes(file) != before);
     const Series s = read_series(file);
     CHECK(s.rows() == 6);
     CHECK(s["step"].back() == 100.0);
@@ -188,20 +174,20 @@ TEST_CASE("run names the key and the file of a bad config, and writes nothing", 
 
     SECTION("an unknown key") {
         const fs::path cfg = write_file(dir / "typo.toml", std::string(tiny_box) + "[neighbor]\nskim = 0.1\n");
-        const std::string msg = message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
+        const std::string msg = shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
         CHECK_THAT(msg, Contains("neighbor.skim"));
         CHECK_THAT(msg, Contains("typo.toml"));
     }
     SECTION("k <= 0 in the file") {
         const fs::path cfg = write_file(dir / "soft.toml", std::string(tiny_box) + "[material]\nstiffness = 0.0\n");
-        const std::string msg = message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
+        const std::string msg = shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, out)); });
         CHECK_THAT(msg, Contains("material.stiffness"));
         CHECK_THAT(msg, Contains("soft.toml"));
     }
     SECTION("k <= 0 from --set") {
         const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
         const std::string msg =
-            message_of<InputError>([&] { (void)run_command(options(cfg, out, {"material.stiffness=-654"})); });
+            shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, out, {"material.stiffness=-654"})); });
         CHECK_THAT(msg, Contains("material.stiffness"));
         CHECK_THAT(msg, Contains("-654"));
         CHECK_THAT(msg, Contains("tiny.toml"));
@@ -209,7 +195,7 @@ TEST_CASE("run names the key and the file of a bad config, and writes nothing", 
     SECTION("info checks the same way") {
         const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
         const std::string msg =
-            message_of<InputError>([&] { (void)info_command(cfg, {"time.dt=0"}); });
+            shearcell::test::message_of<InputError>([&] { (void)info_command(cfg, {"time.dt=0"}); });
         CHECK_THAT(msg, Contains("time.dt"));
         CHECK_THAT(msg, Contains("tiny.toml"));
     }
@@ -228,7 +214,7 @@ TEST_CASE("a run stopped by a guard keeps a finite file whose status says why", 
         overrides.emplace_back("guard.energy_growth=1e300");
         guard_key = "guard.hard_overlap";
     }
-    const std::string msg = message_of<BlowUpError>([&] { (void)run_command(options(cfg, dir / "out", overrides)); });
+    const std::string msg = shearcell::test::message_of<BlowUpError>([&] { (void)run_command(options(cfg, dir / "out", overrides)); });
     CHECK_THAT(msg, Contains(guard_key));
     CHECK_THAT(msg, Contains("step "));
 
@@ -278,9 +264,9 @@ TEST_CASE("convert exports the final frame to extended XYZ and LAMMPS data lossl
     CHECK(lmp.box.hi == frame.box.hi);
 
     // An existing output is not overwritten without force.
-    const std::string before = slurp(conv.out);
-    CHECK_THAT(message_of<InputError>([&] { (void)convert_command(conv); }), Contains("--force"));
-    CHECK(slurp(conv.out) == before);
+    const std::string before = shearcell::test::file_bytes(conv.out);
+    CHECK_THAT(shearcell::test::message_of<InputError>([&] { (void)convert_command(conv); }), Contains("--force"));
+    CHECK(shearcell::test::file_bytes(conv.out) == before);
     conv.force = true;
     CHECK(convert_command(conv) == 0);
 }

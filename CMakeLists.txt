@@ -54,6 +54,9 @@ add_library(shearcell_lib STATIC
   src/core/engine.cpp
   src/core/guards.cpp
   src/core/observables.cpp
+  src/cell/geometry.cpp
+  src/cell/cut.cpp
+  src/cell/kinematics.cpp
   src/neighbor/cell_list.cpp
   src/neighbor/verlet_list.cpp
   src/integrate/verlet.cpp

@@ -12,6 +12,7 @@ add_executable(shearcell_tests
   core/test_fixed_grains.cpp
   core/test_guards.cpp
   neighbor/test_neighbor_list.cpp
+  cell/test_cell.cpp
   io/test_config.cpp
   io/test_import_export.cpp
   io/test_hdf5.cpp

@@ -21,15 +21,9 @@ Engine::Engine(Scene scene, const EngineSettings& settings)
     last_kick_ = initial_acceleration(scene_.grains, params_);
     if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
 
-    double sum_y = 0.0;
-    const double ly = scene_.box.length().y();
-    for (std::size_t i = 0; i < scene_.grains.size(); ++i)
-        if (scene_.grains.role[i] == Role::free)
-            sum_y += scene_.grains.x(1, static_cast<Eigen::Index>(i)) +
-                     scene_.grains.image(1, static_cast<Eigen::Index>(i)) * ly;
     ledger_.kinetic = last_kick_.kinetic;
     ledger_.spring = contacts_.energy;
-    ledger_.gravity = gravity0_ = params_.mass * params_.gravity * sum_y;
+    ledger_.gravity = gravity0_ = gravity_energy(scene_.grains, scene_.box, params_);
     ledger_.initial_mechanical = ledger_.mechanical();
     // Below this energy scale the residual is rounding: the energy of a 1e-3 d
     // overlap per free grain.

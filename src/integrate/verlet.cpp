@@ -35,6 +35,14 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     return {max2, p.mass * p.gravity * sum_y, std::isfinite(check)};
 }
 
+double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
+    const double ly = box.length().y();
+    double sum_y = 0.0;
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        if (g.role[static_cast<std::size_t>(i)] == Role::free) sum_y += g.x(1, i) + g.image(1, i) * ly;
+    return p.mass * p.gravity * sum_y;
+}
+
 namespace {
 
 // One template per combination of terms, so a scene without drag or without an

@@ -41,6 +41,9 @@ struct KickResult {
     bool finite;           // false if any velocity became NaN/inf
 };
 
+// J: sum m g y over free grains, y unwrapped (what drift() returns each step).
+[[nodiscard]] double gravity_energy(const Grains& g, const Box& box, const StepParams& p);
+
 // v_{n+1} and a_{n+1} from the contact forces g.f at x_{n+1}.
 KickResult kick(Grains& g, const StepParams& p);
 

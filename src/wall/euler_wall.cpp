@@ -1,0 +1,48 @@
+#include "shearcell/wall/euler_wall.hpp"
+
+namespace shearcell {
+
+namespace {
+
+class EulerWall final : public WallIntegrator {
+public:
+    EulerWall(const WallSettings& settings, double t0, WallState initial)
+        : WallIntegrator(settings, t0, initial) {}
+
+    void advance(double t0, double t1, const LoadModel& load) override {
+        check_interval(t0, t1);
+        if (t1 == t0) return;
+        const double h = t1 - t0;  // s
+        const WallRate r = wall_rate(settings_, load.evaluate(state_.s, t0), state_.v);
+        ++stats_.advances;
+        ++stats_.steps;
+        ++stats_.rhs_evals;
+        const double s = state_.s + h * r.ds;
+        // Overdamped: the velocity is the rate the step used (Q/b_w + u_n at t0).
+        const double v = settings_.law == WallLaw::inertial ? state_.v + h * r.dv : r.ds;
+        check_admissible(s, t1, stats_.advances);
+        state_ = {s, v};
+        t_ = t1;
+    }
+
+    void reinit(double t, WallState state) override {
+        ++stats_.reinits;
+        state_ = state;
+        t_ = t;
+    }
+
+    [[nodiscard]] WallStats stats() const override { return stats_; }
+    [[nodiscard]] WallMethod method() const override { return WallMethod::explicit_euler; }
+
+private:
+    WallStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<WallIntegrator> make_explicit_euler_wall(const WallSettings& settings, double t0,
+                                                         WallState initial) {
+    return std::make_unique<EulerWall>(settings, t0, initial);
+}
+
+}  // namespace shearcell

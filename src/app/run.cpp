@@ -15,6 +15,7 @@ namespace shearcell {
 
 int run_command(const RunOptions& opt) {
     const Config cfg = load_config(opt.config, opt.overrides);
+    const EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
     const std::filesystem::path dir = opt.out.empty() ? std::filesystem::path("out") / opt.config.stem() : opt.out;
 
     RunOutputInfo info;
@@ -28,7 +29,7 @@ int run_command(const RunOptions& opt) {
     // Opening the output first: a refusal to overwrite costs nothing.
     RunOutput out(dir, info, opt.force);
 
-    Engine engine(build_scene(cfg), engine_settings(cfg));
+    Engine engine(build_scene(cfg), settings);
     const std::size_t n = engine.grains().size();
     fmt::print("shearcell run: {}; {} steps of {:.4g} s\n", engine.scene().description, cfg.time.steps, engine.dt());
 

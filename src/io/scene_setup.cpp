@@ -3,6 +3,9 @@
 #include "shearcell/core/packing.hpp"
 #include "shearcell/io/import.hpp"
 
+#include "shearcell/core/error.hpp"
+
+#include <cmath>
 #include <fmt/format.h>
 
 namespace shearcell {
@@ -36,6 +39,16 @@ Scene build_scene(const Config& cfg) {
 }
 
 EngineSettings engine_settings(const Config& cfg) {
+    // Velocity-Verlet on a binary contact is unstable above 2/omega0,
+    // omega0 = sqrt(2k/m); a packing's limit is lower still (2/omega_max of the
+    // contact network), which the run-time energy guard catches. A dt above the
+    // pair limit cannot work at all, so it is refused before anything runs.
+    const double limit = 2.0 / std::sqrt(2.0 * cfg.material.stiffness / cfg.material.mass);
+    if (cfg.time.dt >= limit)
+        throw InputError(fmt::format(
+            "{}: time.dt = {:.4g} s is above the stability limit of a binary contact, 2/sqrt(2k/m) = {:.4g} s "
+            "(k = {:.4g} N/m, m = {:.4g} kg); a dense packing needs dt well below it (the paper: {:.4g} s)",
+            cfg.source.string(), cfg.time.dt, limit, cfg.material.stiffness, cfg.material.mass, 2.0 / 45600.0));
     return {cfg.time.dt, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap, cfg.guard.energy_growth};
 }
 

@@ -203,15 +203,18 @@ TEST_CASE("run names the key and the file of a bad config, and writes nothing", 
 }
 
 TEST_CASE("a run stopped by a guard keeps a finite file whose status says why", "[app][run][guard]") {
-    // dt = 1 ms is four times the pair stability limit 2/sqrt(2k/m) = 0.25 ms:
-    // contact oscillations grow by ~(omega dt)^2 per step.
+    // dt = 0.2 ms is below the pair stability limit 2/sqrt(2k/m) = 0.247 ms (so
+    // the run starts) but far above the contact network's, 2/omega_max with
+    // omega_max ~ sqrt(z) omega0: contact oscillations grow every step.
     const fs::path dir = test::scratch_dir("run_command_blow_up");
     const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
-    std::vector<std::string> overrides{"time.dt=1e-3", "guard.hard_overlap=0.05", "output.sample_every=1"};
+    std::vector<std::string> overrides{"time.dt=2e-4", "guard.hard_overlap=0.05", "output.sample_every=1"};
     std::string guard_key;
     SECTION("the energy guard") { guard_key = "guard.energy_growth"; }
     SECTION("the overlap guard, with the energy guard out of the way") {
+        // Grains at 3 m/s: a binary contact reaches v / (omega0 d) ~ 0.17 d.
         overrides.emplace_back("guard.energy_growth=1e300");
+        overrides.emplace_back("scene.box.initial_speed=3");
         guard_key = "guard.hard_overlap";
     }
     const std::string msg = shearcell::test::message_of<BlowUpError>([&] { (void)run_command(options(cfg, dir / "out", overrides)); });
@@ -229,6 +232,17 @@ TEST_CASE("a run stopped by a guard keeps a finite file whose status says why", 
     CHECK_THAT(status, StartsWith("failed"));
     CHECK_THAT(status, Contains(guard_key));
     CHECK_FALSE(f.root().exists("frames/final"));  // the bad state is not written
+}
+
+TEST_CASE("a time step above the binary-contact stability limit is refused before anything is written", "[app][run]") {
+    const fs::path dir = test::scratch_dir("run_command_dt_limit");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    const std::string msg = shearcell::test::message_of<InputError>(
+        [&] { (void)run_command(options(cfg, dir / "out", {"time.dt=1e-3"})); });
+    CHECK_THAT(msg, Contains("time.dt = 0.001 s"));
+    CHECK_THAT(msg, Contains("stability limit"));
+    CHECK_THAT(msg, Contains("tiny.toml"));
+    CHECK_FALSE(fs::exists(dir / "out"));
 }
 
 TEST_CASE("convert exports the final frame to extended XYZ and LAMMPS data losslessly", "[app][convert]") {

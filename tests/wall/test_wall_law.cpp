@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -171,7 +172,7 @@ TEST_CASE("wall: the overdamped wall drifts with the fluid to s_eq + b_w u_n / K
 TEST_CASE("wall: inertial CVODE matches the damped oscillator", "[wall]") {
     const double x0 = 1e-5, v0 = 0.0;
     const Oscillator osc{.x0 = x0, .v0 = v0};
-    const double period = 2.0 * M_PI / osc.omega_d;  // s, ~1.4e-3 s: 33 grain steps
+    const double period = 2.0 * std::numbers::pi / osc.omega_d;  // s, ~1.4e-3 s: 33 grain steps
     const LinearBed bed(bed_k, s_eq);
     auto w = make_wall_integrator(WallMethod::cvode_bdf, inertial(1e-10, 1e-16, 1e-12), 0.0,
                                   {s_eq + x0, v0});
@@ -202,9 +203,31 @@ TEST_CASE("wall: inertial CVODE matches the damped oscillator", "[wall]") {
     CHECK(cv.ok);
 }
 
+// With a fluid velocity u_n the oscillator's centre moves to s_eq + b_w u_n / K
+// (the drag −b_w (v − u_n) pushes the wall along the flow). u_n = 1 m/s is far above
+// the cell's (~1e-2 m/s) so the shift, 3.3e-6 m, stands well above the tolerances.
+TEST_CASE("wall: the inertial wall oscillates about s_eq + b_w u_n / K", "[wall]") {
+    const double u_n = 1.0;                          // m/s
+    const double s_inf = s_eq + b_w * u_n / bed_k;   // m
+    const double x0 = 1e-5;                          // m, from s_eq
+    const Oscillator osc{.x0 = s_eq + x0 - s_inf, .v0 = 0.0};
+    const LinearBed bed(bed_k, s_eq, u_n);
+    auto w = make_wall_integrator(WallMethod::cvode_bdf, inertial(1e-10, 1e-16, 1e-12), 0.0,
+                                  {s_eq + x0, 0.0});
+    std::vector<double> s_num, s_exact;
+    for (int n = 1; n <= 40; ++n) {
+        w->advance((n - 1) * dt_paper, n * dt_paper, bed);
+        s_num.push_back(w->state().s - s_inf);
+        s_exact.push_back(osc.x(n * dt_paper));
+    }
+    // 1e-4 x0 = 1e-9 m: above the n_steps (rtol |s| + atol) bound (~400 steps, 1.6e-9 m
+    // would be the worst case), far below the shift 3.3e-6 m being tested.
+    SHEARCELL_CHECK_CLOSE(s_num, s_exact, 1e-4, x0);
+}
+
 // Forward Euler multiplies the offset by g = 1 − dt K/b_w per step (= −12.2 at the
 // paper's dt), so the test predicts the advance at which s leaves [0, 0.1] m.
-TEST_CASE("wall: explicit Euler diverges at the paper's dt, CVODE does not", "[wall]") {
+TEST_CASE("wall: explicit Euler diverges at the paper's dt while CVODE does not", "[wall]") {
     const WallSettings set = overdamped();
     const LinearBed bed(bed_k, s_eq);
     const double g = 1.0 - dt_paper * rate;
@@ -324,6 +347,10 @@ TEST_CASE("wall: a CVODE failure is a BlowUpError naming the flag and the time",
                             Contains("at t = 0.000460526"));
     CHECK(w->time() == 10 * dt_paper);  // the state stays at the last good step end
     CHECK(w->stats().steps > 0);        // still readable after the failure
+    // The wall can go on from the last good state once the load is sound again.
+    const LinearBed sound(bed_k, s_eq);
+    w->advance(w->time(), w->time() + dt_paper, sound);
+    CHECK(std::abs(w->state().s - s_eq) < 1e-9);
 
     // Too little work allowed: CV_TOO_MUCH_WORK.
     WallSettings tight = overdamped();

@@ -38,9 +38,8 @@ find_package(fmt REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 # HDF5 (C API): run output (src/io/hdf5_*.cpp only).
 find_package(HDF5 REQUIRED COMPONENTS C)
-# SUNDIALS CVODE + KLU: the stiff bottom-wall load law and the implicit
-# whole-system integrator (issues 3 and 5). Found now so a missing package fails
-# at configure time, not after the first week of work.
+# SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/). KLU (SuiteSparse)
+# for the sparse implicit whole-system integrator arrives with issue 5.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 # OpenMP (threads) and voro++ (analysis) are not used yet: they are found and
 # linked by the code that will use them.
@@ -57,6 +56,9 @@ add_library(shearcell_lib STATIC
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp
+  src/wall/wall_integrator.cpp
+  src/wall/cvode_wall.cpp
+  src/wall/euler_wall.cpp
   src/neighbor/cell_list.cpp
   src/neighbor/verlet_list.cpp
   src/integrate/verlet.cpp
@@ -80,7 +82,10 @@ target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(shearcell_lib
   PUBLIC Eigen3::Eigen fmt::fmt
-  PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5)
+  PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5
+          # the bottom-wall load law (src/wall/cvode_wall.cpp); dense 1x1/2x2 Newton systems
+          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+          SUNDIALS::sunlinsoldense_shared)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")

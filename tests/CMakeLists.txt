@@ -13,6 +13,7 @@ add_executable(shearcell_tests
   core/test_guards.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
+  wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp
   io/test_hdf5.cpp

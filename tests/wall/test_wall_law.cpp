@@ -132,7 +132,7 @@ TEST_CASE("wall: overdamped CVODE matches the analytic exponential", "[wall]") {
         // ds/dt of the overdamped law is the rate at the step end: −rate (s − s_eq).
         SHEARCELL_CHECK_CLOSE(w->state().v, -rate * (w->state().s - s_eq), 1e-12, 1e-300);
     }
-    WARN("overdamped CVODE rtol 1e-7: worst |s - exact| = " << worst << " m = " << worst_ratio
+    INFO("overdamped CVODE rtol 1e-7: worst |s - exact| = " << worst << " m = " << worst_ratio
                                                           << " x 10(rtol|s|+atol)");
 }
 
@@ -147,7 +147,7 @@ TEST_CASE("wall: the measured decay rate is K/b_w", "[wall]") {
     w->advance(t1, t2, bed);
     const double d2 = w->state().s - s_eq;
     const double measured = std::log(d1 / d2) / (t2 - t1);
-    WARN("decay rate: measured " << measured << " 1/s, K/b_w = " << rate << " 1/s");
+    INFO("decay rate: measured " << measured << " 1/s, K/b_w = " << rate << " 1/s");
     SHEARCELL_CHECK_CLOSE(measured, rate, 1e-5);
 }
 
@@ -193,7 +193,7 @@ TEST_CASE("wall: inertial CVODE matches the damped oscillator", "[wall]") {
     // x0 ω_d for velocities, so the tolerances are bound / floor.
     const Comparison cs = compare(s_num, s_exact, bound_s / x0, x0);
     const Comparison cv = compare(v_num, v_exact, bound_v / (x0 * osc.omega_d), x0 * osc.omega_d);
-    WARN("inertial CVODE rtol 1e-10: " << steps << " grain steps, worst offset error "
+    INFO("inertial CVODE rtol 1e-10: " << steps << " grain steps, worst offset error "
                                        << cs.worst_error << " x0, velocity " << cv.worst_error
                                        << " x0 w_d; " << w->stats().steps << " CVODE steps; bounds "
                                        << bound_s << " m, " << bound_v << " m/s");
@@ -243,7 +243,7 @@ TEST_CASE("wall: explicit Euler diverges at the paper's dt while CVODE does not"
         message = blow_up_message(*euler, (n - 1) * dt_paper, n * dt_paper, bed);
         if (!message.empty()) blew_up_at = n;
     }
-    WARN("dt K/b_w = " << dt_paper * rate << "; explicit Euler: " << message);
+    INFO("dt K/b_w = " << dt_paper * rate << "; explicit Euler: " << message);
     CHECK(blew_up_at == predicted);
     CHECK_THAT(message, Contains("explicit-euler") && Contains("left the admissible range") &&
                             Contains("advance " + std::to_string(predicted)));
@@ -258,7 +258,7 @@ TEST_CASE("wall: explicit Euler diverges at the paper's dt while CVODE does not"
     }
     CHECK(worst <= 10.0 * (set.rtol * s_eq + set.atol_s));
     const WallStats st = cvode->stats();
-    WARN("CVODE at the paper's dt, 2000 advances: worst |s - exact| = "
+    INFO("CVODE at the paper's dt, 2000 advances: worst |s - exact| = "
          << worst << " m; steps " << st.steps << ", rhs " << st.rhs_evals << ", jac " << st.jac_evals
          << ", error-test fails " << st.error_test_failures << ", Newton fails "
          << st.nonlinear_conv_failures);
@@ -317,7 +317,7 @@ TEST_CASE("wall: CVODE statistics are positive and sensible", "[wall]") {
     auto w = make_wall_integrator(WallMethod::cvode_bdf, overdamped(), 0.0, {s_eq + ds0, 0.0});
     for (int n = 1; n <= 100; ++n) w->advance((n - 1) * dt_paper, n * dt_paper, bed);
     const WallStats st = w->stats();
-    WARN("100 paper steps: CVODE steps " << st.steps << ", rhs " << st.rhs_evals << ", jac "
+    INFO("100 paper steps: CVODE steps " << st.steps << ", rhs " << st.rhs_evals << ", jac "
                                          << st.jac_evals << ", error-test fails "
                                          << st.error_test_failures << ", Newton fails "
                                          << st.nonlinear_conv_failures);
@@ -341,7 +341,7 @@ TEST_CASE("wall: a CVODE failure is a BlowUpError naming the flag and the time",
         message = blow_up_message(*w, (n - 1) * dt_paper, n * dt_paper, bed);
         if (!message.empty()) failed_at = n;
     }
-    WARN("poisoned bed: " << message);
+    INFO("poisoned bed: " << message);
     CHECK(failed_at == 11);
     CHECK_THAT(message, Contains("cvode-bdf") && Contains("CV_REPTD_RHSFUNC_ERR") &&
                             Contains("at t = 0.000460526"));

@@ -1,0 +1,39 @@
+#pragma once
+// RAII owners for SUNDIALS objects (unique_ptr with the matching destroy function),
+// so that every error path, including an exception thrown between two creations,
+// frees what was made. SUNDIALS' own examples leak on their early returns.
+// Declaration order in an owning class matters: members are destroyed in reverse,
+// so declare the context first and the CVODE memory last.
+#include <cvode/cvode.h>
+#include <memory>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+#include <type_traits>
+
+namespace shearcell::sundials {
+
+struct ContextFree {
+    void operator()(SUNContext c) const { SUNContext_Free(&c); }
+};
+struct VectorDestroy {
+    void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDestroy {
+    void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct LinearSolverFree {
+    void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct CvodeFree {
+    void operator()(void* mem) const { CVodeFree(&mem); }
+};
+
+using Context = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextFree>;
+using Vector = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDestroy>;
+using Matrix = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDestroy>;
+using LinearSolver = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverFree>;
+using CvodeMemory = std::unique_ptr<void, CvodeFree>;
+
+}  // namespace shearcell::sundials

@@ -32,39 +32,6 @@ CellList::CellList(const Eigen::Matrix3Xd& x, const Box& box, double radius) : p
     for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
 }
 
-std::vector<std::size_t> CellList::stencil(std::size_t c) const {
-    std::array<int, 3> k{};
-    std::size_t rest = c;
-    for (std::size_t a = 0; a < 3; ++a) {
-        k[a] = static_cast<int>(rest % static_cast<std::size_t>(n_[a]));
-        rest /= static_cast<std::size_t>(n_[a]);
-    }
-    std::vector<std::size_t> out;
-    out.reserve(27);
-    for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-                const std::array<int, 3> dk{dx, dy, dz};
-                std::size_t idx = 0;
-                bool inside = true;
-                for (int a = 2; a >= 0 && inside; --a) {
-                    const auto ua = static_cast<std::size_t>(a);
-                    int m = k[ua] + dk[ua];
-                    if (m < 0 || m >= n_[ua]) {
-                        if (!periodic_[ua]) inside = false;
-                        m = (m + n_[ua]) % n_[ua];
-                    }
-                    idx = idx * static_cast<std::size_t>(n_[ua]) + static_cast<std::size_t>(m);
-                }
-                if (inside) out.push_back(idx);
-            }
-    // With fewer than three cells on a periodic axis the wrap maps two offsets
-    // onto the same cell: keep each cell once.
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
-}
-
 int CellList::neighbors(std::size_t c, Neighbor* out, bool half) const {
     const int kx = static_cast<int>(c % static_cast<std::size_t>(n_[0]));
     const int ky = static_cast<int>((c / static_cast<std::size_t>(n_[0])) % static_cast<std::size_t>(n_[1]));

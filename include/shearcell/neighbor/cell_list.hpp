@@ -1,8 +1,8 @@
 #pragma once
 // Uniform binning of grains into cells no smaller than a given radius, so that all
 // partners within that radius lie in the 27 surrounding cells. On a periodic axis
-// the cells wrap; with fewer than 3 cells along an axis the stencil is reduced so
-// that no cell is visited twice.
+// the cells wrap, and each neighbour cell comes with the periodic image it is
+// seen through.
 #include "shearcell/core/box.hpp"
 
 #include <Eigen/Core>
@@ -23,9 +23,6 @@ public:
     // Grains of cell c: order()[start(c) .. start(c+1)).
     [[nodiscard]] std::uint32_t start(std::size_t c) const { return start_[c]; }
     [[nodiscard]] const std::vector<std::uint32_t>& order() const { return order_; }
-    // The distinct cells around c (c itself included).
-    [[nodiscard]] std::vector<std::size_t> stencil(std::size_t c) const;
-
     // The 27 neighbour cells of c with the periodic image each one is seen
     // through: shift code (sx+1) + 3 (sy+1) + 9 (sz+1), where s = -1 when the
     // cell index wrapped from -1 to n-1 (its grains are seen at x - L), +1 when
@@ -40,7 +37,6 @@ public:
     // dy > 0, or dz = dy = 0 and dx > 0): visiting those from every cell meets
     // each pair of cells once.
     int neighbors(std::size_t c, Neighbor* out, bool half = false) const;
-    [[nodiscard]] const std::array<int, 3>& dims() const { return n_; }
 
 private:
     std::array<int, 3> n_{};

@@ -33,7 +33,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings)
 }
 
 void Engine::update_contacts() {
-    contacts_ = compute_contacts(law_, scene_.box, nl_, scene_.grains.x, scene_.grains.f);
+    contacts_ = compute_contacts(law_, nl_, scene_.grains.x, scene_.grains.f);
     if (contacts_.max_overlap > settings_.hard_overlap) {
         const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
         report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,

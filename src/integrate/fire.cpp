@@ -19,7 +19,7 @@ FireResult fire_minimize(Grains& g, const Box& box, const LinearSpring& law, Ver
 
     FireResult res{0, 0.0, 0.0, false};
     for (res.iterations = 0; res.iterations < s.max_iterations; ++res.iterations) {
-        const ContactStats st = compute_contacts(law, box, nl, g.x, g.f);
+        const ContactStats st = compute_contacts(law, nl, g.x, g.f);
         double power = 0.0, vnorm2 = 0.0, fnorm2 = 0.0, fmax2 = 0.0;
         for (Eigen::Index i = 0; i < n; ++i) {
             if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;

@@ -4,8 +4,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
+#include <fstream>
 #include <set>
 #include <stdexcept>
 #include <system_error>
@@ -52,10 +54,87 @@ void validate(const RunOutputInfo& info, const std::filesystem::path& file) {
     }
 }
 
+// A control character cannot appear in XML 1.0 at all (not even as a
+// character reference, except tab, LF and CR), so such a frame name could
+// not be described in run.xdmf.
+bool has_control_char(const std::string& name) {
+    return std::any_of(name.begin(), name.end(), [](char ch) {
+        const auto u = static_cast<unsigned char>(ch);
+        return u < 0x20 || u == 0x7f;
+    });
+}
+
+// Text for an XML attribute value or character data.
+std::string xml_escape(const std::string& s) {
+    std::string out;
+    out.reserve(s.size());
+    for (const char ch : s) {
+        switch (ch) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            case '\'': out += "&apos;"; break;
+            default: out += ch;
+        }
+    }
+    return out;
+}
+
+// One HDF DataItem pointing into the sidecar's neighbour "run.h5" (relative,
+// so the pair can be moved together).
+std::string data_item(const std::string& dims, const char* number_type, int precision, const std::string& frame,
+                      const char* dataset) {
+    return fmt::format(
+        "          <DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" Format=\"HDF\">"
+        "run.h5:/frames/{}/{}</DataItem>\n",
+        dims, number_type, precision, xml_escape(frame), dataset);
+}
+
+std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
+    std::stable_sort(frames.begin(), frames.end(),
+                     [](const RunOutput::FrameRecord& a, const RunOutput::FrameRecord& b) { return a.step < b.step; });
+    std::string out =
+        "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+        "<!-- Written by shearcell alongside run.h5; regenerated when a run finishes. -->\n"
+        "<Xdmf Version=\"3.0\">\n"
+        "  <Domain>\n"
+        "    <Grid Name=\"frames\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (const auto& fr : frames) {
+        const std::string n = std::to_string(fr.grains);
+        const std::string n3 = n + " 3";
+        out += fmt::format("      <Grid Name=\"{}\" GridType=\"Uniform\">\n", xml_escape(fr.name));
+        out += fmt::format("        <Time Value=\"{}\"/>\n", fr.time);
+        out += fmt::format(
+            "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n);
+        out += "        <Geometry GeometryType=\"XYZ\">\n";
+        out += data_item(n3, "Float", 8, fr.name, "position");
+        out += "        </Geometry>\n";
+        out += "        <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
+        out += data_item(n3, "Float", 8, fr.name, "velocity");
+        out += "        </Attribute>\n";
+        out += "        <Attribute Name=\"role\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+        out += data_item(n, "UChar", 1, fr.name, "role");
+        out += "        </Attribute>\n";
+        out += "        <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+        out += data_item(n, "Int", 8, fr.name, "id");
+        out += "        </Attribute>\n";
+        out += "        <Attribute Name=\"type\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+        out += data_item(n, "Int", 8, fr.name, "type");
+        out += "        </Attribute>\n";
+        out += "      </Grid>\n";
+    }
+    out +=
+        "    </Grid>\n"
+        "  </Domain>\n"
+        "</Xdmf>\n";
+    return out;
+}
+
 }  // namespace
 
 RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, bool force)
-    : tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), force_(force), columns_(info.columns) {
+    : tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(force), columns_(info.columns) {
     // Refuse before creating anything, so a refused run leaves no trace.
     std::error_code ec;
     if (std::filesystem::exists(final_, ec) && !force)
@@ -136,6 +215,10 @@ void RunOutput::write_frame(const std::string& name, const Grains& grains, const
     require_open("write_frame");
     if (bad_link_name(name, true))
         throw InputError(fmt::format("{}: bad frame name '{}' (empty, '.', or contains '/')", tmp_.string(), name));
+    if (has_control_char(name))
+        throw InputError(fmt::format("{}: bad frame name '{}' (contains a control character, which run.xdmf "
+                                     "cannot hold)",
+                                     tmp_.string(), name));
     const h5::Group frames = file_->root().open_group("frames");
     if (frames.exists(name)) throw InputError(fmt::format("{}: frame '{}' already written", tmp_.string(), name));
     if (!std::isfinite(time))
@@ -183,6 +266,7 @@ void RunOutput::write_frame(const std::string& name, const Grains& grains, const
     f.set_attr_of("velocity", "unit", "m/s");
     f.write("image", image, n, 3);
     file_->flush();
+    frames_.push_back({name, step, time, n});
 }
 
 std::filesystem::path RunOutput::finish(const std::string& status) {
@@ -200,7 +284,35 @@ std::filesystem::path RunOutput::finish(const std::string& status) {
     std::filesystem::rename(tmp_, final_, ec);
     if (ec)
         throw InputError(fmt::format("cannot rename {} to {}: {}", tmp_.string(), final_.string(), ec.message()));
+    // A run without frames (one that failed early) gets no sidecar; an old
+    // run.xdmf is left alone rather than deleted.
+    if (!frames_.empty()) write_xdmf();
     return final_;
+}
+
+void RunOutput::write_xdmf() const {
+    std::filesystem::path tmp = xdmf_;
+    tmp += ".tmp";
+    const std::string text = xdmf_text(frames_);
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << text;
+        out.close();
+        if (!out) {
+            std::error_code ignored;
+            std::filesystem::remove(tmp, ignored);
+            throw InputError(fmt::format("{}: cannot write the XDMF sidecar ({} is complete)", tmp.string(),
+                                         final_.string()));
+        }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, xdmf_, ec);
+    if (ec) {
+        std::error_code ignored;
+        std::filesystem::remove(tmp, ignored);
+        throw InputError(fmt::format("cannot rename {} to {}: {} ({} is complete)", tmp.string(), xdmf_.string(),
+                                     ec.message(), final_.string()));
+    }
 }
 
 }  // namespace shearcell

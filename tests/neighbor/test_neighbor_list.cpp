@@ -147,7 +147,7 @@ TEST_CASE("Verlet list holds every pair closer than d after random moves (brute 
                     if (!listed.count(i * n + j) && !listed.count(j * n + i)) ++missing;
                 }
             Eigen::Matrix3Xd f;
-            (void)compute_contacts(law, box, nl, g.x, f);
+            (void)compute_contacts(law, nl, g.x, f);
             const auto cmp = compare(flat(f), flat(brute_forces(law, g, box)), 0.0, law.k * d);
             worst_force = std::max(worst_force, cmp.worst_error);
         }

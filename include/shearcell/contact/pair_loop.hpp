@@ -52,10 +52,11 @@ struct PairAccumulator {
 }  // namespace detail
 
 // Overwrites f (N) with the contact forces at positions x (m), which must be the
-// positions the list was built from plus moves since (not re-wrapped). Pairs
-// that do not touch get a zero force from the clamped law rather than a branch.
+// positions the list was built from plus moves since (not re-wrapped); the box
+// is not needed, the list carries each pair's periodic image. Pairs that do not
+// touch get a zero force from the clamped law rather than a branch.
 template <ContactLaw Law>
-ContactStats compute_contacts(const Law& law, const Box& /*box: images are in the list*/, const VerletList& nl,
+ContactStats compute_contacts(const Law& law, const VerletList& nl,
                               const Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& f) {
     const Law lw = law;  // a local copy: the compiler cannot assume f does not alias it
     f.setZero(3, x.cols());

@@ -2,7 +2,9 @@
 // One HDF5 file per run, DIR/run.h5, layout documented in notes/output-format.md.
 // The file is written as DIR/run.h5.tmp and renamed into place by finish(), so an
 // interrupted run never leaves a half-written run.h5. An existing run.h5 is
-// never overwritten unless `force` is set.
+// never overwritten unless `force` is set. finish() also writes the XDMF 3
+// sidecar DIR/run.xdmf (via run.xdmf.tmp + rename) describing the frames, so
+// ParaView can open them; no sidecar is written for a run without frames.
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/io/hdf5_file.hpp"
@@ -47,22 +49,36 @@ public:
                      std::int64_t step, double time);
 
     // Records the root attribute `status` ("completed" or "failed: <message>"),
-    // closes the file and renames run.h5.tmp -> run.h5. Returns the final path.
+    // closes the file and renames run.h5.tmp -> run.h5. Then, if any frame was
+    // written, writes DIR/run.xdmf (through run.xdmf.tmp and a rename; an old
+    // run.xdmf is replaced, none is removed). Returns the final run.h5 path.
+    // Throws InputError if the sidecar cannot be written (run.h5 is complete).
     std::filesystem::path finish(const std::string& status);
 
     [[nodiscard]] const std::filesystem::path& final_path() const { return final_; }
     [[nodiscard]] const std::filesystem::path& tmp_path() const { return tmp_; }
+    [[nodiscard]] const std::filesystem::path& xdmf_path() const { return xdmf_; }
+
+    // What the XDMF sidecar needs to know about one frame written so far.
+    struct FrameRecord {
+        std::string name;
+        std::int64_t step;
+        double time;
+        std::size_t grains;  // N
+    };
 
 private:
     void require_open(const char* what) const;
     void write_pending();
+    void write_xdmf() const;
 
-    std::filesystem::path tmp_, final_;
+    std::filesystem::path tmp_, final_, xdmf_;
     bool force_;
     std::unique_ptr<h5::File> file_;
     std::vector<std::string> columns_;
     std::vector<std::vector<double>> pending_;  // per column, rows not yet written
     std::size_t rows_ = 0;                      // rows accepted so far (for messages)
+    std::vector<FrameRecord> frames_;           // in write order, for the sidecar
     bool finished_ = false;
 };
 

@@ -13,6 +13,7 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     const double* a = g.a.data();
     const int* img = g.image.data();
     double* s = since_build.data();
+    const bool has_gravity = p.gravity != 0.0;  // no gravity term (nor its energy) at g = 0
     double max2 = 0.0, sum_y = 0.0, check = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const Role r = g.role[i];
@@ -30,7 +31,7 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
         const double d2 = s[c] * s[c] + s[c + 1] * s[c + 1] + s[c + 2] * s[c + 2];
         max2 = d2 > max2 ? d2 : max2;
         check += x[c] + x[c + 1] + x[c + 2];
-        if (r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
+        if (has_gravity && r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
     }
     return {max2, p.mass * p.gravity * sum_y, std::isfinite(check)};
 }
@@ -45,9 +46,9 @@ double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
 
 namespace {
 
-// One template per combination of terms, so a scene without drag or without an
+// One template per combination of terms, so a scene without drag, gravity or an
 // affine fluid pays nothing for them inside the loop.
-template <bool Drag, bool Affine, bool Update>
+template <bool Drag, bool Affine, bool Gravity, bool Update>
 KickResult kick_impl(Grains& g, const StepParams& p) {
     const double m = p.mass, b = p.drag, dt = p.dt, inv_m = 1.0 / m, half_dt = 0.5 * p.dt;
     const double denom = 1.0 / (1.0 + b * dt / (2.0 * m));
@@ -68,7 +69,7 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
             continue;
         }
         // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
-        const double fax = f[c] * inv_m, fay = f[c + 1] * inv_m + gy, faz = f[c + 2] * inv_m;
+        const double fax = f[c] * inv_m, fay = f[c + 1] * inv_m + (Gravity ? gy : 0.0), faz = f[c + 2] * inv_m;
         const double ux = Affine ? rate * (x[c + 1] - y_ref) : 0.0;
         if constexpr (Update) {
             if constexpr (Drag) {
@@ -103,9 +104,11 @@ template <bool Update>
 KickResult dispatch(Grains& g, const StepParams& p) {
     const bool drag = p.drag != 0.0;
     const bool affine = p.fluid.model == FluidModel::affine && p.fluid.shear_rate != 0.0;
-    if (drag && affine) return kick_impl<true, true, Update>(g, p);
-    if (drag) return kick_impl<true, false, Update>(g, p);
-    return kick_impl<false, false, Update>(g, p);  // without drag the fluid does nothing
+    const bool gravity = p.gravity != 0.0;
+    // Without drag the fluid does nothing, so there are six variants, not eight.
+    if (drag && affine) return gravity ? kick_impl<true, true, true, Update>(g, p) : kick_impl<true, true, false, Update>(g, p);
+    if (drag) return gravity ? kick_impl<true, false, true, Update>(g, p) : kick_impl<true, false, false, Update>(g, p);
+    return gravity ? kick_impl<false, false, true, Update>(g, p) : kick_impl<false, false, false, Update>(g, p);
 }
 
 }  // namespace

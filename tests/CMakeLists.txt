@@ -17,6 +17,7 @@ add_executable(shearcell_tests
   io/test_config.cpp
   io/test_import_export.cpp
   io/test_hdf5.cpp
+  io/test_xdmf.cpp
   io/test_run_command.cpp
 )
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -69,7 +69,12 @@ int run_command(const RunOptions& opt) {
         fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
         throw;
     }
-    if (cfg.output.final_frame) out.write_frame("final", engine.grains(), engine.box(), engine.step_index(), engine.time());
+    if (cfg.output.final_frame) {
+        // The engine wraps positions only at neighbour rebuilds; files hold them wrapped.
+        Grains frame = engine.grains();
+        wrap_positions(frame, engine.box());
+        out.write_frame("final", frame, engine.box(), engine.step_index(), engine.time());
+    }
     const auto path = out.finish("completed");
     const EnergyLedger& L = engine.ledger();
     fmt::print("shearcell run: done; kinetic {:.4g} J, spring {:.4g} J, drag dissipated {:.4g} J, ledger residual {:.3g} J\n",

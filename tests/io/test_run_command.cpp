@@ -252,6 +252,13 @@ TEST_CASE("convert exports the final frame to extended XYZ and LAMMPS data lossl
     const fs::path run = dir / "out" / "run.h5";
     const Snapshot frame = read_run_frame(run, "final");
     REQUIRE(frame.grains.size() == 100);
+    // Positions in files are wrapped into the box on periodic axes (the engine
+    // itself wraps only at neighbour rebuilds).
+    for (Eigen::Index i = 0; i < frame.grains.cols(); ++i)
+        for (int a = 0; a < 3; ++a) {
+            CHECK(frame.grains.x(a, i) >= frame.box.lo[a]);
+            CHECK(frame.grains.x(a, i) < frame.box.hi[a]);
+        }
 
     ConvertOptions conv;
     conv.in = run;

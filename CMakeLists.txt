@@ -53,6 +53,7 @@ add_library(shearcell_lib STATIC
   src/core/engine.cpp
   src/core/guards.cpp
   src/core/observables.cpp
+  src/core/cell_drive.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp

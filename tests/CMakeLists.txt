@@ -11,6 +11,7 @@ add_executable(shearcell_tests
   core/test_reversibility.cpp
   core/test_fixed_grains.cpp
   core/test_guards.cpp
+  core/test_cell_drive.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   wall/test_wall_law.cpp

@@ -8,12 +8,14 @@
 
 namespace shearcell {
 
-Engine::Engine(Scene scene, const EngineSettings& settings)
+Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<const Drive> drive)
     : scene_(std::move(scene)),
       settings_(settings),
-      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
+      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr},
       law_{scene_.material.stiffness, scene_.material.diameter},
-      nl_(scene_.material.diameter, settings.skin) {
+      nl_(scene_.material.diameter, settings.skin),
+      drive_(std::move(drive)) {
+    if (drive_) drive_->place(time(), scene_.grains);
     validate_scene(scene_, nl_.radius());
     nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
@@ -76,12 +78,34 @@ void Engine::update_energy_scale() {
                               energy_floor_});
 }
 
+double Engine::place_driven() {
+    Grains& g = scene_.grains;
+    if (driven_builds_ != nl_.builds()) {  // the grains were reordered
+        driven_.clear();
+        for (Eigen::Index i = 0; i < g.cols(); ++i)
+            if (g.role[static_cast<std::size_t>(i)] == Role::driven) driven_.push_back(i);
+        driven_before_.resize(3, static_cast<Eigen::Index>(driven_.size()));
+        driven_builds_ = nl_.builds();
+    }
+    for (std::size_t k = 0; k < driven_.size(); ++k) driven_before_.col(static_cast<Eigen::Index>(k)) = g.x.col(driven_[k]);
+    drive_->place(time(), g);
+    Eigen::Matrix3Xd& since = nl_.displacement();
+    double max2 = 0.0;
+    for (std::size_t k = 0; k < driven_.size(); ++k) {
+        const Eigen::Index i = driven_[k];
+        since.col(i) += g.x.col(i) - driven_before_.col(static_cast<Eigen::Index>(k));
+        max2 = std::max(max2, since.col(i).squaredNorm());
+    }
+    return max2;
+}
+
 void Engine::step() {
     Grains& g = scene_.grains;
     const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
     ++step_;
     if (!dr.finite) report_non_finite(g, {step_, time()});
-    if (nl_.needs_rebuild(dr.max_displacement2)) nl_.build(g, scene_.box);
+    const double max2 = drive_ ? std::max(dr.max_displacement2, place_driven()) : dr.max_displacement2;
+    if (nl_.needs_rebuild(max2)) nl_.build(g, scene_.box);
     update_contacts();
     const KickResult kr = kick(g, params_);
     if (!kr.finite) report_non_finite(g, {step_, time()});

@@ -17,7 +17,7 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     double max2 = 0.0, sum_y = 0.0, check = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const Role r = g.role[i];
-        if (r == Role::fixed) continue;
+        if (r == Role::fixed || (r == Role::driven && !p.move_driven)) continue;
         // Free grains: x += v dt + a dt^2 / 2. Driven grains: prescribed velocity.
         const double h = r == Role::free ? half_dt2 : 0.0;
         const std::size_t c = 3 * i;

@@ -1,6 +1,7 @@
 #pragma once
 // The engine advances a scene by fixed steps. The step pipeline, in order:
-//   1. drift      x_{n+1} from x_n, v_n, a_n (free); driven grains move; fixed stay
+//   1. drift      x_{n+1} from x_n, v_n, a_n (free); driven grains move with their
+//                 velocity, or a Drive places them at t_{n+1}; fixed grains stay
 //   2. neighbours rebuild (wrap, spatial reorder, cell list, Verlet list) when the
 //                 largest displacement since the last build exceeds skin / 2
 //   3. contacts   F_c(x_{n+1}) from the one pair loop
@@ -10,6 +11,7 @@
 // See notes/ARCHITECTURE.md for how to add a force term or an observable.
 #include "shearcell/contact/linear_spring.hpp"
 #include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/drive.hpp"
 #include "shearcell/core/guards.hpp"
 #include "shearcell/core/scene.hpp"
 #include "shearcell/integrate/ledger.hpp"
@@ -17,6 +19,8 @@
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <cstdint>
+#include <memory>
+#include <vector>
 
 namespace shearcell {
 
@@ -29,7 +33,9 @@ struct EngineSettings {
 
 class Engine {
 public:
-    Engine(Scene scene, const EngineSettings& settings);
+    // `drive`: the prescribed motion of the driven grains (null: they keep their
+    // velocity). It places them at t = 0 before the first neighbour build.
+    Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<const Drive> drive = nullptr);
 
     void step();
     void run(std::int64_t steps) {
@@ -54,6 +60,7 @@ private:
     void update_contacts();
     void update_energy_scale();
     void reject_coincident_grains() const;
+    double place_driven();  // returns the largest |displacement since build|^2 of driven grains
 
     Scene scene_;
     EngineSettings settings_;
@@ -65,6 +72,10 @@ private:
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};
+    std::shared_ptr<const Drive> drive_;
+    std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
+    std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
+    Eigen::Matrix3Xd driven_before_;     // their positions before place(), m
     std::int64_t step_ = 0;
     double gravity0_ = 0.0;      // J, gravitational energy at the start
     double energy_scale_ = 0.0;  // J

@@ -8,8 +8,9 @@
 // The step is split into drift (positions) and kick (velocities); the engine
 // computes the contact forces in between.
 //
-// Driven grains move with their own (prescribed) velocity, x += v dt; fixed grains
-// never move. Only free grains are integrated.
+// Driven grains move with their own (prescribed) velocity, x += v dt, unless a
+// Drive places them (StepParams::move_driven = false); fixed grains never move.
+// Only free grains are integrated.
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
@@ -22,6 +23,7 @@ struct StepParams {
     double drag;     // kg/s (0: the drag term is not built)
     double gravity;  // m/s^2 along -y (0: the gravity term is not built)
     Fluid fluid;
+    bool move_driven = true;  // false when a Drive places the driven grains (core/drive.hpp)
 };
 
 struct DriftResult {

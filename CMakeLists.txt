@@ -54,6 +54,7 @@ add_library(shearcell_lib STATIC
   src/core/guards.cpp
   src/core/observables.cpp
   src/core/cell_drive.cpp
+  src/core/planes.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp
@@ -64,6 +65,7 @@ add_library(shearcell_lib STATIC
   src/neighbor/verlet_list.cpp
   src/integrate/verlet.cpp
   src/integrate/fire.cpp
+  src/protocol/deposit.cpp
   src/io/config.cpp
   src/io/xyz.cpp
   src/io/lammps_data.cpp

@@ -14,6 +14,7 @@ add_executable(shearcell_tests
   core/test_cell_drive.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
+  protocol/test_deposit.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp

@@ -36,6 +36,17 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<cons
 
 void Engine::update_contacts() {
     contacts_ = compute_contacts(law_, nl_, scene_.grains.x, scene_.grains.f);
+    if (!scene_.planes.empty()) {
+        const PlaneStats ps = add_plane_forces(scene_.planes, law_, scene_.grains, scene_.grains.f);
+        contacts_.energy += ps.energy;
+        if (ps.max_overlap > settings_.hard_overlap)
+            throw BlowUpError(fmt::format(
+                "step {} (t = {:.6g} s): grain {} overlaps a flat wall by {:.4g} d, past the hard bound {:.4g} d "
+                "(guard.hard_overlap); the time step is too large, or the grain was driven through the wall",
+                step_, time(), scene_.grains.id[static_cast<std::size_t>(ps.max_index)], ps.max_overlap,
+                settings_.hard_overlap));
+        contacts_.max_overlap = std::max(contacts_.max_overlap, ps.max_overlap);
+    }
     if (contacts_.max_overlap > settings_.hard_overlap) {
         const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
         report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,

@@ -5,8 +5,10 @@
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/core/planes.hpp"
 
 #include <string>
+#include <vector>
 
 namespace shearcell {
 
@@ -16,6 +18,7 @@ struct Scene {
     Material material;
     double gravity = 0.0;   // m/s^2 along -y
     Fluid fluid;
+    std::vector<Plane> planes;  // flat walls acting on free grains (deposition container); usually none
     std::string description;  // one line for logs: "periodic box, 500 free grains"
 
     [[nodiscard]] bool has_gravity() const { return gravity != 0.0; }

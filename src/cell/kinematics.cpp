@@ -39,7 +39,7 @@ Eigen::Vector3d CellKinematics::bottom_reference(double theta, double s) const {
     return geo_.hinge_mid() + s * sidewall_direction(theta);
 }
 
-Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const WallState& q) const {
+Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const CellState& q) const {
     const double c = std::cos(q.theta), sn = std::sin(q.theta);
     switch (w) {
         case WallId::left:
@@ -56,7 +56,7 @@ Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, co
     return r0;
 }
 
-Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, const WallState& q) const {
+Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, const CellState& q) const {
     const double c = std::cos(q.theta), sn = std::sin(q.theta);
     switch (w) {
         case WallId::left:
@@ -73,12 +73,12 @@ Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, co
     return Eigen::Vector3d::Zero();
 }
 
-Eigen::Vector3d CellKinematics::d_position_ds(WallId w, const WallState& q) const {
+Eigen::Vector3d CellKinematics::d_position_ds(WallId w, const CellState& q) const {
     if (w == WallId::bottom) return sidewall_direction(q.theta);
     return Eigen::Vector3d::Zero();
 }
 
-void CellKinematics::place(const Eigen::Matrix3Xd& ref, std::span<const WallId> wall, const WallState& q,
+void CellKinematics::place(const Eigen::Matrix3Xd& ref, std::span<const WallId> wall, const CellState& q,
                            Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& v) const {
     for (std::size_t k = 0; k < wall.size(); ++k) {
         if (wall[k] == WallId::none) continue;
@@ -89,16 +89,16 @@ void CellKinematics::place(const Eigen::Matrix3Xd& ref, std::span<const WallId> 
     }
 }
 
-double CellKinematics::affine_shear_rate(const WallState& q) const {
+double CellKinematics::affine_shear_rate(const CellState& q) const {
     const double c = std::cos(q.theta);
     return q.theta_dot / (c * c);
 }
 
-Eigen::Vector3d CellKinematics::affine_velocity(const Eigen::Vector3d& r, const WallState& q) const {
+Eigen::Vector3d CellKinematics::affine_velocity(const Eigen::Vector3d& r, const CellState& q) const {
     return {affine_shear_rate(q) * (r.y() - geo_.hinge_height()), 0.0, 0.0};
 }
 
-bool CellKinematics::contains(const Eigen::Vector3d& r, const WallState& q) const {
+bool CellKinematics::contains(const Eigen::Vector3d& r, const CellState& q) const {
     const double c = std::cos(q.theta), sn = std::sin(q.theta);
     const Eigen::Vector3d m(c, -sn, 0.0);
     if (!(r.y() < geo_.ly() && r.y() >= q.s * c - s0_)) return false;

@@ -19,13 +19,13 @@ CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearD
     s_of_t_ = [s0](double) { return std::pair<double, double>{s0, 0.0}; };
 }
 
-WallState CellDrive::state(double t) const {
+CellState CellDrive::state(double t) const {
     const auto [s, s_dot] = s_of_t_(t);
     return {shear_.theta(t), shear_.theta_dot(t), s, s_dot};
 }
 
 void CellDrive::place(double t, Grains& g) const {
-    const WallState q = state(t);
+    const CellState q = state(t);
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
         if (g.role[static_cast<std::size_t>(i)] != Role::driven) continue;
         const auto id = g.id[static_cast<std::size_t>(i)];

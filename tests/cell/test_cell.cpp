@@ -138,7 +138,7 @@ TEST_CASE("sidewall grains keep their distance to the hinge line at every theta"
     const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
     std::size_t n_side = 0;
     for (const double theta : {-0.1, -0.0667, -0.03, 0.0, 0.01, 0.05, 0.1, 0.3}) {
-        const WallState q{theta, 0.7, kin.s0(), 0.0};
+        const CellState q{theta, 0.7, kin.s0(), 0.0};
         for (std::size_t i = 0; i < cut.wall.size(); ++i) {
             const WallId w = cut.wall[i];
             if (!is_side(w)) continue;
@@ -182,7 +182,7 @@ TEST_CASE("the bottom wall stays attached to the sidewalls at every theta and s"
     std::size_t n_bottom = 0;
     for (const double theta : {-0.1, -0.05, 0.0, 0.03, 0.1}) {
         for (const double ds : {-0.5 * geo.d, 0.0, 0.5 * geo.d, 3.0 * geo.d}) {
-            const WallState q{theta, -0.4, s0 + ds, 0.2};
+            const CellState q{theta, -0.4, s0 + ds, 0.2};
             // The reference point moves along the cell's mid-line, centred between the sidewalls.
             const Eigen::Vector3d rb = kin.bottom_reference(theta, q.s);
             SHEARCELL_CHECK_CLOSE(offset(rb, WallId::left, theta), 0.5 * geo.inner_width(), 1e-13);
@@ -224,7 +224,7 @@ TEST_CASE("wall positions return to their start after a full cycle", "[cell]") {
     const double T = drive.period();
     // s oscillates too (as a loaded wall would): s = s0 + 0.2 d sin(2 omega t).
     const auto state = [&](double t) {
-        return WallState{drive.theta(t), drive.theta_dot(t),
+        return CellState{drive.theta(t), drive.theta_dot(t),
                          kin.s0() + 0.2 * geo.d * std::sin(2 * drive.omega * t), 0.0};
     };
     Eigen::Matrix3Xd x0 = cut.grains.x, v0 = Eigen::Matrix3Xd::Zero(3, cut.grains.cols());
@@ -253,7 +253,7 @@ TEST_CASE("wall velocities are the time derivatives of the positions (O(h^2))", 
     const ShearDrive drive{0.1, pi};
     const double w2 = 2.3 * drive.omega, ds = 0.3 * geo.d;
     const auto state = [&](double t) {
-        return WallState{drive.theta(t), drive.theta_dot(t), kin.s0() + ds * std::sin(w2 * t + 0.4),
+        return CellState{drive.theta(t), drive.theta_dot(t), kin.s0() + ds * std::sin(w2 * t + 0.4),
                          ds * w2 * std::cos(w2 * t + 0.4)};
     };
     const double t0 = 0.37 * drive.period();
@@ -275,11 +275,11 @@ TEST_CASE("wall velocities are the time derivatives of the positions (O(h^2))", 
     CHECK(e1 / e2 < 4.2);
 
     // dr/ds = n for the bottom (exact: positions are linear in s), zero elsewhere.
-    const WallState q = state(t0);
+    const CellState q = state(t0);
     for (std::size_t i = 0; i < cut.wall.size(); ++i) {
         const WallId w = cut.wall[i];
         const Eigen::Vector3d r0 = cut.grains.x.col(static_cast<Eigen::Index>(i));
-        WallState qp = q, qm = q;
+        CellState qp = q, qm = q;
         qp.s += 1e-4;
         qm.s -= 1e-4;
         const Eigen::Vector3d fd = (kin.position(w, r0, qp) - kin.position(w, r0, qm)) / 2e-4;
@@ -294,7 +294,7 @@ TEST_CASE("the affine fluid moves with the sidewalls and rests at the top wall",
     const CellKinematics kin(geo, -geo.ly() + 1.5 * geo.d);
     const ShearDrive drive{0.1, pi};
     for (const double t : {0.0, 0.2, 0.61, 1.3}) {
-        const WallState q{drive.theta(t), drive.theta_dot(t), kin.s0(), 0.0};
+        const CellState q{drive.theta(t), drive.theta_dot(t), kin.s0(), 0.0};
         const Eigen::Vector3d m(std::cos(q.theta), -std::sin(q.theta), 0.0);
         CHECK(kin.affine_velocity(Eigen::Vector3d(0.01, geo.hinge_height(), 0.0), q).isZero());
         for (const WallId side : {WallId::left, WallId::right})
@@ -324,7 +324,7 @@ TEST_CASE("the cell's outer faces bound the region free grains may occupy", "[ce
     const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
     const double eps = 1e-9;
     for (const double theta : {-0.1, 0.0, 0.07}) {
-        const WallState q{theta, 0.0, kin.s0() + 0.4 * geo.d, 0.0};
+        const CellState q{theta, 0.0, kin.s0() + 0.4 * geo.d, 0.0};
         // Every grain of the cut, free or wall, is inside at theta = 0, s = s0, and the
         // moved sidewall and top grains stay inside (bottom grains ride with their face).
         for (std::size_t i = 0; i < cut.wall.size(); ++i) {

@@ -66,7 +66,7 @@ TEST_CASE("a CellDrive moves the wall grains exactly along the cell kinematics, 
     for (int s = 1; s <= steps_per_cycle; ++s) {
         engine.step();
         const Grains& g = engine.grains();
-        const WallState q = drive->state(engine.time());
+        const CellState q = drive->state(engine.time());
         for (Eigen::Index i = 0; i < g.cols(); ++i) {
             const auto id = g.id[static_cast<std::size_t>(i)];
             if (g.role[static_cast<std::size_t>(i)] == Role::free) {

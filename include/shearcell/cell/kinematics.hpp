@@ -45,7 +45,7 @@ struct ShearDrive {
 };
 
 // The walls' generalized coordinates and velocities at one instant.
-struct WallState {
+struct CellState {
     double theta = 0.0;      // sidewall tilt, rad
     double theta_dot = 0.0;  // rad/s
     double s = 0.0;          // bottom reference point along n from the hinge axis, m (< 0)
@@ -74,28 +74,28 @@ public:
 
     // Position (m) and exact velocity (m/s) of a grain of wall w whose reference
     // (theta = 0, s = s0) position is r0 (m). w = none returns r0 and zero.
-    [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const WallState& q) const;
-    [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const WallState& q) const;
+    [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
+    [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
     // dr/ds, unitless: n(theta) for the bottom, zero for every other wall.
-    [[nodiscard]] Eigen::Vector3d d_position_ds(WallId w, const WallState& q) const;
+    [[nodiscard]] Eigen::Vector3d d_position_ds(WallId w, const CellState& q) const;
 
     // Positions and velocities of all wall grains: column i of x, v is set from
     // column i of ref for every i with wall[i] != none; free columns are untouched.
-    void place(const Eigen::Matrix3Xd& ref, std::span<const WallId> wall, const WallState& q,
+    void place(const Eigen::Matrix3Xd& ref, std::span<const WallId> wall, const CellState& q,
                Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& v) const;
 
     // Affine fluid: shear rate gamma_dot = theta_dot / cos^2 theta (1/s), at rest at
     // y_ref = y_h; velocity at a cell-frame point r (m) is (gamma_dot (y - y_h), 0, 0) m/s.
-    [[nodiscard]] double affine_shear_rate(const WallState& q) const;
+    [[nodiscard]] double affine_shear_rate(const CellState& q) const;
     [[nodiscard]] double affine_reference_height() const { return geo_.hinge_height(); }
-    [[nodiscard]] Eigen::Vector3d affine_velocity(const Eigen::Vector3d& r, const WallState& q) const;
+    [[nodiscard]] Eigen::Vector3d affine_velocity(const Eigen::Vector3d& r, const CellState& q) const;
 
     // True when r (cell frame, m) lies within the walls' outer faces in state q:
     //     y < Ly,   y >= s cos(theta) - s0   (the bottom's outer face y = 0, translated),
     //     below the hinges (y < y_h): m . (r - H_left) >= -t,  m . (r - H_right) < t
     //     (the sidewalls' rotated outer faces);  in the top wall's slab: 0 <= x < Lx.
     // The x-y region a free grain may never leave (the containment guard's test).
-    [[nodiscard]] bool contains(const Eigen::Vector3d& r, const WallState& q) const;
+    [[nodiscard]] bool contains(const Eigen::Vector3d& r, const CellState& q) const;
 
 private:
     CellGeometry geo_;

@@ -22,7 +22,7 @@ public:
 
     void place(double t, Grains& g) const override;
 
-    [[nodiscard]] WallState state(double t) const;
+    [[nodiscard]] CellState state(double t) const;
     [[nodiscard]] const CellKinematics& kinematics() const { return kin_; }
     [[nodiscard]] WallId wall_of(std::int64_t id) const { return wall_[static_cast<std::size_t>(id)]; }
 

@@ -12,6 +12,7 @@ add_executable(shearcell_tests
   core/test_fixed_grains.cpp
   core/test_guards.cpp
   core/test_cell_drive.cpp
+  core/test_loaded_wall.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   protocol/test_deposit.cpp

@@ -1,13 +1,15 @@
 #include "shearcell/core/cell_drive.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/wall/load_model.hpp"
 
+#include <cmath>
 #include <fmt/format.h>
 
 namespace shearcell {
 
-CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear)
-    : kin_(kin), shear_(shear), wall_(cut.grains.size(), WallId::none), reference_(3, cut.grains.cols()) {
+CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const LinearSpring& law)
+    : kin_(kin), shear_(shear), law_(law), wall_(cut.grains.size(), WallId::none), reference_(3, cut.grains.cols()) {
     for (std::size_t i = 0; i < cut.grains.size(); ++i) {
         const std::int64_t id = cut.grains.id[i];
         if (id < 0 || static_cast<std::size_t>(id) >= cut.grains.size())
@@ -15,17 +17,102 @@ CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearD
         wall_[static_cast<std::size_t>(id)] = cut.wall[i];
         reference_.col(id) = cut.grains.x.col(static_cast<Eigen::Index>(i));
     }
+    set_bottom({});
+}
+
+void CellDrive::set_bottom(std::function<std::pair<double, double>(double)> s_of_t) {
     const double s0 = kin_.s0();
-    s_of_t_ = [s0](double) { return std::pair<double, double>{s0, 0.0}; };
+    s_of_t_ = s_of_t ? std::move(s_of_t) : [s0](double) { return std::pair<double, double>{s0, 0.0}; };
+    integrator_.reset();
+}
+
+void CellDrive::set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load) {
+    if (!wall) throw InputError("cell drive: set_load needs a wall integrator");
+    if (!load.force) throw InputError("cell drive: set_load needs the load P L^2(t)");
+    integrator_ = std::move(wall);
+    load_ = std::move(load);
 }
 
 CellState CellDrive::state(double t) const {
+    if (integrator_) {
+        const WallState& w = integrator_->state();
+        return {shear_.theta(t), shear_.theta_dot(t), w.s, w.v};
+    }
     const auto [s, s_dot] = s_of_t_(t);
     return {shear_.theta(t), shear_.theta_dot(t), s, s_dot};
 }
 
-void CellDrive::place(double t, Grains& g) const {
+void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
+    pairs_.clear();
+    const double* table = nl.shift_table();
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::size_t j = nl.neighbors()[k];
+            const bool i_bottom = wall_[static_cast<std::size_t>(g.id[i])] == WallId::bottom;
+            const bool j_bottom = wall_[static_cast<std::size_t>(g.id[j])] == WallId::bottom;
+            if (i_bottom == j_bottom) continue;  // wall-wall pairs are not listed; free-free are not ours
+            if ((i_bottom ? g.role[j] : g.role[i]) != Role::free) continue;
+            // The list's separation is x_i - x_j - shift(code).
+            const Eigen::Vector3d sh(table + 3 * nl.codes()[k]);
+            if (i_bottom)
+                pairs_.push_back({static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j), sh});
+            else
+                pairs_.push_back({static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i), -sh});
+        }
+    pairs_build_ = nl.builds();
+}
+
+// Q(s, tau) and dQ/ds over one grain step [t0, t0 + dt]. The force on bottom grain j
+// from free grain i is F = k (d/r - 1) (r_j - x_i); its derivative with respect to
+// r_j is -K, K = k [r r^T + (1 - d/r)(I - r r^T)] (r the unit separation), and
+// dr_j/ds = n, so dQ/ds = -sum n^T K n.
+class CellDrive::Load final : public LoadModel {
+public:
+    Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), g_(g), t0_(t0), dt_(dt) {}
+
+    [[nodiscard]] LoadSample evaluate(double s, double tau) const override { return sample(s, tau, true); }
+    // The grains' push along n alone, at tau (for output).
+    [[nodiscard]] double contact_force(double s, double tau) const { return sample(s, tau, false).q; }
+
+private:
+    [[nodiscard]] LoadSample sample(double s, double tau, bool with_load) const {
+        const double lambda = dt_ > 0.0 ? (tau - t0_) / dt_ : 1.0;
+        const double theta = c_.shear_.theta(tau);
+        const CellState q{theta, c_.shear_.theta_dot(tau), s, 0.0};
+        const Eigen::Vector3d n = sidewall_direction(theta);
+        const double k = c_.law_.k, d = c_.law_.d;
+        double force = 0.0, stiffness = 0.0;
+        for (const BottomPair& p : c_.pairs_) {
+            const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
+            const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
+            // x_i(tau) between x_n = x_{n+1} - (v_n dt + a_n dt^2/2) and x_{n+1}.
+            const Eigen::Vector3d move = g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free);
+            const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * move) - p.shift;
+            const double r2 = sep.squaredNorm();
+            if (r2 >= d * d) continue;
+            const double r = std::sqrt(r2);
+            const Eigen::Vector3d rhat = sep / r;
+            const double rn = rhat.dot(n);
+            force += k * (d / r - 1.0) * sep.dot(n);
+            stiffness += k * (rn * rn + (1.0 - d / r) * (1.0 - rn * rn));
+        }
+        const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
+        return {force + external, -stiffness, 0.0};
+    }
+
+    const CellDrive& c_;
+    const Grains& g_;
+    double t0_, dt_;
+};
+
+void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
+    if (pairs_build_ != nl.builds()) collect_bottom_pairs(g, nl);
+    // The wall's own clock is the step start (t - dt rounds differently).
+    const double t0 = integrator_ && dt > 0.0 ? integrator_->time() : t - dt;
+    const Load load(*this, g, t0, t - t0);
+    if (integrator_ && dt > 0.0) integrator_->advance(t0, t, load);
     const CellState q = state(t);
+    bottom_force_ = load.contact_force(q.s, t);
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
         if (g.role[static_cast<std::size_t>(i)] != Role::driven) continue;
         const auto id = g.id[static_cast<std::size_t>(i)];

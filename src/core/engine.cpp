@@ -8,14 +8,14 @@
 
 namespace shearcell {
 
-Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<const Drive> drive)
+Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
     : scene_(std::move(scene)),
       settings_(settings),
       params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr},
       law_{scene_.material.stiffness, scene_.material.diameter},
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
-    if (drive_) drive_->place(time(), scene_.grains);
+    if (drive_) drive_->place(time(), 0.0, scene_.grains, nl_);
     validate_scene(scene_, nl_.radius());
     nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
@@ -99,7 +99,7 @@ double Engine::place_driven() {
         driven_builds_ = nl_.builds();
     }
     for (std::size_t k = 0; k < driven_.size(); ++k) driven_before_.col(static_cast<Eigen::Index>(k)) = g.x.col(driven_[k]);
-    drive_->place(time(), g);
+    drive_->place(time(), params_.dt, g, nl_);
     Eigen::Matrix3Xd& since = nl_.displacement();
     double max2 = 0.0;
     for (std::size_t k = 0; k < driven_.size(); ++k) {

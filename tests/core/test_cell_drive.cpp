@@ -50,7 +50,7 @@ TEST_CASE("a CellDrive moves the wall grains exactly along the cell kinematics, 
     const double dt = 2.0 / 45600.0;
     const int steps_per_cycle = 2000;  // a fast cycle, so the test is short
     const ShearDrive shear{0.05, 2.0 * std::numbers::pi / (steps_per_cycle * dt)};
-    auto drive = std::make_shared<CellDrive>(c.cut, kin, shear);
+    auto drive = std::make_shared<CellDrive>(c.cut, kin, shear, LinearSpring{mat.stiffness, mat.diameter});
 
     Scene scene;
     scene.grains = c.cut.grains;

@@ -1,37 +1,72 @@
 #pragma once
 // The shear cell's wall motion as a Drive: sidewalls tilt with theta(t) = A sin(omega t),
-// hinged at their top edges; the bottom wall is translated along n(theta) at a
-// prescribed s (the CVODE load law replaces the prescribed s in issue 3); the top
-// wall is fixed. Wall grains are found by id: reference positions (theta = 0,
-// s = s0) and wall ids are stored per id from the cut.
+// hinged at their top edges; the top wall is fixed; the bottom wall is translated
+// along n(theta) with its one degree of freedom s, either prescribed (s(t)) or
+// loaded: a WallIntegrator (wall/, CVODE by default) advances s over each grain
+// step under the load law
+//     Q(s, tau) = sum_{j in bottom} F_j . n + (P L^2(tau) - m_b g) y . n,
+// with the free grains' positions interpolated linearly between the step ends
+// (spec section 1, "Coupling to the grains"); the grains then see the wall at the
+// step end. Wall grains are found by id: reference positions (theta = 0, s = s0)
+// and wall ids are stored per id from the cut.
 #include "shearcell/cell/cut.hpp"
 #include "shearcell/cell/kinematics.hpp"
+#include "shearcell/contact/linear_spring.hpp"
 #include "shearcell/core/drive.hpp"
+#include "shearcell/wall/wall_integrator.hpp"
 
 #include <functional>
+#include <memory>
+#include <utility>
 #include <vector>
 
 namespace shearcell {
 
+// The external load on the bottom wall.
+struct BottomLoad {
+    std::function<double(double)> force;  // N: P L^2 at time t (s); a ramp during compress
+    double weight = 0.0;                  // N: m_b g, the bottom wall's own weight
+};
+
 class CellDrive final : public Drive {
 public:
-    // `cut`: the cut cell (ids 0..N-1); `s_of_t`: the bottom wall's s (m) and ds/dt
-    // (m/s) at time t (s); by default s stays at the cut's s0.
-    CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear);
-    void set_bottom(std::function<std::pair<double, double>(double)> s_of_t) { s_of_t_ = std::move(s_of_t); }
+    CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const LinearSpring& law);
 
-    void place(double t, Grains& g) const override;
+    // Prescribed bottom: s (m) and ds/dt (m/s) at time t (s). Default: s0 held.
+    void set_bottom(std::function<std::pair<double, double>(double)> s_of_t);
+    // Loaded bottom: `wall` starts at the drive's current time and s.
+    void set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load);
 
+    void place(double t, double dt, Grains& g, const VerletList& nl) override;
+
+    // theta, dtheta/dt at t; s and ds/dt as last placed (loaded) or prescribed.
     [[nodiscard]] CellState state(double t) const;
     [[nodiscard]] const CellKinematics& kinematics() const { return kin_; }
     [[nodiscard]] WallId wall_of(std::int64_t id) const { return wall_[static_cast<std::size_t>(id)]; }
+    [[nodiscard]] const WallIntegrator* wall() const { return integrator_.get(); }
+    // N: sum over the bottom grains of the contact force along n at the last
+    // step end (the grains' push on the wall; -Q minus the load at rest).
+    [[nodiscard]] double bottom_contact_force() const { return bottom_force_; }
 
 private:
+    struct BottomPair {
+        Eigen::Index bottom, free;  // indices in the grains' current order
+        Eigen::Vector3d shift;      // m: separation = r_bottom - x_free - shift
+    };
+    class Load;
+    void collect_bottom_pairs(const Grains& g, const VerletList& nl);
+
     CellKinematics kin_;
     ShearDrive shear_;
+    LinearSpring law_;
     std::vector<WallId> wall_;        // by id
     Eigen::Matrix3Xd reference_;      // by id, m
     std::function<std::pair<double, double>(double)> s_of_t_;
+    std::unique_ptr<WallIntegrator> integrator_;
+    BottomLoad load_;
+    std::vector<BottomPair> pairs_;
+    std::int64_t pairs_build_ = -1;   // the list build pairs_ belongs to
+    double bottom_force_ = 0.0;
 };
 
 }  // namespace shearcell

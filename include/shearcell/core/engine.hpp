@@ -35,7 +35,7 @@ class Engine {
 public:
     // `drive`: the prescribed motion of the driven grains (null: they keep their
     // velocity). It places them at t = 0 before the first neighbour build.
-    Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<const Drive> drive = nullptr);
+    Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive = nullptr);
 
     void step();
     void run(std::int64_t steps) {
@@ -72,7 +72,7 @@ private:
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};
-    std::shared_ptr<const Drive> drive_;
+    std::shared_ptr<Drive> drive_;
     std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
     std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
     Eigen::Matrix3Xd driven_before_;     // their positions before place(), m

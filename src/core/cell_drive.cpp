@@ -105,8 +105,24 @@ private:
     double t0_, dt_;
 };
 
+void CellDrive::check_containment(const Grains& g, const CellState& q, double t) const {
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        if (g.role[static_cast<std::size_t>(i)] != Role::free || kin_.contains(g.x.col(i), q)) continue;
+        throw BlowUpError(fmt::format(
+            "t = {:.6g} s: free grain {} at ({:.6g}, {:.6g}, {:.6g}) m has left the shear cell (beyond the walls' "
+            "outer faces at theta = {:.4g} rad, s = {:.6g} m); the random walls have a hole, make them thicker "
+            "(cell wall thickness) or the load smaller",
+            t, g.id[static_cast<std::size_t>(i)], g.x(0, i), g.x(1, i), g.x(2, i), q.theta, q.s));
+    }
+}
+
 void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
-    if (pairs_build_ != nl.builds()) collect_bottom_pairs(g, nl);
+    // dt = 0 is an engine's first placement (the drive may have served another
+    // engine before): start over.
+    if (pairs_build_ != nl.builds() || dt == 0.0) {
+        collect_bottom_pairs(g, nl);
+        check_containment(g, state(t - dt), t - dt);  // walls as at the step start
+    }
     // The wall's own clock is the step start (t - dt rounds differently).
     const double t0 = integrator_ && dt > 0.0 ? integrator_->time() : t - dt;
     const Load load(*this, g, t0, t - t0);

@@ -7,6 +7,7 @@
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
+#include "shearcell/core/error.hpp"
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -22,21 +23,21 @@ struct CellScene {
     CutCell cut;
 };
 
-// A cubic lattice (spacing 1.05 d in x and y, d in z so it tiles the periodic z
-// period L = 6 d) covering the cell box, cut into the cell.
+// A rectangular lattice that tiles the cell box exactly (8 x 10 x 6 sites,
+// spacings d, 1.005 d and d), so every wall has a full layer of grains: the
+// first and last columns and rows are within d of the faces.
 CellScene lattice_cell(const Material& mat) {
     const double d = mat.diameter;
     CellScene c{CellGeometry::make(6.0 * d, d), {}};
-    const double ax = 1.05 * d, az = d;
-    const int nx = static_cast<int>(std::floor(c.geo.lx() / ax)), ny = static_cast<int>(std::floor(c.geo.ly() / ax));
-    const int nz = static_cast<int>(std::lround(c.geo.lz() / az));
+    const int nx = 8, ny = 10, nz = 6;
+    const double ax = c.geo.lx() / nx, ay = c.geo.ly() / ny, az = c.geo.lz() / nz;
     Grains packing;
     packing.resize(static_cast<std::size_t>(nx * ny * nz));
     Eigen::Index k = 0;
     for (int i = 0; i < nx; ++i)
         for (int j = 0; j < ny; ++j)
             for (int l = 0; l < nz; ++l)
-                packing.x.col(k++) = Eigen::Vector3d((i + 0.5) * ax, (j + 0.5) * ax, (l + 0.5) * az);
+                packing.x.col(k++) = Eigen::Vector3d((i + 0.5) * ax, (j + 0.5) * ay, (l + 0.5) * az);
     c.cut = cut_cell(packing, c.geo, Eigen::Vector3d::Zero());
     return c;
 }
@@ -97,4 +98,70 @@ TEST_CASE("a CellDrive moves the wall grains exactly along the cell kinematics, 
                                      << " J, residual " << L.residual() << " J");
     CHECK(std::abs(L.work_driven) > 0.0);
     CHECK(std::abs(L.residual()) < 0.05 * (std::abs(L.work_driven) + L.drag_dissipated));
+}
+
+TEST_CASE("free grains thrown at each wall are repelled and stay in the cell", "[engine][cell]") {
+    Material mat;
+    mat.drag = 0.0;  // without drag only the walls can take momentum away
+    const CellScene c = lattice_cell(mat);
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, c.cut.wall, c.cut.grains.x);
+    const double dt = 2.0 / 45600.0;
+    const LinearSpring law{mat.stiffness, mat.diameter};
+    // A slow tilt, so the sidewalls move while the grains hit them.
+    const ShearDrive shear{0.05, 2.0 * std::numbers::pi / (4000 * dt)};
+    const EngineSettings es{dt, 0.1 * mat.diameter, 0.2, 0.5};
+
+    // Towards -x, +x, -y (bottom), +y (top) and +z (across the periodic seam).
+    // At 0.5 m/s a head-on contact reaches v / (omega0 d) ~ 0.02 d; in 600 steps a
+    // grain travels 4.4 d, so every grain meets the wall it is thrown at.
+    const Eigen::Vector3d directions[] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (const Eigen::Vector3d& dir : directions) {
+        Scene scene;
+        scene.grains = c.cut.grains;
+        scene.box = c.geo.box();
+        scene.material = mat;
+        scene.gravity = 0.0;
+        for (Eigen::Index i = 0; i < scene.grains.cols(); ++i)
+            if (scene.grains.role[static_cast<std::size_t>(i)] == Role::free) scene.grains.v.col(i) = 0.5 * dir;
+        auto drive = std::make_shared<CellDrive>(c.cut, kin, shear, law);
+        Engine engine(scene, es, drive);
+        const auto momentum = [&engine, &dir] {  // sum of v . dir over free grains (equal masses), m/s
+            double p = 0.0;
+            for (Eigen::Index i = 0; i < engine.grains().cols(); ++i)
+                if (engine.grains().role[static_cast<std::size_t>(i)] == Role::free) p += engine.grains().v.col(i).dot(dir);
+            return p;
+        };
+        const double p0 = momentum();
+        REQUIRE_NOTHROW(engine.run(600));  // the drive checks containment at every list build
+        const CellState q = drive->state(engine.time());
+        std::size_t outside = 0;
+        for (Eigen::Index i = 0; i < engine.grains().cols(); ++i)
+            if (engine.grains().role[static_cast<std::size_t>(i)] == Role::free)
+                outside += kin.contains(engine.grains().x.col(i), q) ? 0 : 1;
+        INFO("direction " << dir.transpose() << ": sum of free-grain velocities along it " << p0 << " -> " << momentum()
+                          << " m/s");
+        CHECK(outside == 0);
+        if (dir.z() == 0.0)
+            CHECK(momentum() < 0.5 * p0);  // the wall pushed the crowd back
+        else
+            CHECK(momentum() > 0.25 * p0);  // no wall in z: the tilting sidewalls scatter some of it, none reverses it
+    }
+}
+
+TEST_CASE("a free grain outside the walls' outer faces stops the run naming it", "[engine][cell]") {
+    const Material mat;
+    const CellScene c = lattice_cell(mat);
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, c.cut.wall, c.cut.grains.x);
+    auto drive = std::make_shared<CellDrive>(c.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, mat.diameter});
+    // Hold the bottom two grains higher than cut: its outer face rises above the
+    // lowest free grains, which are then outside the cell.
+    const double s_up = kin.s0() + 2.0 * mat.diameter;
+    drive->set_bottom([s_up](double) { return std::pair<double, double>{s_up, 0.0}; });
+    Scene scene;
+    scene.grains = c.cut.grains;
+    scene.box = c.geo.box();
+    scene.material = mat;
+    CHECK_THROWS_AS(Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive), BlowUpError);
+    CHECK_THROWS_WITH(Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive),
+                      Catch::Matchers::Contains("has left the shear cell") && Catch::Matchers::Contains("free grain"));
 }

@@ -9,6 +9,12 @@
 // (spec section 1, "Coupling to the grains"); the grains then see the wall at the
 // step end. Wall grains are found by id: reference positions (theta = 0, s = s0)
 // and wall ids are stored per id from the cut.
+//
+// Containment: at every neighbour-list build the drive checks that every free
+// grain lies within the walls' outer faces (CellKinematics::contains); one that
+// does not stops the run (BlowUpError naming its id, position and the time).
+// Between builds a grain moves less than half the skin, so an escape is caught
+// within skin/2 of the outer face.
 #include "shearcell/cell/cut.hpp"
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/contact/linear_spring.hpp"
@@ -55,6 +61,7 @@ private:
     };
     class Load;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);
+    void check_containment(const Grains& g, const CellState& q, double t) const;
 
     CellKinematics kin_;
     ShearDrive shear_;

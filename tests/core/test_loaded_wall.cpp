@@ -10,6 +10,7 @@
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
+#include "shearcell/core/error.hpp"
 #include "shearcell/protocol/deposit.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
@@ -17,23 +18,33 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 
 using namespace shearcell;
+
+namespace {
+
+// 700 grains poured into a container as wide and deep as a cell of L = 6 d, and
+// the cell cut out of it.
+CutCell poured_cell(const Material& mat, const CellGeometry& geo, const EngineSettings& es) {
+    DepositSettings ds;
+    ds.grains = 700;
+    ds.width = geo.lx();
+    ds.depth = geo.lz();
+    ds.seed = 5;
+    const DepositResult dep = deposit(mat, 9.81, es, ds);
+    REQUIRE(dep.top > geo.ly());  // the packing fills the cell's height
+    return cut_cell(dep.grains, geo, Eigen::Vector3d::Zero());
+}
+
+}  // namespace
 
 TEST_CASE("compress: the ramped load comes to rest in force balance on the bottom wall", "[engine][cell][wall]") {
     const Material mat;  // the paper's Table I
     const double d = mat.diameter, g = 9.81, dt = 2.0 / 45600.0;
     const EngineSettings es{dt, 0.1 * d, 0.2, 0.5};
     const CellGeometry geo = CellGeometry::make(6.0 * d, d);
-
-    DepositSettings ds;
-    ds.grains = 700;
-    ds.width = geo.lx();
-    ds.depth = geo.lz();
-    ds.seed = 5;
-    const DepositResult dep = deposit(mat, g, es, ds);
-    REQUIRE(dep.top > geo.ly());  // the packing fills the cell's height
-    const CutCell cut = cut_cell(dep.grains, geo, Eigen::Vector3d::Zero());
+    const CutCell cut = poured_cell(mat, geo, es);
     const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
     const auto counts = count_walls(cut.wall);
     const auto n_bottom = static_cast<double>(counts[static_cast<std::size_t>(WallId::bottom)]);
@@ -102,4 +113,41 @@ TEST_CASE("compress: the ramped load comes to rest in force balance on the botto
         if (gr.role[static_cast<std::size_t>(i)] != Role::free) wall_fy += gr.f(1, i);
     CHECK(wall_fy == Approx(-n_free * mat.mass * g).epsilon(1e-2));
     CHECK(engine.contacts().max_overlap < 0.05);
+}
+
+// The overdamped wall law is stiff: dt K / b_w ~ 20 at the paper's dt. Explicit
+// Euler on it diverges within a few steps and the wall's admissible range stops
+// the run with an error naming it; CVODE on the same coupled run is stable (above).
+TEST_CASE("compress with an explicit-Euler wall at the paper's dt diverges and is caught", "[engine][cell][wall]") {
+    const Material mat;
+    const double d = mat.diameter, dt = 2.0 / 45600.0;
+    const EngineSettings es{dt, 0.1 * d, 0.2, 0.5};
+    const CellGeometry geo = CellGeometry::make(6.0 * d, d);
+    const CutCell cut = poured_cell(mat, geo, es);
+    const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
+    const double n_bottom = static_cast<double>(count_walls(cut.wall)[static_cast<std::size_t>(WallId::bottom)]);
+    WallSettings ws;
+    ws.b_w = n_bottom * mat.drag;
+    ws.m_b = n_bottom * mat.mass;
+    ws.s_min = kin.s0() - 0.5 * d;  // half a grain below or above the cut: the wall left the cell
+    ws.s_max = kin.s0() + 0.5 * d;
+    auto drive = std::make_shared<CellDrive>(cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
+    const double load = 954.0 * geo.loaded_area(), weight_b = n_bottom * mat.mass * 9.81;
+    drive->set_load(make_wall_integrator(WallMethod::explicit_euler, ws, 0.0, {kin.s0(), 0.0}),
+                    BottomLoad{[=](double) { return load; }, weight_b});
+    Scene scene;
+    scene.grains = cut.grains;
+    scene.box = geo.box();
+    scene.material = mat;
+    scene.gravity = 9.81;
+    Engine engine(scene, es, drive);
+    std::string message;
+    try {
+        engine.run(200);
+    } catch (const BlowUpError& e) {
+        message = e.what();
+    }
+    INFO("stopped at step " << engine.step_index() << ": " << message);
+    CHECK_THAT(message, Catch::Matchers::Contains("admissible range"));
+    CHECK(engine.step_index() < 20);  // |1 - dt K/b_w| ~ 20 per step: a few steps suffice
 }

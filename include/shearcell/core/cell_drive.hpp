@@ -10,6 +10,13 @@
 // step end. Wall grains are found by id: reference positions (theta = 0, s = s0)
 // and wall ids are stored per id from the cut.
 //
+// The bottom's contacts are taken from the engine's Verlet list (rebuilt after
+// place() when needed), so on the one step where a pair first comes within the
+// list radius it can be missed for that step; the list's skin makes that a pair
+// still short of contact. The energy ledger books the bottom grains' work on the
+// free grains (work_driven); the load's work and the wall's own drag are not yet
+// separate ledger entries.
+//
 // Containment: at every neighbour-list build the drive checks that every free
 // grain lies within the walls' outer faces (CellKinematics::contains); one that
 // does not stops the run (BlowUpError naming its id, position and the time).

@@ -66,6 +66,7 @@ add_library(shearcell_lib STATIC
   src/integrate/verlet.cpp
   src/integrate/fire.cpp
   src/protocol/deposit.cpp
+  src/protocol/cell_run.cpp
   src/io/config.cpp
   src/io/xyz.cpp
   src/io/lammps_data.cpp

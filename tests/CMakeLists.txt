@@ -26,7 +26,8 @@ add_executable(shearcell_tests
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Catch2::Catch2)
 target_compile_definitions(shearcell_tests PRIVATE
-  SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  SHEARCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # --warn NoTests: a test name the filter fails to match must fail, not pass
 # silently (a ";" or "[" in a name once hid 40 tests from ctest).
 catch_discover_tests(shearcell_tests EXTRA_ARGS --warn NoTests)

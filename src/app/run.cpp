@@ -7,16 +7,42 @@
 #include "shearcell/io/progress.hpp"
 #include "shearcell/io/run_output.hpp"
 #include "shearcell/io/scene_setup.hpp"
+#include "shearcell/protocol/cell_run.hpp"
 
 #include <chrono>
 #include <fmt/format.h>
 
 namespace shearcell {
 
+namespace {
+
+// scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp).
+int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool force) {
+    RunOutputInfo info;
+    info.resolved_config = to_toml(cfg);
+    for (const auto& [name, unit] : cell_columns()) {
+        info.columns.push_back(name);
+        info.units.push_back(unit);
+    }
+    RunOutput out(dir, info, force);
+    try {
+        run_cell(cfg, out);
+    } catch (const BlowUpError& e) {
+        const auto path = out.finish(std::string("failed: ") + e.what());
+        fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
+        throw;
+    }
+    fmt::print("output: {}\n", out.finish("completed").string());
+    return 0;
+}
+
+}  // namespace
+
 int run_command(const RunOptions& opt) {
     const Config cfg = load_config(opt.config, opt.overrides);
-    const EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
     const std::filesystem::path dir = opt.out.empty() ? std::filesystem::path("out") / opt.config.stem() : opt.out;
+    if (cfg.scene.kind == SceneKind::cell) return run_cell_command(cfg, dir, opt.force);
+    const EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
 
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);

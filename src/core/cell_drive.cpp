@@ -33,13 +33,25 @@ void CellDrive::set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load) 
     load_ = std::move(load);
 }
 
+void CellDrive::set_shear(const ShearDrive& shear, double t0) {
+    shear_ = shear;
+    shear_start_ = t0;
+}
+
+void CellDrive::reinit_wall(double t) {
+    if (integrator_) integrator_->reinit(t, integrator_->state());
+}
+
+double CellDrive::theta(double t) const { return t < shear_start_ ? 0.0 : shear_.theta(t - shear_start_); }
+double CellDrive::theta_dot(double t) const { return t < shear_start_ ? 0.0 : shear_.theta_dot(t - shear_start_); }
+
 CellState CellDrive::state(double t) const {
     if (integrator_) {
         const WallState& w = integrator_->state();
-        return {shear_.theta(t), shear_.theta_dot(t), w.s, w.v};
+        return {theta(t), theta_dot(t), w.s, w.v};
     }
     const auto [s, s_dot] = s_of_t_(t);
-    return {shear_.theta(t), shear_.theta_dot(t), s, s_dot};
+    return {theta(t), theta_dot(t), s, s_dot};
 }
 
 void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
@@ -77,8 +89,8 @@ public:
 private:
     [[nodiscard]] LoadSample sample(double s, double tau, bool with_load) const {
         const double lambda = dt_ > 0.0 ? (tau - t0_) / dt_ : 1.0;
-        const double theta = c_.shear_.theta(tau);
-        const CellState q{theta, c_.shear_.theta_dot(tau), s, 0.0};
+        const double theta = c_.theta(tau);
+        const CellState q{theta, c_.theta_dot(tau), s, 0.0};
         const Eigen::Vector3d n = sidewall_direction(theta);
         const double k = c_.law_.k, d = c_.law_.d;
         double force = 0.0, stiffness = 0.0;

@@ -66,8 +66,18 @@ template <class E>
 struct Names;
 template <>
 struct Names<SceneKind> {
-    static constexpr std::array<std::pair<std::string_view, SceneKind>, 2> list{
-        {{"box", SceneKind::box}, {"import", SceneKind::import}}};
+    static constexpr std::array<std::pair<std::string_view, SceneKind>, 3> list{
+        {{"box", SceneKind::box}, {"import", SceneKind::import}, {"cell", SceneKind::cell}}};
+};
+template <>
+struct Names<WallLaw> {
+    static constexpr std::array<std::pair<std::string_view, WallLaw>, 2> list{
+        {{"overdamped", WallLaw::overdamped}, {"inertial", WallLaw::inertial}}};
+};
+template <>
+struct Names<WallMethod> {
+    static constexpr std::array<std::pair<std::string_view, WallMethod>, 2> list{
+        {{"cvode-bdf", WallMethod::cvode_bdf}, {"explicit-euler", WallMethod::explicit_euler}}};
 };
 template <>
 struct Names<FileFormat> {
@@ -128,7 +138,8 @@ void describe(Config& c, V& v) {
     v(m.drag, "material.drag", "kg/s", ge(0), "Stokes drag constant b; 0 removes the drag term");
 
     SceneConfig& s = c.scene;
-    v(s.kind, "scene.kind", "", any, "box: random grains in a periodic cube; import: read scene.import.file");
+    v(s.kind, "scene.kind", "", any,
+      "box: random grains in a periodic cube; import: read scene.import.file; cell: the shear cell protocol");
     v(s.box.grains, "scene.box.grains", "", ge(1), "number of free grains");
     v(s.box.volume_fraction, "scene.box.volume_fraction", "", gt(0).lt(0.74),
       "grain volume over box volume, sets the cube side (0.74: close packing)");
@@ -144,6 +155,21 @@ void describe(Config& c, V& v) {
       "type label (LAMMPS type number, XYZ species or type) to role; unlisted labels are free");
     v(s.import.periodic, "scene.import.periodic", "", any,
       "periodic x, y, z for LAMMPS data (extended XYZ carries its own pbc)");
+    CellSceneConfig& cl = s.cell;
+    v(cl.edge, "scene.cell.edge", "d", ge(3), "cell edge L; the box is (L + 2d) x 1.675 L x L, periodic in z");
+    v(cl.wall_thickness, "scene.cell.wall_thickness", "d", gt(0).le(3), "grains within this of a face are wall grains");
+    v(cl.seed, "scene.cell.seed", "", ge(0), "seed of the deposition (each seed, a different packing)");
+    v(cl.pressure, "scene.cell.pressure", "Pa", gt(0), "load P on the bottom wall (total P L^2)");
+    v(cl.ramp, "scene.cell.ramp", "m/b", gt(0), "compress: the load ramps from what the wall carries to P L^2 over this");
+    v(cl.settle, "scene.cell.settle", "m g d", gt(0),
+      "at rest when the kinetic energy per grain is below this (deposit and compress)");
+    v(cl.wall_law, "scene.cell.wall_law", "", any, "bottom wall: overdamped (b_w ds/dt = Q) or inertial (eq. 4)");
+    v(cl.wall_method, "scene.cell.wall_method", "", any, "cvode-bdf, or explicit-euler (unstable at the paper's dt)");
+    v(cl.wall_rtol, "scene.cell.wall_rtol", "", gt(0).lt(1), "CVODE relative tolerance of the wall law");
+    v(cl.amplitude, "scene.cell.amplitude", "rad", ge(0).lt(0.5), "shear amplitude A of theta = A sin(omega t)");
+    v(cl.omega, "scene.cell.omega", "rad/s", gt(0), "shear angular frequency");
+    v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt");
+    v(cl.cycles, "scene.cell.cycles", "", ge(0), "shear cycles after compress");
 
     ForcesConfig& f = c.forces;
     v(f.gravity, "forces.gravity", "m/s^2", ge(0), "gravitational acceleration along -y; 0 removes the term");
@@ -153,8 +179,10 @@ void describe(Config& c, V& v) {
       "affine fluid: v_fluid = shear_rate (y - y_ref) along x");
     v(f.fluid.y_ref, "forces.fluid.y_ref", "m", any, "affine fluid: height where the fluid is at rest");
 
-    v(c.time.dt, "time.dt", "s", gt(0), "time step; default: the paper's 2 s period over 45600 steps");
-    v(c.time.steps, "time.steps", "", ge(0), "number of steps to run");
+    v(c.time.dt, "time.dt", "s", gt(0),
+      "time step of box and import scenes (a cell's is its cycle over scene.cell.steps_per_cycle); "
+      "default: the paper's 2 s period over 45600 steps");
+    v(c.time.steps, "time.steps", "", ge(0), "number of steps to run (box and import scenes)");
 
     v(c.neighbor.skin, "neighbor.skin", "d", gt(0).le(1), "Verlet list radius is d (1 + skin)");
 

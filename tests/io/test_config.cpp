@@ -283,7 +283,7 @@ TEST_CASE("the markdown key table lists every key once", "[config]") {
     const std::string md = describe_keys_markdown();
     CHECK_THAT(md, Contains("| key | type | unit | default | allowed | meaning |"));
     CHECK_THAT(md, Contains("| `material.stiffness` | float | N/m | `654.0` | > 0 |"));
-    CHECK_THAT(md, Contains("| `scene.kind` | string | - | `\"box\"` | \"box\", \"import\" |"));
+    CHECK_THAT(md, Contains("| `scene.kind` | string | - | `\"box\"` | \"box\", \"import\", \"cell\" |"));
     for (const char* key : {"material.mass", "material.diameter", "material.drag", "time.dt", "time.steps",
                             "scene.import.type_roles", "scene.import.periodic", "guard.safe_dt_fraction"}) {
         const std::string cell = "| `" + std::string(key) + "` |";
@@ -291,4 +291,14 @@ TEST_CASE("the markdown key table lists every key once", "[config]") {
         CHECK(at != std::string::npos);
         CHECK(md.find(cell, at + 1) == std::string::npos);
     }
+}
+
+// notes/config-keys.md is generated from the key table; this keeps it from
+// drifting when a key is added.
+TEST_CASE("notes/config-keys.md holds the current key table", "[config]") {
+    std::ifstream in(std::string(SHEARCELL_SOURCE_DIR) + "/notes/config-keys.md");
+    REQUIRE(in.good());
+    const std::string doc{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    INFO("regenerate the table in notes/config-keys.md from shearcell::describe_keys_markdown()");
+    CHECK(doc.find(shearcell::describe_keys_markdown()) != std::string::npos);
 }

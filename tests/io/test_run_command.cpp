@@ -306,3 +306,36 @@ TEST_CASE("the example configs load, and the imported bed runs a few steps", "[a
     CHECK(s.grains.count(Role::free) == 200);
     CHECK(s.box.periodic == std::array<bool, 3>{true, false, true});
 }
+
+// The shear-cell protocol end to end: pour, cut, compress, one cycle. A small
+// cell (L = 5 d) and a fast cycle (omega = 10 pi, 4560 steps: the paper's dt).
+TEST_CASE("a shear-cell run pours, compresses and shears, one row per cycle", "[app][run][cell]") {
+    const fs::path dir = test::scratch_dir("run_command_cell");
+    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
+kind = "cell"
+[scene.cell]
+edge = 5.0
+seed = 2
+omega = 31.41592653589793
+steps_per_cycle = 4560
+cycles = 1
+)");
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const fs::path file = dir / "out" / "run.h5";
+    const Series s = read_series(file);
+    REQUIRE(s.rows() == 2);  // after compress, and after the cycle
+    CHECK(first_non_finite(s).empty());
+    CHECK(s["cycle"][1] == 1.0);
+    // After compress the bottom carries P L^2 - m_b g (Q = 0 at rest, to 1e-3).
+    const double load = 954.0 * (5.0 * 3e-3) * (5.0 * 3e-3);
+    CHECK(-s["bottom_force"][0] == Approx(load).epsilon(0.05));  // minus the wall's weight, a few %
+    for (std::size_t r = 0; r < 2; ++r) {
+        CHECK(s["phi"][r] > 0.55);
+        CHECK(s["phi"][r] < 0.70);
+        CHECK(s["max_overlap"][r] < 0.05);
+    }
+    CHECK(s["wall_steps"][1] > s["wall_steps"][0]);  // CVODE advanced the wall through the cycle
+    const h5::File f(file, h5::File::Mode::read_only);
+    CHECK(f.root().attr_string("status") == "completed");
+    CHECK(f.root().exists("frames/final"));
+}

@@ -49,6 +49,10 @@ public:
     void set_bottom(std::function<std::pair<double, double>(double)> s_of_t);
     // Loaded bottom: `wall` starts at the drive's current time and s.
     void set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load);
+    // From time t0 (s) on, theta(t) = A sin(omega (t - t0)); before, theta = 0.
+    void set_shear(const ShearDrive& shear, double t0);
+    // Restarts the wall integrator at t from its current state (cycle boundaries).
+    void reinit_wall(double t);
 
     void place(double t, double dt, Grains& g, const VerletList& nl) override;
 
@@ -70,8 +74,12 @@ private:
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);
     void check_containment(const Grains& g, const CellState& q, double t) const;
 
+    [[nodiscard]] double theta(double t) const;
+    [[nodiscard]] double theta_dot(double t) const;
+
     CellKinematics kin_;
     ShearDrive shear_;
+    double shear_start_ = 0.0;  // s
     LinearSpring law_;
     std::vector<WallId> wall_;        // by id
     Eigen::Matrix3Xd reference_;      // by id, m

@@ -6,6 +6,7 @@
 // output file and `notes/config-keys.md` all come from that one table.
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/wall/wall_integrator.hpp"
 
 #include <array>
 #include <cstdint>
@@ -19,7 +20,7 @@ namespace shearcell {
 
 inline constexpr int kConfigSchemaVersion = 1;
 
-enum class SceneKind { box, import };
+enum class SceneKind { box, import, cell };
 enum class FileFormat { automatic, xyz, lammps };
 
 struct BoxSceneConfig {
@@ -37,10 +38,30 @@ struct ImportSceneConfig {
     std::array<bool, 3> periodic{true, true, true};  // for LAMMPS data (XYZ carries pbc)
 };
 
+// The shear cell (spec section 1): pour, cut, compress under P, then shear
+// cycles with theta = A sin(omega t). dt is the cycle over steps_per_cycle, so
+// cycle ends fall on exact steps (time.dt and time.steps are not used).
+struct CellSceneConfig {
+    double edge = 6.0;                    // L, in d (the paper: 13, 15, 17, 20)
+    double wall_thickness = 1.0;          // t, in d (the paper's)
+    std::uint64_t seed = 1;               // of the deposition
+    double pressure = 954.0;              // P on the bottom wall, Pa
+    double ramp = 4.0;                    // load ramp time, in drag times m/b
+    double settle = 1e-6;                 // at rest: kinetic energy per grain < settle m g d
+    WallLaw wall_law = WallLaw::overdamped;
+    WallMethod wall_method = WallMethod::cvode_bdf;
+    double wall_rtol = 1e-7;              // CVODE relative tolerance of the wall law
+    double amplitude = 0.05;              // A, rad
+    double omega = 3.14159265358979323846;  // rad/s
+    std::int64_t steps_per_cycle = 45600;
+    std::int64_t cycles = 2;
+};
+
 struct SceneConfig {
     SceneKind kind = SceneKind::box;
     BoxSceneConfig box;
     ImportSceneConfig import;
+    CellSceneConfig cell;
 };
 
 struct ForcesConfig {

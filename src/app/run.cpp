@@ -18,6 +18,7 @@ namespace {
 
 // scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp).
 int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool force) {
+    (void)check_cell_config(cfg);  // bad input costs nothing: no output is created
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
     for (const auto& [name, unit] : cell_columns()) {

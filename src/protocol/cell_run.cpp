@@ -46,15 +46,25 @@ double occupied_fraction(const Engine& e, const CellGeometry& geo, const CellKin
 
 }  // namespace
 
+EngineSettings check_cell_config(const Config& cfg) {
+    if (!(cfg.forces.gravity > 0.0))
+        throw InputError(fmt::format("{}: scene.kind = \"cell\" needs forces.gravity > 0 to pour the packing",
+                                     cfg.source.string()));
+    if (cfg.forces.fluid.model == FluidModel::affine)
+        throw InputError(fmt::format("{}: forces.fluid.model = \"affine\" is not yet coupled to the shear cell's "
+                                     "kinematics; use \"still\"", cfg.source.string()));
+    Config with_dt = cfg;
+    with_dt.time.dt = cell_dt(cfg.scene.cell);
+    (void)CellGeometry::make(cfg.scene.cell.edge * cfg.material.diameter, cfg.material.diameter,
+                             cfg.scene.cell.wall_thickness * cfg.material.diameter);
+    return engine_settings(with_dt);  // refuses an impossible dt
+}
+
 void run_cell(const Config& cfg, RunOutput& out) {
     const CellSceneConfig& cc = cfg.scene.cell;
     const Material& mat = cfg.material;
     const double d = mat.diameter, g = cfg.forces.gravity;
-    if (!(g > 0.0)) throw InputError(fmt::format("{}: scene.kind = \"cell\" needs forces.gravity > 0 to pour the packing",
-                                                 cfg.source.string()));
-    Config with_dt = cfg;
-    with_dt.time.dt = cell_dt(cc);
-    const EngineSettings es = engine_settings(with_dt);  // refuses an impossible dt
+    const EngineSettings es = check_cell_config(cfg);
     const CellGeometry geo = CellGeometry::make(cc.edge * d, d, cc.wall_thickness * d);
 
     // 1. deposit: enough grains that the settled packing (phi ~ 0.6) overfills the cell.

@@ -339,3 +339,12 @@ cycles = 1
     CHECK(f.root().attr_string("status") == "completed");
     CHECK(f.root().exists("frames/final"));
 }
+
+TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled to the walls", "[app][run][cell]") {
+    const fs::path dir = test::scratch_dir("run_command_cell_affine");
+    const fs::path cfg = write_file(dir / "cell.toml", "[scene]\nkind = \"cell\"\n[forces.fluid]\nmodel = \"affine\"\n");
+    const std::string msg = shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, dir / "out")); });
+    CHECK_THAT(msg, Contains("forces.fluid.model"));
+    CHECK_THAT(msg, Contains("cell.toml"));
+    CHECK_FALSE(fs::exists(dir / "out"));
+}

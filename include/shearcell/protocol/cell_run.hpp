@@ -5,6 +5,7 @@
 // theta = A sin(omega t), one time-series row per cycle; the wall's CVODE is
 // re-initialized at every cycle boundary). `run_command` calls it for
 // scene.kind = "cell".
+#include "shearcell/core/engine.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/io/run_output.hpp"
 
@@ -15,6 +16,10 @@ namespace shearcell {
 
 // Time-series columns of a cell run, and their units.
 [[nodiscard]] const std::vector<std::pair<std::string, std::string>>& cell_columns();
+
+// Checks what a cell run needs beyond the key ranges (InputError naming the
+// key); returns the engine settings with the cell's dt.
+[[nodiscard]] EngineSettings check_cell_config(const Config& cfg);
 
 // Runs the protocol, writing rows and the final frame to `out` (not finished).
 // Prints one line per phase on stdout.

@@ -7,14 +7,24 @@
 #include "shearcell/io/config.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 namespace shearcell {
 
 int info_command(const std::filesystem::path& config, const std::vector<std::string>& overrides) {
-    const Config cfg = load_config(config, overrides);
+    Config cfg = load_config(config, overrides);
     const Material& m = cfg.material;
-    const DerivedNumbers dn = derive(m, cfg.forces.gravity, cfg.time.dt, ShearParameters{});
+    const bool cell = cfg.scene.kind == SceneKind::cell;
+    ShearParameters shear{};
+    if (cell) {
+        // A cell's step is its cycle over steps_per_cycle (exact cycle ends).
+        const CellSceneConfig& c = cfg.scene.cell;
+        cfg.time.dt = 2.0 * std::numbers::pi / c.omega / static_cast<double>(c.steps_per_cycle);
+        cfg.time.steps = c.steps_per_cycle * c.cycles;
+        shear = {c.pressure, c.amplitude, c.omega};
+    }
+    const DerivedNumbers dn = derive(m, cfg.forces.gravity, cfg.time.dt, shear);
     fmt::print("config: {}\n", config.string());
     fmt::print("  grains: m = {:.4g} kg, d = {:.4g} m, k = {:.4g} N/m, b = {:.4g} kg/s; g = {:.4g} m/s^2\n", m.mass,
                m.diameter, m.stiffness, m.drag, cfg.forces.gravity);
@@ -33,8 +43,13 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
     else
         fmt::print("  drag time m/b                          infinite (b = 0: no drag)\n");
     fmt::print("  gravity overlap scale m g/(k d)        {:.3g}\n", dn.gravity_overlap);
-    fmt::print("  pressure overlap scale P d/k           n/a (no load in this scene)\n");
-    fmt::print("  inertial number A w d sqrt(rho/P)      n/a (no shear in this scene)\n");
+    if (cell) {
+        fmt::print("  pressure overlap scale P d/k           {:.3g}\n", dn.pressure_overlap);
+        fmt::print("  inertial number A w d sqrt(rho/P)      {:.3g}\n", dn.inertial_number);
+    } else {
+        fmt::print("  pressure overlap scale P d/k           n/a (no load in this scene)\n");
+        fmt::print("  inertial number A w d sqrt(rho/P)      n/a (no shear in this scene)\n");
+    }
     if (cfg.time.dt > cfg.guard.safe_dt_fraction * dn.collision_time)
         fmt::print("warning: dt = {:.4g} s is {:.3g} t_c, above the safe fraction {:.3g} t_c "
                    "(guard.safe_dt_fraction): collisions are poorly resolved ({:.3g} steps each)\n",

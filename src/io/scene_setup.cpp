@@ -34,6 +34,10 @@ Scene build_scene(const Config& cfg) {
                                             scene.grains.count(Role::fixed), scene.grains.count(Role::driven));
             break;
         }
+        case SceneKind::cell:
+            // The cell is built by its protocol (deposit, then cut): protocol/cell_run.
+            throw InputError(fmt::format("{}: scene.kind = \"cell\" is run by the shear-cell protocol, not built "
+                                         "as a static scene", cfg.source.string()));
     }
     return scene;
 }

@@ -170,6 +170,8 @@ void describe(Config& c, V& v) {
     v(cl.omega, "scene.cell.omega", "rad/s", gt(0), "shear angular frequency");
     v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt");
     v(cl.cycles, "scene.cell.cycles", "", ge(0), "shear cycles after compress");
+    v(cl.frame_every, "scene.cell.frame_every", "cycles", ge(0),
+      "a frame /frames/cycle_N every this many cycles (and at cycle 0); 0: only the final frame");
 
     ForcesConfig& f = c.forces;
     v(f.gravity, "forces.gravity", "m/s^2", ge(0), "gravitational acceleration along -y; 0 removes the term");

@@ -143,7 +143,13 @@ void run_cell(const Config& cfg, RunOutput& out) {
                         engine.contacts().mean_overlap(), static_cast<double>(engine.neighbors().builds()),
                         static_cast<double>(ws_now.steps), static_cast<double>(ws_now.rhs_evals), rate});
     };
+    auto frame = [&](const std::string& name) {
+        Grains copy = engine.grains();
+        wrap_positions(copy, engine.box());
+        out.write_frame(name, copy, engine.box(), engine.step_index(), engine.time());
+    };
     row(0.0, 0.0);
+    if (cc.frame_every > 0) frame("cycle_0");
     for (std::int64_t c = 1; c <= cc.cycles; ++c) {
         const auto tc = std::chrono::steady_clock::now();
         engine.run(cc.steps_per_cycle);
@@ -151,12 +157,11 @@ void run_cell(const Config& cfg, RunOutput& out) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
         const double rate = static_cast<double>(engine.grains().size() * static_cast<std::size_t>(cc.steps_per_cycle)) / secs;
         row(static_cast<double>(c), rate);
+        if (cc.frame_every > 0 && c % cc.frame_every == 0) frame(fmt::format("cycle_{}", c));
         fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m\n", c, secs,
                    occupied_fraction(engine, geo, kin, drive->state(engine.time())), drive->state(engine.time()).s);
     }
-    Grains frame = engine.grains();
-    wrap_positions(frame, engine.box());
-    out.write_frame("final", frame, engine.box(), engine.step_index(), engine.time());
+    frame("final");
     fmt::print("cell run: {:.1f} s in all\n",
                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }

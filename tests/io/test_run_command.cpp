@@ -319,6 +319,7 @@ seed = 2
 omega = 31.41592653589793
 steps_per_cycle = 4560
 cycles = 1
+frame_every = 1
 )");
     REQUIRE(run_command(options(cfg, dir / "out")) == 0);
     const fs::path file = dir / "out" / "run.h5";
@@ -338,6 +339,8 @@ cycles = 1
     const h5::File f(file, h5::File::Mode::read_only);
     CHECK(f.root().attr_string("status") == "completed");
     CHECK(f.root().exists("frames/final"));
+    CHECK(f.root().exists("frames/cycle_0"));
+    CHECK(f.root().exists("frames/cycle_1"));
 }
 
 TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled to the walls", "[app][run][cell]") {

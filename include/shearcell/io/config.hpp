@@ -55,6 +55,7 @@ struct CellSceneConfig {
     double omega = 3.14159265358979323846;  // rad/s
     std::int64_t steps_per_cycle = 45600;
     std::int64_t cycles = 2;
+    std::int64_t frame_every = 0;         // cycles between frames "cycle_N" (0: only the final frame)
 };
 
 struct SceneConfig {

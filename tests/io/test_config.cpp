@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 using namespace shearcell;
@@ -301,4 +302,16 @@ TEST_CASE("notes/config-keys.md holds the current key table", "[config]") {
     const std::string doc{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     INFO("regenerate the table in notes/config-keys.md from shearcell::describe_keys_markdown()");
     CHECK(doc.find(shearcell::describe_keys_markdown()) != std::string::npos);
+}
+
+TEST_CASE("every shipped config loads: demo, cell, examples and the paper's set", "[config]") {
+    namespace fs = std::filesystem;
+    std::size_t n = 0;
+    for (const auto& entry : fs::recursive_directory_iterator(fs::path(SHEARCELL_SOURCE_DIR) / "configs")) {
+        if (entry.path().extension() != ".toml") continue;
+        INFO(entry.path().string());
+        CHECK_NOTHROW((void)shearcell::load_config(entry.path()));
+        ++n;
+    }
+    CHECK(n >= 27);  // demo, cell, examples/bed and 24 paper configs
 }

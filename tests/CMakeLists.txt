@@ -41,7 +41,7 @@ set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "shearcell [
 add_test(NAME cli.info_demo COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/demo.toml)
 set_tests_properties(cli.info_demo PROPERTIES PASS_REGULAR_EXPRESSION "steps per collision t_c/dt +8\\.86")
 add_test(NAME cli.info_warns_large_dt
-         COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/demo.toml --set time.dt=2e-4)
+         COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/examples/box.toml --set time.dt=2e-4)
 set_tests_properties(cli.info_warns_large_dt PROPERTIES PASS_REGULAR_EXPRESSION "warning: dt = 0.0002 s")
 add_test(NAME cli.unknown_key_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set material.stifness=1 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_unknown; test $? -eq 2")
@@ -49,7 +49,7 @@ add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --
 set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
 add_test(NAME cli.demo_runs
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
-set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "output: .*run.h5")
+set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: .*output: .*run.h5")
 # spec section 1: P d / k = 4.4e-3 and I = A omega d sqrt(rho/P) ~ 6e-4 at A = 0.05
 add_test(NAME cli.info_cell COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/cell.toml)
 set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\\.00438.*sqrt\\(rho/P\\) +0\\.000574")

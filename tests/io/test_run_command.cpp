@@ -296,7 +296,7 @@ TEST_CASE("the example configs load, and the imported bed runs a few steps", "[a
     // The source tree, found from this file (tests/io/ -> the repository root).
     const fs::path root = fs::path(__FILE__).parent_path().parent_path().parent_path();
     const fs::path dir = test::scratch_dir("run_command_examples");
-    for (const char* name : {"configs/demo.toml", "configs/examples/bed.toml"}) {
+    for (const char* name : {"configs/examples/box.toml", "configs/examples/bed.toml"}) {
         INFO(name);
         CHECK_NOTHROW((void)load_config(root / name));
     }

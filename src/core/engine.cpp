@@ -101,11 +101,19 @@ double Engine::place_driven() {
     for (std::size_t k = 0; k < driven_.size(); ++k) driven_before_.col(static_cast<Eigen::Index>(k)) = g.x.col(driven_[k]);
     drive_->place(time(), params_.dt, g, nl_);
     Eigen::Matrix3Xd& since = nl_.displacement();
+    if (driven_move_.cols() != g.cols()) driven_move_.setZero(3, g.cols());
     double max2 = 0.0;
+    driven_work_left_ = 0.0;
     for (std::size_t k = 0; k < driven_.size(); ++k) {
         const Eigen::Index i = driven_[k];
-        since.col(i) += g.x.col(i) - driven_before_.col(static_cast<Eigen::Index>(k));
+        const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(static_cast<Eigen::Index>(k));
+        since.col(i) += move;
         max2 = std::max(max2, since.col(i).squaredNorm());
+        const std::int64_t id = g.id[static_cast<std::size_t>(i)];
+        if (id < 0 || id >= g.cols())  // a drive's scenes are cut cells, ids 0..N-1
+            throw InputError(fmt::format("engine: a driven grain has id {}, outside 0..{}", id, g.cols() - 1));
+        driven_move_.col(id) = move;
+        driven_work_left_ += g.f.col(i).dot(move);  // g.f still holds F_n
     }
     return max2;
 }
@@ -127,7 +135,18 @@ void Engine::step() {
     ledger_.gravity = dr.gravity_energy;
     ledger_.drag_dissipated += half_dt * (last_kick_.drag_power + kr.drag_power);
     ledger_.fluid_work += half_dt * (last_kick_.fluid_power + kr.fluid_power);
-    ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
+    if (drive_) {
+        // A drive moves its grains along paths the engine does not see (the loaded
+        // wall relaxes within a step), so their work is the trapezoid in space,
+        // -(F_n + F_{n+1})/2 . move, not in time of -F . v.
+        double right = 0.0;
+        for (Eigen::Index i = 0; i < g.cols(); ++i)
+            if (g.role[static_cast<std::size_t>(i)] == Role::driven)
+                right += g.f.col(i).dot(driven_move_.col(g.id[static_cast<std::size_t>(i)]));
+        ledger_.work_driven -= 0.5 * (driven_work_left_ + right);
+    } else {
+        ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
+    }
     last_kick_ = kr;
     update_energy_scale();
     check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});

@@ -76,6 +76,8 @@ private:
     std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
     std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
     Eigen::Matrix3Xd driven_before_;     // their positions before place(), m
+    Eigen::Matrix3Xd driven_move_;       // by id: each driven grain's move over the step, m
+    double driven_work_left_ = 0.0;      // J: sum F_n . move, the first half of the step's work
     std::int64_t step_ = 0;
     double gravity0_ = 0.0;      // J, gravitational energy at the start
     double energy_scale_ = 0.0;  // J

@@ -172,6 +172,9 @@ void describe(Config& c, V& v) {
     v(cl.cycles, "scene.cell.cycles", "", ge(0), "shear cycles after compress");
     v(cl.frame_every, "scene.cell.frame_every", "cycles", ge(0),
       "a frame /frames/cycle_N every this many cycles (and at cycle 0); 0: only the final frame");
+    v(cl.relax_each_cycle, "scene.cell.relax_each_cycle", "", any,
+      "after each cycle, hold the walls at theta = 0 (load on) and let drag bring the grains to rest "
+      "(scene.cell.settle) before the next cycle (the paper's SM Fig. S4)");
 
     ForcesConfig& f = c.forces;
     v(f.gravity, "forces.gravity", "m/s^2", ge(0), "gravitational acceleration along -y; 0 removes the term");

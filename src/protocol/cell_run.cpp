@@ -117,16 +117,21 @@ void run_cell(const Config& cfg, RunOutput& out) {
                                weight_b});
     const double n_free = static_cast<double>(engine.grains().count(Role::free));
     const double ke_tol = cc.settle * mat.mass * g * d;
-    const std::int64_t compress_limit = engine.step_index() + 200 * cc.steps_per_cycle;
-    while (true) {
-        engine.run(std::max<std::int64_t>(cc.steps_per_cycle / 100, 10));
-        const double residual = std::abs(drive->bottom_contact_force() + load - weight_b) / load;
-        if (engine.time() > t_ramp0 + ramp && engine.ledger().kinetic / n_free < ke_tol && residual < 1e-3) break;
-        if (engine.step_index() > compress_limit)
-            throw BlowUpError(fmt::format("compress: not at rest after {} steps: kinetic energy per grain {:.3g} J, "
-                                          "|Q|/(P L^2) = {:.3g}", engine.step_index(), engine.ledger().kinetic / n_free,
-                                          residual));
-    }
+    // Step until at rest: kinetic energy per grain below the tolerance and the
+    // bottom wall in force balance (|Q| < 1e-3 P L^2), after `not_before` (s).
+    auto settle = [&](const char* phase, double not_before) {
+        const std::int64_t limit = engine.step_index() + 200 * cc.steps_per_cycle;
+        while (true) {
+            engine.run(std::max<std::int64_t>(cc.steps_per_cycle / 100, 10));
+            const double residual = std::abs(drive->bottom_contact_force() + load - weight_b) / load;
+            if (engine.time() > not_before && engine.ledger().kinetic / n_free < ke_tol && residual < 1e-3) return;
+            if (engine.step_index() > limit)
+                throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J, "
+                                              "|Q|/(P L^2) = {:.3g}", phase, engine.step_index(),
+                                              engine.ledger().kinetic / n_free, residual));
+        }
+    };
+    settle("compress", t_ramp0 + ramp);
     fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
                engine.step_index(), -drive->bottom_contact_force(), load - weight_b);
 
@@ -154,6 +159,14 @@ void run_cell(const Config& cfg, RunOutput& out) {
         const auto tc = std::chrono::steady_clock::now();
         engine.run(cc.steps_per_cycle);
         drive->reinit_wall(engine.time());
+        if (cc.relax_each_cycle) {
+            // theta(T) = 0: hold the walls there (shear paused, load on) until at
+            // rest, then start the next cycle's theta(t) afresh.
+            drive->set_shear(ShearDrive{0.0, cc.omega}, engine.time());
+            settle("relax", engine.time());
+            drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, engine.time());
+            drive->reinit_wall(engine.time());
+        }
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
         const double rate = static_cast<double>(engine.grains().size() * static_cast<std::size_t>(cc.steps_per_cycle)) / secs;
         row(static_cast<double>(c), rate);

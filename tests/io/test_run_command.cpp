@@ -351,3 +351,28 @@ TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled t
     CHECK_THAT(msg, Contains("cell.toml"));
     CHECK_FALSE(fs::exists(dir / "out"));
 }
+
+// The paper's second protocol (SM Fig. S4): after each cycle the walls are held
+// at theta = 0 and the grains brought to rest before the next cycle.
+TEST_CASE("relax after each cycle leaves the grains at rest at every cycle end", "[app][run][cell]") {
+    const fs::path dir = test::scratch_dir("run_command_cell_relax");
+    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
+kind = "cell"
+[scene.cell]
+edge = 5.0
+seed = 2
+amplitude = 0.1
+omega = 31.41592653589793
+steps_per_cycle = 4560
+cycles = 2
+relax_each_cycle = true
+)");
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const Series s = read_series(dir / "out" / "run.h5");
+    REQUIRE(s.rows() == 3);
+    // At rest: kinetic energy per grain below settle m g d = 1e-6 * 5.9e-7 J.
+    // The cell of L = 5 d holds ~230 free grains; 1e-9 J in all is far above
+    // that bound and far below a sheared packing's.
+    for (std::size_t r = 1; r < 3; ++r) CHECK(s["kinetic"][r] < 1e-9);
+    CHECK(s["time"][2] - s["time"][1] > 4560 * 2.0 / 45600.0);  // the relax took time beyond the cycle
+}

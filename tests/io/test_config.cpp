@@ -313,5 +313,5 @@ TEST_CASE("every shipped config loads: demo, cell, examples and the paper's set"
         CHECK_NOTHROW((void)shearcell::load_config(entry.path()));
         ++n;
     }
-    CHECK(n >= 27);  // demo, cell, examples/bed and 24 paper configs
+    CHECK(n >= 29);  // demo, cell, examples/box and bed, 24 paper configs and the relax variant
 }

@@ -89,6 +89,15 @@ void Engine::update_energy_scale() {
                               energy_floor_});
 }
 
+void Engine::set_gravity(double gravity) {
+    const double before = ledger_.gravity;
+    params_.gravity = scene_.gravity = gravity;
+    ledger_.gravity = gravity_energy(scene_.grains, scene_.box, params_);
+    ledger_.initial_mechanical += ledger_.gravity - before;
+    gravity0_ += ledger_.gravity - before;
+    last_kick_ = initial_acceleration(scene_.grains, params_);
+}
+
 double Engine::place_driven() {
     Grains& g = scene_.grains;
     if (driven_builds_ != nl_.builds()) {  // the grains were reordered

@@ -172,6 +172,8 @@ void describe(Config& c, V& v) {
     v(cl.cycles, "scene.cell.cycles", "", ge(0), "shear cycles after compress");
     v(cl.frame_every, "scene.cell.frame_every", "cycles", ge(0),
       "a frame /frames/cycle_N every this many cycles (and at cycle 0); 0: only the final frame");
+    v(cl.gravity_after_deposit, "scene.cell.gravity_after_deposit", "", any,
+      "false: gravity (needed to pour) is switched off from the cut on, for the compress and the shear");
     v(cl.relax_each_cycle, "scene.cell.relax_each_cycle", "", any,
       "after each cycle, hold the walls at theta = 0 (load on) and let drag bring the grains to rest "
       "(scene.cell.settle) before the next cycle (the paper's SM Fig. S4)");

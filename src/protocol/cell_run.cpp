@@ -101,8 +101,10 @@ void run_cell(const Config& cfg, RunOutput& out) {
     Engine engine(std::move(scene), es, drive);
 
     // 3. compress: what the bottom carries with the wall held, then the ramp.
+    const double g_cell = cc.gravity_after_deposit ? g : 0.0;
+    if (!cc.gravity_after_deposit) engine.set_gravity(0.0);
     engine.step();
-    const double weight_b = n_bottom * mat.mass * g, load = cc.pressure * geo.loaded_area();
+    const double weight_b = n_bottom * mat.mass * g_cell, load = cc.pressure * geo.loaded_area();
     const double carried = -drive->bottom_contact_force() + weight_b;
     WallSettings ws;
     ws.law = cc.wall_law;
@@ -116,7 +118,7 @@ void run_cell(const Config& cfg, RunOutput& out) {
                     BottomLoad{[=](double t) { return carried + (load - carried) * std::min((t - t_ramp0) / ramp, 1.0); },
                                weight_b});
     const double n_free = static_cast<double>(engine.grains().count(Role::free));
-    const double ke_tol = cc.settle * mat.mass * g * d;
+    const double ke_tol = cc.settle * mat.mass * g * d;  // the deposit's g sets the scale even at g = 0
     // Step until at rest: kinetic energy per grain below the tolerance and the
     // bottom wall in force balance (|Q| < 1e-3 P L^2), after `not_before` (s).
     auto settle = [&](const char* phase, double not_before) {

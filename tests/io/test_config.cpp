@@ -313,5 +313,5 @@ TEST_CASE("every shipped config loads: demo, cell, examples and the paper's set"
         CHECK_NOTHROW((void)shearcell::load_config(entry.path()));
         ++n;
     }
-    CHECK(n >= 29);  // demo, cell, examples/box and bed, 24 paper configs and the relax variant
+    CHECK(n >= 30);  // demo, cell, examples/box and bed, 24 paper configs, the relax and g = 0 variants
 }

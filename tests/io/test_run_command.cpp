@@ -376,3 +376,28 @@ relax_each_cycle = true
     for (std::size_t r = 1; r < 3; ++r) CHECK(s["kinetic"][r] < 1e-9);
     CHECK(s["time"][2] - s["time"][1] > 4560 * 2.0 / 45600.0);  // the relax took time beyond the cycle
 }
+
+// The paper's claim that gravity is not essential: pour with gravity, then
+// compress and shear at g = 0. At rest the bottom then carries exactly P L^2
+// (no wall weight), and the gravitational energy is zero from the cut on.
+TEST_CASE("a shear cell with gravity off after the deposit carries P L^2 on the bottom", "[app][run][cell]") {
+    const fs::path dir = test::scratch_dir("run_command_cell_g0");
+    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
+kind = "cell"
+[scene.cell]
+edge = 5.0
+seed = 2
+omega = 31.41592653589793
+steps_per_cycle = 4560
+cycles = 1
+gravity_after_deposit = false
+)");
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const Series s = read_series(dir / "out" / "run.h5");
+    REQUIRE(s.rows() == 2);
+    const double load = 954.0 * (5.0 * 3e-3) * (5.0 * 3e-3);
+    CHECK(-s["bottom_force"][0] == Approx(load).epsilon(1e-3));  // |Q| < 1e-3 P L^2 at rest
+    CHECK(s["gravity"][0] == 0.0);
+    CHECK(s["gravity"][1] == 0.0);
+    CHECK(first_non_finite(s).empty());
+}

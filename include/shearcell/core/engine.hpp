@@ -42,6 +42,11 @@ public:
         for (std::int64_t s = 0; s < steps; ++s) step();
     }
 
+    // Switches gravity (m/s^2) between steps, e.g. off after a deposition. The
+    // ledger's reference energy moves with the gravitational energy, so the
+    // switch itself creates no residual; accelerations are recomputed.
+    void set_gravity(double gravity);
+
     [[nodiscard]] const Grains& grains() const { return scene_.grains; }
     [[nodiscard]] const Scene& scene() const { return scene_; }
     [[nodiscard]] const Box& box() const { return scene_.box; }

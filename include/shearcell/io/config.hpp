@@ -57,6 +57,7 @@ struct CellSceneConfig {
     std::int64_t cycles = 2;
     std::int64_t frame_every = 0;         // cycles between frames "cycle_N" (0: only the final frame)
     bool relax_each_cycle = false;        // the paper's second protocol: bring the grains to rest after each cycle
+    bool gravity_after_deposit = true;    // false: g = 0 from the cut on (the paper: gravity is not essential)
 };
 
 struct SceneConfig {

@@ -159,3 +159,33 @@ TEST_CASE("affine fluid: a free grain relaxes to the local fluid velocity", "[en
     CHECK(l.drag_dissipated > 0.0);
     CHECK(std::abs(l.residual()) < h * h * l.fluid_work);
 }
+
+// Switching gravity off mid-run moves the ledger's reference with the
+// gravitational energy: the residual does not jump, and afterwards the grain
+// only slows by drag (v(t) = v0 exp(-b t / m)).
+TEST_CASE("switching gravity off keeps the ledger closed and leaves drag alone", "[engine]") {
+    using namespace shearcell;
+    const Material mat;
+    Scene s;
+    s.material = mat;
+    s.gravity = 9.81;
+    s.grains.resize(1);
+    const double d = mat.diameter;
+    s.box.lo.setZero();
+    s.box.hi = Eigen::Vector3d(10 * d, 10 * d, 10 * d);
+    s.box.periodic = {true, true, true};
+    s.grains.x.col(0) = Eigen::Vector3d(5 * d, 5 * d, 5 * d);
+    const double dt = 1e-5;  // s, 1/1562 of the drag time
+    Engine e(s, EngineSettings{dt, 0.1 * d, 0.2, 0.5});
+    e.run(1000);
+    const double residual_before = e.ledger().residual();
+    const double v0 = e.grains().v(1, 0);
+    e.set_gravity(0.0);
+    CHECK(e.ledger().gravity == 0.0);
+    CHECK(e.ledger().residual() == Approx(residual_before).margin(1e-18));
+    e.run(1000);
+    // Implicit trapezoidal drag: v_{n+1} = v_n (1 - b dt/2m)/(1 + b dt/2m), exact to O((b dt/m)^3) per step.
+    const double r = (1.0 - mat.drag * dt / (2 * mat.mass)) / (1.0 + mat.drag * dt / (2 * mat.mass));
+    CHECK(e.grains().v(1, 0) == Approx(v0 * std::pow(r, 1000)).epsilon(1e-12));
+    CHECK(std::abs(e.ledger().residual()) < 1e-6 * e.ledger().drag_dissipated);
+}

@@ -93,6 +93,11 @@ bool same_bits(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
            std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(double)) == 0;
 }
 
+// A small shear cell (L = 5 d) with a fast cycle (omega = 10 pi over 4560 steps:
+// the paper's dt), plus the given scene.cell lines.
+const std::string small_cell = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 5.0\nseed = 2\n"
+                               "omega = 31.41592653589793\nsteps_per_cycle = 4560\n";
+
 RunOptions options(const fs::path& config, const fs::path& out, std::vector<std::string> overrides = {},
                    bool force = false) {
     RunOptions o;
@@ -311,14 +316,7 @@ TEST_CASE("the example configs load, and the imported bed runs a few steps", "[a
 // cell (L = 5 d) and a fast cycle (omega = 10 pi, 4560 steps: the paper's dt).
 TEST_CASE("a shear-cell run pours, compresses and shears, one row per cycle", "[app][run][cell]") {
     const fs::path dir = test::scratch_dir("run_command_cell");
-    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
-kind = "cell"
-[scene.cell]
-edge = 5.0
-seed = 2
-omega = 31.41592653589793
-steps_per_cycle = 4560
-cycles = 1
+    const fs::path cfg = write_file(dir / "cell.toml", small_cell + R"(cycles = 1
 frame_every = 1
 )");
     REQUIRE(run_command(options(cfg, dir / "out")) == 0);
@@ -356,14 +354,7 @@ TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled t
 // at theta = 0 and the grains brought to rest before the next cycle.
 TEST_CASE("relax after each cycle leaves the grains at rest at every cycle end", "[app][run][cell]") {
     const fs::path dir = test::scratch_dir("run_command_cell_relax");
-    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
-kind = "cell"
-[scene.cell]
-edge = 5.0
-seed = 2
-amplitude = 0.1
-omega = 31.41592653589793
-steps_per_cycle = 4560
+    const fs::path cfg = write_file(dir / "cell.toml", small_cell + R"(amplitude = 0.1
 cycles = 2
 relax_each_cycle = true
 )");
@@ -382,14 +373,7 @@ relax_each_cycle = true
 // (no wall weight), and the gravitational energy is zero from the cut on.
 TEST_CASE("a shear cell with gravity off after the deposit carries P L^2 on the bottom", "[app][run][cell]") {
     const fs::path dir = test::scratch_dir("run_command_cell_g0");
-    const fs::path cfg = write_file(dir / "cell.toml", R"([scene]
-kind = "cell"
-[scene.cell]
-edge = 5.0
-seed = 2
-omega = 31.41592653589793
-steps_per_cycle = 4560
-cycles = 1
+    const fs::path cfg = write_file(dir / "cell.toml", small_cell + R"(cycles = 1
 gravity_after_deposit = false
 )");
     REQUIRE(run_command(options(cfg, dir / "out")) == 0);

@@ -16,6 +16,7 @@ add_executable(shearcell_tests
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   protocol/test_deposit.cpp
+  protocol/test_checkpoint.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp
@@ -34,6 +35,8 @@ catch_discover_tests(shearcell_tests EXTRA_ARGS --warn NoTests)
 # And the whole binary once (about 2 s), so a case that discovery mis-parses
 # still runs.
 add_test(NAME catch.all_cases COMMAND shearcell_tests --warn NoTests)
+# Alone: it uses the same scratch directories as the single cases.
+set_tests_properties(catch.all_cases PROPERTIES RUN_SERIAL TRUE)
 
 # The command line itself, end to end (exit codes and messages).
 add_test(NAME cli.version COMMAND shearcell --version)
@@ -53,3 +56,7 @@ set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: 
 # spec section 1: P d / k = 4.4e-3 and I = A omega d sqrt(rho/P) ~ 6e-4 at A = 0.05
 add_test(NAME cli.info_cell COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/cell.toml)
 set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\\.00438.*sqrt\\(rho/P\\) +0\\.000574")
+# Checkpoint/restart under a real SIGKILL (tests/cli/kill_resume.sh), compared with h5diff.
+add_test(NAME cli.kill_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/kill_resume)
+set_tests_properties(cli.kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "kill_resume: identical after resume: cycle [0-9]+")

@@ -1,6 +1,7 @@
 // The command line, kept thin: parse arguments, call one command, print errors.
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/config.hpp"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -18,6 +19,14 @@ int main(int argc, char** argv) {
     run_cmd->add_option("--out", run.out, "Output directory (default out/<config name>)");
     run_cmd->add_option("--set", run.overrides, "Override a config key: --set time.dt=1e-5 (repeatable)");
     run_cmd->add_flag("--force", run.force, "Overwrite an existing DIR/run.h5");
+    run_cmd->add_option("--resume", run.resume,
+                        "Continue the cell run in DIR from its last checkpoint (same config); bit-for-bit the "
+                        "uninterrupted run")
+        ->check(CLI::ExistingDirectory)
+        ->excludes("--force");
+    run_cmd->add_option("--halt-after-cycle", run.halt_after_cycle,
+                        "Cell runs: stop at the first checkpoint at or after cycle N, leaving DIR ready for --resume")
+        ->check(CLI::NonNegativeNumber);
 
     std::filesystem::path info_config;
     std::vector<std::string> info_overrides;
@@ -41,12 +50,18 @@ int main(int argc, char** argv) {
     conv_cmd->add_option("--frame", conv.frame, "Frame of a run file")->capture_default_str();
     conv_cmd->add_flag("--force", conv.force, "Overwrite the output");
 
+    auto* keys_cmd = app.add_subcommand("keys", "Print every config key with its unit, default and range (markdown)");
+
     CLI11_PARSE(app, argc, argv);
     try {
         if (*run_cmd) return run_command(run);
         if (*info_cmd) return info_command(info_config, info_overrides);
         if (*bench_cmd) return bench_command(bench);
         if (*conv_cmd) return convert_command(conv);
+        if (*keys_cmd) {
+            fmt::print("{}", describe_keys_markdown());
+            return 0;
+        }
     } catch (const InputError& e) {
         fmt::print(stderr, "shearcell: error: {}\n", e.what());
         return 2;

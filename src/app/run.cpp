@@ -4,20 +4,25 @@
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/observables.hpp"
+#include "shearcell/io/checkpoint.hpp"
+#include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/progress.hpp"
 #include "shearcell/io/run_output.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/protocol/cell_run.hpp"
 
 #include <chrono>
+#include <memory>
+#include <optional>
 #include <fmt/format.h>
 
 namespace shearcell {
 
 namespace {
 
-// scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp).
-int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool force) {
+// scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp), fresh
+// or resumed from DIR's last checkpoint.
+int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesystem::path& dir) {
     (void)check_cell_config(cfg);  // bad input costs nothing: no output is created
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
@@ -25,15 +30,38 @@ int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool f
         info.columns.push_back(name);
         info.units.push_back(unit);
     }
-    RunOutput out(dir, info, force);
+    std::optional<CellCheckpoint> checkpoint;
+    std::unique_ptr<RunOutput> out;
+    if (!opt.resume.empty()) {
+        const FoundCheckpoint found = find_checkpoint(dir);
+        for (const std::string& why : found.rejected)
+            if (found.path != checkpoint_path(dir)) fmt::print(stderr, "shearcell run: passed over {}\n", why);
+        {
+            const h5::File f(found.path, h5::File::Mode::read_only);
+            checkpoint = read_checkpoint(f.root());
+        }
+        out = std::make_unique<RunOutput>(dir, info, ResumeFrom{found.path});
+        fmt::print("resume: from {}\n", found.path.string());
+    } else {
+        out = std::make_unique<RunOutput>(dir, info, opt.force);
+    }
+    CellRunControl control;
+    control.resume = checkpoint ? &*checkpoint : nullptr;
+    control.halt_after_cycle = opt.halt_after_cycle;
+    CellRunEnd end{};
     try {
-        run_cell(cfg, out);
+        end = run_cell(cfg, *out, control);
     } catch (const BlowUpError& e) {
-        const auto path = out.finish(std::string("failed: ") + e.what());
+        const auto path = out->finish(std::string("failed: ") + e.what());
         fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
         throw;
     }
-    fmt::print("output: {}\n", out.finish("completed").string());
+    if (end == CellRunEnd::halted) {
+        out->suspend(fmt::format("halted; continue with: shearcell run CONFIG --resume {}", dir.string()));
+        fmt::print("halted: continue with: shearcell run {} --resume {}\n", opt.config.string(), dir.string());
+        return 0;
+    }
+    fmt::print("output: {}\n", out->finish("completed").string());
     return 0;
 }
 
@@ -41,8 +69,14 @@ int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool f
 
 int run_command(const RunOptions& opt) {
     const Config cfg = load_config(opt.config, opt.overrides);
-    const std::filesystem::path dir = opt.out.empty() ? std::filesystem::path("out") / opt.config.stem() : opt.out;
-    if (cfg.scene.kind == SceneKind::cell) return run_cell_command(cfg, dir, opt.force);
+    const std::filesystem::path dir = !opt.resume.empty() ? opt.resume
+                                      : opt.out.empty()   ? std::filesystem::path("out") / opt.config.stem()
+                                                          : opt.out;
+    if (cfg.scene.kind == SceneKind::cell) return run_cell_command(cfg, opt, dir);
+    if (!opt.resume.empty() || opt.halt_after_cycle >= 0)
+        throw InputError(fmt::format("{}: --resume and --halt-after-cycle are for cell runs (scene.kind = \"cell\"); "
+                                     "box and import runs are short and write no checkpoints",
+                                     opt.config.string()));
     const EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
 
     RunOutputInfo info;

@@ -15,6 +15,37 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       law_{scene_.material.stiffness, scene_.material.diameter},
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
+    start();
+}
+
+Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state)
+    : scene_(std::move(scene)),
+      settings_(settings),
+      params_{settings.dt, scene_.material.mass, scene_.material.drag, state.gravity, scene_.fluid, drive == nullptr},
+      law_{scene_.material.stiffness, scene_.material.diameter},
+      nl_(scene_.material.diameter, settings.skin),
+      drive_(std::move(drive)) {
+    scene_.gravity = state.gravity;
+    step_ = state.step;
+    const Grains saved = scene_.grains;
+    start();
+    Grains& g = scene_.grains;
+    if (g.id != saved.id)
+        throw InputError(fmt::format("checkpoint at step {}: the neighbour-list build reordered the saved grains "
+                                     "(a checkpoint must be written right after Engine::rebuild_now())",
+                                     state.step));
+    // start() recomputed a and f; the saved ones are what the next step uses
+    // (drift, and the driven grains' work), bit for bit.
+    g.a = saved.a;
+    g.f = saved.f;
+    nl_.set_builds(state.builds);
+    ledger_ = state.ledger;
+    last_kick_ = state.last_kick;
+    gravity0_ = state.gravity0;
+    energy_scale_ = state.energy_scale;
+}
+
+void Engine::start() {
     if (drive_) drive_->place(time(), 0.0, scene_.grains, nl_);
     validate_scene(scene_, nl_.radius());
     nl_.build(scene_.grains, scene_.box);
@@ -32,6 +63,12 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     const double d = scene_.material.diameter;
     energy_floor_ = static_cast<double>(scene_.grains.count(Role::free)) * 0.5 * law_.k * (1e-3 * d) * (1e-3 * d);
     update_energy_scale();
+}
+
+void Engine::rebuild_now() { nl_.build(scene_.grains, scene_.box); }
+
+EngineState Engine::state() const {
+    return {step_, nl_.builds(), params_.gravity, ledger_, last_kick_, gravity0_, energy_scale_};
 }
 
 void Engine::update_contacts() {

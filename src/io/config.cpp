@@ -24,6 +24,7 @@
 #include <system_error>
 #include <type_traits>
 #include <utility>
+#include <variant>
 
 namespace shearcell {
 namespace {
@@ -123,6 +124,36 @@ using Path = std::filesystem::path;
 using RoleMap = std::map<std::string, Role>;
 using Periodic = std::array<bool, 3>;
 
+// A phase as written in the config: "deposit", "cut", "compress", "relax",
+// "shear" (scene.cell.cycles cycles) or "shear:N".
+std::string phase_text(const CellPhase& p) {
+    switch (p.kind) {
+        case PhaseKind::deposit: return "deposit";
+        case PhaseKind::cut: return "cut";
+        case PhaseKind::compress: return "compress";
+        case PhaseKind::relax: return "relax";
+        case PhaseKind::shear: return p.cycles < 0 ? "shear" : "shear:" + std::to_string(p.cycles);
+    }
+    return "?";
+}
+
+// The phase, or why the text is not one.
+std::variant<CellPhase, std::string> parse_phase(std::string_view text) {
+    static constexpr std::array<std::pair<std::string_view, PhaseKind>, 5> plain{
+        {{"deposit", PhaseKind::deposit}, {"cut", PhaseKind::cut}, {"compress", PhaseKind::compress},
+         {"relax", PhaseKind::relax}, {"shear", PhaseKind::shear}}};
+    for (const auto& [name, kind] : plain)
+        if (text == name) return CellPhase{kind, -1};
+    if (text.starts_with("shear:")) {
+        const std::string_view n = text.substr(6);
+        std::int64_t cycles = -1;
+        const auto [end, ec] = std::from_chars(n.data(), n.data() + n.size(), cycles);
+        if (ec == std::errc{} && end == n.data() + n.size() && cycles >= 0) return CellPhase{PhaseKind::shear, cycles};
+        return std::string("\"shear:N\" needs a whole number N >= 0 of cycles");
+    }
+    return std::string("not a phase: one of \"deposit\", \"cut\", \"compress\", \"shear\", \"shear:N\", \"relax\"");
+}
+
 // THE key table. Units are SI; "d" means multiples of material.diameter.
 // A visitor is called as v(field, key, unit, range, meaning); the range only
 // applies to numbers.
@@ -169,7 +200,15 @@ void describe(Config& c, V& v) {
     v(cl.amplitude, "scene.cell.amplitude", "rad", ge(0).lt(0.5), "shear amplitude A of theta = A sin(omega t)");
     v(cl.omega, "scene.cell.omega", "rad/s", gt(0), "shear angular frequency");
     v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt");
-    v(cl.cycles, "scene.cell.cycles", "", ge(0), "shear cycles after compress");
+    v(cl.cycles, "scene.cell.cycles", "", ge(0), "cycles of each \"shear\" phase of the timeline");
+    v(cl.phases, "scene.cell.phases", "", any,
+      "the timeline: deposit, cut, compress, then any sequence of shear (scene.cell.cycles cycles), "
+      "shear:N (N cycles) and relax (walls held at theta = 0, load on, until at rest)");
+    v(cl.sample_every, "scene.cell.sample_every", "cycles", ge(1),
+      "a time-series row every this many cycles (counted over the run), and at the end of every phase");
+    v(cl.checkpoint_every, "scene.cell.checkpoint_every", "cycles", ge(0),
+      "a checkpoint (DIR/checkpoint.h5) every this many cycles and at the end of every phase after compress; "
+      "0: none. Each forces a neighbour-list rebuild, so it is part of the trajectory");
     v(cl.frame_every, "scene.cell.frame_every", "cycles", ge(0),
       "a frame /frames/cycle_N every this many cycles (and at cycle 0); 0: only the final frame");
     v(cl.gravity_after_deposit, "scene.cell.gravity_after_deposit", "", any,
@@ -226,6 +265,11 @@ toml::table to_node(const RoleMap& roles) {
     return t;
 }
 toml::array to_node(const Periodic& p) { return toml::array{p[0], p[1], p[2]}; }
+toml::array to_node(const PhaseList& phases) {
+    toml::array a;
+    for (const CellPhase& p : phases) a.push_back(phase_text(p));
+    return a;
+}
 
 // A node as TOML text on one line, for messages, the dump and the key table.
 // Floats are written here, shortest round-trip form, because toml++'s printer
@@ -418,6 +462,32 @@ private:
             out[std::string(label.str())] = role;
         }
     }
+    void read(const toml::node& n, PhaseList& out, std::string_view key, Range) const {
+        const auto* a = n.as_array();
+        if (a == nullptr || !a->is_homogeneous<std::string>())
+            fail(key, n, "expected an array of phase names, e.g. [\"deposit\", \"cut\", \"compress\", \"shear\"]");
+        out.clear();
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const auto parsed = parse_phase(a->get(i)->as_string()->get());
+            if (const auto* why = std::get_if<std::string>(&parsed)) fail(key, n, fmt_phase_error(i, *why));
+            out.push_back(std::get<CellPhase>(parsed));
+        }
+        // The cell exists only after deposit and cut, and is loaded only after
+        // compress: those three come first, once.
+        const std::array<PhaseKind, 3> prefix{PhaseKind::deposit, PhaseKind::cut, PhaseKind::compress};
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            const bool early = i < prefix.size();
+            if (early ? out[i].kind != prefix[i]
+                      : out[i].kind != PhaseKind::shear && out[i].kind != PhaseKind::relax)
+                fail(key, n, fmt_phase_error(i, early ? "the timeline starts \"deposit\", \"cut\", \"compress\""
+                                                      : "after compress come only \"shear\" and \"relax\" phases"));
+        }
+        if (out.size() < prefix.size())
+            fail(key, n, "the timeline starts \"deposit\", \"cut\", \"compress\"");
+    }
+    static std::string fmt_phase_error(std::size_t i, std::string_view why) {
+        return "phase " + std::to_string(i + 1) + ": " + std::string(why);
+    }
     void read(const toml::node& n, Periodic& out, std::string_view key, Range) const {
         const auto* a = n.as_array();
         if (a == nullptr || a->size() != 3 || !a->is_homogeneous<bool>())
@@ -475,6 +545,9 @@ private:
     static Pair kind(const Path&, Range) { return {"string", "a file path"}; }
     static Pair kind(const RoleMap&, Range) { return {"table", "label = " + choices<Role>()}; }
     static Pair kind(const Periodic&, Range) { return {"array", "3 booleans"}; }
+    static Pair kind(const PhaseList&, Range) {
+        return {"array", "deposit, cut, compress, then shear, shear:N, relax"};
+    }
 };
 
 // ---- overrides ---------------------------------------------------------------

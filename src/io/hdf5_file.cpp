@@ -287,6 +287,22 @@ bool Group::exists(const std::string& name) const {
     }
 }
 
+std::vector<std::string> Group::members() const {
+    std::vector<std::string> out;
+    auto collect = [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+        return 0;
+    };
+    hsize_t at = 0;
+    check(H5Literate(id(), H5_INDEX_NAME, H5_ITER_INC, &at, collect, &out), {file_, path_},
+          "cannot list members");
+    return out;
+}
+
+void Group::remove(const std::string& name) const {
+    check(H5Ldelete(id(), name.c_str(), H5P_DEFAULT), {file_, child(name)}, "cannot remove");
+}
+
 void Group::set_attr(const std::string& name, const std::string& value) const {
     write_string_attr(id(), ".", name, value, {file_, path_ + "@" + name});
 }

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <ctime>
 #include <fstream>
+#include <fcntl.h>
+#include <unistd.h>
 #include <set>
 #include <stdexcept>
 #include <system_error>
@@ -134,7 +136,7 @@ std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
 }  // namespace
 
 RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, bool force)
-    : tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(force), columns_(info.columns) {
+    : dir_(dir), tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(force), columns_(info.columns) {
     // Refuse before creating anything, so a refused run leaves no trace.
     std::error_code ec;
     if (std::filesystem::exists(final_, ec) && !force)
@@ -165,6 +167,116 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     (void)root.create_group("frames");
     pending_.assign(columns_.size(), {});
     file_->flush();
+}
+
+namespace {
+
+// The first line where two texts differ, for a refused resume.
+std::string first_difference(const std::string& a, const std::string& b) {
+    std::size_t pa = 0, pb = 0;
+    while (pa < a.size() || pb < b.size()) {
+        const std::size_t ea = std::min(a.find('\n', pa), a.size()), eb = std::min(b.find('\n', pb), b.size());
+        const std::string la = a.substr(pa, ea - pa), lb = b.substr(pb, eb - pb);
+        if (la != lb) return fmt::format("checkpoint has '{}', this config '{}'", la, lb);
+        pa = ea + 1;
+        pb = eb + 1;
+    }
+    return "they differ";
+}
+
+// Data and metadata on the disk before a rename makes the file visible.
+void sync_file(const std::filesystem::path& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0 || ::fsync(fd) != 0) {
+        if (fd >= 0) ::close(fd);
+        throw InputError(fmt::format("{}: cannot sync to disk", path.string()));
+    }
+    ::close(fd);
+}
+
+void sync_dir(const std::filesystem::path& dir) {
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) {
+        (void)::fsync(fd);  // best effort: some file systems refuse it on directories
+        ::close(fd);
+    }
+}
+
+}  // namespace
+
+RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, const ResumeFrom& from)
+    : dir_(dir), tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(false),
+      columns_(info.columns) {
+    std::error_code ec;
+    if (std::filesystem::exists(final_, ec))
+        throw InputError(fmt::format("{} exists: that run completed, there is nothing to resume", final_.string()));
+    validate(info, final_);
+    {
+        const h5::File ck(from.checkpoint, h5::File::Mode::read_only);
+        const h5::Group root = ck.root();
+        const std::string stored = root.read_string("config");
+        if (stored != info.resolved_config)
+            throw InputError(fmt::format("{}: the checkpoint was written with another config ({}); resume with the "
+                                         "config that started the run",
+                                         from.checkpoint.string(), first_difference(stored, info.resolved_config)));
+        std::string joined;
+        for (std::size_t k = 0; k < columns_.size(); ++k) joined += (k ? "," : "") + columns_[k];
+        if (root.open_group("timeseries").attr_string("columns") != joined)
+            throw InputError(fmt::format("{}: the checkpoint's time-series columns differ from this build's",
+                                         from.checkpoint.string()));
+    }
+    std::filesystem::copy_file(from.checkpoint, tmp_, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec)
+        throw InputError(fmt::format("cannot copy {} to {}: {}", from.checkpoint.string(), tmp_.string(),
+                                     ec.message()));
+    file_ = std::make_unique<h5::File>(tmp_, h5::File::Mode::read_write);
+    const h5::Group root = file_->root();
+    root.remove("checkpoint");
+    root.set_attr("status", "running");
+    root.set_attr("resumed_from", from.checkpoint.filename().string());
+    rows_ = root.open_group("timeseries").shape(columns_.front()).front();
+    const h5::Group frames = root.open_group("frames");
+    for (const std::string& name : frames.members()) {
+        const h5::Group fr = frames.open_group(name);
+        frames_.push_back({name, fr.attr_int("step"), fr.attr_double("time"), fr.shape("id").front()});
+    }
+    pending_.assign(columns_.size(), {});
+    file_->flush();
+}
+
+void RunOutput::checkpoint(const std::function<void(const h5::Group&)>& write_state) {
+    require_open("checkpoint");
+    write_pending();
+    file_->flush();
+    const std::filesystem::path target = dir_ / "checkpoint.h5", prev = dir_ / "checkpoint.prev.h5";
+    std::filesystem::path tmp = target;
+    tmp += ".tmp";
+    std::error_code ec;
+    std::filesystem::copy_file(tmp_, tmp, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) throw InputError(fmt::format("cannot copy {} to {}: {}", tmp_.string(), tmp.string(), ec.message()));
+    {
+        const h5::File ck(tmp, h5::File::Mode::read_write);
+        ck.root().set_attr("status", "checkpoint");
+        write_state(ck.root());
+        ck.flush();
+    }
+    sync_file(tmp);
+    if (std::filesystem::exists(target, ec)) {
+        std::filesystem::rename(target, prev, ec);
+        if (ec) throw InputError(fmt::format("cannot rename {} to {}: {}", target.string(), prev.string(), ec.message()));
+    }
+    std::filesystem::rename(tmp, target, ec);
+    if (ec) throw InputError(fmt::format("cannot rename {} to {}: {}", tmp.string(), target.string(), ec.message()));
+    sync_dir(dir_);
+}
+
+void RunOutput::suspend(const std::string& status) {
+    require_open("suspend");
+    finished_ = true;
+    write_pending();
+    file_->root().set_attr("status", status);
+    file_->flush();
+    file_.reset();
 }
 
 RunOutput::~RunOutput() {

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <optional>
 
 namespace shearcell {
 
@@ -44,6 +45,279 @@ double occupied_fraction(const Engine& e, const CellGeometry& geo, const CellKin
     return grains / (geo.L * geo.L * height);
 }
 
+using Clock = std::chrono::steady_clock;
+
+// One run of the timeline. The phases are methods; the events are the calls at
+// the end of each cycle and phase (see cell_run.hpp for their order).
+class CellRun {
+public:
+    CellRun(const Config& cfg, RunOutput& out, const CellRunControl& control)
+        : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
+          geo_(CellGeometry::make(cc_.edge * cfg.material.diameter, cfg.material.diameter,
+                                  cc_.wall_thickness * cfg.material.diameter)) {}
+
+    CellRunEnd run() {
+        const auto t0 = Clock::now();
+        std::size_t phase = 3;        // the phases after deposit, cut, compress
+        std::int64_t phase_done = 0;  // cycles of `phase` already run
+        if (control_.resume) {
+            resume(*control_.resume);
+            phase = static_cast<std::size_t>(control_.resume->phase);
+            phase_done = control_.resume->phase_cycles;
+        } else {
+            deposit_and_cut();
+            compress();
+            if (end_of_phase(phase)) return CellRunEnd::halted;
+        }
+        for (; phase < cc_.phases.size(); ++phase, phase_done = 0) {
+            const CellPhase& p = cc_.phases[phase];
+            const bool halted = p.kind == PhaseKind::shear
+                                    ? shear(phase, p.cycles < 0 ? cc_.cycles : p.cycles, phase_done)
+                                    : relax(phase);
+            if (halted) return CellRunEnd::halted;
+        }
+        frame("final");
+        fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
+        return CellRunEnd::completed;
+    }
+
+private:
+    // ---- phases ------------------------------------------------------------
+
+    void deposit_and_cut() {
+        const Material& mat = cfg_.material;
+        const double d = mat.diameter;
+        // Enough grains that the settled packing (phi ~ 0.6) overfills the cell.
+        DepositSettings ds;
+        ds.width = geo_.lx();
+        ds.depth = geo_.lz();
+        ds.seed = cc_.seed;
+        ds.settle_fraction = cc_.settle;
+        ds.grains = static_cast<std::size_t>(
+            std::ceil(1.15 * 0.62 * geo_.lx() * geo_.ly() * geo_.lz() / (std::numbers::pi * d * d * d / 6.0)));
+        const DepositResult dep = deposit(mat, cfg_.forces.gravity, es_, ds);
+        fmt::print("deposit: {} grains settled in {} steps, top at {:.3f} d\n", ds.grains, dep.steps, dep.top / d);
+        if (dep.top < geo_.ly())
+            throw BlowUpError(fmt::format("deposit: the packing's top ({:.3f} d) is below the cell's height ({:.3f} d)",
+                                          dep.top / d, geo_.ly() / d));
+
+        cut_ = cut_cell(dep.grains, geo_, Eigen::Vector3d::Zero());
+        const auto counts = count_walls(cut_.wall);
+        fmt::print("cut: L = {} d, {} grains: {} free, walls left {} right {} bottom {} top {}\n", cc_.edge,
+                   cut_.grains.size(), counts[0], counts[1], counts[2], counts[3], counts[4]);
+        make_drive();
+        build_engine(cut_.grains, nullptr);
+        if (!cc_.gravity_after_deposit) engine_->set_gravity(0.0);
+    }
+
+    // The load ramps from what the bottom carries with the wall held up to P L^2.
+    void compress() {
+        const Material& mat = cfg_.material;
+        engine_->step();
+        const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
+        weight_ = n_bottom * mat.mass * (cc_.gravity_after_deposit ? cfg_.forces.gravity : 0.0);
+        ramp_ = {-drive_->bottom_contact_force() + weight_, load(), engine_->time(), cc_.ramp * mat.mass / mat.drag};
+        drive_->set_load(make_wall_integrator(cc_.wall_method, wall_settings(), engine_->time(), {kin_->s0(), 0.0}),
+                         BottomLoad{ramp_, weight_});
+        settle("compress", ramp_.t0 + ramp_.duration);
+        fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
+                   engine_->step_index(), -drive_->bottom_contact_force(), load() - weight_);
+        row(0.0);
+        if (cc_.frame_every > 0) frame("cycle_0");
+    }
+
+    // `cycles` cycles of theta = A sin(omega (t - t_start)), `done` of them
+    // already run (a resumed phase keeps its t_start). Returns true on a halt.
+    bool shear(std::size_t phase, std::int64_t cycles, std::int64_t done) {
+        if (done == 0) start_shear();
+        for (std::int64_t c = done + 1; c <= cycles; ++c) {
+            const auto tc = Clock::now();
+            engine_->run(cc_.steps_per_cycle);
+            ++cycle_;
+            drive_->reinit_wall(engine_->time());
+            if (cc_.relax_each_cycle) {
+                // theta(T) = 0: hold the walls there (load on) until at rest, then
+                // start the next cycle's theta(t) afresh.
+                hold_walls();
+                settle("relax", engine_->time());
+                start_shear();
+            }
+            const double secs = std::chrono::duration<double>(Clock::now() - tc).count();
+            const double rate =
+                static_cast<double>(engine_->grains().size() * static_cast<std::size_t>(cc_.steps_per_cycle)) / secs;
+            const bool last = c == cycles;
+            if (cycle_ % cc_.sample_every == 0 || last) row(rate);
+            if (cc_.frame_every > 0 && cycle_ % cc_.frame_every == 0) frame(fmt::format("cycle_{}", cycle_));
+            const CellState q = drive_->state(engine_->time());
+            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m\n", cycle_, secs,
+                       occupied_fraction(*engine_, geo_, *kin_, q), q.s);
+            if (last) return end_of_phase(phase + 1);
+            if (cc_.checkpoint_every > 0 && cycle_ % cc_.checkpoint_every == 0 && checkpoint(phase, c)) return true;
+        }
+        return false;
+    }
+
+    // Walls held at theta = 0, load on, until at rest. Returns true on a halt.
+    bool relax(std::size_t phase) {
+        hold_walls();
+        settle("relax", engine_->time());
+        drive_->reinit_wall(engine_->time());
+        fmt::print("relax: at rest at step {}\n", engine_->step_index());
+        row(0.0);
+        return end_of_phase(phase + 1);
+    }
+
+    // ---- events --------------------------------------------------------------
+
+    // The end of a phase: a row was written; a checkpoint, then maybe a halt.
+    // `next` is the phase to continue with.
+    bool end_of_phase(std::size_t next) {
+        if (cc_.checkpoint_every == 0) return false;
+        return checkpoint(next, 0) && next < cc_.phases.size();
+    }
+
+    // Writes a checkpoint to continue phase `phase` after `phase_cycles` of its
+    // cycles. Returns true if the run halts here.
+    bool checkpoint(std::size_t phase, std::int64_t phase_cycles) {
+        // The restart point: CVODE fresh at this time, and a list built from the
+        // positions as saved, in the order they are saved in.
+        drive_->reinit_wall(engine_->time());
+        engine_->rebuild_now();
+        CellCheckpoint c;
+        c.phase = static_cast<std::int64_t>(phase);
+        c.phase_cycles = phase_cycles;
+        c.cycle = cycle_;
+        c.rows = static_cast<std::int64_t>(out_.rows());
+        c.grains = engine_->grains();
+        c.engine = engine_->state();
+        c.cut = cut_;
+        c.shear = drive_->shear();
+        c.shear_start = drive_->shear_start();
+        c.wall = drive_->wall()->state();
+        c.wall_time = drive_->wall()->time();
+        c.wall_stats = drive_->wall()->stats();
+        c.load = ramp_;
+        c.wall_weight = weight_;
+        out_.checkpoint([&](const h5::Group& root) { write_checkpoint(root, c); });
+        const bool halt = control_.halt_after_cycle >= 0 && cycle_ >= control_.halt_after_cycle;
+        if (halt) fmt::print("halted at cycle {} (step {}), checkpoint written\n", cycle_, engine_->step_index());
+        return halt;
+    }
+
+    void row(double rate) {
+        const CellState q = drive_->state(engine_->time());
+        const EnergyLedger& L = engine_->ledger();
+        const WallStats ws = drive_->wall()->stats();
+        out_.append_row({static_cast<double>(cycle_), engine_->time(), occupied_fraction(*engine_, geo_, *kin_, q), q.s,
+                         q.s_dot, drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
+                         L.drag_dissipated, L.residual(), engine_->contacts().max_overlap,
+                         engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
+                         static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals), rate});
+    }
+
+    void frame(const std::string& name) {
+        Grains copy = engine_->grains();
+        wrap_positions(copy, engine_->box());
+        out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time());
+    }
+
+    // Steps until at rest: kinetic energy per grain below the tolerance and the
+    // bottom wall in force balance (|Q| < 1e-3 P L^2), after `not_before` (s).
+    void settle(const char* phase, double not_before) {
+        const Material& mat = cfg_.material;
+        const double n_free = static_cast<double>(engine_->grains().count(Role::free));
+        // The deposit's g sets the scale even at g = 0.
+        const double ke_tol = cc_.settle * mat.mass * cfg_.forces.gravity * mat.diameter;
+        const std::int64_t limit = engine_->step_index() + 200 * cc_.steps_per_cycle;
+        while (true) {
+            engine_->run(std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10));
+            const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
+            const double ke = engine_->ledger().kinetic / n_free;
+            if (engine_->time() > not_before && ke < ke_tol && residual < 1e-3) return;
+            if (engine_->step_index() > limit)
+                throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J, "
+                                              "|Q|/(P L^2) = {:.3g}",
+                                              phase, engine_->step_index(), ke, residual));
+        }
+    }
+
+    // ---- building and restoring ----------------------------------------------
+
+    void make_drive() {
+        kin_ = CellKinematics::from_cut(geo_, cut_.wall, cut_.grains.x);
+        drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
+                                             LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
+    }
+
+    void build_engine(const Grains& grains, const EngineState* state) {
+        Scene scene;
+        scene.grains = grains;
+        scene.box = geo_.box();
+        scene.material = cfg_.material;
+        scene.gravity = cfg_.forces.gravity;
+        scene.fluid = cfg_.forces.fluid;
+        scene.description = fmt::format("shear cell L = {} d", cc_.edge);
+        engine_ = state ? std::make_unique<Engine>(std::move(scene), es_, drive_, *state)
+                        : std::make_unique<Engine>(std::move(scene), es_, drive_);
+    }
+
+    void resume(const CellCheckpoint& c) {
+        if (static_cast<std::int64_t>(out_.rows()) != c.rows)
+            throw InputError(fmt::format("checkpoint: {} time-series rows in the file, {} recorded at the checkpoint",
+                                         out_.rows(), c.rows));
+        cut_ = c.cut;
+        make_drive();
+        drive_->set_shear(c.shear, c.shear_start);
+        ramp_ = c.load;
+        weight_ = c.wall_weight;
+        drive_->set_load(make_wall_integrator(cc_.wall_method, wall_settings(), c.wall_time, c.wall),
+                         BottomLoad{ramp_, weight_});
+        drive_->wall()->restore_stats(c.wall_stats);
+        build_engine(c.grains, &c.engine);
+        cycle_ = c.cycle;
+        fmt::print("resume: cycle {}, step {} (t = {:.6g} s), phase {} of {}\n", cycle_, engine_->step_index(),
+                   engine_->time(), c.phase + 1, cc_.phases.size());
+    }
+
+    void start_shear() {
+        drive_->set_shear(ShearDrive{cc_.amplitude, cc_.omega}, engine_->time());
+        drive_->reinit_wall(engine_->time());
+    }
+
+    void hold_walls() {
+        drive_->set_shear(ShearDrive{0.0, cc_.omega}, engine_->time());
+        drive_->reinit_wall(engine_->time());
+    }
+
+    [[nodiscard]] double load() const { return cc_.pressure * geo_.loaded_area(); }
+
+    [[nodiscard]] WallSettings wall_settings() const {
+        const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
+        WallSettings ws;
+        ws.law = cc_.wall_law;
+        ws.b_w = n_bottom * cfg_.material.drag;
+        ws.m_b = n_bottom * cfg_.material.mass;
+        ws.rtol = cc_.wall_rtol;
+        ws.s_min = kin_->s0() - 0.5 * geo_.ly();  // the wall may not leave the cell
+        ws.s_max = kin_->s0() + 0.5 * geo_.ly();
+        return ws;
+    }
+
+    const Config& cfg_;
+    const CellSceneConfig& cc_;
+    RunOutput& out_;
+    CellRunControl control_;
+    EngineSettings es_;
+    CellGeometry geo_;
+    CutCell cut_;
+    std::optional<CellKinematics> kin_;
+    std::shared_ptr<CellDrive> drive_;
+    std::unique_ptr<Engine> engine_;
+    LoadRamp ramp_;
+    double weight_ = 0.0;      // N, m_b g
+    std::int64_t cycle_ = 0;   // cycles run so far, over all shear phases
+};
+
 }  // namespace
 
 EngineSettings check_cell_config(const Config& cfg) {
@@ -60,125 +334,12 @@ EngineSettings check_cell_config(const Config& cfg) {
     return engine_settings(with_dt);  // refuses an impossible dt
 }
 
-void run_cell(const Config& cfg, RunOutput& out) {
-    const CellSceneConfig& cc = cfg.scene.cell;
-    const Material& mat = cfg.material;
-    const double d = mat.diameter, g = cfg.forces.gravity;
-    const EngineSettings es = check_cell_config(cfg);
-    const CellGeometry geo = CellGeometry::make(cc.edge * d, d, cc.wall_thickness * d);
-
-    // 1. deposit: enough grains that the settled packing (phi ~ 0.6) overfills the cell.
-    DepositSettings ds;
-    ds.width = geo.lx();
-    ds.depth = geo.lz();
-    ds.seed = cc.seed;
-    ds.settle_fraction = cc.settle;
-    ds.grains = static_cast<std::size_t>(
-        std::ceil(1.15 * 0.62 * geo.lx() * geo.ly() * geo.lz() / (std::numbers::pi * d * d * d / 6.0)));
-    const auto t0 = std::chrono::steady_clock::now();
-    const DepositResult dep = deposit(mat, g, es, ds);
-    fmt::print("deposit: {} grains settled in {} steps, top at {:.3f} d\n", ds.grains, dep.steps, dep.top / d);
-    if (dep.top < geo.ly())
-        throw BlowUpError(fmt::format("deposit: the packing's top ({:.3f} d) is below the cell's height ({:.3f} d)",
-                                      dep.top / d, geo.ly() / d));
-
-    // 2. cut
-    const CutCell cut = cut_cell(dep.grains, geo, Eigen::Vector3d::Zero());
-    const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
-    const auto counts = count_walls(cut.wall);
-    const double n_bottom = static_cast<double>(counts[static_cast<std::size_t>(WallId::bottom)]);
-    fmt::print("cut: L = {} d, {} grains: {} free, walls left {} right {} bottom {} top {}\n", cc.edge,
-               cut.grains.size(), counts[0], counts[1], counts[2], counts[3], counts[4]);
-
-    auto drive = std::make_shared<CellDrive>(cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
-    Scene scene;
-    scene.grains = cut.grains;
-    scene.box = geo.box();
-    scene.material = mat;
-    scene.gravity = g;
-    scene.fluid = cfg.forces.fluid;
-    scene.description = fmt::format("shear cell L = {} d", cc.edge);
-    Engine engine(std::move(scene), es, drive);
-
-    // 3. compress: what the bottom carries with the wall held, then the ramp.
-    const double g_cell = cc.gravity_after_deposit ? g : 0.0;
-    if (!cc.gravity_after_deposit) engine.set_gravity(0.0);
-    engine.step();
-    const double weight_b = n_bottom * mat.mass * g_cell, load = cc.pressure * geo.loaded_area();
-    const double carried = -drive->bottom_contact_force() + weight_b;
-    WallSettings ws;
-    ws.law = cc.wall_law;
-    ws.b_w = n_bottom * mat.drag;
-    ws.m_b = n_bottom * mat.mass;
-    ws.rtol = cc.wall_rtol;
-    ws.s_min = kin.s0() - 0.5 * geo.ly();  // the wall may not leave the cell
-    ws.s_max = kin.s0() + 0.5 * geo.ly();
-    const double t_ramp0 = engine.time(), ramp = cc.ramp * mat.mass / mat.drag;
-    drive->set_load(make_wall_integrator(cc.wall_method, ws, engine.time(), {kin.s0(), 0.0}),
-                    BottomLoad{[=](double t) { return carried + (load - carried) * std::min((t - t_ramp0) / ramp, 1.0); },
-                               weight_b});
-    const double n_free = static_cast<double>(engine.grains().count(Role::free));
-    const double ke_tol = cc.settle * mat.mass * g * d;  // the deposit's g sets the scale even at g = 0
-    // Step until at rest: kinetic energy per grain below the tolerance and the
-    // bottom wall in force balance (|Q| < 1e-3 P L^2), after `not_before` (s).
-    auto settle = [&](const char* phase, double not_before) {
-        const std::int64_t limit = engine.step_index() + 200 * cc.steps_per_cycle;
-        while (true) {
-            engine.run(std::max<std::int64_t>(cc.steps_per_cycle / 100, 10));
-            const double residual = std::abs(drive->bottom_contact_force() + load - weight_b) / load;
-            if (engine.time() > not_before && engine.ledger().kinetic / n_free < ke_tol && residual < 1e-3) return;
-            if (engine.step_index() > limit)
-                throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J, "
-                                              "|Q|/(P L^2) = {:.3g}", phase, engine.step_index(),
-                                              engine.ledger().kinetic / n_free, residual));
-        }
-    };
-    settle("compress", t_ramp0 + ramp);
-    fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
-               engine.step_index(), -drive->bottom_contact_force(), load - weight_b);
-
-    // 4. shear: one row per cycle, CVODE re-initialized at each cycle boundary.
-    drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, engine.time());
-    drive->reinit_wall(engine.time());
-    auto row = [&](double cycle, double rate) {
-        const CellState q = drive->state(engine.time());
-        const EnergyLedger& L = engine.ledger();
-        const WallStats ws_now = drive->wall()->stats();
-        out.append_row({cycle, engine.time(), occupied_fraction(engine, geo, kin, q), q.s, q.s_dot,
-                        drive->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
-                        L.drag_dissipated, L.residual(), engine.contacts().max_overlap,
-                        engine.contacts().mean_overlap(), static_cast<double>(engine.neighbors().builds()),
-                        static_cast<double>(ws_now.steps), static_cast<double>(ws_now.rhs_evals), rate});
-    };
-    auto frame = [&](const std::string& name) {
-        Grains copy = engine.grains();
-        wrap_positions(copy, engine.box());
-        out.write_frame(name, copy, engine.box(), engine.step_index(), engine.time());
-    };
-    row(0.0, 0.0);
-    if (cc.frame_every > 0) frame("cycle_0");
-    for (std::int64_t c = 1; c <= cc.cycles; ++c) {
-        const auto tc = std::chrono::steady_clock::now();
-        engine.run(cc.steps_per_cycle);
-        drive->reinit_wall(engine.time());
-        if (cc.relax_each_cycle) {
-            // theta(T) = 0: hold the walls there (shear paused, load on) until at
-            // rest, then start the next cycle's theta(t) afresh.
-            drive->set_shear(ShearDrive{0.0, cc.omega}, engine.time());
-            settle("relax", engine.time());
-            drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, engine.time());
-            drive->reinit_wall(engine.time());
-        }
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
-        const double rate = static_cast<double>(engine.grains().size() * static_cast<std::size_t>(cc.steps_per_cycle)) / secs;
-        row(static_cast<double>(c), rate);
-        if (cc.frame_every > 0 && c % cc.frame_every == 0) frame(fmt::format("cycle_{}", c));
-        fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m\n", c, secs,
-                   occupied_fraction(engine, geo, kin, drive->state(engine.time())), drive->state(engine.time()).s);
-    }
-    frame("final");
-    fmt::print("cell run: {:.1f} s in all\n",
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+CellRunEnd run_cell(const Config& cfg, RunOutput& out, const CellRunControl& control) {
+    if (control.halt_after_cycle >= 0 && cfg.scene.cell.checkpoint_every == 0)
+        throw InputError(fmt::format("{}: --halt-after-cycle stops at a checkpoint, and scene.cell.checkpoint_every = 0 "
+                                     "writes none",
+                                     cfg.source.string()));
+    return CellRun(cfg, out, control).run();
 }
 
 }  // namespace shearcell

@@ -130,6 +130,14 @@ public:
         return out;
     }
 
+    // Right after construction or reinit() CVODE's own counters are zero, so
+    // the saved totals become the bank.
+    void restore_stats(const WallStats& saved) override {
+        banked_ = saved;
+        advances_ = saved.advances;
+        reinits_ = saved.reinits;
+    }
+
     [[nodiscard]] WallMethod method() const override { return WallMethod::cvode_bdf; }
 
 private:

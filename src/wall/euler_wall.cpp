@@ -32,6 +32,7 @@ public:
     }
 
     [[nodiscard]] WallStats stats() const override { return stats_; }
+    void restore_stats(const WallStats& saved) override { stats_ = saved; }
     [[nodiscard]] WallMethod method() const override { return WallMethod::explicit_euler; }
 
 private:

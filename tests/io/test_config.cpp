@@ -138,6 +138,24 @@ TEST_CASE("a syntax error names file, line and column", "[config]") {
                       Catch::Matchers::Matches(R"(configs/x\.toml:2:[0-9]+: TOML syntax error[\s\S]*)"));
 }
 
+TEST_CASE("the cell timeline is deposit, cut, compress, then shear and relax phases", "[config]") {
+    const Config c = parse("[scene.cell]\nphases = [\"deposit\", \"cut\", \"compress\", \"shear:3\", \"relax\", \"shear\"]\n");
+    REQUIRE(c.scene.cell.phases.size() == 6);
+    CHECK(c.scene.cell.phases[3] == CellPhase{PhaseKind::shear, 3});
+    CHECK(c.scene.cell.phases[4] == CellPhase{PhaseKind::relax, -1});
+    CHECK(c.scene.cell.phases[5] == CellPhase{PhaseKind::shear, -1});  // scene.cell.cycles cycles
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = [\"deposit\", \"cut\", \"compress\", \"shaer\"]\n"),
+                      Contains("scene.cell.phases") && Contains("phase 4: not a phase"));
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = [\"deposit\", \"cut\", \"compress\", \"shear:-2\"]\n"),
+                      Contains("phase 4") && Contains("whole number"));
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = [\"deposit\", \"compress\"]\n"),
+                      Contains("phase 2") && Contains("starts \"deposit\", \"cut\", \"compress\""));
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = [\"deposit\", \"cut\", \"compress\", \"cut\"]\n"),
+                      Contains("phase 4") && Contains("only \"shear\" and \"relax\""));
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = [\"deposit\", \"cut\"]\n"), Contains("starts"));
+    CHECK_THROWS_WITH(parse("[scene.cell]\nphases = \"shear\"\n"), Contains("expected an array of phase names"));
+}
+
 TEST_CASE("an import scene needs a file", "[config]") {
     CHECK_THROWS_WITH(parse("[scene]\nkind = \"import\"\n"),
                       Contains("scene.import.file") && Contains("required"));
@@ -227,6 +245,9 @@ TEST_CASE("to_toml is lossless: every field survives a round trip exactly", "[co
     a.guard.safe_dt_fraction = 0.05;
     a.output.sample_every = 3;
     a.output.final_frame = false;
+    a.scene.cell.phases = {{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1},
+                           {PhaseKind::shear, 7}, {PhaseKind::relax, -1}, {PhaseKind::shear, -1}};
+    a.scene.cell.checkpoint_every = 0;
 
     const std::string text = to_toml(a);
     INFO(text);
@@ -258,6 +279,8 @@ TEST_CASE("to_toml is lossless: every field survives a round trip exactly", "[co
     CHECK(b.guard.safe_dt_fraction == a.guard.safe_dt_fraction);
     CHECK(b.output.sample_every == a.output.sample_every);
     CHECK(b.output.final_frame == a.output.final_frame);
+    CHECK(b.scene.cell.phases == a.scene.cell.phases);
+    CHECK(b.scene.cell.checkpoint_every == a.scene.cell.checkpoint_every);
     // Text equality covers any key added to the table after this test was written.
     CHECK(to_toml(b) == text);
     CHECK(to_toml(parse("")) == to_toml(Config{}));

@@ -11,6 +11,7 @@
 #include "shearcell/io/lammps_data.hpp"
 #include "shearcell/io/xyz.hpp"
 #include "support/messages.hpp"
+#include "support/run_files.hpp"
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
@@ -26,6 +27,10 @@
 
 namespace fs = std::filesystem;
 using namespace shearcell;
+using test::first_non_finite;
+using test::read_series;
+using test::Series;
+using test::write_file;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
 
@@ -47,47 +52,6 @@ steps = 200
 sample_every = 20
 )";
 
-fs::path write_file(const fs::path& p, const std::string& text) {
-    std::ofstream(p) << text;
-    return p;
-}
-
-std::vector<std::string> split_commas(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    for (std::string item; std::getline(in, item, ',');) out.push_back(item);
-    return out;
-}
-
-struct Series {
-    std::vector<std::string> names;
-    std::vector<std::vector<double>> columns;
-    [[nodiscard]] std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
-    [[nodiscard]] const std::vector<double>& operator[](const std::string& name) const {
-        for (std::size_t k = 0; k < names.size(); ++k)
-            if (names[k] == name) return columns[k];
-        FAIL("no column " << name);
-        return columns.front();
-    }
-};
-
-Series read_series(const fs::path& file) {
-    const h5::File f(file, h5::File::Mode::read_only);
-    const h5::Group ts = f.root().open_group("timeseries");
-    Series s;
-    s.names = split_commas(ts.attr_string("columns"));
-    for (const std::string& n : s.names) s.columns.push_back(ts.read_doubles(n));
-    return s;
-}
-
-// Index of the first non-finite value of any column, as "name[row]", or "".
-std::string first_non_finite(const Series& s) {
-    for (std::size_t k = 0; k < s.names.size(); ++k)
-        for (std::size_t r = 0; r < s.columns[k].size(); ++r)
-            if (!std::isfinite(s.columns[k][r])) return s.names[k] + "[" + std::to_string(r) + "]";
-    return "";
-}
-
 bool same_bits(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
     return a.cols() == b.cols() &&
            std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(double)) == 0;
@@ -95,8 +59,7 @@ bool same_bits(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
 
 // A small shear cell (L = 5 d) with a fast cycle (omega = 10 pi over 4560 steps:
 // the paper's dt), plus the given scene.cell lines.
-const std::string small_cell = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 5.0\nseed = 2\n"
-                               "omega = 31.41592653589793\nsteps_per_cycle = 4560\n";
+const std::string& small_cell = test::small_cell;
 
 RunOptions options(const fs::path& config, const fs::path& out, std::vector<std::string> overrides = {},
                    bool force = false) {

@@ -13,6 +13,8 @@ struct RunOptions {
     std::filesystem::path out;          // default: out/<config stem>
     std::vector<std::string> overrides; // --set key=value
     bool force = false;
+    std::filesystem::path resume;       // --resume DIR: continue from DIR's last checkpoint (cell runs)
+    std::int64_t halt_after_cycle = -1; // --halt-after-cycle N: stop at the first checkpoint at or after cycle N
 };
 int run_command(const RunOptions& opt);
 

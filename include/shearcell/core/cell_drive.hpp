@@ -28,6 +28,7 @@
 #include "shearcell/core/drive.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -39,6 +40,18 @@ namespace shearcell {
 struct BottomLoad {
     std::function<double(double)> force;  // N: P L^2 at time t (s); a ramp during compress
     double weight = 0.0;                  // N: m_b g, the bottom wall's own weight
+};
+
+// The compress phase's load: from `from` (N, what the wall carries when the
+// phase starts) linearly to `to` (N, P L^2) over `duration` (s) from `t0` (s),
+// then constant. A value type, so a checkpoint can store it.
+struct LoadRamp {
+    double from = 0.0, to = 0.0;  // N
+    double t0 = 0.0;              // s
+    double duration = 1.0;        // s (> 0)
+    [[nodiscard]] double operator()(double t) const {
+        return from + (to - from) * std::min((t - t0) / duration, 1.0);
+    }
 };
 
 class CellDrive final : public Drive {
@@ -59,8 +72,11 @@ public:
     // theta, dtheta/dt at t; s and ds/dt as last placed (loaded) or prescribed.
     [[nodiscard]] CellState state(double t) const;
     [[nodiscard]] const CellKinematics& kinematics() const { return kin_; }
+    [[nodiscard]] const ShearDrive& shear() const { return shear_; }
+    [[nodiscard]] double shear_start() const { return shear_start_; }  // s
     [[nodiscard]] WallId wall_of(std::int64_t id) const { return wall_[static_cast<std::size_t>(id)]; }
     [[nodiscard]] const WallIntegrator* wall() const { return integrator_.get(); }
+    [[nodiscard]] WallIntegrator* wall() { return integrator_.get(); }
     // N: sum over the bottom grains of the contact force along n at the last
     // step end (the grains' push on the wall; -Q minus the load at rest).
     [[nodiscard]] double bottom_contact_force() const { return bottom_force_; }

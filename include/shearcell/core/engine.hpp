@@ -24,6 +24,19 @@
 
 namespace shearcell {
 
+// Everything besides the grains that the next step depends on, for a
+// checkpoint. With the grains (x, v, a, f, image, in the order of the list
+// build that `rebuild_now()` just made) it restarts the run bit-for-bit.
+struct EngineState {
+    std::int64_t step = 0;
+    std::int64_t builds = 0;     // neighbour-list builds so far (a time-series column)
+    double gravity = 0.0;        // m/s^2, as set_gravity left it
+    EnergyLedger ledger;
+    KickResult last_kick{};      // step-end powers of the last step (trapezoid's left end)
+    double gravity0 = 0.0;       // J
+    double energy_scale = 0.0;   // J
+};
+
 struct EngineSettings {
     double dt;             // s
     double skin;           // m, Verlet list skin
@@ -41,6 +54,18 @@ public:
     void run(std::int64_t steps) {
         for (std::int64_t s = 0; s < steps; ++s) step();
     }
+
+    // Restarts from a checkpoint: `scene.grains` holds the grains as saved
+    // (after rebuild_now(), so the list build here keeps their order) and `state`
+    // the rest. The drive must already be in its saved state. Throws InputError
+    // when the saved order does not survive the build (a checkpoint not written
+    // right after rebuild_now()).
+    Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state);
+
+    // Wraps, reorders and rebuilds the neighbour list now (between steps), so
+    // that a run resumed from this point builds the same list in the same order.
+    void rebuild_now();
+    [[nodiscard]] EngineState state() const;
 
     // Switches gravity (m/s^2) between steps, e.g. off after a deposition. The
     // ledger's reference energy moves with the gravitational energy, so the
@@ -62,6 +87,7 @@ public:
     [[nodiscard]] double energy_scale() const { return energy_scale_; }
 
 private:
+    void start();  // the first placement, list build, forces and ledger at step_
     void update_contacts();
     void update_energy_scale();
     void reject_coincident_grains() const;

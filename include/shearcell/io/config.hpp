@@ -38,6 +38,17 @@ struct ImportSceneConfig {
     std::array<bool, 3> periodic{true, true, true};  // for LAMMPS data (XYZ carries pbc)
 };
 
+// One phase of a cell run's timeline (scene.cell.phases): the program's
+// phases are deposit, cut, compress, then any sequence of shear (n cycles)
+// and relax (walls held at theta = 0, load on, until at rest).
+enum class PhaseKind { deposit, cut, compress, shear, relax };
+struct CellPhase {
+    PhaseKind kind = PhaseKind::shear;
+    std::int64_t cycles = -1;             // shear: cycles; -1: scene.cell.cycles
+    bool operator==(const CellPhase&) const = default;
+};
+using PhaseList = std::vector<CellPhase>;
+
 // The shear cell (spec section 1): pour, cut, compress under P, then shear
 // cycles with theta = A sin(omega t). dt is the cycle over steps_per_cycle, so
 // cycle ends fall on exact steps (time.dt and time.steps are not used).
@@ -56,6 +67,9 @@ struct CellSceneConfig {
     std::int64_t steps_per_cycle = 45600;
     std::int64_t cycles = 2;
     std::int64_t frame_every = 0;         // cycles between frames "cycle_N" (0: only the final frame)
+    std::int64_t sample_every = 1;        // cycles between time-series rows (and at each phase's end)
+    std::int64_t checkpoint_every = 10;   // cycles between checkpoints (and at each phase's end); 0: none
+    PhaseList phases{{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1}, {PhaseKind::shear, -1}};
     bool relax_each_cycle = false;        // the paper's second protocol: bring the grains to rest after each cycle
     bool gravity_after_deposit = true;    // false: g = 0 from the cut on (the paper: gravity is not essential)
 };

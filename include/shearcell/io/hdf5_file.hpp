@@ -40,6 +40,10 @@ public:
     // True if a link `name` (any depth) exists; false, not an error, when an
     // intermediate group is missing.
     [[nodiscard]] bool exists(const std::string& name) const;
+    // Names of the direct members (groups and datasets), in name order.
+    [[nodiscard]] std::vector<std::string> members() const;
+    // Unlinks a member (its space in the file is not reclaimed).
+    void remove(const std::string& name) const;
 
     // Attributes of this group. Setting an existing attribute replaces it.
     // Strings are variable-length UTF-8; integers int64; arrays 1-D.

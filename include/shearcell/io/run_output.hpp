@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,12 @@ struct RunOutputInfo {
     std::vector<std::string> units;       // one unit string per column ("J", "s", "1")
 };
 
+// Where a resumed run's output starts: a checkpoint file (io/checkpoint.hpp),
+// itself a copy of the run file as it stood.
+struct ResumeFrom {
+    std::filesystem::path checkpoint;
+};
+
 class RunOutput {
 public:
     // Rows are buffered and written (then the file flushed) this often, so a
@@ -32,6 +39,12 @@ public:
     // Throws InputError if DIR/run.h5 exists and !force (naming the file and
     // --force), before touching anything; or if the column names/units are bad.
     RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, bool force);
+    // Resumes: DIR/run.h5.tmp becomes a copy of the checkpoint (what the killed
+    // run wrote after it is replaced; it is repeated identically), without its
+    // /checkpoint group. Throws InputError, touching nothing, if DIR/run.h5
+    // exists (the run completed), or if the checkpoint's resolved config or
+    // columns differ from `info`'s (naming the first differing line).
+    RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, const ResumeFrom& from);
     // Without finish(): writes buffered rows, sets status "interrupted: ...",
     // closes run.h5.tmp and leaves it for inspection; run.h5 is never touched.
     ~RunOutput();
@@ -47,6 +60,19 @@ public:
     // id, or if the frame already exists. Flushes the file.
     void write_frame(const std::string& name, const Grains& grains, const Box& box,
                      std::int64_t step, double time);
+
+    // Writes DIR/checkpoint.h5: the rows and frames so far plus a /checkpoint
+    // group filled by `write_state`, through checkpoint.h5.tmp (fsync'ed) and
+    // renames; the previous checkpoint is kept as checkpoint.prev.h5.
+    void checkpoint(const std::function<void(const h5::Group&)>& write_state);
+
+    // Stops without finishing: rows written, status `status` (e.g. "halted at
+    // cycle 10; resume with --resume DIR"), run.h5.tmp closed and left for a
+    // resume. run.h5 is not written.
+    void suspend(const std::string& status);
+
+    // Time-series rows accepted so far (a resumed run counts the checkpoint's).
+    [[nodiscard]] std::size_t rows() const { return rows_; }
 
     // Records the root attribute `status` ("completed" or "failed: <message>"),
     // closes the file and renames run.h5.tmp -> run.h5. Then, if any frame was
@@ -72,7 +98,7 @@ private:
     void write_pending();
     void write_xdmf() const;
 
-    std::filesystem::path tmp_, final_, xdmf_;
+    std::filesystem::path dir_, tmp_, final_, xdmf_;
     bool force_;
     std::unique_ptr<h5::File> file_;
     std::vector<std::string> columns_;

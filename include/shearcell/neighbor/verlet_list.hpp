@@ -53,6 +53,9 @@ public:
     }
 
     [[nodiscard]] std::int64_t builds() const { return builds_; }
+    // Continues the build count of a checkpointed run (the count is a
+    // time-series column and keys per-build caches).
+    void set_builds(std::int64_t n) { builds_ = n; }
     [[nodiscard]] double radius() const { return radius_; }
     [[nodiscard]] double skin() const { return skin_; }
 

@@ -95,6 +95,9 @@ public:
     virtual void reinit(double t, WallState state) = 0;
 
     [[nodiscard]] virtual WallStats stats() const = 0;
+    // Continues the counters of a checkpointed run: stats() from now on adds
+    // to `saved` (call right after construction or reinit()).
+    virtual void restore_stats(const WallStats& saved) = 0;
     [[nodiscard]] const WallState& state() const { return state_; }
     [[nodiscard]] double time() const { return t_; }  // s
     [[nodiscard]] const WallSettings& settings() const { return settings_; }

@@ -1,0 +1,203 @@
+#include "shearcell/io/checkpoint.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <system_error>
+
+namespace shearcell {
+
+namespace {
+
+constexpr std::int64_t checkpoint_version = 1;
+
+// Eigen's 3xN column-major storage is the row-major N x 3 array of the file.
+std::vector<double> flat(const Eigen::Matrix3Xd& m) { return {m.data(), m.data() + m.size()}; }
+std::vector<std::int64_t> flat(const Eigen::Matrix3Xi& m) { return {m.data(), m.data() + m.size()}; }
+
+Eigen::Matrix3Xd matrix(const h5::Group& g, const std::string& name, std::size_t n) {
+    const std::vector<double> v = g.read_doubles(name);
+    if (v.size() != 3 * n)
+        throw InputError(fmt::format("{}: {}/{} holds {} values, expected {} x 3", g.file().string(), g.path(), name,
+                                     v.size(), n));
+    return Eigen::Map<const Eigen::Matrix3Xd>(v.data(), 3, static_cast<Eigen::Index>(n));
+}
+
+void write_grains(const h5::Group& g, const Grains& gr) {
+    const std::size_t n = gr.size();
+    g.write("x", flat(gr.x), n, 3);
+    g.write("v", flat(gr.v), n, 3);
+    g.write("a", flat(gr.a), n, 3);
+    g.write("f", flat(gr.f), n, 3);
+    g.write("image", flat(gr.image), n, 3);
+    std::vector<std::uint8_t> role(n);
+    std::vector<std::int64_t> type(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        role[i] = static_cast<std::uint8_t>(gr.role[i]);
+        type[i] = gr.type[i];
+    }
+    g.write("role", role);
+    g.write("id", gr.id, n, 1);
+    g.write("type", type, n, 1);
+}
+
+Grains read_grains(const h5::Group& g) {
+    const std::vector<std::int64_t> id = g.read_ints("id");
+    const std::size_t n = id.size();
+    Grains gr;
+    gr.resize(n);
+    gr.x = matrix(g, "x", n);
+    gr.v = matrix(g, "v", n);
+    gr.a = matrix(g, "a", n);
+    gr.f = matrix(g, "f", n);
+    const std::vector<std::int64_t> image = g.read_ints("image"), role = g.read_ints("role"),
+                                    type = g.read_ints("type");
+    if (image.size() != 3 * n || role.size() != n || type.size() != n)
+        throw InputError(fmt::format("{}: {}: grain arrays of different lengths", g.file().string(), g.path()));
+    for (std::size_t k = 0; k < 3 * n; ++k) gr.image.data()[k] = static_cast<int>(image[k]);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (role[i] < 0 || role[i] > 2)
+            throw InputError(fmt::format("{}: {}/role: {} is not a role", g.file().string(), g.path(), role[i]));
+        gr.role[i] = static_cast<Role>(role[i]);
+        gr.id[i] = id[i];
+        gr.type[i] = static_cast<int>(type[i]);
+    }
+    return gr;
+}
+
+void set_stats(const h5::Group& g, const WallStats& s) {
+    g.set_attr("wall_advances", std::int64_t{s.advances});
+    g.set_attr("wall_reinits", std::int64_t{s.reinits});
+    g.set_attr("wall_steps", std::int64_t{s.steps});
+    g.set_attr("wall_rhs_evals", std::int64_t{s.rhs_evals});
+    g.set_attr("wall_jac_evals", std::int64_t{s.jac_evals});
+    g.set_attr("wall_error_test_failures", std::int64_t{s.error_test_failures});
+    g.set_attr("wall_nonlinear_conv_failures", std::int64_t{s.nonlinear_conv_failures});
+}
+
+WallStats get_stats(const h5::Group& g) {
+    WallStats s;
+    s.advances = g.attr_int("wall_advances");
+    s.reinits = g.attr_int("wall_reinits");
+    s.steps = g.attr_int("wall_steps");
+    s.rhs_evals = g.attr_int("wall_rhs_evals");
+    s.jac_evals = g.attr_int("wall_jac_evals");
+    s.error_test_failures = g.attr_int("wall_error_test_failures");
+    s.nonlinear_conv_failures = g.attr_int("wall_nonlinear_conv_failures");
+    return s;
+}
+
+// The doubles of the engine state and the drive, by name: one list for both
+// directions, so the writer and the reader cannot drift apart.
+template <class C, class F>
+void each_double(C& c, F&& f) {
+    f("ledger_kinetic", c.engine.ledger.kinetic);
+    f("ledger_spring", c.engine.ledger.spring);
+    f("ledger_gravity", c.engine.ledger.gravity);
+    f("ledger_work_driven", c.engine.ledger.work_driven);
+    f("ledger_work_load", c.engine.ledger.work_load);
+    f("ledger_drag_dissipated", c.engine.ledger.drag_dissipated);
+    f("ledger_fluid_work", c.engine.ledger.fluid_work);
+    f("ledger_initial_mechanical", c.engine.ledger.initial_mechanical);
+    f("kick_kinetic", c.engine.last_kick.kinetic);
+    f("kick_drag_power", c.engine.last_kick.drag_power);
+    f("kick_fluid_power", c.engine.last_kick.fluid_power);
+    f("kick_driven_power", c.engine.last_kick.driven_power);
+    f("gravity", c.engine.gravity);
+    f("gravity0", c.engine.gravity0);
+    f("energy_scale", c.engine.energy_scale);
+    f("shear_amplitude", c.shear.amplitude);
+    f("shear_omega", c.shear.omega);
+    f("shear_start", c.shear_start);
+    f("wall_s", c.wall.s);
+    f("wall_v", c.wall.v);
+    f("wall_time", c.wall_time);
+    f("load_from", c.load.from);
+    f("load_to", c.load.to);
+    f("load_t0", c.load.t0);
+    f("load_duration", c.load.duration);
+    f("wall_weight", c.wall_weight);
+}
+
+}  // namespace
+
+std::filesystem::path checkpoint_path(const std::filesystem::path& dir) { return dir / "checkpoint.h5"; }
+std::filesystem::path checkpoint_prev_path(const std::filesystem::path& dir) { return dir / "checkpoint.prev.h5"; }
+
+void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
+    const h5::Group g = root.create_group("checkpoint");
+    g.set_attr("format", "shearcell-checkpoint");
+    g.set_attr("format_version", checkpoint_version);
+    g.set_attr("phase", c.phase);
+    g.set_attr("phase_cycles", c.phase_cycles);
+    g.set_attr("cycle", c.cycle);
+    g.set_attr("rows", c.rows);
+    g.set_attr("step", c.engine.step);
+    g.set_attr("builds", c.engine.builds);
+    each_double(c, [&](const char* name, double v) { g.set_attr(name, v); });
+    set_stats(g, c.wall_stats);
+    write_grains(g.create_group("grains"), c.grains);
+    const h5::Group cut = g.create_group("cut");
+    write_grains(cut, c.cut.grains);
+    std::vector<std::uint8_t> wall(c.cut.wall.size());
+    for (std::size_t i = 0; i < wall.size(); ++i) wall[i] = static_cast<std::uint8_t>(c.cut.wall[i]);
+    cut.write("wall", wall);
+    cut.write("source_id", c.cut.source_id, c.cut.source_id.size(), 1);
+    g.set_attr("complete", std::int64_t{1});
+}
+
+CellCheckpoint read_checkpoint(const h5::Group& root) {
+    const std::string file = root.file().string();
+    if (!root.exists("checkpoint")) throw InputError(fmt::format("{}: no /checkpoint group", file));
+    const h5::Group g = root.open_group("checkpoint");
+    if (g.attr_string("format") != "shearcell-checkpoint" || g.attr_int("format_version") != checkpoint_version)
+        throw InputError(fmt::format("{}: /checkpoint is not a version {} shearcell checkpoint", file,
+                                     checkpoint_version));
+    if (g.attr_int("complete") != 1) throw InputError(fmt::format("{}: /checkpoint is incomplete", file));
+    CellCheckpoint c;
+    c.phase = g.attr_int("phase");
+    c.phase_cycles = g.attr_int("phase_cycles");
+    c.cycle = g.attr_int("cycle");
+    c.rows = g.attr_int("rows");
+    c.engine.step = g.attr_int("step");
+    c.engine.builds = g.attr_int("builds");
+    each_double(c, [&](const char* name, double& v) { v = g.attr_double(name); });
+    c.wall_stats = get_stats(g);
+    c.grains = read_grains(g.open_group("grains"));
+    const h5::Group cut = g.open_group("cut");
+    c.cut.grains = read_grains(cut);
+    const std::vector<std::int64_t> wall = cut.read_ints("wall");
+    c.cut.source_id = cut.read_ints("source_id");
+    if (wall.size() != c.cut.grains.size() || c.cut.source_id.size() != c.cut.grains.size() ||
+        c.grains.size() != c.cut.grains.size())
+        throw InputError(fmt::format("{}: /checkpoint/cut and /checkpoint/grains disagree in size", file));
+    for (const std::int64_t w : wall) {
+        if (w < 0 || w > 4) throw InputError(fmt::format("{}: /checkpoint/cut/wall: {} is not a wall", file, w));
+        c.cut.wall.push_back(static_cast<WallId>(w));
+    }
+    return c;
+}
+
+FoundCheckpoint find_checkpoint(const std::filesystem::path& dir) {
+    FoundCheckpoint found;
+    for (const auto& path : {checkpoint_path(dir), checkpoint_prev_path(dir)}) {
+        std::error_code ec;
+        if (!std::filesystem::exists(path, ec)) {
+            found.rejected.push_back(fmt::format("{}: not there", path.string()));
+            continue;
+        }
+        try {
+            const h5::File f(path, h5::File::Mode::read_only);
+            (void)read_checkpoint(f.root());
+            found.path = path;
+            return found;
+        } catch (const InputError& e) {
+            found.rejected.push_back(e.what());
+        }
+    }
+    throw InputError(fmt::format("{}: no complete checkpoint to resume from ({})", dir.string(),
+                                 fmt::join(found.rejected, "; ")));
+}
+
+}  // namespace shearcell

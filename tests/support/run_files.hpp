@@ -1,0 +1,63 @@
+#pragma once
+// Reading run files back in tests: the time series by column name, and
+// writing small config files.
+#include "shearcell/io/hdf5_file.hpp"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace shearcell::test {
+
+// A small shear cell for run tests (L = 5 d, 342 grains, a cycle of 4560 steps
+// at omega = 10 pi: about 0.2 s a cycle); the [scene.cell] table is open, so
+// tests append their own keys.
+inline const std::string small_cell = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 5.0\nseed = 2\n"
+                                      "omega = 31.41592653589793\nsteps_per_cycle = 4560\n";
+
+inline std::filesystem::path write_file(const std::filesystem::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+    return p;
+}
+
+inline std::vector<std::string> split_commas(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+    return out;
+}
+
+struct Series {
+    std::vector<std::string> names;
+    std::vector<std::vector<double>> columns;
+    [[nodiscard]] std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
+    [[nodiscard]] const std::vector<double>& operator[](const std::string& name) const {
+        for (std::size_t k = 0; k < names.size(); ++k)
+            if (names[k] == name) return columns[k];
+        FAIL("no column " << name);
+        return columns.front();
+    }
+};
+
+inline Series read_series(const std::filesystem::path& file) {
+    const h5::File f(file, h5::File::Mode::read_only);
+    const h5::Group ts = f.root().open_group("timeseries");
+    Series s;
+    s.names = split_commas(ts.attr_string("columns"));
+    for (const std::string& n : s.names) s.columns.push_back(ts.read_doubles(n));
+    return s;
+}
+
+// Index of the first non-finite value of any column, as "name[row]", or "".
+inline std::string first_non_finite(const Series& s) {
+    for (std::size_t k = 0; k < s.names.size(); ++k)
+        for (std::size_t r = 0; r < s.columns[k].size(); ++r)
+            if (!std::isfinite(s.columns[k][r])) return s.names[k] + "[" + std::to_string(r) + "]";
+    return "";
+}
+
+}  // namespace shearcell::test

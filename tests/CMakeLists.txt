@@ -52,7 +52,8 @@ add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --
 set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
 add_test(NAME cli.demo_runs
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
-set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: .*output: .*run.h5")
+# ... and no free grain leaves the cell (printed only when every row counts them all).
+set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: .*containment: all [0-9]+ free grains inside the cell at every row.*output: .*run.h5")
 # spec section 1: P d / k = 4.4e-3 and I = A omega d sqrt(rho/P) ~ 6e-4 at A = 0.05
 add_test(NAME cli.info_cell COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/cell.toml)
 set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\\.00438.*sqrt\\(rho/P\\) +0\\.000574")

@@ -10,6 +10,7 @@
 #include "shearcell/protocol/deposit.hpp"
 
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
@@ -24,7 +25,8 @@ const std::vector<std::pair<std::string, std::string>>& cell_columns() {
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
         {"work_driven", "J"},    {"drag_dissipated", "J"}, {"ledger_residual", "J"},
         {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
-        {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"grain_steps_per_s", "1/s"},
+        {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"free_inside", "1"},
+        {"grain_steps_per_s", "1/s"},
     };
     return c;
 }
@@ -77,6 +79,11 @@ public:
             if (halted) return CellRunEnd::halted;
         }
         frame("final");
+        const std::size_t n_free = engine_->grains().count(Role::free);
+        if (fewest_inside_ == n_free)
+            fmt::print("containment: all {} free grains inside the cell at every row\n", n_free);
+        else
+            fmt::print("containment: only {} of {} free grains inside the cell at some row\n", fewest_inside_, n_free);
         fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
         return CellRunEnd::completed;
     }
@@ -208,11 +215,24 @@ private:
         const CellState q = drive_->state(engine_->time());
         const EnergyLedger& L = engine_->ledger();
         const WallStats ws = drive_->wall()->stats();
+        const std::size_t inside = free_inside(q);
+        fewest_inside_ = std::min(fewest_inside_, inside);
         out_.append_row({static_cast<double>(cycle_), engine_->time(), occupied_fraction(*engine_, geo_, *kin_, q), q.s,
                          q.s_dot, drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
                          L.drag_dissipated, L.residual(), engine_->contacts().max_overlap,
                          engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
-                         static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals), rate});
+                         static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
+                         static_cast<double>(inside), rate});
+    }
+
+    // Free grains within the walls' outer faces now (the containment guard
+    // checks at list builds; this counts at every row, independently).
+    [[nodiscard]] std::size_t free_inside(const CellState& q) const {
+        const Grains& g = engine_->grains();
+        std::size_t n = 0;
+        for (Eigen::Index i = 0; i < g.cols(); ++i)
+            n += g.role[static_cast<std::size_t>(i)] == Role::free && kin_->contains(g.x.col(i), q) ? 1 : 0;
+        return n;
     }
 
     void frame(const std::string& name) {
@@ -316,6 +336,7 @@ private:
     LoadRamp ramp_;
     double weight_ = 0.0;      // N, m_b g
     std::int64_t cycle_ = 0;   // cycles run so far, over all shear phases
+    std::size_t fewest_inside_ = SIZE_MAX;  // fewest free grains inside at a row (this process's rows)
 };
 
 }  // namespace

@@ -165,3 +165,46 @@ TEST_CASE("a free grain outside the walls' outer faces stops the run naming it",
     CHECK_THROWS_WITH(Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive),
                       Catch::Matchers::Contains("has left the shear cell") && Catch::Matchers::Contains("free grain"));
 }
+
+// With b = 0 (and g = 0) the modified scheme is velocity-Verlet, and the driven
+// walls' work is a trapezoid in space: both are second order, so the ledger's
+// residual over the same stretch of shear shrinks as dt^2 (ratio 4 per halving).
+// The walls push the lattice hard enough at A = 0.1 and a fast cycle that the
+// residual is far above rounding. Asserted: the observed order is 2 +- 0.3, a
+// ratio in [2^1.7, 2^2.3] per halving (measured: 4.24 and 4.27).
+TEST_CASE("a shear run with b = 0 closes the energy ledger better as dt shrinks, as dt^2", "[engine][cell][ledger]") {
+    Material mat;
+    mat.drag = 0.0;
+    const CellScene c = lattice_cell(mat);
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, c.cut.wall, c.cut.grains.x);
+    const double dt0 = 2.0 / 45600.0, period = 2000 * dt0;
+    const ShearDrive shear{0.1, 2.0 * std::numbers::pi / period};
+    std::vector<double> worst;  // max |residual| over the stretch, J
+    double work = 0.0;
+    for (const int refine : {1, 2, 4}) {
+        auto drive = std::make_shared<CellDrive>(c.cut, kin, shear, LinearSpring{mat.stiffness, mat.diameter});
+        Scene scene;
+        scene.grains = c.cut.grains;
+        scene.box = c.geo.box();
+        scene.material = mat;
+        scene.gravity = 0.0;
+        const double dt = dt0 / refine;
+        Engine engine(scene, EngineSettings{dt, 0.1 * mat.diameter, 0.2, 0.5}, drive);
+        double w = 0.0;
+        for (int s = 0; s < 500 * refine; ++s) {  // a quarter cycle
+            engine.step();
+            w = std::max(w, std::abs(engine.ledger().residual()));
+        }
+        worst.push_back(w);
+        work = std::abs(engine.ledger().work_driven);
+    }
+    INFO("max |residual| at dt, dt/2, dt/4: " << worst[0] << ", " << worst[1] << ", " << worst[2]
+                                              << " J; wall work " << work << " J");
+    CHECK(work > 0.0);
+    CHECK(worst[0] < 0.05 * work);
+    for (int k = 0; k < 2; ++k) {
+        const double order = std::log2(worst[k] / worst[k + 1]);
+        CHECK(order > 1.7);
+        CHECK(order < 2.3);
+    }
+}

@@ -16,6 +16,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -302,6 +303,11 @@ frame_every = 1
     CHECK(f.root().exists("frames/final"));
     CHECK(f.root().exists("frames/cycle_0"));
     CHECK(f.root().exists("frames/cycle_1"));
+    // Every free grain of the cut is still inside the cell at every row.
+    const std::vector<std::int64_t> roles = f.root().read_ints("frames/final/role");
+    const auto n_free = static_cast<double>(std::count(roles.begin(), roles.end(), 0));
+    CHECK(n_free > 100);
+    for (const double n : s["free_inside"]) CHECK(n == n_free);
 }
 
 TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled to the walls", "[app][run][cell]") {

@@ -18,6 +18,27 @@
 
 namespace shearcell {
 
+double quick_throughput(const Material& material, double dt) {
+    Scene scene;
+    scene.material = material;
+    scene.gravity = 0.0;
+    scene.grains.resize(1000);
+    scene.box = cubic_box(scene.grains.size(), material.diameter, 0.62);
+    (void)random_packing(scene.grains, scene.box, material, 1e-3, 1, 1e-5);
+    random_velocities(scene.grains, 6e-3, 2);
+    const EngineSettings settings{dt, 0.1 * material.diameter, 0.5, 1e6};
+    std::vector<double> rates;
+    for (int r = 0; r < 3; ++r) {
+        Engine engine(scene, settings);
+        const auto t0 = std::chrono::steady_clock::now();
+        engine.run(300);
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        rates.push_back(1000.0 * 300.0 / secs);
+    }
+    std::sort(rates.begin(), rates.end());
+    return rates[1];
+}
+
 int bench_command(const BenchOptions& opt) {
     if (opt.grains < 20) throw InputError(fmt::format("bench: --grains {} is too few (at least 20)", opt.grains));
     if (opt.steps < 1 || opt.repeat < 1) throw InputError("bench: --steps and --repeat must be >= 1");

@@ -8,6 +8,8 @@
 
 namespace shearcell {
 
+struct Material;
+
 struct RunOptions {
     std::filesystem::path config;
     std::filesystem::path out;          // default: out/<config stem>
@@ -29,6 +31,11 @@ struct BenchOptions {
     std::uint64_t seed = 1;
 };
 int bench_command(const BenchOptions& opt);
+
+// Grain-steps per second of this machine and build, the median of three short
+// runs of 1000 grains at phi = 0.62 (about a second): what `info` scales its
+// run-time estimate by.
+[[nodiscard]] double quick_throughput(const Material& material, double dt);
 
 }  // namespace shearcell
 

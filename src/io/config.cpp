@@ -197,6 +197,9 @@ void describe(Config& c, V& v) {
     v(cl.wall_law, "scene.cell.wall_law", "", any, "bottom wall: overdamped (b_w ds/dt = Q) or inertial (eq. 4)");
     v(cl.wall_method, "scene.cell.wall_method", "", any, "cvode-bdf, or explicit-euler (unstable at the paper's dt)");
     v(cl.wall_rtol, "scene.cell.wall_rtol", "", gt(0).lt(1), "CVODE relative tolerance of the wall law");
+    v(cl.wall_atol_s, "scene.cell.wall_atol_s", "m", gt(0),
+      "CVODE absolute tolerance on s (far below an overlap, d delta ~ 1e-5 m at the paper's P)");
+    v(cl.wall_atol_v, "scene.cell.wall_atol_v", "m/s", gt(0), "CVODE absolute tolerance on ds/dt (inertial law)");
     v(cl.amplitude, "scene.cell.amplitude", "rad", ge(0).lt(0.5), "shear amplitude A of theta = A sin(omega t)");
     v(cl.omega, "scene.cell.omega", "rad/s", gt(0), "shear angular frequency");
     v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt");

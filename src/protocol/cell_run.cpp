@@ -25,7 +25,8 @@ const std::vector<std::pair<std::string, std::string>>& cell_columns() {
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
         {"work_driven", "J"},    {"drag_dissipated", "J"}, {"ledger_residual", "J"},
         {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
-        {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"free_inside", "1"},
+        {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
+        {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
         {"grain_steps_per_s", "1/s"},
     };
     return c;
@@ -222,7 +223,8 @@ private:
                          L.drag_dissipated, L.residual(), engine_->contacts().max_overlap,
                          engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
                          static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
-                         static_cast<double>(inside), rate});
+                         static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
+                         static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside), rate});
     }
 
     // Free grains within the walls' outer faces now (the containment guard
@@ -241,23 +243,27 @@ private:
         out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time());
     }
 
-    // Steps until at rest: kinetic energy per grain below the tolerance and the
-    // bottom wall in force balance (|Q| < 1e-3 P L^2), after `not_before` (s).
+    // Steps until at rest, after `not_before` (s): kinetic energy per grain
+    // below the tolerance, the wall no faster than a grain with that energy,
+    // and the wall in force balance (|Q| < 1e-3 P L^2).
     void settle(const char* phase, double not_before) {
         const Material& mat = cfg_.material;
         const double n_free = static_cast<double>(engine_->grains().count(Role::free));
         // The deposit's g sets the scale even at g = 0.
         const double ke_tol = cc_.settle * mat.mass * cfg_.forces.gravity * mat.diameter;
+        const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);
         const std::int64_t limit = engine_->step_index() + 200 * cc_.steps_per_cycle;
         while (true) {
             engine_->run(std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10));
             const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
             const double ke = engine_->ledger().kinetic / n_free;
-            if (engine_->time() > not_before && ke < ke_tol && residual < 1e-3) return;
+            const double v = std::abs(drive_->state(engine_->time()).s_dot);
+            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3) return;
             if (engine_->step_index() > limit)
-                throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J, "
-                                              "|Q|/(P L^2) = {:.3g}",
-                                              phase, engine_->step_index(), ke, residual));
+                throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J "
+                                              "(tolerance {:.3g}), |ds/dt| = {:.3g} m/s (tolerance {:.3g}), "
+                                              "|Q|/(P L^2) = {:.3g} (tolerance 1e-3)",
+                                              phase, engine_->step_index(), ke, ke_tol, v, v_tol, residual));
         }
     }
 
@@ -318,6 +324,8 @@ private:
         ws.b_w = n_bottom * cfg_.material.drag;
         ws.m_b = n_bottom * cfg_.material.mass;
         ws.rtol = cc_.wall_rtol;
+        ws.atol_s = cc_.wall_atol_s;
+        ws.atol_v = cc_.wall_atol_v;
         ws.s_min = kin_->s0() - 0.5 * geo_.ly();  // the wall may not leave the cell
         ws.s_max = kin_->s0() + 0.5 * geo_.ly();
         return ws;

@@ -125,6 +125,7 @@ public:
         out.jac_evals += now.jac_evals;
         out.error_test_failures += now.error_test_failures;
         out.nonlinear_conv_failures += now.nonlinear_conv_failures;
+        out.jac_evals = jac_evals_;
         out.advances = advances_;
         out.reinits = reinits_;
         return out;
@@ -134,6 +135,7 @@ public:
     // the saved totals become the bank.
     void restore_stats(const WallStats& saved) override {
         banked_ = saved;
+        jac_evals_ = saved.jac_evals;
         advances_ = saved.advances;
         reinits_ = saved.reinits;
     }
@@ -161,7 +163,10 @@ private:
         // The getters only fail on a null memory, which the constructor excludes.
         CVodeGetNumSteps(mem, &c.steps);
         CVodeGetNumRhsEvals(mem, &c.rhs_evals);
-        CVodeGetNumJacEvals(mem, &c.jac_evals);
+        // Not CVodeGetNumJacEvals: the linear solver's counters are reset only at
+        // the first step after CVodeReInit, so right after a re-initialization it
+        // still holds the previous integration's count (counted twice, once
+        // banked). The Jacobian callback counts its own calls instead.
         CVodeGetNumErrTestFails(mem, &c.error_test_failures);
         CVodeGetNumNonlinSolvConvFails(mem, &c.nonlinear_conv_failures);
         return c;
@@ -197,6 +202,7 @@ private:
     static int jacobian(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jac, void* user,
                         N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
         auto& w = *static_cast<CvodeWall*>(user);
+        ++w.jac_evals_;
         try {
             const double dq_ds = w.load_->evaluate(N_VGetArrayPointer(y)[0], t).dq_ds;  // N/m
             double* a = SUNDenseMatrix_Data(jac);
@@ -235,6 +241,7 @@ private:
     WallStats banked_;  // counters from before the last CVodeReInit
     long advances_ = 0;
     long reinits_ = 0;
+    long jac_evals_ = 0;  // Jacobian callbacks, over all integrations
 };
 
 }  // namespace

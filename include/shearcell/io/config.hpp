@@ -62,6 +62,8 @@ struct CellSceneConfig {
     WallLaw wall_law = WallLaw::overdamped;
     WallMethod wall_method = WallMethod::cvode_bdf;
     double wall_rtol = 1e-7;              // CVODE relative tolerance of the wall law
+    double wall_atol_s = 1e-12;           // m, CVODE absolute tolerance on s
+    double wall_atol_v = 1e-9;            // m/s, on ds/dt (inertial law)
     double amplitude = 0.05;              // A, rad
     double omega = 3.14159265358979323846;  // rad/s
     std::int64_t steps_per_cycle = 45600;

@@ -3,6 +3,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/wall/load_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -18,6 +19,79 @@ CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearD
         reference_.col(id) = cut.grains.x.col(static_cast<Eigen::Index>(i));
     }
     set_bottom({});
+}
+
+std::vector<std::int64_t> CellDrive::backstop_touched() const {
+    std::vector<std::int64_t> ids;
+    for (std::size_t id = 0; id < touched_.size(); ++id)
+        if (touched_[id]) ids.push_back(static_cast<std::int64_t>(id));
+    return ids;
+}
+
+void CellDrive::set_backstop_touched(const std::vector<std::int64_t>& ids) {
+    touched_.assign(wall_.size(), 0);
+    for (const std::int64_t id : ids) {
+        if (id < 0 || static_cast<std::size_t>(id) >= wall_.size())
+            throw InputError(fmt::format("cell drive: backstop grain id {} outside 0..{}", id, wall_.size() - 1));
+        touched_[static_cast<std::size_t>(id)] = 1;
+    }
+}
+
+DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
+    DriveForces out;
+    if (!backstops_) return out;
+    if (touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
+    const CellState q = state(t);
+    const CellGeometry& geo = kin_.geometry();
+    const double c = std::cos(q.theta), sn = std::sin(q.theta);
+    const Eigen::Vector3d m(c, -sn, 0.0);  // the sidewalls' normal, pointing to +x at theta = 0
+    const Eigen::Vector3d hl = kin_.hinge(WallId::left), hr = kin_.hinge(WallId::right);
+    const Eigen::Vector3d u_bottom = kin_.velocity(WallId::bottom, Eigen::Vector3d::Zero(), q);
+    const double y_bottom = q.s * c - kin_.s0(), y_top = geo.ly(), y_hinge = geo.hinge_height();
+    const double half_d = 0.5 * law_.d, kd = law_.k * law_.d;
+    // A sidewall rotates rigidly about its hinge: at x its velocity is
+    // theta_dot ((x - h).y, -(x - h).x, 0) (the derivative of CellKinematics::position).
+    auto rotating = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& h) {
+        return Eigen::Vector3d(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
+    };
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+        const Eigen::Vector3d x = g.x.col(i);
+        bool touching = false;
+        // Distance h in front of a face with inward normal n, the face's
+        // velocity u; w in [0, 1] scales the plane's potential (see below).
+        auto push = [&](double h, const Eigen::Vector3d& n, const Eigen::Vector3d& u, double w = 1.0,
+                        double dw_dy = 0.0) {
+            if (h >= half_d || w <= 0.0) return;
+            const double delta = 1.0 - h / half_d, energy = 0.5 * law_.half_kd2 * delta * delta;  // core/planes.hpp
+            const Eigen::Vector3d normal = w * kd * delta * n;
+            // F = -grad(w U): the plane's push, and the taper's pull along y.
+            f.col(i) += normal - dw_dy * energy * Eigen::Vector3d::UnitY();
+            out.energy += w * energy;
+            out.power += normal.dot(u);  // only the plane moves; the taper is fixed in space
+            if (w * delta > out.max_overlap) {
+                out.max_overlap = w * delta;
+                out.grain = g.id[static_cast<std::size_t>(i)];
+            }
+            touching = true;
+        };
+        push(x.y() - y_bottom, Eigen::Vector3d::UnitY(), u_bottom);
+        push(y_top - x.y(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero());
+        // The sidewalls rotate below their hinges; the top wall above them is
+        // fixed, so the outer surface has a step at the hinge height. The
+        // sidewall planes' potential fades out over the last d below the hinges
+        // (w = 1 - S((y - y_h + d)/d), S the smoothstep), so the force stays
+        // conservative and continuous there; the top plane covers the rest.
+        const double xi = (x.y() - (y_hinge - law_.d)) / law_.d;
+        if (xi < 1.0) {
+            const double z = std::clamp(xi, 0.0, 1.0);
+            const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 ? -6.0 * z * (1.0 - z) / law_.d : 0.0;
+            push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
+            push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
+        }
+        if (touching) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
+    }
+    return out;
 }
 
 void CellDrive::set_bottom(std::function<std::pair<double, double>(double)> s_of_t) {

@@ -41,6 +41,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     nl_.set_builds(state.builds);
     ledger_ = state.ledger;
     last_kick_ = state.last_kick;
+    drive_power_ = state.drive_power;
     gravity0_ = state.gravity0;
     energy_scale_ = state.energy_scale;
 }
@@ -68,7 +69,7 @@ void Engine::start() {
 void Engine::rebuild_now() { nl_.build(scene_.grains, scene_.box); }
 
 EngineState Engine::state() const {
-    return {step_, nl_.builds(), params_.gravity, ledger_, last_kick_, gravity0_, energy_scale_};
+    return {step_, nl_.builds(), params_.gravity, ledger_, last_kick_, drive_power_, gravity0_, energy_scale_};
 }
 
 void Engine::update_contacts() {
@@ -83,6 +84,16 @@ void Engine::update_contacts() {
                 step_, time(), scene_.grains.id[static_cast<std::size_t>(ps.max_index)], ps.max_overlap,
                 settings_.hard_overlap));
         contacts_.max_overlap = std::max(contacts_.max_overlap, ps.max_overlap);
+    }
+    if (drive_) {
+        const DriveForces df = drive_->add_forces(time(), scene_.grains, scene_.grains.f);
+        contacts_.energy += df.energy;
+        drive_power_ = df.power;
+        if (df.max_overlap > settings_.hard_overlap)
+            throw BlowUpError(fmt::format(
+                "step {} (t = {:.6g} s): grain {} overlaps a backstop plane by {:.4g} d, past the hard bound {:.4g} d "
+                "(guard.hard_overlap): it went through the random wall grains",
+                step_, time(), df.grain, df.max_overlap, settings_.hard_overlap));
     }
     if (contacts_.max_overlap > settings_.hard_overlap) {
         const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
@@ -166,6 +177,7 @@ double Engine::place_driven() {
 
 void Engine::step() {
     Grains& g = scene_.grains;
+    const double drive_power_before = drive_power_;  // W, at t_n
     const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
     ++step_;
     if (!dr.finite) report_non_finite(g, {step_, time()});
@@ -190,6 +202,8 @@ void Engine::step() {
             if (g.role[static_cast<std::size_t>(i)] == Role::driven)
                 right += g.f.col(i).dot(driven_move_.col(g.id[static_cast<std::size_t>(i)]));
         ledger_.work_driven -= 0.5 * (driven_work_left_ + right);
+        // The drive's planes (backstops) move along known paths: trapezoid in time.
+        ledger_.work_driven += half_dt * (drive_power_before + drive_power_);
     } else {
         ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
     }

@@ -16,7 +16,7 @@ PlaneStats add_plane_forces(std::span<const Plane> planes, const LinearSpring& l
             if (h >= half_d) continue;
             const double delta = 1.0 - h / half_d;
             f.col(i) += law.k * law.d * delta * p.normal;
-            st.energy += law.half_kd2 * delta * delta;
+            st.energy += 0.5 * law.half_kd2 * delta * delta;  // (1/4) k d^2 delta^2: see planes.hpp
             if (delta > st.max_overlap) {
                 st.max_overlap = delta;
                 st.max_index = i;

@@ -104,6 +104,7 @@ void each_double(C& c, F&& f) {
     f("kick_drag_power", c.engine.last_kick.drag_power);
     f("kick_fluid_power", c.engine.last_kick.fluid_power);
     f("kick_driven_power", c.engine.last_kick.driven_power);
+    f("drive_power", c.engine.drive_power);
     f("gravity", c.engine.gravity);
     f("gravity0", c.engine.gravity0);
     f("energy_scale", c.engine.energy_scale);
@@ -144,6 +145,7 @@ void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
     for (std::size_t i = 0; i < wall.size(); ++i) wall[i] = static_cast<std::uint8_t>(c.cut.wall[i]);
     cut.write("wall", wall);
     cut.write("source_id", c.cut.source_id, c.cut.source_id.size(), 1);
+    g.write("backstop_touched", c.backstop_touched, c.backstop_touched.size(), 1);
     g.set_attr("complete", std::int64_t{1});
 }
 
@@ -165,6 +167,7 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
     each_double(c, [&](const char* name, double& v) { v = g.attr_double(name); });
     c.wall_stats = get_stats(g);
     c.grains = read_grains(g.open_group("grains"));
+    c.backstop_touched = g.read_ints("backstop_touched");
     const h5::Group cut = g.open_group("cut");
     c.cut.grains = read_grains(cut);
     const std::vector<std::int64_t> wall = cut.read_ints("wall");

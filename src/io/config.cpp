@@ -189,6 +189,9 @@ void describe(Config& c, V& v) {
     CellSceneConfig& cl = s.cell;
     v(cl.edge, "scene.cell.edge", "d", ge(3), "cell edge L; the box is (L + 2d) x 1.675 L x L, periodic in z");
     v(cl.wall_thickness, "scene.cell.wall_thickness", "d", gt(0).le(3), "grains within this of a face are wall grains");
+    v(cl.backstops, "scene.cell.backstops", "", any,
+      "a flat repulsive plane at each wall's outer face, moving with it, acting on free grains that came within "
+      "d/2 of it (through a hole in the random wall); the run counts the grains that ever touched one");
     v(cl.seed, "scene.cell.seed", "", ge(0), "seed of the deposition (each seed, a different packing)");
     v(cl.pressure, "scene.cell.pressure", "Pa", gt(0), "load P on the bottom wall (total P L^2)");
     v(cl.ramp, "scene.cell.ramp", "m/b", gt(0), "compress: the load ramps from what the wall carries to P L^2 over this");

@@ -27,6 +27,7 @@ const std::vector<std::pair<std::string, std::string>>& cell_columns() {
         {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
         {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
+        {"backstop_touched", "1"},
         {"grain_steps_per_s", "1/s"},
     };
     return c;
@@ -85,6 +86,8 @@ public:
             fmt::print("containment: all {} free grains inside the cell at every row\n", n_free);
         else
             fmt::print("containment: only {} of {} free grains inside the cell at some row\n", fewest_inside_, n_free);
+        fmt::print("backstops: {}\n", !cc_.backstops ? std::string("off")
+                                    : fmt::format("{} free grains ever touched one", drive_->backstop_touched().size()));
         fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
         return CellRunEnd::completed;
     }
@@ -206,6 +209,7 @@ private:
         c.wall_stats = drive_->wall()->stats();
         c.load = ramp_;
         c.wall_weight = weight_;
+        c.backstop_touched = drive_->backstop_touched();
         out_.checkpoint([&](const h5::Group& root) { write_checkpoint(root, c); });
         const bool halt = control_.halt_after_cycle >= 0 && cycle_ >= control_.halt_after_cycle;
         if (halt) fmt::print("halted at cycle {} (step {}), checkpoint written\n", cycle_, engine_->step_index());
@@ -224,7 +228,8 @@ private:
                          engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
                          static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
                          static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
-                         static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside), rate});
+                         static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside),
+                         static_cast<double>(drive_->backstop_touched().size()), rate});
     }
 
     // Free grains within the walls' outer faces now (the containment guard
@@ -273,6 +278,7 @@ private:
         kin_ = CellKinematics::from_cut(geo_, cut_.wall, cut_.grains.x);
         drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
                                              LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
+        drive_->set_backstops(cc_.backstops);
     }
 
     void build_engine(const Grains& grains, const EngineState* state) {
@@ -294,6 +300,7 @@ private:
         cut_ = c.cut;
         make_drive();
         drive_->set_shear(c.shear, c.shear_start);
+        drive_->set_backstop_touched(c.backstop_touched);
         ramp_ = c.load;
         weight_ = c.wall_weight;
         drive_->set_load(make_wall_integrator(cc_.wall_method, wall_settings(), c.wall_time, c.wall),

@@ -208,3 +208,96 @@ TEST_CASE("a shear run with b = 0 closes the energy ledger better as dt shrinks,
         CHECK(order < 2.3);
     }
 }
+
+namespace {
+
+// The lattice cell without the grains of one wall: a hole as large as the wall.
+CutCell without_wall(const CutCell& cut, WallId gone) {
+    std::vector<std::size_t> keep;
+    for (std::size_t i = 0; i < cut.grains.size(); ++i)
+        if (cut.wall[i] != gone) keep.push_back(i);
+    CutCell out;
+    out.grains.resize(keep.size());
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+        const auto from = static_cast<Eigen::Index>(keep[k]), to = static_cast<Eigen::Index>(k);
+        out.grains.x.col(to) = cut.grains.x.col(from);
+        out.grains.role[k] = cut.grains.role[keep[k]];
+        out.grains.id[k] = static_cast<std::int64_t>(k);
+        out.wall.push_back(cut.wall[keep[k]]);
+        out.source_id.push_back(cut.source_id[keep[k]]);
+    }
+    return out;
+}
+
+}  // namespace
+
+// The backstops (CellDrive::set_backstops) stand in for a wall whose grains are
+// missing: free grains thrown at the gap are stopped by the plane at the outer
+// face, moving with the tilting sidewall, and pushed back; without backstops
+// they run out and the containment guard stops the run. The drive counts the
+// grains that touched a plane (only free ones). The energy ledger books the
+// planes' spring energy and power: with b = 0 its largest residual over the run
+// shrinks as dt^2 (order 2 +- 0.3, measured at dt and dt/2), so it is the
+// integration error of the collisions, not a missing term.
+TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, and keep the ledger closed",
+          "[engine][cell][backstop]") {
+    Material mat;
+    mat.drag = 0.0;
+    const CellScene c = lattice_cell(mat);
+    const CutCell holed = without_wall(c.cut, WallId::left);
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, holed.wall, holed.grains.x);
+    const double dt0 = 2.0 / 45600.0;
+    const ShearDrive shear{0.05, 2.0 * std::numbers::pi / (4000 * dt0)};
+
+    // The sidewall planes' velocity is the derivative of the wall's motion.
+    const CellState q{0.03, 0.7, kin.s0(), 0.0};
+    const Eigen::Vector3d r0(0.4 * mat.diameter, 5.0 * mat.diameter, 1e-3);
+    const Eigen::Vector3d x = kin.position(WallId::left, r0, q), h = kin.hinge(WallId::left);
+    const Eigen::Vector3d u(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
+    CHECK((u - kin.velocity(WallId::left, r0, q)).norm() < 1e-12 * u.norm());
+
+    auto engine_for = [&](bool backstops, int refine, std::shared_ptr<CellDrive>& drive) {
+        Scene scene;
+        scene.grains = holed.grains;
+        scene.box = c.geo.box();
+        scene.material = mat;
+        scene.gravity = 0.0;
+        for (Eigen::Index i = 0; i < scene.grains.cols(); ++i)
+            if (scene.grains.role[static_cast<std::size_t>(i)] == Role::free) scene.grains.v(0, i) = -0.5;
+        drive = std::make_shared<CellDrive>(holed, kin, shear, LinearSpring{mat.stiffness, mat.diameter});
+        drive->set_backstops(backstops);
+        return Engine(scene, EngineSettings{dt0 / refine, 0.1 * mat.diameter, 0.2, 0.5}, drive);
+    };
+    std::shared_ptr<CellDrive> drive;
+    {
+        Engine open = engine_for(false, 1, drive);
+        CHECK_THROWS_AS(open.run(600), BlowUpError);
+    }
+    std::vector<double> worst;
+    for (const int refine : {1, 2}) {
+        Engine engine = engine_for(true, refine, drive);
+        double w = 0.0;
+        for (int s = 0; s < 600 * refine; ++s) {
+            REQUIRE_NOTHROW(engine.step());
+            w = std::max(w, std::abs(engine.ledger().residual()));
+        }
+        worst.push_back(w);
+        const CellState qe = drive->state(engine.time());
+        std::size_t outside = 0;
+        double px = 0.0;
+        for (Eigen::Index i = 0; i < engine.grains().cols(); ++i)
+            if (engine.grains().role[static_cast<std::size_t>(i)] == Role::free) {
+                outside += kin.contains(engine.grains().x.col(i), qe) ? 0 : 1;
+                px += engine.grains().v(0, i);
+            }
+        CHECK(outside == 0);
+        CHECK(px > 0.0);  // pushed back
+        const std::vector<std::int64_t> touched = drive->backstop_touched();
+        CHECK(touched.size() >= 8);  // the column next to the gap, at least
+        for (const std::int64_t id : touched) CHECK(holed.wall[static_cast<std::size_t>(id)] == WallId::none);
+    }
+    INFO("max |residual| at dt and dt/2: " << worst[0] << ", " << worst[1] << " J");
+    const double order = std::log2(worst[0] / worst[1]);
+    CHECK(order > 1.7);
+    CHECK(order < 2.3);
+}

@@ -186,3 +186,31 @@ TEST_CASE("total internal force is zero on a dense random packing (Newton's thir
     CHECK(sum.norm() <= (12.0 + static_cast<double>(g.cols())) * eps * sum_abs);
     CHECK(sum_abs > 0.0);
 }
+
+// A flat wall (core/planes.hpp) acts on a grain as its mirror image would, with
+// force k d delta, delta = 1 - 2h/d; its energy must be the potential of that
+// force, (1/4) k d^2 delta^2 (half the pair's: the mirror moves with the grain).
+// A wrong factor here leaves the energy ledger off by the plane's energy.
+TEST_CASE("a flat plane's force is minus the gradient of its energy", "[contact][planes]") {
+    const Material mat;
+    const LinearSpring law{mat.stiffness, mat.diameter};
+    const std::vector<Plane> planes{{Eigen::Vector3d(0.0, 1.0, 0.0), 0.0}};
+    auto at = [&](double h) {
+        Grains g;
+        g.resize(1);
+        g.x.col(0) = Eigen::Vector3d(0.0, h, 0.0);
+        g.f.setZero();
+        const PlaneStats st = add_plane_forces(planes, law, g, g.f);
+        return std::pair<double, double>{g.f(1, 0), st.energy};
+    };
+    const double d = mat.diameter;
+    for (const double h : {0.3 * d, 0.45 * d, 0.499 * d}) {
+        const double delta = 1.0 - 2.0 * h / d, eps = 1e-7 * d;
+        const auto [force, energy] = at(h);
+        CHECK(force == Approx(mat.stiffness * d * delta).epsilon(1e-12));
+        CHECK(energy == Approx(0.25 * mat.stiffness * d * d * delta * delta).epsilon(1e-12));
+        const double gradient = (at(h + eps).second - at(h - eps).second) / (2.0 * eps);
+        CHECK(-gradient == Approx(force).epsilon(1e-6));
+    }
+    CHECK(at(0.5 * d).first == 0.0);  // out of reach at h = d/2
+}

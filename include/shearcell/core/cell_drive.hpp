@@ -17,6 +17,16 @@
 // free grains (work_driven); the load's work and the wall's own drag are not yet
 // separate ledger entries.
 //
+// Backstops (set_backstops): a flat plane at each wall's outer face (the faces
+// of CellKinematics::contains), moving with its wall, pushes free grains with
+// the plane law of core/planes.hpp (the force of a mirror grain): it acts only
+// on a grain whose centre comes within d/2 of the outer face, that is one that
+// has gone deep into the wall layer through a hole, never on grains at the
+// random inner surface. The sidewalls' planes act below the hinges, the top's
+// and the bottom's across the cell. Their energy is spring energy, and the
+// power F . u they deliver (u: the wall's velocity at the grain) is booked in
+// work_driven. The drive remembers every grain that ever touched one.
+//
 // Containment: at every neighbour-list build the drive checks that every free
 // grain lies within the walls' outer faces (CellKinematics::contains); one that
 // does not stops the run (BlowUpError naming its id, position and the time).
@@ -29,6 +39,7 @@
 #include "shearcell/wall/wall_integrator.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -68,6 +79,14 @@ public:
     void reinit_wall(double t);
 
     void place(double t, double dt, Grains& g, const VerletList& nl) override;
+    DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) override;
+
+    // Turns the backstop planes on or off (off by default).
+    void set_backstops(bool on) { backstops_ = on; }
+    // Ids of the free grains that ever touched a backstop, in id order; and
+    // restoring them from a checkpoint.
+    [[nodiscard]] std::vector<std::int64_t> backstop_touched() const;
+    void set_backstop_touched(const std::vector<std::int64_t>& ids);
 
     // theta, dtheta/dt at t; s and ds/dt as last placed (loaded) or prescribed.
     [[nodiscard]] CellState state(double t) const;
@@ -105,6 +124,8 @@ private:
     std::vector<BottomPair> pairs_;
     std::int64_t pairs_build_ = -1;   // the list build pairs_ belongs to
     double bottom_force_ = 0.0;
+    bool backstops_ = false;
+    std::vector<std::uint8_t> touched_;  // by id: 1 if the grain ever touched a backstop
 };
 
 }  // namespace shearcell

@@ -10,6 +10,14 @@
 
 namespace shearcell {
 
+// What a drive's own flat walls did at one step end (see Drive::add_forces).
+struct DriveForces {
+    double energy = 0.0;       // J, their spring energy
+    double power = 0.0;        // W, sum F . u: the power the moving walls deliver to the grains
+    double max_overlap = 0.0;  // largest overlap with a wall, in d
+    std::int64_t grain = -1;   // id of the grain with that overlap (-1: none)
+};
+
 class Drive {
 public:
     virtual ~Drive() = default;
@@ -20,6 +28,14 @@ public:
     // start, before the first list build, when `nl` is empty). `nl` is the
     // current Verlet list: a drive with a load law finds the wall's contacts in it.
     virtual void place(double t, double dt, Grains& g, const VerletList& nl) = 0;
+
+    // Adds to f (N) the forces that walls of the drive other than its grains
+    // (the shear cell's backstop planes) exert on the free grains at the step
+    // end t (s), after the pair loop. The default has none.
+    virtual DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
+        (void)t, (void)g, (void)f;
+        return {};
+    }
 };
 
 }  // namespace shearcell

@@ -33,6 +33,7 @@ struct EngineState {
     double gravity = 0.0;        // m/s^2, as set_gravity left it
     EnergyLedger ledger;
     KickResult last_kick{};      // step-end powers of the last step (trapezoid's left end)
+    double drive_power = 0.0;    // W, the drive's walls' power at the last step end
     double gravity0 = 0.0;       // J
     double energy_scale = 0.0;   // J
 };
@@ -103,6 +104,7 @@ private:
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};
+    double drive_power_ = 0.0;           // W, DriveForces::power at the current step end
     std::shared_ptr<Drive> drive_;
     std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
     std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to

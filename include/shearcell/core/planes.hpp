@@ -3,8 +3,10 @@
 // backstops behind the shear cell's random walls. A plane acts on free grains
 // only, with the contact law of eq. 1 against the grain's mirror image: a grain
 // whose centre is at height h < d/2 in front of the plane feels
-//     F = k d delta n,   delta = 1 - 2h/d,   energy (1/2) k d^2 delta^2,
+//     F = k d delta n,   delta = 1 - 2h/d,   energy U = (1/4) k d^2 delta^2,
 // which is the force of an identical grain at the mirror position (r = 2h).
+// The energy is half the pair's (1/2) k d^2 delta^2: the mirror moves with the
+// grain, so dU/dh = -k d delta needs the factor 1/2 (d delta/dh = -2/d).
 // The same formula holds behind the plane (h < 0, delta > 1), so the force is
 // conservative everywhere and a grain that crossed is pushed back; the hard
 // overlap guard stops a run long before that.

@@ -47,6 +47,7 @@ struct CellCheckpoint {
     WallStats wall_stats;
     LoadRamp load;
     double wall_weight = 0.0;  // N, m_b g
+    std::vector<std::int64_t> backstop_touched;  // ids of grains that touched a backstop so far
 };
 
 // Writes `c` as the group /checkpoint of `root` (which must not have one).

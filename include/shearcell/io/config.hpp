@@ -73,6 +73,7 @@ struct CellSceneConfig {
     std::int64_t checkpoint_every = 10;   // cycles between checkpoints (and at each phase's end); 0: none
     PhaseList phases{{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1}, {PhaseKind::shear, -1}};
     bool relax_each_cycle = false;        // the paper's second protocol: bring the grains to rest after each cycle
+    bool backstops = true;                // flat planes at the walls' outer faces, acting on free grains only
     bool gravity_after_deposit = true;    // false: g = 0 from the cut on (the paper: gravity is not essential)
 };
 

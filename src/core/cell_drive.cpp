@@ -37,6 +37,10 @@ void CellDrive::set_backstop_touched(const std::vector<std::int64_t>& ids) {
     }
 }
 
+double CellDrive::fluid_shear_rate(double t) const {
+    return kin_.affine_shear_rate(CellState{theta(t), theta_dot(t), 0.0, 0.0});
+}
+
 DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
     DriveForces out;
     if (!backstops_) return out;
@@ -183,7 +187,10 @@ private:
             stiffness += k * (rn * rn + (1.0 - d / r) * (1.0 - rn * rn));
         }
         const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
-        return {force + external, -stiffness, 0.0};
+        // The fluid at the bottom's reference point r_b = H_mid + s n, along n:
+        // gamma_dot (y_b - y_h) n_x = gamma_dot s cos(theta) sin(theta).
+        const double u_n = c_.affine_fluid_ ? c_.fluid_shear_rate(tau) * s * n.y() * n.x() : 0.0;
+        return {force + external, -stiffness, u_n};
     }
 
     const CellDrive& c_;

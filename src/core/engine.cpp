@@ -48,6 +48,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
 
 void Engine::start() {
     if (drive_) drive_->place(time(), 0.0, scene_.grains, nl_);
+    follow_fluid();
     validate_scene(scene_, nl_.radius());
     nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
@@ -64,6 +65,11 @@ void Engine::start() {
     const double d = scene_.material.diameter;
     energy_floor_ = static_cast<double>(scene_.grains.count(Role::free)) * 0.5 * law_.k * (1e-3 * d) * (1e-3 * d);
     update_energy_scale();
+}
+
+void Engine::follow_fluid() {
+    if (drive_ && params_.fluid.model == FluidModel::affine)
+        params_.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());
 }
 
 void Engine::rebuild_now() { nl_.build(scene_.grains, scene_.box); }
@@ -184,6 +190,7 @@ void Engine::step() {
     const double max2 = drive_ ? std::max(dr.max_displacement2, place_driven()) : dr.max_displacement2;
     if (nl_.needs_rebuild(max2)) nl_.build(g, scene_.box);
     update_contacts();
+    follow_fluid();  // u_{n+1} for the kick
     const KickResult kr = kick(g, params_);
     if (!kr.finite) report_non_finite(g, {step_, time()});
 

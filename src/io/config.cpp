@@ -228,8 +228,10 @@ void describe(Config& c, V& v) {
     v(f.fluid.model, "forces.fluid.model", "", any,
       "background fluid of the drag: still (at rest) or affine (simple shear)");
     v(f.fluid.shear_rate, "forces.fluid.shear_rate", "1/s", any,
-      "affine fluid: v_fluid = shear_rate (y - y_ref) along x");
-    v(f.fluid.y_ref, "forces.fluid.y_ref", "m", any, "affine fluid: height where the fluid is at rest");
+      "affine fluid: v_fluid = shear_rate (y - y_ref) along x (box and import scenes; a cell sets it from "
+      "its walls, theta_dot / cos^2 theta, and refuses a value here)");
+    v(f.fluid.y_ref, "forces.fluid.y_ref", "m", any,
+      "affine fluid: height where the fluid is at rest (a cell: its hinge height)");
 
     v(c.time.dt, "time.dt", "s", gt(0),
       "time step of box and import scenes (a cell's is its cycle over scene.cell.steps_per_cycle); "

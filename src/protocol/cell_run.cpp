@@ -23,7 +23,8 @@ const std::vector<std::pair<std::string, std::string>>& cell_columns() {
         {"cycle", "1"},          {"time", "s"},           {"phi", "1"},
         {"s", "m"},              {"s_dot", "m/s"},        {"bottom_force", "N"},
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
-        {"work_driven", "J"},    {"drag_dissipated", "J"}, {"ledger_residual", "J"},
+        {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"},
+        {"ledger_residual", "J"},
         {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
         {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
@@ -224,7 +225,7 @@ private:
         fewest_inside_ = std::min(fewest_inside_, inside);
         out_.append_row({static_cast<double>(cycle_), engine_->time(), occupied_fraction(*engine_, geo_, *kin_, q), q.s,
                          q.s_dot, drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
-                         L.drag_dissipated, L.residual(), engine_->contacts().max_overlap,
+                         L.drag_dissipated, L.fluid_work, L.residual(), engine_->contacts().max_overlap,
                          engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
                          static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
                          static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
@@ -279,6 +280,7 @@ private:
         drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
                                              LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
         drive_->set_backstops(cc_.backstops);
+        drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);
     }
 
     void build_engine(const Grains& grains, const EngineState* state) {
@@ -288,6 +290,7 @@ private:
         scene.material = cfg_.material;
         scene.gravity = cfg_.forces.gravity;
         scene.fluid = cfg_.forces.fluid;
+        scene.fluid.y_ref = kin_->affine_reference_height();  // the rate follows the walls (CellDrive)
         scene.description = fmt::format("shear cell L = {} d", cc_.edge);
         engine_ = state ? std::make_unique<Engine>(std::move(scene), es_, drive_, *state)
                         : std::make_unique<Engine>(std::move(scene), es_, drive_);
@@ -360,9 +363,10 @@ EngineSettings check_cell_config(const Config& cfg) {
     if (!(cfg.forces.gravity > 0.0))
         throw InputError(fmt::format("{}: scene.kind = \"cell\" needs forces.gravity > 0 to pour the packing",
                                      cfg.source.string()));
-    if (cfg.forces.fluid.model == FluidModel::affine)
-        throw InputError(fmt::format("{}: forces.fluid.model = \"affine\" is not yet coupled to the shear cell's "
-                                     "kinematics; use \"still\"", cfg.source.string()));
+    if (cfg.forces.fluid.model == FluidModel::affine && (cfg.forces.fluid.shear_rate != 0.0 || cfg.forces.fluid.y_ref != 0.0))
+        throw InputError(fmt::format("{}: forces.fluid.shear_rate and forces.fluid.y_ref are set by the shear cell "
+                                     "(theta_dot / cos^2 theta, at rest at the hinge height); leave them at 0",
+                                     cfg.source.string()));
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
     (void)CellGeometry::make(cfg.scene.cell.edge * cfg.material.diameter, cfg.material.diameter,

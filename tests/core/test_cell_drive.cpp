@@ -301,3 +301,79 @@ TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, 
     CHECK(order > 1.7);
     CHECK(order < 2.3);
 }
+
+// The affine fluid of a cell follows its walls (CellDrive::fluid_shear_rate):
+// v_fluid = (gamma_dot (y - y_h), 0, 0) with gamma_dot = theta_dot / cos^2 theta.
+// A lone free grain in strong drag (m/b = 0.16 ms, 1/570 of the cycle) moves with
+// it: its x velocity is the fluid's at its height, lagging by m/b (omega m/b =
+// 1.1 %), so within 2 % of the fluid's amplitude. The ledger books the fluid's
+// work; its residual is the trapezoid's O(dt^2) error (b dt/m = 0.28 here), so
+// it shrinks by 4 when dt halves (order 2 +- 0.3).
+TEST_CASE("with an affine fluid a lone grain in strong drag moves with the cell's shear flow", "[engine][cell][fluid]") {
+    Material mat;
+    mat.drag *= 100.0;
+    const CellScene c = lattice_cell(mat);
+    // The walls and one free grain near the middle.
+    CutCell lone = c.cut;
+    {
+        std::vector<std::size_t> keep;
+        std::size_t middle = 0;
+        double best = 1e9;
+        const Eigen::Vector3d centre(0.5 * c.geo.lx(), 0.6 * c.geo.ly(), 0.5 * c.geo.lz());
+        for (std::size_t i = 0; i < c.cut.grains.size(); ++i) {
+            if (c.cut.wall[i] != WallId::none) {
+                keep.push_back(i);
+            } else if (const double r = (c.cut.grains.x.col(static_cast<Eigen::Index>(i)) - centre).norm(); r < best) {
+                best = r;
+                middle = i;
+            }
+        }
+        keep.push_back(middle);
+        lone.grains.resize(keep.size());
+        lone.wall.clear();
+        lone.source_id.clear();
+        for (std::size_t k = 0; k < keep.size(); ++k) {
+            lone.grains.x.col(static_cast<Eigen::Index>(k)) = c.cut.grains.x.col(static_cast<Eigen::Index>(keep[k]));
+            lone.grains.role[k] = c.cut.grains.role[keep[k]];
+            lone.wall.push_back(c.cut.wall[keep[k]]);
+            lone.source_id.push_back(static_cast<std::int64_t>(keep[k]));
+        }
+    }
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, lone.wall, lone.grains.x);
+    const double dt0 = 2.0 / 45600.0, period = 2000 * dt0;
+    const ShearDrive shear{0.1, 2.0 * std::numbers::pi / period};
+    const Eigen::Index free = static_cast<Eigen::Index>(lone.grains.size() - 1);
+    const double amplitude = shear.amplitude * shear.omega * std::abs(lone.grains.x(1, free) - kin.affine_reference_height());
+    std::vector<double> residual;
+    for (const int refine : {1, 2}) {
+        auto drive = std::make_shared<CellDrive>(lone, kin, shear, LinearSpring{mat.stiffness, mat.diameter});
+        drive->set_affine_fluid(true);
+        Scene scene;
+        scene.grains = lone.grains;
+        scene.box = c.geo.box();
+        scene.material = mat;
+        scene.gravity = 0.0;
+        scene.fluid = {FluidModel::affine, 0.0, kin.affine_reference_height()};
+        Engine engine(scene, EngineSettings{dt0 / refine, 0.1 * mat.diameter, 0.2, 0.5}, drive);
+        double worst = 0.0;
+        for (int s = 1; s <= 2000 * refine; ++s) {
+            engine.step();
+            if (s < 200 * refine) continue;  // the start-up transient (the grain starts at rest) dies out in ~ 10 m/b
+            const Grains& g = engine.grains();
+            Eigen::Index i = 0;
+            while (g.role[static_cast<std::size_t>(i)] != Role::free) ++i;
+            const CellState q = drive->state(engine.time());
+            worst = std::max(worst, std::abs(g.v(0, i) - kin.affine_velocity(g.x.col(i), q).x()));
+        }
+        INFO("largest |v_x - u_x| " << worst << " m/s against the fluid's amplitude " << amplitude << " m/s");
+        CHECK(worst < 0.02 * amplitude);
+        const EnergyLedger& L = engine.ledger();
+        CHECK(L.fluid_work > 0.0);
+        CHECK(L.drag_dissipated > 0.0);
+        residual.push_back(std::abs(L.residual()));
+    }
+    INFO("ledger residual at dt and dt/2: " << residual[0] << ", " << residual[1] << " J");
+    const double order = std::log2(residual[0] / residual[1]);
+    CHECK(order > 1.7);
+    CHECK(order < 2.3);
+}

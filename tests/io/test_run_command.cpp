@@ -310,13 +310,25 @@ frame_every = 1
     for (const double n : s["free_inside"]) CHECK(n == n_free);
 }
 
-TEST_CASE("a shear-cell run refuses the affine fluid, which is not yet coupled to the walls", "[app][run][cell]") {
+TEST_CASE("a shear-cell run with the affine fluid: the fluid follows the walls and the ledger books its work",
+          "[app][run][cell]") {
     const fs::path dir = test::scratch_dir("run_command_cell_affine");
-    const fs::path cfg = write_file(dir / "cell.toml", "[scene]\nkind = \"cell\"\n[forces.fluid]\nmodel = \"affine\"\n");
-    const std::string msg = shearcell::test::message_of<InputError>([&] { (void)run_command(options(cfg, dir / "out")); });
-    CHECK_THAT(msg, Contains("forces.fluid.model"));
-    CHECK_THAT(msg, Contains("cell.toml"));
-    CHECK_FALSE(fs::exists(dir / "out"));
+    // The cell sets the fluid's rate and reference height; a user's values are refused.
+    const fs::path bad = write_file(dir / "bad.toml", small_cell + "[forces.fluid]\nmodel = \"affine\"\nshear_rate = 2.0\n");
+    const std::string msg = shearcell::test::message_of<InputError>([&] { (void)run_command(options(bad, dir / "bad")); });
+    CHECK_THAT(msg, Contains("forces.fluid.shear_rate") && Contains("bad.toml"));
+    CHECK_FALSE(fs::exists(dir / "bad"));
+
+    const fs::path cfg = write_file(dir / "cell.toml", small_cell + "amplitude = 0.1\ncycles = 2\n[forces.fluid]\nmodel = \"affine\"\n");
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const Series s = read_series(dir / "out" / "run.h5");
+    CHECK(first_non_finite(s).empty());
+    // Still before the shear starts, then working on the grains; the ledger
+    // closes with it to the same O(dt^2) fraction as without (< 2 % here).
+    CHECK(s["fluid_work"][0] == 0.0);
+    CHECK(s["fluid_work"][2] != 0.0);
+    const double scale = std::abs(s["work_driven"][2]) + std::abs(s["fluid_work"][2]) + s["drag_dissipated"][2];
+    CHECK(std::abs(s["ledger_residual"][2] - s["ledger_residual"][0]) < 0.02 * scale);
 }
 
 // The paper's second protocol (SM Fig. S4): after each cycle the walls are held

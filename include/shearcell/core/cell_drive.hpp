@@ -80,6 +80,12 @@ public:
 
     void place(double t, double dt, Grains& g, const VerletList& nl) override;
     DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) override;
+    // The affine fluid follows the sidewalls: gamma_dot = theta_dot / cos^2 theta
+    // (CellKinematics::affine_shear_rate), at rest at the hinge height.
+    [[nodiscard]] double fluid_shear_rate(double t) const override;
+    // With an affine fluid the overdamped bottom wall drifts with it: the load
+    // law gets u_n = n . v_fluid(r_b) (off by default: a still fluid).
+    void set_affine_fluid(bool on) { affine_fluid_ = on; }
 
     // Turns the backstop planes on or off (off by default).
     void set_backstops(bool on) { backstops_ = on; }
@@ -125,6 +131,7 @@ private:
     std::int64_t pairs_build_ = -1;   // the list build pairs_ belongs to
     double bottom_force_ = 0.0;
     bool backstops_ = false;
+    bool affine_fluid_ = false;
     std::vector<std::uint8_t> touched_;  // by id: 1 if the grain ever touched a backstop
 };
 

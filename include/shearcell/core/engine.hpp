@@ -89,6 +89,7 @@ public:
 
 private:
     void start();  // the first placement, list build, forces and ledger at step_
+    void follow_fluid();  // an affine fluid's shear rate from the drive, at time()
     void update_contacts();
     void update_energy_scale();
     void reject_coincident_grains() const;

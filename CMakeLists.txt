@@ -41,8 +41,16 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/). KLU (SuiteSparse)
 # for the sparse implicit whole-system integrator arrives with issue 5.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
-# OpenMP (threads) and voro++ (analysis) are not used yet: they are found and
-# linked by the code that will use them.
+# voro++ 0.4.6 (Debian voro++-dev): the Voronoi tessellation of src/analysis/voronoi.cpp.
+# It ships no CMake config, so an imported target is made here; its headers are
+# SYSTEM (they do not build warning-free under our flags).
+find_path(VORO_INCLUDE_DIR voro++.hh PATH_SUFFIXES voro++ REQUIRED)
+find_library(VORO_LIBRARY NAMES voro++ REQUIRED)
+add_library(voro::voro UNKNOWN IMPORTED)
+set_target_properties(voro::voro PROPERTIES
+  IMPORTED_LOCATION "${VORO_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${VORO_INCLUDE_DIR}")
+# OpenMP (threads) is not used yet: it is found and linked by the code that will use it.
 
 # ---- the library ------------------------------------------------------------
 add_library(shearcell_lib STATIC
@@ -65,6 +73,14 @@ add_library(shearcell_lib STATIC
   src/neighbor/verlet_list.cpp
   src/integrate/verlet.cpp
   src/integrate/fire.cpp
+  src/analysis/spatial_grid.cpp
+  src/analysis/voronoi.cpp
+  src/analysis/neighbors.cpp
+  src/analysis/steinhardt.cpp
+  src/analysis/crystal.cpp
+  src/analysis/cna.cpp
+  src/analysis/distribution.cpp
+  src/analysis/frame_analysis.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
   src/io/config.cpp
@@ -77,10 +93,12 @@ add_library(shearcell_lib STATIC
   src/io/hdf5_file.cpp
   src/io/run_output.cpp
   src/io/progress.cpp
+  src/io/analysis_io.cpp
   src/app/run.cpp
   src/app/bench.cpp
   src/app/info.cpp
   src/app/convert.cpp
+  src/app/analyze.cpp
 )
 target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
@@ -89,7 +107,9 @@ target_link_libraries(shearcell_lib
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5
           # the bottom-wall load law (src/wall/cvode_wall.cpp); dense 1x1/2x2 Newton systems
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared)
+          SUNDIALS::sunlinsoldense_shared
+          # the Voronoi tessellation (src/analysis/voronoi.cpp only)
+          voro::voro)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")

@@ -22,6 +22,11 @@ add_executable(shearcell_tests
   io/test_hdf5.cpp
   io/test_xdmf.cpp
   io/test_run_command.cpp
+  io/test_analysis_io.cpp
+  analysis/test_steinhardt.cpp
+  analysis/test_voronoi.cpp
+  analysis/test_crystal.cpp
+  analysis/test_distribution.cpp
 )
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Catch2::Catch2)

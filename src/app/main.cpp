@@ -41,12 +41,31 @@ int main(int argc, char** argv) {
     conv_cmd->add_option("--frame", conv.frame, "Frame of a run file")->capture_default_str();
     conv_cmd->add_flag("--force", conv.force, "Overwrite the output");
 
+    AnalyzeOptions ana;
+    auto* ana_cmd = app.add_subcommand("analyze", "Voronoi phi, Steinhardt q4/q6/w6 and crystallites of one frame");
+    ana_cmd->add_option("file", ana.in, "run.h5, .xyz/.extxyz or LAMMPS data file")->required()->check(CLI::ExistingFile);
+    ana_cmd->add_option("--frame", ana.frame, "Frame of a run file: a name (final, cycle_10) or N for cycle_N (default final)");
+    ana_cmd->add_option("--diameter", ana.diameter, "Grain diameter d in m (default: the run file's material)");
+    ana_cmd->add_option("--neighbors", ana.neighbors, "voronoi-weighted | voronoi | cutoff:R (R in d) | nearest:K")
+        ->capture_default_str();
+    ana_cmd->add_option("--bond-threshold", ana.bond_threshold, "ten Wolde solid-bond threshold on d6")->capture_default_str();
+    ana_cmd->add_option("--min-bonds", ana.min_bonds, "Solid bonds of a crystalline grain")->capture_default_str();
+    ana_cmd->add_option("--min-neighbors", ana.min_neighbors, "Fewer neighbours: q_l undefined (NaN)")->capture_default_str();
+    ana_cmd->add_option("--phi-bins", ana.phi_bins, "PDF of phi_local: LO:HI:N")->capture_default_str();
+    ana_cmd->add_option("--q6-bins", ana.q6_bins, "PDF of q6: LO:HI:N")->capture_default_str();
+    ana_cmd->add_option("--wall", ana.walls, "Imported files: grains of this type label are walls (repeatable)");
+    ana_cmd->add_flag("--json", ana.json, "Print one JSON object (the last line) instead of the text summary");
+    ana_cmd->add_option("--out", ana.out, "Write per-grain arrays and PDFs to this HDF5 file");
+    ana_cmd->add_flag("--force", ana.force, "Overwrite --out");
+    ana_cmd->add_option("--bench", ana.bench, "Time the analysis R times on one core; print the median");
+
     CLI11_PARSE(app, argc, argv);
     try {
         if (*run_cmd) return run_command(run);
         if (*info_cmd) return info_command(info_config, info_overrides);
         if (*bench_cmd) return bench_command(bench);
         if (*conv_cmd) return convert_command(conv);
+        if (*ana_cmd) return analyze_command(ana);
     } catch (const InputError& e) {
         fmt::print(stderr, "shearcell: error: {}\n", e.what());
         return 2;

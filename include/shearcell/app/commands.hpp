@@ -42,3 +42,27 @@ struct ConvertOptions {
 int convert_command(const ConvertOptions& opt);
 
 }  // namespace shearcell
+
+namespace shearcell {
+
+// `shearcell analyze FILE`: Voronoi phi, Steinhardt order and crystallinity of
+// one frame (a run file's frame, or an extended XYZ / LAMMPS data file).
+struct AnalyzeOptions {
+    std::filesystem::path in;
+    std::string frame;                 // run files: a frame name, or N for cycle_N; empty: "final"
+    double diameter = 0.0;             // m; 0: the run file's material (required for other files)
+    std::string neighbors = "voronoi-weighted";  // voronoi | voronoi-weighted | cutoff:R (R in d) | nearest:K
+    double bond_threshold = 0.7;
+    std::int64_t min_bonds = 7;
+    std::int64_t min_neighbors = 4;
+    std::string phi_bins = "0.4:1:120";  // LO:HI:N
+    std::string q6_bins = "0:1:100";
+    std::vector<std::string> walls;    // type labels of imported files that are wall (fixed) grains
+    bool json = false;
+    std::filesystem::path out;         // HDF5 with the per-grain arrays and PDFs
+    bool force = false;
+    int bench = 0;                     // > 0: time the analysis this many times, print the median
+};
+int analyze_command(const AnalyzeOptions& opt);
+
+}  // namespace shearcell

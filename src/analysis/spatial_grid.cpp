@@ -1,0 +1,116 @@
+#include "shearcell/analysis/spatial_grid.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+namespace shearcell::analysis {
+
+SpatialGrid::SpatialGrid(const Eigen::Matrix3Xd& x, const Box& box, double spacing) : x_(&x), box_(box) {
+    const Eigen::Vector3d len = box.length();
+    for (int a = 0; a < 3; ++a) {
+        // At most ~N cells along an axis keeps memory linear in N.
+        const double cells = std::floor(len[a] / spacing);
+        n_[static_cast<std::size_t>(a)] =
+            static_cast<int>(std::clamp(cells, 1.0, std::max(1.0, static_cast<double>(x.cols()))));
+        h_[a] = len[a] / n_[static_cast<std::size_t>(a)];
+    }
+    const std::size_t n_cells = static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) *
+                                static_cast<std::size_t>(n_[2]);
+    std::vector<std::uint32_t> count(n_cells + 1, 0);
+    cell_.resize(static_cast<std::size_t>(x.cols()));
+    std::vector<std::size_t> flat(cell_.size());
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+        std::array<int, 3> c{};
+        for (int a = 0; a < 3; ++a) {
+            const auto au = static_cast<std::size_t>(a);
+            const int k = static_cast<int>(std::floor((x(a, i) - box.lo[a]) / h_[a]));
+            c[au] = std::clamp(k, 0, n_[au] - 1);
+        }
+        const auto iu = static_cast<std::size_t>(i);
+        cell_[iu] = c;
+        flat[iu] = (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(n_[1]) + static_cast<std::size_t>(c[1])) *
+                       static_cast<std::size_t>(n_[0]) +
+                   static_cast<std::size_t>(c[0]);
+        ++count[flat[iu] + 1];
+    }
+    for (std::size_t c = 0; c < n_cells; ++c) count[c + 1] += count[c];
+    start_ = count;
+    order_.resize(cell_.size());
+    for (std::size_t i = 0; i < cell_.size(); ++i) order_[count[flat[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+double SpatialGrid::max_radius() const {
+    double r = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a)
+        if (box_.periodic[static_cast<std::size_t>(a)]) r = std::min(r, 0.5 * box_.length()[a]);
+    return r;
+}
+
+void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& out) const {
+    out.clear();
+    if (radius > max_radius())
+        throw InputError(fmt::format("analysis: search radius {} m exceeds half the periodic box length {} m; "
+                                     "the minimum image would not be unique",
+                                     radius, max_radius()));
+    // The cell range per axis: every cell once when the span covers the axis.
+    std::array<std::vector<int>, 3> range;
+    for (int a = 0; a < 3; ++a) {
+        const auto au = static_cast<std::size_t>(a);
+        const int n = n_[au];
+        const int s = static_cast<int>(std::ceil(radius / h_[a]));
+        const int c = cell_[i][au];
+        if (box_.periodic[au]) {
+            if (2 * s + 1 >= n) {
+                for (int k = 0; k < n; ++k) range[au].push_back(k);
+            } else {
+                for (int k = c - s; k <= c + s; ++k) range[au].push_back(((k % n) + n) % n);
+            }
+        } else {
+            for (int k = std::max(0, c - s); k <= std::min(n - 1, c + s); ++k) range[au].push_back(k);
+        }
+    }
+    const Eigen::Vector3d xi = x_->col(static_cast<Eigen::Index>(i));
+    const double r2max = radius * radius;
+    for (const int cz : range[2])
+        for (const int cy : range[1])
+            for (const int cx : range[0]) {
+                const std::size_t c = (static_cast<std::size_t>(cz) * static_cast<std::size_t>(n_[1]) +
+                                       static_cast<std::size_t>(cy)) *
+                                          static_cast<std::size_t>(n_[0]) +
+                                      static_cast<std::size_t>(cx);
+                for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+                    const std::uint32_t j = order_[k];
+                    if (j == i) continue;
+                    const Eigen::Vector3d dr = box_.min_image(Eigen::Vector3d(x_->col(j) - xi));
+                    const double r2 = dr.squaredNorm();
+                    if (r2 <= r2max) out.push_back({j, dr, r2});
+                }
+            }
+}
+
+void SpatialGrid::nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const {
+    const double limit = max_radius();
+    double radius = std::min(limit, 1.5 * h_.maxCoeff());
+    const auto closer = [](const Neighbor& a, const Neighbor& b) {
+        return a.r2 < b.r2 || (a.r2 == b.r2 && a.index < b.index);
+    };
+    for (;;) {
+        within(i, radius, out);
+        if (out.size() >= k) {
+            std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k), out.end(), closer);
+            out.resize(k);
+            return;
+        }
+        if (radius >= limit || out.size() + 1 >= size())
+            throw InputError(fmt::format("analysis: grain {} has only {} other grains within {} m; {} nearest "
+                                         "neighbours need a larger box",
+                                         i, out.size(), radius, k));
+        radius = std::min(limit, 2.0 * radius);
+    }
+}
+
+}  // namespace shearcell::analysis

@@ -1,0 +1,75 @@
+// voro++ is used through one container owned by a unique_ptr; its cells are
+// value objects, so nothing leaks when a check below throws.
+#include "shearcell/analysis/voronoi.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <memory>
+#include <voro++.hh>
+
+namespace shearcell::analysis {
+
+VoronoiCells voronoi_cells(const Grains& g, const Box& box, const std::vector<std::uint32_t>& free_grains) {
+    const Eigen::Vector3d len = box.length();
+    const double n = static_cast<double>(std::max<std::size_t>(g.size(), 1));
+    // voro++ works best with about 5 particles per block (its documentation).
+    const double per_length = std::cbrt(n / 5.0 / box.volume());
+    int blocks[3];
+    for (int a = 0; a < 3; ++a) blocks[a] = std::max(1, static_cast<int>(std::lround(len[a] * per_length)));
+    auto con = std::make_unique<voro::container>(box.lo.x(), box.hi.x(), box.lo.y(), box.hi.y(), box.lo.z(),
+                                                 box.hi.z(), blocks[0], blocks[1], blocks[2], box.periodic[0],
+                                                 box.periodic[1], box.periodic[2], 8);
+    std::vector<char> wanted(g.size(), 0);
+    for (const auto i : free_grains) wanted[i] = 1;
+    voro::particle_order order(static_cast<int>(std::max<std::size_t>(free_grains.size(), 1)));
+    // Free grains in the order given, so the loop below meets them in that order.
+    for (const auto i : free_grains)
+        con->put(order, static_cast<int>(i), g.x(0, i), g.x(1, i), g.x(2, i));
+    for (std::size_t i = 0; i < g.size(); ++i)
+        if (!wanted[i]) {
+            const auto c = static_cast<Eigen::Index>(i);
+            con->put(static_cast<int>(i), g.x(0, c), g.x(1, c), g.x(2, c));
+        }
+
+    VoronoiCells out;
+    out.grain = free_grains;
+    out.volume.reserve(free_grains.size());
+    out.faces.reserve(free_grains.size());
+    out.offset.reserve(free_grains.size() + 1);
+    out.offset.push_back(0);
+    voro::voronoicell_neighbor cell;
+    voro::c_loop_order loop(*con, order);
+    std::vector<int> nb;
+    std::vector<double> areas, normals;
+    std::size_t k = 0;
+    if (loop.start()) do {
+            const int pid = loop.pid();
+            if (k >= free_grains.size() || static_cast<std::uint32_t>(pid) != free_grains[k])
+                throw InputError("analysis: voro++ returned the cells out of order (internal error)");
+            if (!con->compute_cell(cell, loop))
+                throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",
+                                             g.id[static_cast<std::size_t>(pid)]));
+            out.volume.push_back(cell.volume());
+            cell.neighbors(nb);
+            cell.face_areas(areas);
+            cell.normals(normals);
+            out.faces.push_back(static_cast<int>(nb.size()));
+            for (std::size_t f = 0; f < nb.size(); ++f) {
+                if (nb[f] < 0) continue;  // a face on the box's open side (voro++ wall ids are negative)
+                out.neighbor.push_back(static_cast<std::uint32_t>(nb[f]));
+                out.area.push_back(areas[f]);
+                out.normal.emplace_back(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
+            }
+            out.offset.push_back(out.neighbor.size());
+            ++k;
+        } while (loop.inc());
+    if (k != free_grains.size())
+        throw InputError(fmt::format("analysis: voro++ computed {} of {} free grains' cells (a grain outside the box?)",
+                                     k, free_grains.size()));
+    return out;
+}
+
+}  // namespace shearcell::analysis

@@ -33,20 +33,29 @@ namespace {
 
 const char* axis_name(int a) { return a == 0 ? "x" : (a == 1 ? "y" : "z"); }
 
-void check_inside(const Grains& g, const Box& box) {
+// Positions wrapped into [lo, hi) on periodic axes (the engine wraps only at
+// neighbour rebuilds, so its grains may stand a little outside); on an open
+// axis a grain outside [lo, hi] is an error, since the box bounds the cells.
+Eigen::Matrix3Xd wrapped_positions(const Grains& g, const Box& box) {
+    Eigen::Matrix3Xd x = g.x;
+    const Eigen::Vector3d len = box.length();
     for (std::size_t i = 0; i < g.size(); ++i) {
         const auto c = static_cast<Eigen::Index>(i);
         for (int a = 0; a < 3; ++a) {
-            const double x = g.x(a, c);
-            if (!std::isfinite(x))
+            double& v = x(a, c);
+            if (!std::isfinite(v))
                 throw InputError(fmt::format("analysis: grain id {} has a non-finite position", g.id[i]));
-            if (x < box.lo[a] || x > box.hi[a])
+            if (box.periodic[static_cast<std::size_t>(a)]) {
+                v -= std::floor((v - box.lo[a]) / len[a]) * len[a];
+                if (v >= box.hi[a]) v = box.lo[a];  // rounding of a value just below lo
+            } else if (v < box.lo[a] || v > box.hi[a]) {
                 throw InputError(fmt::format(
-                    "analysis: grain id {} at ({}, {}, {}) m lies outside the box along {} ([{}, {}] m); "
-                    "a frame must be wrapped into its box",
+                    "analysis: grain id {} at ({}, {}, {}) m lies outside the box along {} ([{}, {}] m, not periodic)",
                     g.id[i], g.x(0, c), g.x(1, c), g.x(2, c), axis_name(a), box.lo[a], box.hi[a]));
+            }
         }
     }
+    return x;
 }
 
 double mean_finite(const std::vector<double>& v) {
@@ -73,11 +82,11 @@ FrameAnalysis analyze_frame(const Grains& g, const Box& box, const AnalysisOptio
     if (free.empty())
         throw InputError(fmt::format("analysis: the frame has no free grain ({} grains, all walls)", g.size()));
     out.n_free = free.size();
-    check_inside(g, box);
+    const Eigen::Matrix3Xd x = wrapped_positions(g, box);
 
     const double d = opt.diameter;
     const double spacing = std::cbrt(box.volume() / static_cast<double>(g.size()));
-    const SpatialGrid grid(g.x, box, spacing);
+    const SpatialGrid grid(x, box, spacing);
 
     // Coincident grains (checked for all, walls too: voro++ cannot separate
     // them) and the largest overlap of each free grain with any grain.
@@ -102,7 +111,7 @@ FrameAnalysis analyze_frame(const Grains& g, const Box& box, const AnalysisOptio
             out.delta_max[static_cast<std::size_t>(local[i])] = std::max(0.0, 1.0 - std::sqrt(rmin2) / d);
     }
 
-    const VoronoiCells cells = voronoi_cells(g, box, free);
+    const VoronoiCells cells = voronoi_cells(x, g.id, box, free, d);
     const NeighborList nb = make_neighbors(opt.neighbors, cells, grid, d);
     const BondOrder order = bond_order(nb, opt.min_neighbors);
     const Crystallinity cryst = crystallinity(nb, order, local, opt.crystal);

@@ -12,27 +12,30 @@
 
 namespace shearcell::analysis {
 
-VoronoiCells voronoi_cells(const Grains& g, const Box& box, const std::vector<std::uint32_t>& free_grains) {
-    const Eigen::Vector3d len = box.length();
-    const double n = static_cast<double>(std::max<std::size_t>(g.size(), 1));
+VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int64_t>& id, const Box& box,
+                           const std::vector<std::uint32_t>& free_grains, double length_scale) {
+    const std::size_t n_all = static_cast<std::size_t>(x.cols());
+    const double s = 1.0 / length_scale;
+    const Eigen::Vector3d lo = box.lo * s, hi = box.hi * s;
+    const Eigen::Vector3d len = hi - lo;
     // voro++ works best with about 5 particles per block (its documentation).
-    const double per_length = std::cbrt(n / 5.0 / box.volume());
+    const double per_length = std::cbrt(static_cast<double>(std::max<std::size_t>(n_all, 1)) / 5.0 / len.prod());
     int blocks[3];
     for (int a = 0; a < 3; ++a) blocks[a] = std::max(1, static_cast<int>(std::lround(len[a] * per_length)));
-    auto con = std::make_unique<voro::container>(box.lo.x(), box.hi.x(), box.lo.y(), box.hi.y(), box.lo.z(),
-                                                 box.hi.z(), blocks[0], blocks[1], blocks[2], box.periodic[0],
-                                                 box.periodic[1], box.periodic[2], 8);
-    std::vector<char> wanted(g.size(), 0);
+    auto con = std::make_unique<voro::container>(lo.x(), hi.x(), lo.y(), hi.y(), lo.z(), hi.z(), blocks[0],
+                                                 blocks[1], blocks[2], box.periodic[0], box.periodic[1],
+                                                 box.periodic[2], 8);
+    std::vector<char> wanted(n_all, 0);
     for (const auto i : free_grains) wanted[i] = 1;
     voro::particle_order order(static_cast<int>(std::max<std::size_t>(free_grains.size(), 1)));
     // Free grains in the order given, so the loop below meets them in that order.
-    for (const auto i : free_grains)
-        con->put(order, static_cast<int>(i), g.x(0, i), g.x(1, i), g.x(2, i));
-    for (std::size_t i = 0; i < g.size(); ++i)
+    for (const auto i : free_grains) con->put(order, static_cast<int>(i), s * x(0, i), s * x(1, i), s * x(2, i));
+    for (std::size_t i = 0; i < n_all; ++i)
         if (!wanted[i]) {
             const auto c = static_cast<Eigen::Index>(i);
-            con->put(static_cast<int>(i), g.x(0, c), g.x(1, c), g.x(2, c));
+            con->put(static_cast<int>(i), s * x(0, c), s * x(1, c), s * x(2, c));
         }
+    const double area_unit = length_scale * length_scale, volume_unit = area_unit * length_scale;
 
     VoronoiCells out;
     out.grain = free_grains;
@@ -51,8 +54,8 @@ VoronoiCells voronoi_cells(const Grains& g, const Box& box, const std::vector<st
                 throw InputError("analysis: voro++ returned the cells out of order (internal error)");
             if (!con->compute_cell(cell, loop))
                 throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",
-                                             g.id[static_cast<std::size_t>(pid)]));
-            out.volume.push_back(cell.volume());
+                                             id[static_cast<std::size_t>(pid)]));
+            out.volume.push_back(cell.volume() * volume_unit);
             cell.neighbors(nb);
             cell.face_areas(areas);
             cell.normals(normals);
@@ -60,7 +63,7 @@ VoronoiCells voronoi_cells(const Grains& g, const Box& box, const std::vector<st
             for (std::size_t f = 0; f < nb.size(); ++f) {
                 if (nb[f] < 0) continue;  // a face on the box's open side (voro++ wall ids are negative)
                 out.neighbor.push_back(static_cast<std::uint32_t>(nb[f]));
-                out.area.push_back(areas[f]);
+                out.area.push_back(areas[f] * area_unit);
                 out.normal.emplace_back(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
             }
             out.offset.push_back(out.neighbor.size());

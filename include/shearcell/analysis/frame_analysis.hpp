@@ -76,7 +76,8 @@ struct FrameAnalysis {
 };
 
 // InputError (naming ids and values) for: invalid options, no free grain, a
-// non-finite position, a grain outside the box [lo, hi], two grains closer
+// non-finite position, a grain outside the box [lo, hi] along an axis that is
+// not periodic (periodic axes are wrapped first), two grains closer
 // than duplicate_distance d, or a search radius beyond half a periodic box.
 [[nodiscard]] FrameAnalysis analyze_frame(const Grains& g, const Box& box, const AnalysisOptions& opt);
 

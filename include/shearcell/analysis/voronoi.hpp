@@ -11,7 +11,6 @@
 // which for a Voronoi face is exactly the unit vector r_ij / |r_ij| from i to
 // the (image of) j, so no minimum image is needed.
 #include "shearcell/core/box.hpp"
-#include "shearcell/core/grains.hpp"
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -32,10 +31,14 @@ struct VoronoiCells {
     [[nodiscard]] std::size_t size() const { return grain.size(); }
 };
 
-// `free_grains`: indices of the grains whose cells are wanted (the free ones).
-// Positions must lie inside the box (analyze_frame checks it first); a cell
-// voro++ cannot compute throws InputError naming the grain id.
-[[nodiscard]] VoronoiCells voronoi_cells(const Grains& g, const Box& box,
-                                         const std::vector<std::uint32_t>& free_grains);
+// `x`: positions of all grains inside the box, m (analyze_frame wraps and
+// checks them first); `id`: their ids, for messages. `free_grains`: indices
+// of the grains whose cells are wanted. `length_scale` (m, the grain
+// diameter): voro++ works in coordinates divided by it, because its
+// geometric tolerance (1e-11) is absolute and assumes lengths of order one.
+// A cell voro++ cannot compute throws InputError naming the grain id.
+[[nodiscard]] VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int64_t>& id,
+                                         const Box& box, const std::vector<std::uint32_t>& free_grains,
+                                         double length_scale);
 
 }  // namespace shearcell::analysis

@@ -98,8 +98,8 @@ std::vector<Structure> classify_cna(const SpatialGrid& grid, const std::vector<s
     std::vector<Structure> out(grains.size(), Structure::other);
     std::vector<Neighbor> nb;
     for (std::size_t k = 0; k < grains.size(); ++k) {
-        grid.nearest(grains[k], 14, nb);
-        out[k] = classify(nb);
+        // Too few grains around (a tiny frame): no structure to recognise.
+        if (grid.try_nearest(grains[k], 14, nb)) out[k] = classify(nb);
     }
     return out;
 }

@@ -93,6 +93,13 @@ void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& ou
 }
 
 void SpatialGrid::nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const {
+    if (!try_nearest(i, k, out))
+        throw InputError(fmt::format("analysis: {} nearest neighbours: grain index {} has only {} other grains "
+                                     "within reach (at most half a periodic box length)",
+                                     k, i, out.size()));
+}
+
+bool SpatialGrid::try_nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const {
     const double limit = max_radius();
     double radius = std::min(limit, 1.5 * h_.maxCoeff());
     const auto closer = [](const Neighbor& a, const Neighbor& b) {
@@ -103,12 +110,9 @@ void SpatialGrid::nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& o
         if (out.size() >= k) {
             std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k), out.end(), closer);
             out.resize(k);
-            return;
+            return true;
         }
-        if (radius >= limit || out.size() + 1 >= size())
-            throw InputError(fmt::format("analysis: grain {} has only {} other grains within {} m; {} nearest "
-                                         "neighbours need a larger box",
-                                         i, out.size(), radius, k));
+        if (radius >= limit || out.size() + 1 >= size()) return false;
         radius = std::min(limit, 2.0 * radius);
     }
 }

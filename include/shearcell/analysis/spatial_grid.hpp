@@ -32,6 +32,8 @@ public:
     // The k nearest grains j != i, nearest first (ties broken by index).
     // InputError when fewer than k grains lie within half the periodic box.
     void nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const;
+    // The same, but false (and `out` unspecified) where nearest() would throw.
+    [[nodiscard]] bool try_nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const;
 
     [[nodiscard]] std::size_t size() const { return static_cast<std::size_t>(x_->cols()); }
 

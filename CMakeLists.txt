@@ -116,7 +116,7 @@ set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")
 if(SHEARCELL_NATIVE)
   string(APPEND _flags " -O3 -march=native")
 endif()
-set_source_files_properties(src/app/bench.cpp PROPERTIES
+set_source_files_properties(src/app/bench.cpp src/app/analyze.cpp PROPERTIES
   COMPILE_DEFINITIONS "SHEARCELL_BUILD_FLAGS=\"${CMAKE_BUILD_TYPE}: ${_flags}\"")
 
 add_executable(shearcell src/app/main.cpp)

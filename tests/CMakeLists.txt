@@ -58,3 +58,10 @@ set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: 
 # spec section 1: P d / k = 4.4e-3 and I = A omega d sqrt(rho/P) ~ 6e-4 at A = 0.05
 add_test(NAME cli.info_cell COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/cell.toml)
 set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\\.00438.*sqrt\\(rho/P\\) +0\\.000574")
+# shearcell analyze: the last line is one JSON object; no free grain exits 2.
+add_test(NAME cli.analyze_json
+         COMMAND shearcell analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --json)
+set_tests_properties(cli.analyze_json PROPERTIES
+  PASS_REGULAR_EXPRESSION "^\\{\"file\": .*\"n_free\": 200,.*\"crystalline_fraction\": [0-9.e-]+,.*\"min_bonds\": 7,.*\\}\n$")
+add_test(NAME cli.analyze_no_free_exits_2
+         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --wall G; test $? -eq 2")

@@ -56,32 +56,35 @@ void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& ou
         throw InputError(fmt::format("analysis: search radius {} m exceeds half the periodic box length {} m; "
                                      "the minimum image would not be unique",
                                      radius, max_radius()));
-    // The cell range per axis: every cell once when the span covers the axis.
-    std::array<std::vector<int>, 3> range;
+    // The cell range per axis, as a first cell and a count (wrapped on
+    // periodic axes): every cell once when the span covers the axis.
+    std::array<int, 3> first{}, count{};
     for (int a = 0; a < 3; ++a) {
         const auto au = static_cast<std::size_t>(a);
         const int n = n_[au];
         const int s = static_cast<int>(std::ceil(radius / h_[a]));
         const int c = cell_[i][au];
         if (box_.periodic[au]) {
-            if (2 * s + 1 >= n) {
-                for (int k = 0; k < n; ++k) range[au].push_back(k);
-            } else {
-                for (int k = c - s; k <= c + s; ++k) range[au].push_back(((k % n) + n) % n);
-            }
+            first[au] = 2 * s + 1 >= n ? 0 : c - s;
+            count[au] = std::min(n, 2 * s + 1);
         } else {
-            for (int k = std::max(0, c - s); k <= std::min(n - 1, c + s); ++k) range[au].push_back(k);
+            first[au] = std::max(0, c - s);
+            count[au] = std::min(n - 1, c + s) - first[au] + 1;
         }
     }
+    const auto cell_at = [&](int a, int k) {
+        const int n = n_[static_cast<std::size_t>(a)];
+        return static_cast<std::size_t>(((k % n) + n) % n);
+    };
     const Eigen::Vector3d xi = x_->col(static_cast<Eigen::Index>(i));
     const double r2max = radius * radius;
-    for (const int cz : range[2])
-        for (const int cy : range[1])
-            for (const int cx : range[0]) {
-                const std::size_t c = (static_cast<std::size_t>(cz) * static_cast<std::size_t>(n_[1]) +
-                                       static_cast<std::size_t>(cy)) *
+    for (int kz = 0; kz < count[2]; ++kz)
+        for (int ky = 0; ky < count[1]; ++ky)
+            for (int kx = 0; kx < count[0]; ++kx) {
+                const std::size_t c = (cell_at(2, first[2] + kz) * static_cast<std::size_t>(n_[1]) +
+                                       cell_at(1, first[1] + ky)) *
                                           static_cast<std::size_t>(n_[0]) +
-                                      static_cast<std::size_t>(cx);
+                                      cell_at(0, first[0] + kx);
                 for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
                     const std::uint32_t j = order_[k];
                     if (j == i) continue;

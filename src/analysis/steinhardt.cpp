@@ -51,6 +51,26 @@ void accumulate(const NeighborList& nb, std::size_t k, std::complex<double>* qlm
 
 }  // namespace
 
+namespace {
+
+// N_lm = sqrt((2l + 1) / (4 pi) (l - m)! / (l + m)!) for l, m <= 6, at [l][m].
+struct Norms {
+    double n[7][7]{};
+    Norms() {
+        for (int l = 0; l <= 6; ++l)
+            for (int m = 0; m <= l; ++m)
+                n[l][m] = std::sqrt((2.0 * l + 1.0) / (4.0 * std::numbers::pi) * factorial(l - m) / factorial(l + m));
+    }
+};
+
+double norm_lm(int l, int m) {
+    static const Norms table;
+    if (l <= 6) return table.n[l][m];
+    return std::sqrt((2.0 * l + 1.0) / (4.0 * std::numbers::pi) * factorial(l - m) / factorial(l + m));
+}
+
+}  // namespace
+
 void spherical_harmonics(int l, const Eigen::Vector3d& u, std::complex<double>* out) {
     // Y_lm = N_lm Ptilde_l^m(z) (x + i y)^m, where Ptilde = P_l^m / (1 - z^2)^(m/2)
     // is a polynomial in z (same three-term recurrence as P_l^m), so no angle
@@ -72,9 +92,7 @@ void spherical_harmonics(int l, const Eigen::Vector3d& u, std::complex<double>* 
             }
             p = cur;
         }
-        const double norm =
-            std::sqrt((2.0 * l + 1.0) / (4.0 * std::numbers::pi) * factorial(l - m) / factorial(l + m));
-        out[m] = norm * p * power;
+        out[m] = norm_lm(l, m) * p * power;
         power *= xy;
     }
 }

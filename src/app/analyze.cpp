@@ -18,6 +18,10 @@
 #include <string>
 #include <vector>
 
+#ifndef SHEARCELL_BUILD_FLAGS
+#define SHEARCELL_BUILD_FLAGS "unknown"
+#endif
+
 namespace shearcell {
 
 namespace {
@@ -157,6 +161,7 @@ int analyze_command(const AnalyzeOptions& opt) {
     ao.diameter = l.diameter;
     analysis::FrameAnalysis a = analysis::analyze_frame(l.snap.grains, l.snap.box, ao);
     if (opt.bench > 0) {
+        fmt::print("bench: build {}; one thread\n", SHEARCELL_BUILD_FLAGS);
         std::vector<double> secs;
         for (int r = 0; r < opt.bench; ++r) {
             const auto t0 = std::chrono::steady_clock::now();

@@ -12,6 +12,7 @@ import pathlib
 import subprocess
 import sys
 
+import h5py
 import numpy as np
 
 D = 3e-3  # grain diameter, m
@@ -33,6 +34,14 @@ def hcp(nx, ny, nz):
     return x, cell * np.array([nx, ny, nz])
 
 
+def bcc(n):
+    a = 2.0 / np.sqrt(3.0) * D
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0.5]])
+    cells = np.array([[i, j, k] for i in range(n) for j in range(n) for k in range(n)])
+    x = ((cells[:, None, :] + basis[None, :, :]).reshape(-1, 3) + 0.01) * a
+    return x, np.full(3, n * a)
+
+
 def write_xyz(path, x, box):
     with open(path, "w") as f:
         f.write(f"{len(x)}\n")
@@ -52,6 +61,31 @@ def main():
     work = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "analysis_study")
     work.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(3)
+    dia = ["--diameter", repr(D)]
+
+    # Per-grain q6 deviation from the perfect lattice, voronoi-weighted (analyze --out).
+    print("| lattice | jitter (d) | max abs dq6 | max/jitter | rms dq6 | mean q6 shift | crystalline % | label kept % |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, (x0, box), label in (("FCC 256", fcc(4), "fcc_fraction"), ("HCP 144", hcp(4, 3, 3), "hcp_fraction"),
+                                   ("BCC 250", bcc(5), "bcc_fraction")):
+        q0 = None
+        for eps in (0.0, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 3e-2, 0.1):
+            x = np.mod(x0 + eps * D * rng.uniform(-1, 1, x0.shape), box)
+            path = work / f"j_{name.split()[0].lower()}_{eps:g}.xyz"
+            h5 = path.with_suffix(".h5")
+            write_xyz(path, x, box)
+            r = analyze(exe, path, *dia, "--out", str(h5), "--force")
+            with h5py.File(h5, "r") as f:
+                q6 = f["analysis/q6"][()]
+            if q0 is None:
+                q0 = q6
+                continue
+            dq = q6 - q0
+            print(f"| {name} | {eps:g} | {np.abs(dq).max():.2e} | {np.abs(dq).max() / eps:.2f} | "
+                  f"{np.sqrt(np.mean(dq ** 2)):.2e} | {dq.mean():.2e} | {100 * r['crystalline_fraction']:.1f} | "
+                  f"{100 * r[label]:.1f} |")
+    print()
+
     print("| crystal | jitter (d) | q6 weighted | q6 unweighted Voronoi | cryst. % (6 / 7 / 8 bonds) | fcc % | hcp % |")
     print("|---|---|---|---|---|---|---|")
     for name, (x0, box) in (("FCC 256", fcc(4)), ("HCP 144", hcp(4, 3, 3))):
@@ -59,7 +93,6 @@ def main():
             x = np.mod(x0 + eps * D * rng.uniform(-1, 1, x0.shape), box)
             path = work / f"{name.split()[0].lower()}_{eps:g}.xyz"
             write_xyz(path, x, box)
-            dia = ["--diameter", repr(D)]
             runs = {b: analyze(exe, path, *dia, "--min-bonds", str(b)) for b in (6, 7, 8)}
             unw = analyze(exe, path, *dia, "--neighbors", "voronoi")
             cr = " / ".join(f"{100 * runs[b]['crystalline_fraction']:.1f}" for b in (6, 7, 8))

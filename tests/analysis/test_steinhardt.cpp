@@ -98,3 +98,23 @@ TEST_CASE("BCC q4 q6 match the reference table for each neighbour definition", "
     check_all(analyze_frame(l.grains, l.box, options(NeighborKind::nearest, 0.0, 14)), 0.03637, 0.51069, 1e-4);
     check_all(analyze_frame(l.grains, l.box, options(NeighborKind::voronoi_weighted)), 0.22403, 0.56694, 1e-4);
 }
+
+TEST_CASE("Grains with too few neighbours get NaN and are counted apart", "[analysis]") {
+    // FCC with cutoff:1.2 d gives 12 neighbours; min_neighbors = 13 leaves every
+    // grain undefined; cutoff 0.9 d finds none.
+    const auto l = test::fcc(d, 3);
+    for (const auto& o : {[] {
+                              auto x = options(NeighborKind::cutoff, 1.2);
+                              x.min_neighbors = 13;
+                              return x;
+                          }(),
+                          options(NeighborKind::cutoff, 0.9)}) {
+        const auto a = analyze_frame(l.grains, l.box, o);
+        CHECK(a.n_undefined == a.n_free);
+        CHECK(std::all_of(a.q6.begin(), a.q6.end(), [](double q) { return std::isnan(q); }));
+        CHECK(std::isnan(a.q6_mean));
+        CHECK(a.n_crystalline == 0);
+        CHECK(a.q6_pdf.n_nan == a.n_free);
+        SHEARCELL_CHECK_CLOSE(a.phi_mean, std::numbers::pi / (3.0 * std::sqrt(2.0)), 1e-10);
+    }
+}

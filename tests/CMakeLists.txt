@@ -65,3 +65,10 @@ set_tests_properties(cli.analyze_json PROPERTIES
   PASS_REGULAR_EXPRESSION "^\\{\"file\": .*\"n_free\": 200,.*\"crystalline_fraction\": [0-9.e-]+,.*\"min_bonds\": 7,.*\\}\n$")
 add_test(NAME cli.analyze_no_free_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --wall G; test $? -eq 2")
+add_test(NAME cli.analyze_out_refuses_overwrite
+         COMMAND sh -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5 || exit 1; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; test $? -eq 2")
+# A run file's final frame (the demo run's output; walls from the file's roles).
+set_tests_properties(cli.demo_runs PROPERTIES FIXTURES_SETUP demo_run)
+add_test(NAME cli.analyze_run_file COMMAND shearcell analyze ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo/run.h5 --json)
+set_tests_properties(cli.analyze_run_file PROPERTIES FIXTURES_REQUIRED demo_run
+  PASS_REGULAR_EXPRESSION "\"frame\": \"final\".*\"n_grains\": [0-9]+, \"n_free\": [0-9]+,.*\"phi_mean\": 0\\.[0-9]+")

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <memory>
+#include <stdexcept>
 #include <voro++.hh>
 
 namespace shearcell::analysis {
@@ -51,7 +52,7 @@ VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int
     if (loop.start()) do {
             const int pid = loop.pid();
             if (k >= free_grains.size() || static_cast<std::uint32_t>(pid) != free_grains[k])
-                throw InputError("analysis: voro++ returned the cells out of order (internal error)");
+                throw std::logic_error("analysis: voro++ returned the cells out of order");
             if (!con->compute_cell(cell, loop))
                 throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",
                                              id[static_cast<std::size_t>(pid)]));

@@ -11,6 +11,7 @@
 #include "shearcell/io/import.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -93,6 +94,19 @@ std::string json_string(const std::string& s) {
     return out + "\"";
 }
 
+// "xyz", "z", "xz", "none" -> per-axis flags.
+std::array<bool, 3> parse_periodic(const std::string& text) {
+    std::array<bool, 3> p{false, false, false};
+    if (text == "none") return p;
+    if (text.empty()) throw InputError("--periodic: give the periodic axes (xyz, z, ...) or none");
+    for (const char c : text) {
+        if (c < 'x' || c > 'z' || p[static_cast<std::size_t>(c - 'x')])
+            throw InputError(fmt::format("--periodic {}: expected distinct axes from x, y, z, or none", text));
+        p[static_cast<std::size_t>(c - 'x')] = true;
+    }
+    return p;
+}
+
 struct Loaded {
     Snapshot snap;
     double diameter = 0.0;  // m
@@ -103,6 +117,7 @@ Loaded load(const AnalyzeOptions& opt) {
     Loaded l;
     if (opt.in.extension() == ".h5") {
         if (!opt.walls.empty()) throw InputError("--wall applies to imported files; a run file stores its roles");
+        if (!opt.periodic.empty()) throw InputError("--periodic applies to LAMMPS data files; a run file stores its box");
         l.frame = opt.frame.empty() ? "final" : opt.frame;
         if (!l.frame.empty() && std::all_of(l.frame.begin(), l.frame.end(), [](char c) { return c >= '0' && c <= '9'; }))
             l.frame = "cycle_" + l.frame;
@@ -115,6 +130,12 @@ Loaded load(const AnalyzeOptions& opt) {
         ImportSceneConfig imp;
         imp.file = opt.in;
         for (const auto& w : opt.walls) imp.type_roles[w] = Role::fixed;
+        if (!opt.periodic.empty()) {
+            const auto ext = opt.in.extension();
+            if (ext == ".xyz" || ext == ".extxyz")
+                throw InputError("--periodic applies to LAMMPS data files; an extended XYZ file carries pbc");
+            imp.periodic = parse_periodic(opt.periodic);
+        }
         l.snap = import_configuration(imp, std::filesystem::current_path());
         l.diameter = opt.diameter;
     }

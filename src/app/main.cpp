@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
     ana_cmd->add_option("--phi-bins", ana.phi_bins, "PDF of phi_local: LO:HI:N")->capture_default_str();
     ana_cmd->add_option("--q6-bins", ana.q6_bins, "PDF of q6: LO:HI:N")->capture_default_str();
     ana_cmd->add_option("--wall", ana.walls, "Imported files: grains of this type label are walls (repeatable)");
+    ana_cmd->add_option("--periodic", ana.periodic, "LAMMPS data files: periodic axes, e.g. xyz, z, none (default xyz)");
     ana_cmd->add_flag("--json", ana.json, "Print one JSON object (the last line) instead of the text summary");
     ana_cmd->add_option("--out", ana.out, "Write per-grain arrays and PDFs to this HDF5 file");
     ana_cmd->add_flag("--force", ana.force, "Overwrite --out");

@@ -58,6 +58,7 @@ struct AnalyzeOptions {
     std::string phi_bins = "0.4:1:120";  // LO:HI:N
     std::string q6_bins = "0:1:100";
     std::vector<std::string> walls;    // type labels of imported files that are wall (fixed) grains
+    std::string periodic;              // LAMMPS data files: the periodic axes ("xyz", "z", "none"); empty: xyz
     bool json = false;
     std::filesystem::path out;         // HDF5 with the per-grain arrays and PDFs
     bool force = false;

@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """PNGs of the paper's structure figures from a run file or an `analyze --out` file.
 
-    /usr/bin/python3 scripts/plot_analysis.py FILE.h5 [--out DIR]
+    /usr/bin/python3 scripts/plot_analysis.py FILE.h5 [FILE.h5 ...] [--out DIR]
+
+With several files (a run file, or many `analyze --out` files of its frames),
+the PDFs overlay every analysed frame and Fig. 4 has one point per frame.
 
   phi_vs_cycle.png         Fig. 1c: phi against cycle (time series)
   pdf_phi_local.png        Fig. 2:  PDFs of phi_local, one curve per analysed frame
@@ -27,17 +30,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def analysed_frames(f):
+def analysed_frames(f, prefix=""):
     """(label, group) for each analysis group in the file, in frame order."""
     out = []
     if "analysis" in f:
-        out.append((f.attrs.get("frame", "analysis"), f["analysis"]))
+        out.append((prefix + str(f.attrs.get("frame", "analysis")), f["analysis"]))
     if "frames" in f:
         def order(name):
             return (0, int(name[6:])) if name.startswith("cycle_") and name[6:].isdigit() else (1, name)
         for name in sorted(f["frames"], key=order):
             if "analysis" in f["frames"][name]:
-                out.append((name, f["frames"][name]["analysis"]))
+                out.append((prefix + name, f["frames"][name]["analysis"]))
     return out
 
 
@@ -65,46 +68,63 @@ def plot_pdf(frames, key, xlabel, path, missing):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("file", type=pathlib.Path)
-    p.add_argument("--out", type=pathlib.Path, help="output folder (default: beside FILE)")
+    p.add_argument("files", type=pathlib.Path, nargs="+")
+    p.add_argument("--out", type=pathlib.Path, help="output folder (default: beside the first file)")
     args = p.parse_args()
-    out = args.out or args.file.parent
+    out = args.out or args.files[0].parent
     out.mkdir(parents=True, exist_ok=True)
     missing = []
-    with h5py.File(args.file, "r") as f:
-        ts = f["timeseries"] if "timeseries" in f else None
-        cols = set(ts.keys()) if ts is not None else set()
-        frames = analysed_frames(f)
+    handles = [h5py.File(path, "r") for path in args.files]
+    try:
+        several = len(handles) > 1
+        frames = [fr for path, f in zip(args.files, handles)
+                  for fr in analysed_frames(f, f"{path.stem}:" if several else "")]
+        series = [f["timeseries"] for f in handles if "timeseries" in f]
 
-        # Fig. 1c: phi against cycle.
-        if ts is not None and "cycle" in cols and ({"phi_mean", "phi"} & cols):
+        # Fig. 1c: phi against cycle, one line per run file.
+        fig, ax = plt.subplots(figsize=(5, 4))
+        plotted, proxy = 0, False
+        for path, f in zip(args.files, handles):
+            ts = f["timeseries"] if "timeseries" in f else None
+            cols = set(ts.keys()) if ts is not None else set()
+            if ts is None or "cycle" not in cols or not ({"phi_mean", "phi"} & cols):
+                continue
             key = "phi_mean" if "phi_mean" in cols else "phi"
-            fig, ax = plt.subplots(figsize=(5, 4))
-            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3)
+            proxy |= key == "phi"
+            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3, label=path.stem + ("" if key == "phi_mean" else " (proxy)"))
+            plotted += 1
+        if plotted:
             ax.set_xlabel("cycle")
-            ax.set_ylabel(r"$\phi$" + ("" if key == "phi_mean" else " (proxy: grain volume between the walls)"))
+            ax.set_ylabel(r"$\phi$")
+            ax.legend(fontsize=7)
             fig.tight_layout()
             fig.savefig(out / "phi_vs_cycle.png", dpi=150)
-            plt.close(fig)
             print(f"wrote {out / 'phi_vs_cycle.png'}")
-            if key == "phi":
-                missing.append("phi_vs_cycle.png: no Voronoi phi_mean column; plotted the proxy column phi")
+            if proxy:
+                missing.append("phi_vs_cycle.png: no Voronoi phi_mean column; plotted the proxy column phi "
+                               "(grain volume over the region between the walls)")
         else:
             missing.append("phi_vs_cycle.png: no time series with cycle and phi columns")
+        plt.close(fig)
 
         plot_pdf(frames, "pdf_phi_local", r"$\phi_{local}$", out / "pdf_phi_local.png", missing)
         plot_pdf(frames, "pdf_q6", r"$q_6$", out / "pdf_q6.png", missing)
 
-        # Fig. 4: crystalline percentage against phi (time series, else one point per analysed frame).
-        if ts is not None and {"phi_mean", "crystalline_fraction"} <= cols:
-            phi, cryst = ts["phi_mean"][()], ts["crystalline_fraction"][()]
-        else:
-            pts = [(g.attrs["phi_mean"], g.attrs["crystalline_fraction"]) for _, g in frames
-                   if "phi_mean" in g.attrs and "crystalline_fraction" in g.attrs]
-            phi, cryst = (np.array(v) for v in zip(*pts)) if pts else (np.array([]), np.array([]))
-        if len(phi):
+        # Fig. 4: crystalline percentage against phi: time series where they have
+        # the columns, else one point per analysed frame.
+        phi, cryst = [], []
+        for ts in series:
+            if {"phi_mean", "crystalline_fraction"} <= set(ts.keys()):
+                phi += list(ts["phi_mean"][()])
+                cryst += list(ts["crystalline_fraction"][()])
+        if not phi:
+            for _, g in frames:
+                if "phi_mean" in g.attrs and "crystalline_fraction" in g.attrs:
+                    phi.append(g.attrs["phi_mean"])
+                    cryst.append(g.attrs["crystalline_fraction"])
+        if phi:
             fig, ax = plt.subplots(figsize=(5, 4))
-            ax.plot(phi, 100 * cryst, "o", ms=4)
+            ax.plot(phi, 100 * np.asarray(cryst), "o", ms=4)
             ax.set_xlabel(r"$\phi$")
             ax.set_ylabel("crystalline grains (%)")
             fig.tight_layout()
@@ -113,6 +133,9 @@ def main():
             print(f"wrote {out / 'crystalline_vs_phi.png'}")
         else:
             missing.append("crystalline_vs_phi.png: no phi_mean/crystalline_fraction in the time series or frames")
+    finally:
+        for f in handles:
+            f.close()
     for m in missing:
         print(f"missing: {m}")
     return 0

@@ -72,3 +72,5 @@ set_tests_properties(cli.demo_runs PROPERTIES FIXTURES_SETUP demo_run)
 add_test(NAME cli.analyze_run_file COMMAND shearcell analyze ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo/run.h5 --json)
 set_tests_properties(cli.analyze_run_file PROPERTIES FIXTURES_REQUIRED demo_run
   PASS_REGULAR_EXPRESSION "\"frame\": \"final\".*\"n_grains\": [0-9]+, \"n_free\": [0-9]+,.*\"phi_mean\": 0\\.[0-9]+")
+add_test(NAME cli.analyze_bad_neighbors_exits_2
+         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --neighbors nearest:0; test $? -eq 2")

@@ -118,3 +118,20 @@ TEST_CASE("Grains with too few neighbours get NaN and are counted apart", "[anal
         SHEARCELL_CHECK_CLOSE(a.phi_mean, std::numbers::pi / (3.0 * std::sqrt(2.0)), 1e-10);
     }
 }
+
+TEST_CASE("w4 matches Steinhardt's table and flips sign for area-weighted BCC", "[analysis]") {
+    // Steinhardt, Nelson, Ronchetti, PRB 28, 784 (1983), Table I: W4-hat =
+    // -0.159317 (FCC), 0.134097 (HCP), 0.159317 (BCC, 14 neighbours). Any cluster
+    // with cubic symmetry has |W4-hat| = 0.159317 (one l = 4 invariant); with
+    // area weights BCC's 8 hexagonal faces outweigh the 6 square ones and its
+    // sign becomes FCC's: why the FCC/HCP classifier is not a w4 test
+    // (notes/analysis.md).
+    const auto check = [](const test::Lattice& l, const AnalysisOptions& o, double w4) {
+        const auto a = analyze_frame(l.grains, l.box, o);
+        SHEARCELL_CHECK_CLOSE(a.w4, std::vector<double>(a.n_free, w4), 1e-5, 1e-12);
+    };
+    check(test::fcc(d, 3), options(NeighborKind::voronoi_weighted), -0.159317);
+    check(test::hcp(d, 4, 3, 3), options(NeighborKind::voronoi_weighted), 0.134097);
+    check(test::bcc(d, 4), options(NeighborKind::voronoi), 0.159317);
+    check(test::bcc(d, 4), options(NeighborKind::voronoi_weighted), -0.159317);
+}

@@ -145,7 +145,7 @@ Loaded load(const AnalyzeOptions& opt) {
 void write_out(const AnalyzeOptions& opt, const Loaded& l, const analysis::FrameAnalysis& a) {
     std::filesystem::path tmp = opt.out;
     tmp += ".tmp";
-    {
+    try {
         const h5::File f(tmp, h5::File::Mode::create_truncate);
         const h5::Group root = f.root();
         root.set_attr("format", "shearcell-analysis");
@@ -155,8 +155,17 @@ void write_out(const AnalyzeOptions& opt, const Loaded& l, const analysis::Frame
         root.set_attr("frame", l.frame);
         root.set_attr("time", l.snap.time);
         write_analysis(root.create_group("analysis"), a);
+    } catch (...) {
+        std::error_code ignored;
+        std::filesystem::remove(tmp, ignored);  // a half-written file is of no use
+        throw;
     }
     std::error_code ec;
+    // Checked again: the analysis took time, and another process may have made it.
+    if (std::filesystem::exists(opt.out) && !opt.force) {
+        std::filesystem::remove(tmp, ec);
+        throw InputError(fmt::format("{} exists; use --force to overwrite", opt.out.string()));
+    }
     std::filesystem::rename(tmp, opt.out, ec);
     if (ec) throw InputError(fmt::format("cannot rename {} to {}: {}", tmp.string(), opt.out.string(), ec.message()));
 }

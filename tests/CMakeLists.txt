@@ -23,6 +23,11 @@ add_executable(shearcell_tests
   io/test_hdf5.cpp
   io/test_xdmf.cpp
   io/test_run_command.cpp
+  io/test_analysis_io.cpp
+  analysis/test_steinhardt.cpp
+  analysis/test_voronoi.cpp
+  analysis/test_crystal.cpp
+  analysis/test_distribution.cpp
 )
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Catch2::Catch2)
@@ -65,3 +70,19 @@ set_tests_properties(cli.kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "kill_re
 add_test(NAME cli.info_estimate COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/paper/L13_A0p05.toml)
 set_tests_properties(cli.info_estimate PROPERTIES PASS_REGULAR_EXPRESSION
   "~5783 poured, ~5089 in the cell.*4\\.56e\\+07 of shear \\(1000 cycles\\).*run file.*shear time at [0-9.e+]+ grain-steps/s +~[0-9.]+ h")
+# shearcell analyze: the last line is one JSON object; no free grain exits 2.
+add_test(NAME cli.analyze_json
+         COMMAND shearcell analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --json)
+set_tests_properties(cli.analyze_json PROPERTIES
+  PASS_REGULAR_EXPRESSION "^\\{\"file\": .*\"n_free\": 200,.*\"crystalline_fraction\": [0-9.e-]+,.*\"min_bonds\": 7,.*\\}\n$")
+add_test(NAME cli.analyze_no_free_exits_2
+         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --wall G; test $? -eq 2")
+add_test(NAME cli.analyze_out_refuses_overwrite
+         COMMAND sh -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5 || exit 1; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; test $? -eq 2")
+# A run file's final frame (the demo run's output; walls from the file's roles).
+set_tests_properties(cli.demo_runs PROPERTIES FIXTURES_SETUP demo_run)
+add_test(NAME cli.analyze_run_file COMMAND shearcell analyze ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo/run.h5 --json)
+set_tests_properties(cli.analyze_run_file PROPERTIES FIXTURES_REQUIRED demo_run
+  PASS_REGULAR_EXPRESSION "\"frame\": \"final\".*\"n_grains\": [0-9]+, \"n_free\": [0-9]+,.*\"phi_mean\": 0\\.[0-9]+")
+add_test(NAME cli.analyze_bad_neighbors_exits_2
+         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --neighbors nearest:0; test $? -eq 2")

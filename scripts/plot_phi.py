@@ -3,10 +3,11 @@
 
     /usr/bin/python3 scripts/plot_phi.py RUN.h5 OUT.png
 
-phi is the time-series column of a cell run (notes/output-format.md): for now
-the free grains' volume over the region between the walls' inner faces; the
-Voronoi phi of the analysis replaces it. Also plots the bottom wall's
-coordinate s. Uses only numpy, matplotlib and h5py.
+phi is the Voronoi volume fraction of the time series (the mean of phi_local
+over free grains, the paper's definition; notes/output-format.md), drawn with
+phi_occupied (the free grains' volume over the region between the walls' inner
+faces) beside it; a run with analysis.enabled = false has only the latter.
+Also plots the bottom wall's coordinate s. Uses only numpy, matplotlib and h5py.
 """
 import sys
 
@@ -26,11 +27,15 @@ def main(argv):
         names = ts.attrs["columns"].split(",")
         if "cycle" not in names:
             raise SystemExit(f"{path}: not a shear-cell run (no 'cycle' column)")
-        cycle, phi, s = ts["cycle"][:], ts["phi"][:], ts["s"][:]
+        cycle, s = ts["cycle"][:], ts["s"][:]
+        curves = [(name, ts[name][:]) for name in ("phi", "phi_occupied") if name in names]
         status = f.attrs["status"]
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.5))
-    top.plot(cycle, phi, "o-")
-    top.set_ylabel("phi (occupied region)")
+    labels = {"phi": "Voronoi (mean phi_local)", "phi_occupied": "occupied region"}
+    for name, values in curves:
+        top.plot(cycle, values, "o-", label=labels[name])
+    top.set_ylabel("phi")
+    top.legend(fontsize="small")
     top.set_title(f"{path}  ({status})", fontsize="small")
     top.grid(True, alpha=0.3)
     bottom.plot(cycle, 1e3 * s, "o-", color="tab:red")

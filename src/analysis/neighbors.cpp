@@ -2,6 +2,7 @@
 
 #include "shearcell/core/error.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -22,6 +23,37 @@ std::string to_string(const NeighborDefinition& def) {
     case NeighborKind::nearest: return fmt::format("nearest:{}", def.count);
     }
     return "?";
+}
+
+NeighborDefinition parse_neighbor_definition(const std::string& text, const std::string& what) {
+    NeighborDefinition def;
+    const auto number = [&](std::size_t from) {
+        const std::string t = text.substr(from);
+        double v = 0.0;
+        const auto* end = t.data() + t.size();
+        const auto r = std::from_chars(t.data(), end, v);
+        if (t.empty() || r.ec != std::errc{} || r.ptr != end)
+            throw InputError(fmt::format("{}: '{}' is not a number", what, t));
+        return v;
+    };
+    if (text == "voronoi-weighted") {
+        def.kind = NeighborKind::voronoi_weighted;
+    } else if (text == "voronoi") {
+        def.kind = NeighborKind::voronoi;
+    } else if (text.rfind("cutoff:", 0) == 0) {
+        def.kind = NeighborKind::cutoff;
+        def.cutoff = number(7);
+    } else if (text.rfind("nearest:", 0) == 0) {
+        def.kind = NeighborKind::nearest;
+        const double k = number(8);
+        if (!(k >= 1.0 && k == std::floor(k) && k < 1e9))
+            throw InputError(fmt::format("{}: '{}' must be a positive integer", what, text.substr(8)));
+        def.count = static_cast<std::size_t>(k);
+    } else {
+        throw InputError(fmt::format("{}: expected voronoi-weighted, voronoi, cutoff:R (R in d) or nearest:K", what));
+    }
+    def.validate();
+    return def;
 }
 
 NeighborList make_neighbors(const NeighborDefinition& def, const VoronoiCells& cells, const SpatialGrid& grid,

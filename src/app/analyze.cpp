@@ -43,27 +43,6 @@ std::size_t parse_count(const std::string& text, const std::string& what) {
     return static_cast<std::size_t>(v);
 }
 
-analysis::NeighborDefinition parse_neighbors(const std::string& text) {
-    using analysis::NeighborKind;
-    analysis::NeighborDefinition def;
-    const std::string what = "--neighbors " + text;
-    if (text == "voronoi-weighted") {
-        def.kind = NeighborKind::voronoi_weighted;
-    } else if (text == "voronoi") {
-        def.kind = NeighborKind::voronoi;
-    } else if (text.rfind("cutoff:", 0) == 0) {
-        def.kind = NeighborKind::cutoff;
-        def.cutoff = parse_number(text.substr(7), what);
-    } else if (text.rfind("nearest:", 0) == 0) {
-        def.kind = NeighborKind::nearest;
-        def.count = parse_count(text.substr(8), what);
-    } else {
-        throw InputError(fmt::format("{}: expected voronoi-weighted, voronoi, cutoff:R (R in d) or nearest:K", what));
-    }
-    def.validate();
-    return def;
-}
-
 analysis::Bins parse_bins(const std::string& text, const std::string& option) {
     const std::string what = option + " " + text;
     const auto a = text.find(':');
@@ -178,7 +157,7 @@ int analyze_command(const AnalyzeOptions& opt) {
         throw InputError(fmt::format("{} exists; use --force to overwrite", opt.out.string()));
     if (opt.bench < 0) throw InputError(fmt::format("--bench {} must be >= 0", opt.bench));
     analysis::AnalysisOptions ao;
-    ao.neighbors = parse_neighbors(opt.neighbors);
+    ao.neighbors = analysis::parse_neighbor_definition(opt.neighbors, "--neighbors " + opt.neighbors);
     ao.crystal.bond_threshold = opt.bond_threshold;
     if (opt.min_bonds < 1) throw InputError(fmt::format("--min-bonds {} must be >= 1", opt.min_bonds));
     ao.crystal.min_bonds = static_cast<std::size_t>(opt.min_bonds);

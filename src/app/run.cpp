@@ -26,7 +26,7 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
     (void)check_cell_config(cfg);  // bad input costs nothing: no output is created
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
-    for (const auto& [name, unit] : cell_columns()) {
+    for (const auto& [name, unit] : cell_columns(cfg)) {
         info.columns.push_back(name);
         info.units.push_back(unit);
     }

@@ -123,6 +123,7 @@ std::string choices() {
 using Path = std::filesystem::path;
 using RoleMap = std::map<std::string, Role>;
 using Periodic = std::array<bool, 3>;
+using Neighbors = analysis::NeighborDefinition;
 
 // A phase as written in the config: "deposit", "cut", "compress", "relax",
 // "shear" (scene.cell.cycles cycles) or "shear:N".
@@ -250,6 +251,18 @@ void describe(Config& c, V& v) {
 
     v(c.output.sample_every, "output.sample_every", "steps", ge(1), "steps between time-series rows");
     v(c.output.final_frame, "output.final_frame", "", any, "write the last frame");
+
+    AnalysisConfig& an = c.analysis;
+    v(an.enabled, "analysis.enabled", "", any,
+      "cell runs: Voronoi phi, Steinhardt q4/q6/w6 and crystallites at every time-series row (cycle ends, "
+      "theta = 0) and in every frame (notes/analysis.md)");
+    v(an.neighbors, "analysis.neighbors", "", any,
+      "neighbours of the Steinhardt order: voronoi-weighted (face-area weights), voronoi, cutoff:R (R in d), "
+      "nearest:K");
+    v(an.bond_threshold, "analysis.bond_threshold", "", ge(-1).lt(1),
+      "ten Wolde-Frenkel solid bond: normalized q6 dot product above this");
+    v(an.min_bonds, "analysis.min_bonds", "", ge(1), "solid bonds of a crystalline grain");
+    v(an.min_neighbors, "analysis.min_neighbors", "", ge(1), "a grain with fewer neighbours has no q_l");
 }
 
 // ---- field <-> TOML node, shared by the writer and the markdown table ------
@@ -273,6 +286,7 @@ toml::table to_node(const RoleMap& roles) {
     return t;
 }
 toml::array to_node(const Periodic& p) { return toml::array{p[0], p[1], p[2]}; }
+toml::value<std::string> to_node(const Neighbors& n) { return toml::value<std::string>{analysis::to_string(n)}; }
 toml::array to_node(const PhaseList& phases) {
     toml::array a;
     for (const CellPhase& p : phases) a.push_back(phase_text(p));
@@ -470,6 +484,15 @@ private:
             out[std::string(label.str())] = role;
         }
     }
+    void read(const toml::node& n, Neighbors& out, std::string_view key, Range) const {
+        const auto* s = n.as_string();
+        if (s == nullptr) fail(key, n, "expected a string: voronoi-weighted, voronoi, cutoff:R or nearest:K");
+        try {
+            out = analysis::parse_neighbor_definition(s->get(), std::string(key) + " = \"" + s->get() + "\"");
+        } catch (const InputError& e) {
+            fail(key, n, e.what());
+        }
+    }
     void read(const toml::node& n, PhaseList& out, std::string_view key, Range) const {
         const auto* a = n.as_array();
         if (a == nullptr || !a->is_homogeneous<std::string>())
@@ -553,6 +576,7 @@ private:
     static Pair kind(const Path&, Range) { return {"string", "a file path"}; }
     static Pair kind(const RoleMap&, Range) { return {"table", "label = " + choices<Role>()}; }
     static Pair kind(const Periodic&, Range) { return {"array", "3 booleans"}; }
+    static Pair kind(const Neighbors&, Range) { return {"string", "voronoi-weighted, voronoi, cutoff:R, nearest:K"}; }
     static Pair kind(const PhaseList&, Range) {
         return {"array", "deposit, cut, compress, then shear, shear:N, relax"};
     }

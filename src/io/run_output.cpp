@@ -323,7 +323,7 @@ void RunOutput::append_row(const std::vector<double>& values) {
 }
 
 void RunOutput::write_frame(const std::string& name, const Grains& grains, const Box& box, std::int64_t step,
-                            double time) {
+                            double time, const std::function<void(const h5::Group&)>& extra) {
     require_open("write_frame");
     if (bad_link_name(name, true))
         throw InputError(fmt::format("{}: bad frame name '{}' (empty, '.', or contains '/')", tmp_.string(), name));
@@ -377,6 +377,7 @@ void RunOutput::write_frame(const std::string& name, const Grains& grains, const
     f.write("velocity", v, n, 3);
     f.set_attr_of("velocity", "unit", "m/s");
     f.write("image", image, n, 3);
+    if (extra) extra(f);
     file_->flush();
     frames_.push_back({name, step, time, n});
 }

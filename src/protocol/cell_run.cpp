@@ -1,15 +1,19 @@
 #include "shearcell/protocol/cell_run.hpp"
 
+#include "shearcell/analysis/frame_analysis.hpp"
 #include "shearcell/cell/cut.hpp"
 #include "shearcell/cell/geometry.hpp"
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/analysis_io.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/protocol/deposit.hpp"
 
+#include <array>
 #include <chrono>
+#include <string_view>
 #include <cstdint>
 #include <cmath>
 #include <fmt/format.h>
@@ -18,9 +22,20 @@
 
 namespace shearcell {
 
-const std::vector<std::pair<std::string, std::string>>& cell_columns() {
-    static const std::vector<std::pair<std::string, std::string>> c{
-        {"cycle", "1"},          {"time", "s"},           {"phi", "1"},
+namespace {
+
+// The structure analysis's columns in the time series: the Voronoi phi (the
+// paper's) and the order and crystallinity summary (analysis::summary names).
+// The Gaussian fits and the thresholds go to the frames only.
+constexpr std::array<const char*, 11> analysis_columns{
+    "phi_mean",      "phi_weighted",         "q4_mean",           "q6_mean",       "w6_mean",     "n_q_undefined",
+    "n_crystalline", "crystalline_fraction", "largest_crystallite", "fcc_fraction", "hcp_fraction"};
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg) {
+    std::vector<std::pair<std::string, std::string>> c{
+        {"cycle", "1"},          {"time", "s"},           {"phi_occupied", "1"},
         {"s", "m"},              {"s_dot", "m/s"},        {"bottom_force", "N"},
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
         {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"},
@@ -29,8 +44,10 @@ const std::vector<std::pair<std::string, std::string>>& cell_columns() {
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
         {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
         {"backstop_touched", "1"},
-        {"grain_steps_per_s", "1/s"},
     };
+    if (cfg.analysis.enabled)
+        for (const char* name : analysis_columns) c.emplace_back(std::string(name) == "phi_mean" ? "phi" : name, "1");
+    c.emplace_back("grain_steps_per_s", "1/s");
     return c;
 }
 
@@ -52,6 +69,17 @@ double occupied_fraction(const Engine& e, const CellGeometry& geo, const CellKin
 
 using Clock = std::chrono::steady_clock;
 
+analysis::AnalysisOptions analysis_options(const Config& cfg) {
+    analysis::AnalysisOptions o;
+    o.diameter = cfg.material.diameter;
+    o.neighbors = cfg.analysis.neighbors;
+    o.crystal.bond_threshold = cfg.analysis.bond_threshold;
+    o.crystal.min_bonds = static_cast<std::size_t>(cfg.analysis.min_bonds);
+    o.min_neighbors = static_cast<std::size_t>(cfg.analysis.min_neighbors);
+    o.validate();
+    return o;
+}
+
 // One run of the timeline. The phases are methods; the events are the calls at
 // the end of each cycle and phase (see cell_run.hpp for their order).
 class CellRun {
@@ -59,7 +87,8 @@ public:
     CellRun(const Config& cfg, RunOutput& out, const CellRunControl& control)
         : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
           geo_(CellGeometry::make(cc_.edge * cfg.material.diameter, cfg.material.diameter,
-                                  cc_.wall_thickness * cfg.material.diameter)) {}
+                                  cc_.wall_thickness * cfg.material.diameter)),
+          analysis_options_(analysis_options(cfg)) {}
 
     CellRunEnd run() {
         const auto t0 = Clock::now();
@@ -223,14 +252,38 @@ private:
         const WallStats ws = drive_->wall()->stats();
         const std::size_t inside = free_inside(q);
         fewest_inside_ = std::min(fewest_inside_, inside);
-        out_.append_row({static_cast<double>(cycle_), engine_->time(), occupied_fraction(*engine_, geo_, *kin_, q), q.s,
-                         q.s_dot, drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
-                         L.drag_dissipated, L.fluid_work, L.residual(), engine_->contacts().max_overlap,
-                         engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
-                         static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
-                         static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
-                         static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside),
-                         static_cast<double>(drive_->backstop_touched().size()), rate});
+        std::vector<double> values{static_cast<double>(cycle_), engine_->time(),
+                                   occupied_fraction(*engine_, geo_, *kin_, q), q.s, q.s_dot,
+                                   drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
+                                   L.drag_dissipated, L.fluid_work, L.residual(), engine_->contacts().max_overlap,
+                                   engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
+                                   static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
+                                   static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
+                                   static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside),
+                                   static_cast<double>(drive_->backstop_touched().size())};
+        if (cfg_.analysis.enabled) {
+            const analysis::FrameAnalysis& a = analyze();
+            const std::vector<analysis::SummaryValue> sv = analysis::summary(a);
+            for (const char* name : analysis_columns)
+                for (const analysis::SummaryValue& v : sv)
+                    if (std::string_view(v.name) == name) {
+                        // A mean over no defined grain is NaN; n_q_undefined = n_free says so.
+                        values.push_back(std::isfinite(v.value) ? v.value : 0.0);
+                        break;
+                    }
+        }
+        values.push_back(rate);
+        out_.append_row(values);
+    }
+
+    // The analysis of the current state, computed once per step index (rows
+    // and frames at the same cycle end share it).
+    const analysis::FrameAnalysis& analyze() {
+        if (analysis_step_ != engine_->step_index()) {
+            analysis_ = analysis::analyze_frame(engine_->grains(), engine_->box(), analysis_options_);
+            analysis_step_ = engine_->step_index();
+        }
+        return analysis_;
     }
 
     // Free grains within the walls' outer faces now (the containment guard
@@ -246,7 +299,13 @@ private:
     void frame(const std::string& name) {
         Grains copy = engine_->grains();
         wrap_positions(copy, engine_->box());
-        out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time());
+        if (!cfg_.analysis.enabled) {
+            out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time());
+            return;
+        }
+        const analysis::FrameAnalysis& a = analyze();
+        out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time(),
+                         [&](const h5::Group& frame) { write_analysis(frame.create_group("analysis"), a); });
     }
 
     // Steps until at rest, after `not_before` (s): kinetic energy per grain
@@ -354,7 +413,10 @@ private:
     LoadRamp ramp_;
     double weight_ = 0.0;      // N, m_b g
     std::int64_t cycle_ = 0;   // cycles run so far, over all shear phases
-    std::size_t fewest_inside_ = SIZE_MAX;  // fewest free grains inside at a row (this process's rows)
+    std::size_t fewest_inside_ = SIZE_MAX;
+    analysis::AnalysisOptions analysis_options_;
+    analysis::FrameAnalysis analysis_;
+    std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to  // fewest free grains inside at a row (this process's rows)
 };
 
 }  // namespace

@@ -156,6 +156,19 @@ TEST_CASE("the cell timeline is deposit, cut, compress, then shear and relax pha
     CHECK_THROWS_WITH(parse("[scene.cell]\nphases = \"shear\"\n"), Contains("expected an array of phase names"));
 }
 
+TEST_CASE("analysis.neighbors is one of the neighbour definitions", "[config]") {
+    CHECK(parse("[analysis]\nneighbors = \"nearest:12\"\n").analysis.neighbors.count == 12);
+    CHECK(parse("[analysis]\nneighbors = \"cutoff:1.4\"\n").analysis.neighbors.cutoff == 1.4);
+    CHECK_THROWS_WITH(parse("[analysis]\nneighbors = \"nearest:0\"\n"),
+                      Contains("analysis.neighbors") && Contains("nearest:0"));
+    CHECK_THROWS_WITH(parse("[analysis]\nneighbors = \"delaunay\"\n"),
+                      Contains("analysis.neighbors") && Contains("voronoi-weighted, voronoi, cutoff:R"));
+    // Lossless through the resolved config.
+    Config c;
+    c.analysis.neighbors = parse("[analysis]\nneighbors = \"cutoff:1.3999999999999999\"\n").analysis.neighbors;
+    CHECK(parse_config(to_toml(c), "r.toml").analysis.neighbors.cutoff == c.analysis.neighbors.cutoff);
+}
+
 TEST_CASE("an import scene needs a file", "[config]") {
     CHECK_THROWS_WITH(parse("[scene]\nkind = \"import\"\n"),
                       Contains("scene.import.file") && Contains("required"));

@@ -366,3 +366,44 @@ gravity_after_deposit = false
     CHECK(s["gravity"][1] == 0.0);
     CHECK(first_non_finite(s).empty());
 }
+
+// The analysis (issue 4) in cell runs: the time series' phi is the Voronoi
+// phi (the mean of phi_local over free grains, the paper's) at every row, next
+// to phi_occupied; the frames carry per-grain arrays; analysis.enabled = false
+// removes both. A poured, compressed random packing sits near random close
+// packing (0.60 to 0.66) and is hardly crystalline (under 10 %), with <q6>
+// about 0.41 for area-weighted Voronoi neighbours (spec section 2).
+TEST_CASE("a cell run samples the Voronoi phi and the order parameters into its rows and frames", "[app][run][cell][analysis]") {
+    const fs::path dir = test::scratch_dir("run_command_cell_analysis");
+    const fs::path cfg = write_file(dir / "cell.toml", small_cell + "cycles = 1\nframe_every = 1\n");
+    REQUIRE(run_command(options(cfg, dir / "out")) == 0);
+    const Series s = read_series(dir / "out" / "run.h5");
+    REQUIRE(s.rows() == 2);
+    for (std::size_t r = 0; r < s.rows(); ++r) {
+        CHECK(s["phi"][r] > 0.60);
+        CHECK(s["phi"][r] < 0.66);
+        CHECK(s["phi_weighted"][r] > 0.60);
+        CHECK(s["phi"][r] < s["phi_occupied"][r]);  // the walls' rough surface is in the occupied region, not in the cells
+        CHECK(s["q6_mean"][r] > 0.38);
+        CHECK(s["q6_mean"][r] < 0.45);
+        CHECK(s["crystalline_fraction"][r] < 0.1);
+        CHECK(s["n_q_undefined"][r] == 0.0);
+    }
+    const h5::File f(dir / "out" / "run.h5", h5::File::Mode::read_only);
+    for (const char* frame : {"frames/cycle_0", "frames/cycle_1", "frames/final"}) {
+        INFO(frame);
+        const h5::Group a = f.root().open_group(std::string(frame) + "/analysis");
+        const std::vector<double> phi_local = a.read_doubles("phi_local");
+        CHECK(phi_local.size() == static_cast<std::size_t>(a.attr_double("n_free")));
+    }
+    // The frame's mean is the row's phi (the same state: the last row and "final").
+    CHECK(f.root().open_group("frames/final/analysis").attr_double("phi_mean") == s["phi"][1]);
+
+    const fs::path off = write_file(dir / "off.toml", small_cell + "cycles = 1\n[analysis]\nenabled = false\n");
+    REQUIRE(run_command(options(off, dir / "off")) == 0);
+    const Series so = read_series(dir / "off" / "run.h5");
+    CHECK(std::find(so.names.begin(), so.names.end(), "phi") == so.names.end());
+    CHECK(std::find(so.names.begin(), so.names.end(), "phi_occupied") != so.names.end());
+    const h5::File fo(dir / "off" / "run.h5", h5::File::Mode::read_only);
+    CHECK_FALSE(fo.root().exists("frames/final/analysis"));
+}

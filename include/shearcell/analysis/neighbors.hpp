@@ -35,6 +35,9 @@ struct NeighborDefinition {
 
 // "voronoi-weighted", "voronoi", "cutoff:R" (R in d), "nearest:K".
 [[nodiscard]] std::string to_string(const NeighborDefinition& def);
+// The inverse of to_string; InputError starting with `what` (the option or
+// key and its value, for the message) when `text` is none of them.
+[[nodiscard]] NeighborDefinition parse_neighbor_definition(const std::string& text, const std::string& what);
 
 // Per free grain k (the order of VoronoiCells::grain): entries offset[k] ..
 // offset[k+1] give the neighbour's grain index, its weight and the unit vector

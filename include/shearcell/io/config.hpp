@@ -4,6 +4,7 @@
 // Every key, its unit, its default and its range are declared once, in
 // `describe()` in config.cpp; parsing, the resolved-config dump stored in every
 // output file and `notes/config-keys.md` all come from that one table.
+#include "shearcell/analysis/neighbors.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
@@ -104,6 +105,16 @@ struct GuardConfig {
     double safe_dt_fraction = 0.2;        // `info` warns when dt > this * t_c
 };
 
+// The structure analysis of cell runs (analysis/frame_analysis.hpp): at every
+// time-series row and into every frame.
+struct AnalysisConfig {
+    bool enabled = true;
+    analysis::NeighborDefinition neighbors;  // default voronoi-weighted (Mickel et al. 2013)
+    double bond_threshold = 0.7;             // ten Wolde solid bond: d6 above this
+    std::int64_t min_bonds = 7;              // solid bonds of a crystalline grain
+    std::int64_t min_neighbors = 4;          // fewer: q_l undefined
+};
+
 struct OutputConfig {
     std::int64_t sample_every = 100;      // steps between time-series rows
     bool final_frame = true;
@@ -118,6 +129,7 @@ struct Config {
     NeighborConfig neighbor;
     GuardConfig guard;
     OutputConfig output;
+    AnalysisConfig analysis;
 
     std::filesystem::path source;         // the file it came from (for messages and relative paths)
 };

@@ -58,8 +58,9 @@ public:
     // A frame under /frames/NAME: grains written in id order. Throws InputError
     // (writing nothing) on a non-finite position or velocity, naming the grain
     // id, or if the frame already exists. Flushes the file.
+    // `extra`, if given, writes more into the frame's group (the analysis).
     void write_frame(const std::string& name, const Grains& grains, const Box& box,
-                     std::int64_t step, double time);
+                     std::int64_t step, double time, const std::function<void(const h5::Group&)>& extra = {});
 
     // Writes DIR/checkpoint.h5: the rows and frames so far plus a /checkpoint
     // group filled by `write_state`, through checkpoint.h5.tmp (fsync'ed) and

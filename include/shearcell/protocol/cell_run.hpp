@@ -25,8 +25,9 @@
 
 namespace shearcell {
 
-// Time-series columns of a cell run, and their units.
-[[nodiscard]] const std::vector<std::pair<std::string, std::string>>& cell_columns();
+// Time-series columns of a cell run, and their units (the analysis columns
+// only with analysis.enabled).
+[[nodiscard]] std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg);
 
 // Checks what a cell run needs beyond the key ranges (InputError naming the
 // key); returns the engine settings with the cell's dt.

@@ -89,9 +89,12 @@ def main():
             cols = set(ts.keys()) if ts is not None else set()
             if ts is None or "cycle" not in cols or not ({"phi_mean", "phi"} & cols):
                 continue
-            key = "phi_mean" if "phi_mean" in cols else "phi"
-            proxy |= key == "phi"
-            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3, label=path.stem + ("" if key == "phi_mean" else " (proxy)"))
+            # Run files: "phi" is the Voronoi phi when "phi_occupied" (the proxy)
+            # sits beside it; in files from before the analysis, "phi" was the proxy.
+            voronoi = "phi_mean" if "phi_mean" in cols else ("phi" if "phi_occupied" in cols else None)
+            key = voronoi or "phi"
+            proxy |= voronoi is None
+            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3, label=path.stem + ("" if voronoi else " (proxy)"))
             plotted += 1
         if plotted:
             ax.set_xlabel("cycle")
@@ -114,8 +117,9 @@ def main():
         # the columns, else one point per analysed frame.
         phi, cryst = [], []
         for ts in series:
-            if {"phi_mean", "crystalline_fraction"} <= set(ts.keys()):
-                phi += list(ts["phi_mean"][()])
+            ts_phi = "phi_mean" if "phi_mean" in ts.keys() else ("phi" if "phi_occupied" in ts.keys() else None)
+            if ts_phi and "crystalline_fraction" in ts.keys():
+                phi += list(ts[ts_phi][()])
                 cryst += list(ts["crystalline_fraction"][()])
         if not phi:
             for _, g in frames:

@@ -120,8 +120,25 @@ endif()
 set_source_files_properties(src/app/bench.cpp src/app/analyze.cpp PROPERTIES
   COMPILE_DEFINITIONS "SHEARCELL_BUILD_FLAGS=\"${CMAKE_BUILD_TYPE}: ${_flags}\"")
 
+# The validation harness (validation/, `shearcell validate`): studies built on
+# the library; one file per study.
+add_library(shearcell_validation STATIC
+  validation/json.cpp
+  validation/harness.cpp
+  validation/cell_fixture.cpp
+  validation/study_timestep.cpp
+  validation/study_stiffness.cpp
+  validation/study_energy.cpp
+  validation/study_overlap.cpp
+  validation/study_quasistatic.cpp
+  validation/study_containment.cpp
+  validation/study_extreme.cpp
+)
+target_include_directories(shearcell_validation PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(shearcell_validation PUBLIC shearcell_lib PRIVATE shearcell_options HDF5::HDF5)
+
 add_executable(shearcell src/app/main.cpp)
-target_link_libraries(shearcell PRIVATE shearcell_lib shearcell_options CLI11::CLI11)
+target_link_libraries(shearcell PRIVATE shearcell_validation shearcell_lib shearcell_options CLI11::CLI11)
 
 if(SHEARCELL_TESTS)
   enable_testing()

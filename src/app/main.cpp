@@ -2,6 +2,7 @@
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/config.hpp"
+#include "validation/study.hpp"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -71,6 +72,16 @@ int main(int argc, char** argv) {
     ana_cmd->add_flag("--force", ana.force, "Overwrite --out");
     ana_cmd->add_option("--bench", ana.bench, "Time the analysis R times on one core; print the median");
 
+    validation::HarnessOptions val;
+    bool val_full = false;
+    auto* val_cmd = app.add_subcommand("validate", "Run the validation studies; writes DIR/report.md and NAME.json "
+                                                   "(figures: validation/plot.py DIR, or validation/run)");
+    val_cmd->add_option("study", val.names, "Studies to run (default: all)");
+    bool val_quick = false;
+    val_cmd->add_flag("--quick", val_quick, "Small sizes, for CI (the default)");
+    val_cmd->add_flag("--full", val_full, "The sizes a paper needs")->excludes("--quick");
+    val_cmd->add_option("--out", val.out, "Output directory")->capture_default_str();
+
     CLI11_PARSE(app, argc, argv);
     try {
         if (*run_cmd) return run_command(run);
@@ -82,6 +93,10 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*ana_cmd) return analyze_command(ana);
+        if (*val_cmd) {
+            val.mode = val_full ? validation::Mode::full : validation::Mode::quick;
+            return validation::run_harness(val) == 0 ? 0 : 1;
+        }
     } catch (const InputError& e) {
         fmt::print(stderr, "shearcell: error: {}\n", e.what());
         return 2;

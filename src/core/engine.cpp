@@ -11,7 +11,8 @@ namespace shearcell {
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
     : scene_(std::move(scene)),
       settings_(settings),
-      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr},
+      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr,
+              settings.drag_scheme},
       law_{scene_.material.stiffness, scene_.material.diameter},
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
@@ -21,7 +22,8 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state)
     : scene_(std::move(scene)),
       settings_(settings),
-      params_{settings.dt, scene_.material.mass, scene_.material.drag, state.gravity, scene_.fluid, drive == nullptr},
+      params_{settings.dt, scene_.material.mass, scene_.material.drag, state.gravity, scene_.fluid, drive == nullptr,
+              settings.drag_scheme},
       law_{scene_.material.stiffness, scene_.material.diameter},
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {

@@ -48,7 +48,7 @@ namespace {
 
 // One template per combination of terms, so a scene without drag, gravity or an
 // affine fluid pays nothing for them inside the loop.
-template <bool Drag, bool Affine, bool Gravity, bool Update>
+template <bool Drag, bool Affine, bool Gravity, bool Update, bool Explicit = false>
 KickResult kick_impl(Grains& g, const StepParams& p) {
     const double m = p.mass, b = p.drag, dt = p.dt, inv_m = 1.0 / m, half_dt = 0.5 * p.dt;
     const double denom = 1.0 / (1.0 + b * dt / (2.0 * m));
@@ -71,7 +71,14 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
         // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
         const double fax = f[c] * inv_m, fay = f[c + 1] * inv_m + (Gravity ? gy : 0.0), faz = f[c + 2] * inv_m;
         const double ux = Affine ? rate * (x[c + 1] - y_ref) : 0.0;
-        if constexpr (Update) {
+        if constexpr (Update && Explicit) {
+            // Plain velocity-Verlet, the drag at the half-step velocity.
+            const double hx = v[c] + half_dt * a[c], hy = v[c + 1] + half_dt * a[c + 1], hz = v[c + 2] + half_dt * a[c + 2];
+            const double nax = fax - b_over_m * (hx - ux), nay = fay - b_over_m * hy, naz = faz - b_over_m * hz;
+            v[c] = hx + half_dt * nax;
+            v[c + 1] = hy + half_dt * nay;
+            v[c + 2] = hz + half_dt * naz;
+        } else if constexpr (Update) {
             if constexpr (Drag) {
                 v[c] = (v[c] + half_dt * (a[c] + fax + b_over_m * ux)) * denom;
                 v[c + 1] = (v[c + 1] + half_dt * (a[c + 1] + fay)) * denom;
@@ -105,6 +112,10 @@ KickResult dispatch(Grains& g, const StepParams& p) {
     const bool drag = p.drag != 0.0;
     const bool affine = p.fluid.model == FluidModel::affine && p.fluid.shear_rate != 0.0;
     const bool gravity = p.gravity != 0.0;
+    if (drag && p.drag_scheme == DragScheme::explicit_half_step) {
+        if (affine) return gravity ? kick_impl<true, true, true, Update, true>(g, p) : kick_impl<true, true, false, Update, true>(g, p);
+        return gravity ? kick_impl<true, false, true, Update, true>(g, p) : kick_impl<true, false, false, Update, true>(g, p);
+    }
     // Without drag the fluid does nothing, so there are six variants, not eight.
     if (drag && affine) return gravity ? kick_impl<true, true, true, Update>(g, p) : kick_impl<true, true, false, Update>(g, p);
     if (drag) return gravity ? kick_impl<true, false, true, Update>(g, p) : kick_impl<true, false, false, Update>(g, p);

@@ -1,5 +1,10 @@
 #include "shearcell/wall/euler_wall.hpp"
 
+#include "shearcell/core/error.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
 namespace shearcell {
 
 namespace {
@@ -13,7 +18,18 @@ public:
         check_interval(t0, t1);
         if (t1 == t0) return;
         const double h = t1 - t0;  // s
-        const WallRate r = wall_rate(settings_, load.evaluate(state_.s, t0), state_.v);
+        const LoadSample sample = load.evaluate(state_.s, t0);
+        // Overdamped: s_{n+1} - s* = (1 + h dQ/ds / b_w)(s_n - s*), so explicit Euler
+        // diverges once h |dQ/ds| / b_w > 2. Say so now, rather than let the error
+        // grow until some later guard stops the run without naming the wall.
+        const double amplification = std::abs(1.0 + h * sample.dq_ds / settings_.b_w);
+        if (settings_.stability_check && settings_.law == WallLaw::overdamped && amplification > 1.0)
+            throw BlowUpError(fmt::format(
+                "bottom wall (overdamped law, explicit-euler) is unstable at t = {:.9g} s: dt |dQ/ds| / b_w = {:.4g} "
+                "> 2 (dQ/ds = {:.4g} N/m, b_w = {:.4g} kg/s, dt = {:.4g} s), so any error grows by {:.4g} per step; "
+                "use scene.cell.wall_method = \"cvode-bdf\" (implicit, stable at any dt)",
+                t0, h * std::abs(sample.dq_ds) / settings_.b_w, sample.dq_ds, settings_.b_w, h, amplification));
+        const WallRate r = wall_rate(settings_, sample, state_.v);
         ++stats_.advances;
         ++stats_.steps;
         ++stats_.rhs_evals;

@@ -116,8 +116,9 @@ TEST_CASE("compress: the ramped load comes to rest in force balance on the botto
 }
 
 // The overdamped wall law is stiff: dt K / b_w ~ 20 at the paper's dt. Explicit
-// Euler on it diverges within a few steps and the wall's admissible range stops
-// the run with an error naming it; CVODE on the same coupled run is stable (above).
+// Euler on it diverges (its error grows by |1 - dt K / b_w| per step), and the
+// wall stops the run with an error naming the method and that factor as soon
+// as the wall touches the grains; CVODE on the same coupled run is stable (above).
 TEST_CASE("compress with an explicit-Euler wall at the paper's dt diverges and is caught", "[engine][cell][wall]") {
     const Material mat;
     const double d = mat.diameter, dt = 2.0 / 45600.0;
@@ -148,6 +149,7 @@ TEST_CASE("compress with an explicit-Euler wall at the paper's dt diverges and i
         message = e.what();
     }
     INFO("stopped at step " << engine.step_index() << ": " << message);
-    CHECK_THAT(message, Catch::Matchers::Contains("admissible range"));
+    CHECK_THAT(message, Catch::Matchers::Contains("explicit-euler") && Catch::Matchers::Contains("unstable") &&
+                            Catch::Matchers::Contains("> 2"));
     CHECK(engine.step_index() < 20);  // |1 - dt K/b_w| ~ 20 per step: a few steps suffice
 }

@@ -8,6 +8,7 @@
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
+#include <fmt/format.h>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -228,7 +229,8 @@ TEST_CASE("wall: the inertial wall oscillates about s_eq + b_w u_n / K", "[wall]
 // Forward Euler multiplies the offset by g = 1 − dt K/b_w per step (= −12.2 at the
 // paper's dt), so the test predicts the advance at which s leaves [0, 0.1] m.
 TEST_CASE("wall: explicit Euler diverges at the paper's dt while CVODE does not", "[wall]") {
-    const WallSettings set = overdamped();
+    WallSettings set = overdamped();
+    set.stability_check = false;  // let it diverge, to show it does
     const LinearBed bed(bed_k, s_eq);
     const double g = 1.0 - dt_paper * rate;
     REQUIRE(g < -10.0);
@@ -264,6 +266,20 @@ TEST_CASE("wall: explicit Euler diverges at the paper's dt while CVODE does not"
          << st.nonlinear_conv_failures);
 }
 
+// Above its limit the explicit wall stops at once, naming the method and the
+// stability number dt K / b_w (= 13.2 here), unless told to let it diverge.
+TEST_CASE("wall: explicit Euler above its stability limit stops at the first step, naming the cause", "[wall]") {
+    const LinearBed bed(bed_k, s_eq);
+    auto w = make_wall_integrator(WallMethod::explicit_euler, overdamped(), 0.0, {s_eq + ds0, 0.0});
+    const std::string message = blow_up_message(*w, 0.0, dt_paper, bed);
+    CHECK_THAT(message, Contains("explicit-euler") && Contains("unstable") &&
+                            Contains(fmt::format("{:.4g}", dt_paper * rate)) && Contains("cvode-bdf"));
+    CHECK(w->time() == 0.0);  // nothing advanced
+    // Below the limit (dt K/b_w = 1.9) it runs.
+    auto ok = make_wall_integrator(WallMethod::explicit_euler, overdamped(), 0.0, {s_eq + ds0, 0.0});
+    CHECK(blow_up_message(*ok, 0.0, 1.9 * tau, bed).empty());
+}
+
 TEST_CASE("wall: explicit Euler is the exact recurrence below its stability limit", "[wall]") {
     // dt K/b_w = 0.5: the offset halves each step, exactly (to rounding).
     const LinearBed bed(bed_k, s_eq);
@@ -279,6 +295,7 @@ TEST_CASE("wall: a non-finite wall position is caught by explicit Euler", "[wall
     WallSettings set = overdamped();
     set.s_min = -std::numeric_limits<double>::infinity();  // no range: only non-finiteness
     set.s_max = std::numeric_limits<double>::infinity();
+    set.stability_check = false;
     const LinearBed bed(bed_k, s_eq);
     auto w = make_wall_integrator(WallMethod::explicit_euler, set, 0.0, {s_eq + ds0, 0.0});
     std::string message;

@@ -43,6 +43,7 @@ struct EngineSettings {
     double skin;           // m, Verlet list skin
     double hard_overlap;   // in d: overlap that stops the run
     double energy_growth;  // fraction of the energy scale the ledger residual may reach
+    DragScheme drag_scheme = DragScheme::trapezoidal;  // the validation harness compares the plain scheme
 };
 
 class Engine {

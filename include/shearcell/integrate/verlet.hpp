@@ -17,6 +17,15 @@
 
 namespace shearcell {
 
+// How the drag enters the velocity update. `trapezoidal` is the modified
+// scheme above (stable for any b dt / m). `explicit_half_step` is plain
+// velocity-Verlet with the drag evaluated at the half-step velocity, as a
+// general-purpose MD code applies a viscous force (LAMMPS fix viscous):
+//   v_{n+1/2} = v_n + a_n dt/2,  a_{n+1} = (F_c(x_{n+1}) - m g y - b (v_{n+1/2} - u_{n+1})) / m,
+//   v_{n+1} = v_{n+1/2} + a_{n+1} dt/2
+// It is first order in the drag; the validation harness compares the two.
+enum class DragScheme { trapezoidal, explicit_half_step };
+
 struct StepParams {
     double dt;       // s
     double mass;     // kg
@@ -24,6 +33,7 @@ struct StepParams {
     double gravity;  // m/s^2 along -y (0: the gravity term is not built)
     Fluid fluid;
     bool move_driven = true;  // false when a Drive places the driven grains (core/drive.hpp)
+    DragScheme drag_scheme = DragScheme::trapezoidal;
 };
 
 struct DriftResult {

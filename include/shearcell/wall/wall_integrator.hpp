@@ -37,6 +37,10 @@ struct WallSettings {
     double atol_s = 1e-12;  // m
     double atol_v = 1e-9;   // m/s (inertial law only)
     long max_steps = 5000;  // CVODE internal steps allowed per advance
+    // Explicit Euler, overdamped law: stop with an error naming the method as
+    // soon as dt |dQ/ds| / b_w > 2 (where it diverges). The tests that show the
+    // divergence itself turn it off.
+    bool stability_check = true;
     // The admissible range of s (m): leaving it is a blow-up (the wall fell through
     // the bed or left the cell), checked at every advance by both methods.
     // The default is no range: only a non-finite s stops the run.

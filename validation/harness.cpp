@@ -1,0 +1,178 @@
+// The harness driver: runs studies, writes their JSON and report.md, and counts
+// failed criteria (study.hpp).
+#include "study.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <algorithm>
+#include <ctime>
+#include <fmt/format.h>
+#include <fstream>
+
+namespace shearcell::validation {
+
+bool StudyResult::passed() const {
+    for (const Criterion& c : criteria)
+        if (!c.pass) return false;
+    return true;
+}
+
+bool StudyResult::check(const std::string& what, double value, double lo, double hi, const std::string& bound,
+                        const std::string& reason) {
+    const bool ok = std::isfinite(value) && value >= lo && value <= hi;
+    criteria.push_back({what, value, bound, ok, reason});
+    return ok;
+}
+
+const std::vector<Study>& studies() {
+    static const std::vector<Study> list{
+        {"timestep", "Time-step convergence and work-precision", &study_timestep},
+        {"stiffness", "Stiffness and the hard-sphere limit", &study_stiffness},
+        {"energy", "Energy ledger", &study_energy},
+        {"overlap", "Overlap bounds", &study_overlap},
+        {"quasistatic", "Quasistatic convergence", &study_quasistatic},
+        {"containment", "Containment", &study_containment},
+        {"extreme", "Stiff and extreme cases", &study_extreme},
+    };
+    return list;
+}
+
+std::string md_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+    std::string out = "|";
+    for (const auto& h : header) out += " " + h + " |";
+    out += "\n|";
+    for (std::size_t i = 0; i < header.size(); ++i) out += "---|";
+    out += "\n";
+    for (const auto& r : rows) {
+        out += "|";
+        for (const auto& c : r) out += " " + c + " |";
+        out += "\n";
+    }
+    return out;
+}
+
+double loglog_slope(const std::vector<double>& x, const std::vector<double>& y) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {
+        if (!(x[i] > 0.0) || !(y[i] > 0.0)) continue;
+        const double lx = std::log2(x[i]), ly = std::log2(y[i]);
+        sx += lx;
+        sy += ly;
+        sxx += lx * lx;
+        sxy += lx * ly;
+        ++n;
+    }
+    if (n < 2) return std::nan("");
+    const double nn = static_cast<double>(n);
+    return (nn * sxy - sx * sy) / (nn * sxx - sx * sx);
+}
+
+namespace {
+
+Json plot_json(const Plot& p) {
+    Json j = Json::object();
+    j.set("file", p.file).set("title", p.title).set("xlabel", p.xlabel).set("ylabel", p.ylabel);
+    j.set("xlog", p.xlog).set("ylog", p.ylog);
+    Json series = Json::array();
+    for (const Series& s : p.series) {
+        Json o = Json::object();
+        o.set("label", s.label).set("x", s.x).set("y", s.y).set("style", s.style);
+        series.push(std::move(o));
+    }
+    j.set("series", std::move(series));
+    return j;
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+    std::filesystem::path tmp = path;
+    tmp += ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << text;
+        if (!out) throw InputError(fmt::format("{}: cannot write", tmp.string()));
+    }
+    std::filesystem::rename(tmp, path);
+}
+
+std::string utc_now() {
+    const std::time_t now = std::time(nullptr);
+    std::tm utc{};
+    gmtime_r(&now, &utc);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &utc);
+    return buf;
+}
+
+}  // namespace
+
+int run_harness(const HarnessOptions& opt) {
+    std::vector<const Study*> chosen;
+    for (const Study& s : studies())
+        if (opt.names.empty() || std::find(opt.names.begin(), opt.names.end(), s.name) != opt.names.end())
+            chosen.push_back(&s);
+    for (const std::string& n : opt.names) {
+        bool known = false;
+        for (const Study& s : studies()) known = known || n == s.name;
+        if (!known) {
+            std::string all;
+            for (const Study& s : studies()) all += std::string(all.empty() ? "" : ", ") + s.name;
+            throw InputError(fmt::format("validate: no study '{}' (studies: {})", n, all));
+        }
+    }
+    std::filesystem::create_directories(opt.out);
+    const char* mode = opt.mode == Mode::quick ? "quick" : "full";
+    std::string report = fmt::format(
+        "# shearcell validation report\n\nMade by `shearcell validate --{} --out {}` on {} (shearcell {}). "
+        "Every number and figure below comes from that run; the figures are drawn by "
+        "`validation/plot.py` from the studies' JSON files beside this report.\n\n",
+        mode, opt.out.string(), utc_now(), SHEARCELL_VERSION);
+    std::string summary = "## Summary\n\n";
+    std::vector<std::vector<std::string>> rows;
+    int failed = 0;
+    std::string sections;
+    for (const Study* s : chosen) {
+        StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name};
+        std::filesystem::remove_all(ctx.work);
+        std::filesystem::create_directories(ctx.work);
+        fmt::print("validate: {} ({})\n", s->name, s->title);
+        std::fflush(stdout);
+        const auto t0 = std::chrono::steady_clock::now();
+        StudyResult r = s->run(ctx);
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        r.name = s->name;
+        r.title = s->title;
+        Json plots = Json::array();
+        for (const Plot& p : r.plots) plots.push(plot_json(p));
+        r.json.set("study", r.name).set("mode", mode).set("seconds", secs).set("plots", std::move(plots));
+        Json crit = Json::array();
+        std::vector<std::vector<std::string>> crit_rows;
+        for (const Criterion& c : r.criteria) {
+            Json o = Json::object();
+            o.set("what", c.what).set("value", c.value).set("bound", c.bound).set("pass", c.pass).set("reason", c.reason);
+            crit.push(std::move(o));
+            crit_rows.push_back({c.what, fmt::format("{:.4g}", c.value), c.bound, c.pass ? "pass" : "**FAIL**", c.reason});
+            fmt::print("validate: {}: {}: {:.4g} (bound {}) {}\n", s->name, c.what, c.value, c.bound,
+                       c.pass ? "pass" : "FAIL");
+            failed += c.pass ? 0 : 1;
+        }
+        r.json.set("criteria", std::move(crit));
+        write_text(opt.out / (r.name + ".json"), r.json.dump() + "\n");
+        sections += fmt::format("## {}\n\n{}\n", r.title, r.markdown);
+        if (!crit_rows.empty())
+            sections += "Criteria:\n\n" + md_table({"criterion", "measured", "bound", "result", "why this bound"}, crit_rows) + "\n";
+        for (const Plot& p : r.plots) sections += fmt::format("![{}]({})\n\n", p.title, p.file);
+        rows.push_back({r.name, r.passed() ? "pass" : "**FAIL**", fmt::format("{}", r.criteria.size()),
+                        fmt::format("{:.0f} s", secs)});
+        fmt::print("validate: {} done in {:.1f} s: {}\n", s->name, secs, r.passed() ? "pass" : "FAIL");
+        std::fflush(stdout);
+    }
+    summary += md_table({"study", "result", "criteria", "run time"}, rows) + "\n";
+    write_text(opt.out / "report.md", report + summary + sections);
+    fmt::print("validate: report {}; {} failed criteria\n", (opt.out / "report.md").string(), failed);
+    return failed;
+}
+
+}  // namespace shearcell::validation

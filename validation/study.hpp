@@ -1,0 +1,95 @@
+#pragma once
+// The validation harness (issue 6, notes/validation/): one study per file, each
+// a function from a context to a result. A result carries
+//   - criteria: measured value, the bound, pass or fail and the reason for the
+//     bound; `--quick` runs fail (exit 1) when one fails;
+//   - json: the machine-readable results, including the plots as data
+//     ({file, title, xlabel, ylabel, xlog, ylog, series: [{label, x, y}]}),
+//     which validation/plot.py draws, so every figure comes from the run;
+//   - markdown: the study's section of report.md.
+// Adding a study: write validation/study_NAME.cpp with a StudyResult
+// study_NAME(const StudyContext&), declare it below and list it in studies().
+#include "json.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace shearcell::validation {
+
+enum class Mode { quick, full };
+
+struct StudyContext {
+    Mode mode = Mode::quick;
+    std::filesystem::path out;   // DIR: report.md, NAME.json, NAME_*.png
+    std::filesystem::path work;  // DIR/work/NAME: scratch runs of this study
+    [[nodiscard]] bool quick() const { return mode == Mode::quick; }
+};
+
+struct Criterion {
+    std::string what;    // "observed order of the position error, modified velocity-Verlet"
+    double value = 0.0;  // measured
+    std::string bound;   // "2 +- 0.3"
+    bool pass = false;
+    std::string reason;  // why this bound
+};
+
+// A plot as data: validation/plot.py draws it into DIR/file.
+struct Series {
+    std::string label;
+    std::vector<double> x, y;
+    std::string style = "o-";  // matplotlib format string
+};
+struct Plot {
+    std::string file, title, xlabel, ylabel;
+    bool xlog = false, ylog = false;
+    std::vector<Series> series;
+};
+
+struct StudyResult {
+    std::string name, title;
+    std::string markdown;
+    std::vector<Criterion> criteria;
+    std::vector<Plot> plots;
+    Json json = Json::object();
+    [[nodiscard]] bool passed() const;
+    // Adds a criterion `value` in [lo, hi] and returns whether it holds.
+    bool check(const std::string& what, double value, double lo, double hi, const std::string& bound,
+               const std::string& reason);
+};
+
+using StudyFn = StudyResult (*)(const StudyContext&);
+struct Study {
+    const char* name;
+    const char* title;
+    StudyFn run;
+};
+
+StudyResult study_timestep(const StudyContext&);
+StudyResult study_stiffness(const StudyContext&);
+StudyResult study_energy(const StudyContext&);
+StudyResult study_overlap(const StudyContext&);
+StudyResult study_quasistatic(const StudyContext&);
+StudyResult study_containment(const StudyContext&);
+StudyResult study_extreme(const StudyContext&);
+
+// In report order.
+[[nodiscard]] const std::vector<Study>& studies();
+
+// The harness: runs the named studies (all when empty) into `out`, writes
+// NAME.json per study and report.md, prints one line per criterion. Returns
+// the number of failed criteria. InputError for an unknown study name.
+struct HarnessOptions {
+    std::vector<std::string> names;
+    Mode mode = Mode::quick;
+    std::filesystem::path out = "validation-report";
+};
+int run_harness(const HarnessOptions& opt);
+
+// Markdown helpers for the report sections.
+[[nodiscard]] std::string md_table(const std::vector<std::string>& header,
+                                   const std::vector<std::vector<std::string>>& rows);
+// Least-squares slope of log2(y) against log2(x): the observed order.
+[[nodiscard]] double loglog_slope(const std::vector<double>& x, const std::vector<double>& y);
+
+}  // namespace shearcell::validation

@@ -69,6 +69,35 @@ void Engine::start() {
     update_energy_scale();
 }
 
+void Engine::fire_update(FireState& st) {
+    constexpr double alpha0 = 0.1, f_alpha = 0.99;
+    constexpr int n_min = 5;
+    Grains& g = scene_.grains;
+    double power = 0.0, v2 = 0.0, a2 = 0.0;
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+        power += g.a.col(i).dot(g.v.col(i));
+        v2 += g.v.col(i).squaredNorm();
+        a2 += g.a.col(i).squaredNorm();
+    }
+    const double before = ledger_.kinetic;
+    if (power > 0.0) {
+        const double mix = a2 > 0.0 ? st.alpha * std::sqrt(v2 / a2) : 0.0;
+        for (Eigen::Index i = 0; i < g.cols(); ++i)
+            if (g.role[static_cast<std::size_t>(i)] == Role::free)
+                g.v.col(i) = (1.0 - st.alpha) * g.v.col(i) + mix * g.a.col(i);
+        if (++st.positive > n_min) st.alpha *= f_alpha;
+    } else {
+        for (Eigen::Index i = 0; i < g.cols(); ++i)
+            if (g.role[static_cast<std::size_t>(i)] == Role::free) g.v.col(i).setZero();
+        st.alpha = alpha0;
+        st.positive = 0;
+    }
+    last_kick_ = initial_acceleration(g, params_);
+    ledger_.kinetic = last_kick_.kinetic;
+    ledger_.quenched += before - ledger_.kinetic;
+}
+
 void Engine::follow_fluid() {
     if (drive_ && params_.fluid.model == FluidModel::affine)
         params_.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());
@@ -140,7 +169,7 @@ void Engine::update_energy_scale() {
     // fraction of this scale means energy appeared from nothing.
     const double state = ledger_.kinetic + ledger_.spring + std::abs(ledger_.gravity - gravity0_);
     const double exchanged = std::abs(ledger_.work_driven) + std::abs(ledger_.work_load) +
-                             std::abs(ledger_.fluid_work) + ledger_.drag_dissipated;
+                             std::abs(ledger_.fluid_work) + ledger_.drag_dissipated + std::abs(ledger_.quenched);
     energy_scale_ = std::max({energy_scale_, state + exchanged, std::abs(ledger_.initial_mechanical - gravity0_),
                               energy_floor_});
 }

@@ -99,6 +99,7 @@ void each_double(C& c, F&& f) {
     f("ledger_work_load", c.engine.ledger.work_load);
     f("ledger_drag_dissipated", c.engine.ledger.drag_dissipated);
     f("ledger_fluid_work", c.engine.ledger.fluid_work);
+    f("ledger_quenched", c.engine.ledger.quenched);
     f("ledger_initial_mechanical", c.engine.ledger.initial_mechanical);
     f("kick_kinetic", c.engine.last_kick.kinetic);
     f("kick_drag_power", c.engine.last_kick.drag_power);

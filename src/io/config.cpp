@@ -81,6 +81,11 @@ struct Names<WallMethod> {
         {{"cvode-bdf", WallMethod::cvode_bdf}, {"explicit-euler", WallMethod::explicit_euler}}};
 };
 template <>
+struct Names<RelaxMethod> {
+    static constexpr std::array<std::pair<std::string_view, RelaxMethod>, 2> list{
+        {{"damped", RelaxMethod::damped}, {"fire", RelaxMethod::fire}}};
+};
+template <>
 struct Names<FileFormat> {
     static constexpr std::array<std::pair<std::string_view, FileFormat>, 3> list{
         {{"auto", FileFormat::automatic}, {"xyz", FileFormat::xyz}, {"lammps", FileFormat::lammps}}};
@@ -223,6 +228,9 @@ void describe(Config& c, V& v) {
     v(cl.relax_each_cycle, "scene.cell.relax_each_cycle", "", any,
       "after each cycle, hold the walls at theta = 0 (load on) and let drag bring the grains to rest "
       "(scene.cell.settle) before the next cycle (the paper's SM Fig. S4)");
+    v(cl.relax_method, "scene.cell.relax_method", "", any,
+      "how relax brings the grains to rest (walls held, load on): damped (the drag alone) or fire (FIRE velocity "
+      "mixing on the same steps, dt fixed; the kinetic energy it removes is the ledger's `quenched`)");
 
     ForcesConfig& f = c.forces;
     v(f.gravity, "forces.gravity", "m/s^2", ge(0), "gravitational acceleration along -y; 0 removes the term");

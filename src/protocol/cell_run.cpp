@@ -38,7 +38,7 @@ std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg)
         {"cycle", "1"},          {"time", "s"},           {"phi_occupied", "1"},
         {"s", "m"},              {"s_dot", "m/s"},        {"bottom_force", "N"},
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
-        {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"},
+        {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"}, {"quenched", "J"},
         {"ledger_residual", "J"},
         {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
@@ -255,7 +255,7 @@ private:
         std::vector<double> values{static_cast<double>(cycle_), engine_->time(),
                                    occupied_fraction(*engine_, geo_, *kin_, q), q.s, q.s_dot,
                                    drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
-                                   L.drag_dissipated, L.fluid_work, L.residual(), engine_->contacts().max_overlap,
+                                   L.drag_dissipated, L.fluid_work, L.quenched, L.residual(), engine_->contacts().max_overlap,
                                    engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
                                    static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
                                    static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
@@ -318,8 +318,15 @@ private:
         const double ke_tol = cc_.settle * mat.mass * cfg_.forces.gravity * mat.diameter;
         const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);
         const std::int64_t limit = engine_->step_index() + 200 * cc_.steps_per_cycle;
+        // FIRE only in relax phases (compress settles under the ramp by the drag).
+        const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
+        Engine::FireState fire_state;
         while (true) {
-            engine_->run(std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10));
+            const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
+            for (std::int64_t k = 0; k < chunk; ++k) {
+                engine_->step();
+                if (fire) engine_->fire_update(fire_state);
+            }
             const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);

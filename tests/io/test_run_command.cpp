@@ -407,3 +407,30 @@ TEST_CASE("a cell run samples the Voronoi phi and the order parameters into its 
     const h5::File fo(dir / "off" / "run.h5", h5::File::Mode::read_only);
     CHECK_FALSE(fo.root().exists("frames/final/analysis"));
 }
+
+// relax_method = "fire": FIRE velocity mixing on the run's own steps brings the
+// sheared packing to the same kind of rest (the settle criteria) in fewer steps
+// than the drag alone, and the kinetic energy it removes is booked (quenched),
+// so the ledger still closes.
+TEST_CASE("a relax phase with FIRE reaches rest sooner than damped dynamics, with the ledger closed", "[app][run][cell]") {
+    const fs::path dir = test::scratch_dir("run_command_relax_fire");
+    std::vector<double> relax_time;
+    for (const char* method : {"damped", "fire"}) {
+        const fs::path cfg = write_file(dir / (std::string(method) + ".toml"),
+                                        small_cell + "amplitude = 0.1\nphases = [\"deposit\", \"cut\", \"compress\", "
+                                                     "\"shear:1\", \"relax\"]\ncheckpoint_every = 0\nrelax_method = \"" +
+                                            method + "\"\n[analysis]\nenabled = false\n");
+        REQUIRE(run_command(options(cfg, dir / method)) == 0);
+        const Series s = read_series(dir / method / "run.h5");
+        REQUIRE(s.rows() == 3);  // compress, cycle 1, relax
+        relax_time.push_back(s["time"][2] - s["time"][1]);
+        INFO(method << ": relax " << relax_time.back() << " s, quenched " << s["quenched"][2] << " J");
+        // At rest: kinetic energy per free grain below settle m g d = 5.9e-10 J.
+        CHECK(s["kinetic"][2] / s["free_inside"][2] < 1e-6 * 2e-5 * 9.81 * 3e-3);
+        CHECK(std::abs(s["ledger_residual"][2]) < 0.02 * std::abs(s["work_driven"][2]));
+        if (std::string(method) == "damped") CHECK(s["quenched"][2] == 0.0);
+        else CHECK(s["quenched"][2] > 0.0);
+    }
+    INFO("relax took " << relax_time[0] << " s damped, " << relax_time[1] << " s with FIRE");
+    CHECK(relax_time[1] < 0.5 * relax_time[0]);
+}

@@ -69,6 +69,20 @@ public:
     void rebuild_now();
     [[nodiscard]] EngineState state() const;
 
+    // One FIRE velocity update between steps (Bitzek et al., PRL 97, 170201
+    // (2006)), on the free grains, with the time step held fixed (so cycle ends
+    // stay exact steps): with F = m a the total force and P = F . v, the
+    // velocities are mixed towards F, v <- (1 - alpha) v + alpha |v| F/|F|, and
+    // after N_min steps with P > 0 alpha shrinks by f_alpha; when P <= 0 every
+    // free velocity is zeroed and alpha restarts. The kinetic energy this
+    // changes is booked in the ledger (quenched), and the accelerations are
+    // recomputed (the drag depends on v).
+    struct FireState {
+        double alpha = 0.1;    // alpha0
+        int positive = 0;      // steps with P > 0 since the last restart
+    };
+    void fire_update(FireState& state);
+
     // Switches gravity (m/s^2) between steps, e.g. off after a deposition. The
     // ledger's reference energy moves with the gravitational energy, so the
     // switch itself creates no residual; accelerations are recomputed.

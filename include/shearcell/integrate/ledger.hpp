@@ -20,13 +20,14 @@ struct EnergyLedger {
     double work_load = 0.0;        // J, cumulative work done by external loads (walls with a load law)
     double drag_dissipated = 0.0;  // J, cumulative energy removed by drag (>= 0)
     double fluid_work = 0.0;       // J, cumulative work done by the moving fluid through drag
+    double quenched = 0.0;         // J, cumulative kinetic energy removed by a minimizer editing velocities (FIRE)
     double initial_mechanical = 0.0;  // J, kinetic + spring + gravity at the start
 
     [[nodiscard]] double mechanical() const { return kinetic + spring + gravity; }
     // (E - E0) - (sources - sinks): zero for an exact integration.
     [[nodiscard]] double residual() const {
         return (mechanical() - initial_mechanical) -
-               (work_driven + work_load + fluid_work - drag_dissipated);
+               (work_driven + work_load + fluid_work - drag_dissipated - quenched);
     }
 };
 

@@ -43,6 +43,9 @@ struct ImportSceneConfig {
 // phases are deposit, cut, compress, then any sequence of shear (n cycles)
 // and relax (walls held at theta = 0, load on, until at rest).
 enum class PhaseKind { deposit, cut, compress, shear, relax };
+// How relax (the phase, and relax_each_cycle) brings the grains to rest with
+// the walls held: the run's own damped dynamics, or FIRE on top of it.
+enum class RelaxMethod { damped, fire };
 struct CellPhase {
     PhaseKind kind = PhaseKind::shear;
     std::int64_t cycles = -1;             // shear: cycles; -1: scene.cell.cycles
@@ -73,7 +76,8 @@ struct CellSceneConfig {
     std::int64_t sample_every = 1;        // cycles between time-series rows (and at each phase's end)
     std::int64_t checkpoint_every = 10;   // cycles between checkpoints (and at each phase's end); 0: none
     PhaseList phases{{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1}, {PhaseKind::shear, -1}};
-    bool relax_each_cycle = false;        // the paper's second protocol: bring the grains to rest after each cycle
+    bool relax_each_cycle = false;
+    RelaxMethod relax_method = RelaxMethod::damped;        // the paper's second protocol: bring the grains to rest after each cycle
     bool backstops = true;                // flat planes at the walls' outer faces, acting on free grains only
     bool gravity_after_deposit = true;    // false: g = 0 from the cut on (the paper: gravity is not essential)
 };

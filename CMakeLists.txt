@@ -38,8 +38,9 @@ find_package(fmt REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 # HDF5 (C API): run output (src/io/hdf5_*.cpp only).
 find_package(HDF5 REQUIRED COMPONENTS C)
-# SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/). KLU (SuiteSparse)
-# for the sparse implicit whole-system integrator arrives with issue 5.
+# SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/) and the implicit
+# whole-system integrator (src/integrate/implicit_integrator.cpp), which solves
+# its Newton systems with SUNDIALS' KLU (SuiteSparse) interface.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 # OpenMP (threads) and voro++ (analysis) are not used yet: they are found and
 # linked by the code that will use them.
@@ -65,6 +66,9 @@ add_library(shearcell_lib STATIC
   src/neighbor/verlet_list.cpp
   src/integrate/verlet.cpp
   src/integrate/fire.cpp
+  src/integrate/overdamped.cpp
+  src/integrate/grain_system.cpp
+  src/integrate/implicit_integrator.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
   src/io/config.cpp
@@ -89,7 +93,9 @@ target_link_libraries(shearcell_lib
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5
           # the bottom-wall load law (src/wall/cvode_wall.cpp); dense 1x1/2x2 Newton systems
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared)
+          SUNDIALS::sunlinsoldense_shared
+          # the implicit whole-system integrator: sparse CSR Jacobian, KLU
+          SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")

@@ -16,6 +16,7 @@ add_executable(shearcell_tests
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   protocol/test_deposit.cpp
+  integrate/test_implicit.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp

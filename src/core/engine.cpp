@@ -1,6 +1,7 @@
 #include "shearcell/core/engine.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/integrate/overdamped.hpp"
 
 #include <algorithm>
 #include <fmt/format.h>
@@ -20,8 +21,19 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
     update_contacts();
-    last_kick_ = initial_acceleration(scene_.grains, params_);
+    if (settings_.dynamics == Dynamics::overdamped && !(scene_.material.drag > 0.0))
+        throw InputError(fmt::format("overdamped dynamics need a drag constant b > 0 (material.drag = {} kg/s)",
+                                     scene_.material.drag));
+    last_kick_ = rates();
     if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
+    if (settings_.method == IntegratorMethod::cvode_bdf) {
+        if (drive_)
+            throw InputError("engine: the cvode-bdf integrator does not support a Drive (the shear cell's walls) "
+                             "yet; use integrator.method = \"verlet\"");
+        implicit_.ptr = std::make_unique<ImplicitIntegrator>(
+            settings_.dynamics, SystemTerms{scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
+            law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time());
+    }
 
     ledger_.kinetic = last_kick_.kinetic;
     ledger_.spring = contacts_.energy;
@@ -89,13 +101,20 @@ void Engine::update_energy_scale() {
                               energy_floor_});
 }
 
+KickResult Engine::rates() {
+    return settings_.dynamics == Dynamics::overdamped ? overdamped_rates(scene_.grains, params_)
+                                                      : initial_acceleration(scene_.grains, params_);
+}
+
 void Engine::set_gravity(double gravity) {
+    if (implicit_.ptr)  // its right-hand side holds g: it would need a restart
+        throw InputError("engine: set_gravity is not supported with the cvode-bdf integrator yet");
     const double before = ledger_.gravity;
     params_.gravity = scene_.gravity = gravity;
     ledger_.gravity = gravity_energy(scene_.grains, scene_.box, params_);
     ledger_.initial_mechanical += ledger_.gravity - before;
     gravity0_ += ledger_.gravity - before;
-    last_kick_ = initial_acceleration(scene_.grains, params_);
+    last_kick_ = rates();
 }
 
 double Engine::place_driven() {
@@ -127,7 +146,55 @@ double Engine::place_driven() {
     return max2;
 }
 
+void Engine::step_implicit() {
+    Grains& g = scene_.grains;
+    ++step_;
+    implicit_.ptr->advance(time(), g, scene_.box, nl_);
+    update_contacts();
+    const KickResult kr = rates();
+    if (!kr.finite) report_non_finite(g, {step_, time()});
+    const LedgerIntegrals li = implicit_.ptr->integrals();
+    ledger_.kinetic = kr.kinetic;
+    ledger_.spring = contacts_.energy;
+    ledger_.gravity = gravity_energy(g, scene_.box, params_);
+    ledger_.drag_dissipated = li.drag_dissipated;
+    ledger_.fluid_work = li.fluid_work;
+    ledger_.work_driven = li.work_driven;
+    last_kick_ = kr;
+    update_energy_scale();
+    check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
+}
+
+void Engine::step_overdamped() {
+    // Forward Euler: v = dx/dt(x_n) and a = 0 are in place from the last rates(),
+    // so drift() moves x_n to x_n + dt dx/dt. The path integrals use the left end
+    // point, like the method (first order).
+    Grains& g = scene_.grains;
+    const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
+    ++step_;
+    if (!dr.finite) report_non_finite(g, {step_, time()});
+    if (nl_.needs_rebuild(dr.max_displacement2)) nl_.build(g, scene_.box);
+    const double dt = params_.dt;
+    ledger_.drag_dissipated += dt * last_kick_.drag_power;
+    ledger_.fluid_work += dt * last_kick_.fluid_power;
+    ledger_.work_driven += dt * last_kick_.driven_power;
+    update_contacts();
+    const KickResult kr = rates();
+    if (!kr.finite) report_non_finite(g, {step_, time()});
+    ledger_.kinetic = 0.0;
+    ledger_.spring = contacts_.energy;
+    ledger_.gravity = dr.gravity_energy;
+    last_kick_ = kr;
+    update_energy_scale();
+    check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
+}
+
 void Engine::step() {
+    if (implicit_.ptr) return step_implicit();
+    if (settings_.dynamics == Dynamics::overdamped) {
+        if (drive_) throw InputError("engine: overdamped dynamics with a Drive (the shear cell) are not supported yet");
+        return step_overdamped();
+    }
     Grains& g = scene_.grains;
     const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
     ++step_;

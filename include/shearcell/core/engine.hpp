@@ -8,18 +8,27 @@
 //   4. kick       v_{n+1}, a_{n+1} (implicit trapezoidal drag, gravity, fluid)
 //   5. ledger     state energies and trapezoidal path integrals
 //   6. guards     non-finite values, hard overlap bound, energy without a source
+// With settings.method = cvode_bdf, steps 1 and 4 are one ImplicitIntegrator
+// advance over [t_n, t_{n+1}] (CVODE takes its own steps inside; dt is only the
+// interval at which the engine samples, books the ledger and runs the guards),
+// the path integrals of the ledger come from the integrator, and the list is
+// rebuilt by the integrator, without reordering. With dynamics = overdamped and
+// method = verlet, steps 1 and 4 are a forward-Euler step (integrate/overdamped.hpp).
 // See notes/ARCHITECTURE.md for how to add a force term or an observable.
 #include "shearcell/contact/linear_spring.hpp"
 #include "shearcell/contact/pair_loop.hpp"
 #include "shearcell/core/drive.hpp"
 #include "shearcell/core/guards.hpp"
 #include "shearcell/core/scene.hpp"
+#include "shearcell/integrate/implicit_integrator.hpp"
 #include "shearcell/integrate/ledger.hpp"
+#include "shearcell/integrate/method.hpp"
 #include "shearcell/integrate/verlet.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace shearcell {
@@ -29,6 +38,31 @@ struct EngineSettings {
     double skin;           // m, Verlet list skin
     double hard_overlap;   // in d: overlap that stops the run
     double energy_growth;  // fraction of the energy scale the ledger residual may reach
+    IntegratorMethod method = IntegratorMethod::verlet;
+    Dynamics dynamics = Dynamics::inertial;
+    ImplicitTolerances tolerances{};  // cvode_bdf only
+};
+
+// Owns the implicit integrator. CVODE's state cannot be cloned, so copying an
+// Engine that has one throws std::logic_error; a Verlet engine copies freely.
+class ImplicitSlot {
+public:
+    ImplicitSlot() = default;
+    ImplicitSlot(const ImplicitSlot& o) { refuse(o); }
+    ImplicitSlot& operator=(const ImplicitSlot& o) {
+        refuse(o);
+        ptr.reset();
+        return *this;
+    }
+    ImplicitSlot(ImplicitSlot&&) noexcept = default;
+    ImplicitSlot& operator=(ImplicitSlot&&) noexcept = default;
+    ~ImplicitSlot() = default;
+    std::unique_ptr<ImplicitIntegrator> ptr;
+
+private:
+    static void refuse(const ImplicitSlot& o) {
+        if (o.ptr) throw std::logic_error("an Engine with the cvode-bdf integrator cannot be copied");
+    }
 };
 
 class Engine {
@@ -60,12 +94,18 @@ public:
     [[nodiscard]] double dt() const { return params_.dt; }
     // J: the energy the ledger residual is measured against (guards, reports).
     [[nodiscard]] double energy_scale() const { return energy_scale_; }
+    // The implicit integrator (null with method = verlet), for its statistics.
+    [[nodiscard]] const ImplicitIntegrator* implicit() const { return implicit_.ptr.get(); }
+    [[nodiscard]] const EngineSettings& settings() const { return settings_; }
 
 private:
     void update_contacts();
     void update_energy_scale();
     void reject_coincident_grains() const;
     double place_driven();  // returns the largest |displacement since build|^2 of driven grains
+    void step_implicit();
+    void step_overdamped();
+    KickResult rates();     // a (inertial) or v = dx/dt (overdamped) at the current state
 
     Scene scene_;
     EngineSettings settings_;
@@ -78,6 +118,7 @@ private:
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};
     std::shared_ptr<Drive> drive_;
+    ImplicitSlot implicit_;
     std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
     std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
     Eigen::Matrix3Xd driven_before_;     // their positions before place(), m

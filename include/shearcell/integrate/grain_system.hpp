@@ -1,0 +1,139 @@
+#pragma once
+// The whole grain system as one first-order ODE y' = f(t, y) with its analytic
+// sparse Jacobian, for an implicit integrator (integrate/implicit_integrator.hpp).
+// No SUNDIALS types here: the right-hand side and the Jacobian work on plain
+// arrays, so they can be tested against finite differences directly.
+//
+// State layout (n = free grains, in the grains' current order):
+//   inertial:   y = (x_0 .. x_{n-1}, v_0 .. v_{n-1}, D, W_fluid, W_driven)   6n + 3
+//   overdamped: y = (x_0 .. x_{n-1}, D, W_fluid, W_driven)                   3n + 3
+// x are UNWRAPPED positions (m), x + image * L, so a neighbour rebuild (which
+// wraps the grains and changes their image counts) leaves y continuous; v in m/s.
+// The last three components are the ledger's path integrals (J), integrated to
+// the same tolerance as the motion:
+//   D'        = sum_free b |v - u|^2                  (drag dissipation, >= 0)
+//   W_fluid'  = sum_free -b (v - u) . u               (work of a moving fluid)
+//   W_driven' = sum_driven -F_j . v_j                 (work of driven grains)
+// where u = u(x) is the fluid velocity (affine: shear_rate (y - y_ref) x̂) and,
+// for overdamped grains, v = dx/dt.
+//
+// Right-hand side:
+//   inertial:   x' = v,  v' = F_c(x)/m - (b/m)(v - u(x)) - g ŷ
+//   overdamped: x' = u(x) + (F_c(x) - m g ŷ) / b
+// Fixed grains stay where they were at t0; driven grains move with their velocity
+// at t0, x_j(t) = x_j(t0) + v_j (t - t0): known functions of time, not states.
+//
+// Jacobian. For a pair at separation r = x_i - x_j, r = |r| < d, r̂ = r / r, the
+// contact force on i is F_i = k d delta r̂ = k (d/r - 1) r (delta = 1 - r/d).
+// Differentiating,
+//   ∂F_i/∂x_i = k (d/r - 1) I - k (d/r) r̂ r̂ᵀ = -K_ij,
+//   K_ij = k [ r̂ r̂ᵀ + (1 - d/r)(I - r̂ r̂ᵀ) ]          (N/m, symmetric)
+// and ∂F_i/∂x_j = +K_ij, ∂F_j/∂x_j = -K_ij. Along the normal the stiffness is k;
+// across it, k (1 - d/r) = -k delta / (1 - delta) < 0 (a compressed spring's
+// tangential instability). Beyond contact K = 0. With c = 1/m (inertial, in the
+// rows of v') or 1/b (overdamped, rows of x'), the blocks are
+//   J[i, i] = -c sum_j K_ij (over every partner, fixed and driven ones included),
+//   J[i, j] = +c K_ij (free partners),
+// plus the drag, J[v_i, v_i] = -(b/m) I, J[x_i, v_i] = I (inertial), and the
+// affine fluid, J[v_i,x, x_i,y] += b rate / m (inertial) or J[x_i,x, x_i,y] += rate.
+// The rows of the three path integrals are left zero (they do not feed back into
+// the motion, so the Newton iteration still converges to the same solution).
+//
+// Sparsity pattern: every pair of the Verlet list (within d + skin), touching or
+// not, gets its blocks; a pair not touching holds zeros. So the pattern changes
+// only when the list is rebuilt, not when a contact opens or closes within the
+// skin, and KLU's symbolic factorization (ordering) is redone only then.
+// Every diagonal entry is in the pattern (CVODE forms I - gamma J in place).
+#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/box.hpp"
+#include "shearcell/core/grains.hpp"
+#include "shearcell/core/material.hpp"
+#include "shearcell/integrate/method.hpp"
+#include "shearcell/neighbor/verlet_list.hpp"
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace shearcell {
+
+// The force terms of the equations of motion.
+struct SystemTerms {
+    double mass;     // kg (inertial only)
+    double drag;     // kg/s, b (> 0 for overdamped dynamics)
+    double gravity;  // m/s^2 along -y
+    Fluid fluid;
+};
+
+// CSR pattern of the Jacobian: row r holds columns col[row_ptr[r] .. row_ptr[r+1]), ascending.
+struct CsrPattern {
+    std::vector<std::int64_t> row_ptr;
+    std::vector<std::int64_t> col;
+    [[nodiscard]] std::int64_t nnz() const { return static_cast<std::int64_t>(col.size()); }
+};
+
+class GrainSystem {
+public:
+    // The free grains of `g` in its current order are the states; that order must
+    // not change while the system is used (rebuild the list with reorder = false).
+    // t0 (s): the time of g's state, from which driven grains move.
+    GrainSystem(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const Grains& g,
+                const Box& box, double t0);
+
+    [[nodiscard]] std::int64_t size() const { return size_; }
+    [[nodiscard]] std::int64_t free_grains() const { return n_; }
+    [[nodiscard]] Dynamics dynamics() const { return dynamics_; }
+    // Index of the first path-integral component (D); W_fluid, W_driven follow.
+    [[nodiscard]] std::int64_t ledger_offset() const { return size_ - 3; }
+    // Grain index (in the grains' order) of free state k.
+    [[nodiscard]] Eigen::Index grain_of(std::int64_t k) const { return free_[static_cast<std::size_t>(k)]; }
+
+    // y from the grains (unwrapped positions, velocities; path integrals 0).
+    void gather(const Grains& g, const Box& box, double* y) const;
+    // Writes the state at time t into the grains: positions in the list's frame
+    // (x = unwrapped - image L, with g's current image counts) of free and driven
+    // grains, and velocities: inertial from y, overdamped v = dx/dt from `ydot`
+    // (which may be null for inertial dynamics).
+    void scatter(double t, const double* y, const double* ydot, Grains& g) const;
+
+    // Call after every list build: the image counts of g changed (wrapping).
+    void on_rebuild(const Grains& g, const Box& box);
+
+    // y' = f(t, y) with the list `nl` (which must be valid for these positions).
+    // Returns false if any component is not finite.
+    bool rhs(double t, const double* y, double* ydot, const VerletList& nl);
+
+    // The pattern for the list's current pairs (see the header comment).
+    [[nodiscard]] CsrPattern pattern(const VerletList& nl);
+    // The Jacobian's values in the order of the last pattern() (which must be
+    // the pattern of this list). `values` holds nnz entries.
+    void jacobian(double t, const double* y, const VerletList& nl, double* values);
+
+    // m^2: the largest |x_k - x_k(ref)|^2 over free grains and driven grains at t,
+    // against the state at the last set_reference().
+    [[nodiscard]] double max_displacement2(double t, const double* y) const;
+    void set_reference(double t, const double* y);
+
+private:
+    void positions(double t, const double* y);  // fills x_ (list frame) from y and t
+
+    Dynamics dynamics_;
+    SystemTerms terms_;
+    LinearSpring law_;
+    std::int64_t n_ = 0, size_ = 0;
+    double t0_;
+    std::vector<Eigen::Index> free_;         // state k -> grain index
+    std::vector<std::int64_t> state_of_;     // grain index -> state k, or -1
+    std::vector<Eigen::Index> driven_;       // grain indices of driven grains
+    Eigen::Matrix3Xd u0_;                    // m: unwrapped positions of every grain at t0
+    Eigen::Matrix3Xd vd_;                    // m/s: velocity of driven grains (0 for others)
+    Eigen::Matrix3Xd shift_;                 // m: image * L per grain (list frame = unwrapped - shift)
+    Eigen::Matrix3Xd x_, f_;                 // scratch: positions in the list frame (m), forces (N)
+    Eigen::Matrix3Xd ref_;                   // m: unwrapped positions (free, driven) at the reference
+    // Pattern bookkeeping (from the last pattern()).
+    std::vector<std::int64_t> block_ij_, block_ji_;  // per list entry: partner position in each row
+    std::vector<std::int64_t> self_pos_;             // per free grain: its own position in its row
+    std::vector<std::int64_t> row_start_, row_len_;  // per free grain: first contact row's start, row length
+};
+
+}  // namespace shearcell

@@ -1,0 +1,300 @@
+#include "shearcell/integrate/grain_system.hpp"
+
+#include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+namespace shearcell {
+
+namespace {
+
+Eigen::Matrix3Xd image_shift(const Grains& g, const Box& box) {
+    Eigen::Matrix3Xd s(3, g.cols());
+    const Eigen::Vector3d len = box.length();
+    for (Eigen::Index i = 0; i < g.cols(); ++i) s.col(i) = g.image.col(i).cast<double>().cwiseProduct(len);
+    return s;
+}
+
+// Calls fn(entry, i, j, dx, dy, dz) for every list entry with the separation
+// x_i - x_j in the list frame (periodic shift applied), like the pair loop.
+template <class Fn>
+void for_each_listed(const VerletList& nl, const Eigen::Matrix3Xd& x, Fn&& fn) {
+    const double* xp = x.data();
+    const std::uint32_t* nb = nl.neighbors();
+    const std::uint8_t* codes = nl.codes();
+    const double* shift = nl.shift_table();
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i) {
+        const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::size_t j = nb[k];
+            double sx = 0.0, sy = 0.0, sz = 0.0;
+            if (k >= nl.shifted(i)) {
+                const double* s = shift + 3 * codes[k];
+                sx = s[0];
+                sy = s[1];
+                sz = s[2];
+            }
+            fn(k, i, j, xi - xp[3 * j] - sx, yi - xp[3 * j + 1] - sy, zi - xp[3 * j + 2] - sz);
+        }
+    }
+}
+
+}  // namespace
+
+GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const Grains& g,
+                         const Box& box, double t0)
+    : dynamics_(dynamics), terms_(terms), law_(law), t0_(t0) {
+    if (dynamics_ == Dynamics::overdamped && !(terms_.drag > 0.0))
+        throw InputError(fmt::format("overdamped dynamics need a drag constant b > 0 (material.drag = {})", terms_.drag));
+    if (dynamics_ == Dynamics::inertial && !(terms_.mass > 0.0))
+        throw InputError(fmt::format("inertial dynamics need a grain mass m > 0 (material.mass = {})", terms_.mass));
+    state_of_.assign(g.size(), -1);
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        const Role r = g.role[static_cast<std::size_t>(i)];
+        if (r == Role::free) {
+            state_of_[static_cast<std::size_t>(i)] = static_cast<std::int64_t>(free_.size());
+            free_.push_back(i);
+        } else if (r == Role::driven) {
+            driven_.push_back(i);
+        }
+    }
+    n_ = static_cast<std::int64_t>(free_.size());
+    size_ = (dynamics_ == Dynamics::inertial ? 6 * n_ : 3 * n_) + 3;
+    shift_ = image_shift(g, box);
+    u0_ = g.x + shift_;
+    vd_.setZero(3, g.cols());
+    for (const Eigen::Index i : driven_) vd_.col(i) = g.v.col(i);
+    x_ = g.x;
+    f_.setZero(3, g.cols());
+    ref_ = u0_;
+}
+
+void GrainSystem::on_rebuild(const Grains& g, const Box& box) {
+    shift_ = image_shift(g, box);
+    // Fixed grains never move, but a build may wrap them into the box.
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        if (g.role[static_cast<std::size_t>(i)] == Role::fixed) x_.col(i) = g.x.col(i);
+}
+
+void GrainSystem::gather(const Grains& g, const Box& box, double* y) const {
+    const Eigen::Vector3d len = box.length();
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const Eigen::Index i = grain_of(k);
+        const Eigen::Vector3d u = g.x.col(i) + g.image.col(i).cast<double>().cwiseProduct(len);
+        for (int a = 0; a < 3; ++a) {
+            y[3 * k + a] = u[a];
+            if (dynamics_ == Dynamics::inertial) y[3 * n_ + 3 * k + a] = g.v(a, i);
+        }
+    }
+    for (std::int64_t q = ledger_offset(); q < size_; ++q) y[q] = 0.0;
+}
+
+void GrainSystem::positions(double t, const double* y) {
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const Eigen::Index i = grain_of(k);
+        for (int a = 0; a < 3; ++a) x_(a, i) = y[3 * k + a] - shift_(a, i);
+    }
+    const double tau = t - t0_;
+    for (const Eigen::Index i : driven_) x_.col(i) = u0_.col(i) + tau * vd_.col(i) - shift_.col(i);
+}
+
+void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains& g) const {
+    const double tau = t - t0_;
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const Eigen::Index i = grain_of(k);
+        for (int a = 0; a < 3; ++a) {
+            g.x(a, i) = y[3 * k + a] - shift_(a, i);
+            g.v(a, i) = dynamics_ == Dynamics::inertial ? y[3 * n_ + 3 * k + a] : ydot[3 * k + a];
+        }
+    }
+    for (const Eigen::Index i : driven_) g.x.col(i) = u0_.col(i) + tau * vd_.col(i) - shift_.col(i);
+}
+
+bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList& nl) {
+    positions(t, y);
+    (void)compute_contacts(law_, nl, x_, f_);
+    const double b = terms_.drag, gy = -terms_.gravity;
+    const bool affine = terms_.fluid.model == FluidModel::affine;
+    const double rate = terms_.fluid.shear_rate, y_ref = terms_.fluid.y_ref;
+    double dissipation = 0.0, fluid = 0.0, check = 0.0;
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const Eigen::Index i = grain_of(k);
+        const double ux = affine ? rate * (x_(1, i) - y_ref) : 0.0;
+        double vel[3];
+        if (dynamics_ == Dynamics::inertial) {
+            const double inv_m = 1.0 / terms_.mass;
+            const double* v = y + 3 * n_ + 3 * k;
+            double* dv = ydot + 3 * n_ + 3 * k;
+            dv[0] = f_(0, i) * inv_m - b * inv_m * (v[0] - ux);
+            dv[1] = f_(1, i) * inv_m - b * inv_m * v[1] + gy;
+            dv[2] = f_(2, i) * inv_m - b * inv_m * v[2];
+            vel[0] = v[0];
+            vel[1] = v[1];
+            vel[2] = v[2];
+            check += dv[0] + dv[1] + dv[2];
+        } else {
+            const double inv_b = 1.0 / b;
+            vel[0] = ux + f_(0, i) * inv_b;
+            vel[1] = (f_(1, i) + terms_.mass * gy) * inv_b;
+            vel[2] = f_(2, i) * inv_b;
+        }
+        for (int a = 0; a < 3; ++a) ydot[3 * k + a] = vel[a];
+        const double rx = vel[0] - ux;
+        dissipation += b * (rx * rx + vel[1] * vel[1] + vel[2] * vel[2]);
+        fluid -= b * rx * ux;
+        check += vel[0] + vel[1] + vel[2];
+    }
+    double driven = 0.0;
+    for (const Eigen::Index i : driven_) driven -= f_.col(i).dot(vd_.col(i));
+    const std::int64_t q = ledger_offset();
+    ydot[q] = dissipation;
+    ydot[q + 1] = fluid;
+    ydot[q + 2] = driven;
+    return std::isfinite(check + dissipation + fluid + driven);
+}
+
+CsrPattern GrainSystem::pattern(const VerletList& nl) {
+    // Free partners of each free grain, itself included, ascending.
+    std::vector<std::vector<std::int64_t>> partners(static_cast<std::size_t>(n_));
+    for (std::int64_t k = 0; k < n_; ++k) partners[static_cast<std::size_t>(k)].push_back(k);
+    const std::uint32_t* nb = nl.neighbors();
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t e = nl.begin(i); e < nl.end(i); ++e) {
+            const std::int64_t si = state_of_[i], sj = state_of_[nb[e]];
+            if (si >= 0 && sj >= 0) {
+                partners[static_cast<std::size_t>(si)].push_back(sj);
+                partners[static_cast<std::size_t>(sj)].push_back(si);
+            }
+        }
+    for (auto& p : partners) std::sort(p.begin(), p.end());
+    auto position = [&](std::int64_t k, std::int64_t l) {
+        const auto& p = partners[static_cast<std::size_t>(k)];
+        return static_cast<std::int64_t>(std::lower_bound(p.begin(), p.end(), l) - p.begin());
+    };
+    block_ij_.assign(nl.pairs(), -1);
+    block_ji_.assign(nl.pairs(), -1);
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t e = nl.begin(i); e < nl.end(i); ++e) {
+            const std::int64_t si = state_of_[i], sj = state_of_[nb[e]];
+            if (si >= 0 && sj >= 0) {
+                block_ij_[static_cast<std::size_t>(e)] = position(si, sj);
+                block_ji_[static_cast<std::size_t>(e)] = position(sj, si);
+            }
+        }
+    self_pos_.resize(static_cast<std::size_t>(n_));
+    row_start_.resize(static_cast<std::size_t>(n_));
+    row_len_.resize(static_cast<std::size_t>(n_));
+    for (std::int64_t k = 0; k < n_; ++k) self_pos_[static_cast<std::size_t>(k)] = position(k, k);
+
+    CsrPattern p;
+    p.row_ptr.reserve(static_cast<std::size_t>(size_ + 1));
+    p.row_ptr.push_back(0);
+    const bool inertial = dynamics_ == Dynamics::inertial;
+    auto end_row = [&p] { p.row_ptr.push_back(p.nnz()); };
+    if (inertial)  // x' = v: the diagonal (zero) and the v column
+        for (std::int64_t r = 0; r < 3 * n_; ++r) {
+            p.col.push_back(r);
+            p.col.push_back(3 * n_ + r);
+            end_row();
+        }
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const auto& part = partners[static_cast<std::size_t>(k)];
+        row_start_[static_cast<std::size_t>(k)] = p.nnz();
+        for (int a = 0; a < 3; ++a) {
+            for (const std::int64_t l : part)
+                for (int c = 0; c < 3; ++c) p.col.push_back(3 * l + c);
+            if (inertial) p.col.push_back(3 * n_ + 3 * k + a);  // the drag, and the diagonal of v'
+            end_row();
+        }
+        row_len_[static_cast<std::size_t>(k)] = (p.nnz() - row_start_[static_cast<std::size_t>(k)]) / 3;
+    }
+    for (std::int64_t r = ledger_offset(); r < size_; ++r) {  // the path integrals: diagonal only
+        p.col.push_back(r);
+        end_row();
+    }
+    return p;
+}
+
+void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, double* values) {
+    positions(t, y);
+    const bool inertial = dynamics_ == Dynamics::inertial;
+    const double c = inertial ? 1.0 / terms_.mass : 1.0 / terms_.drag;
+    // Zero the contact rows and the path integrals; fill the x' = v rows.
+    std::int64_t first = 0;
+    if (inertial) {
+        for (std::int64_t r = 0; r < 3 * n_; ++r) {
+            values[2 * r] = 0.0;
+            values[2 * r + 1] = 1.0;
+        }
+        first = 6 * n_;
+    }
+    const std::int64_t total = (n_ > 0 ? row_start_.back() + 3 * row_len_.back() : first) + 3;
+    std::fill(values + first, values + total, 0.0);
+    auto add_block = [&](std::int64_t k, std::int64_t pos, double sign, const double (&kb)[3][3]) {
+        const std::int64_t base = row_start_[static_cast<std::size_t>(k)] + 3 * pos;
+        const std::int64_t len = row_len_[static_cast<std::size_t>(k)];
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) values[base + a * len + b] += sign * kb[a][b];
+    };
+    const double d = law_.d, kk = law_.k, d2 = d * d;
+    for_each_listed(nl, x_, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        if (!(r2 < d2)) return;  // not touching: the block stays zero
+        const double r = std::sqrt(r2);
+        const double nh[3] = {dx / r, dy / r, dz / r};
+        const double normal = c * kk, transverse = c * kk * (1.0 - d / r);
+        double kb[3][3];
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) kb[a][b] = (normal - transverse) * nh[a] * nh[b] + (a == b ? transverse : 0.0);
+        const std::int64_t si = state_of_[i], sj = state_of_[j];
+        if (si >= 0) add_block(si, self_pos_[static_cast<std::size_t>(si)], -1.0, kb);
+        if (sj >= 0) add_block(sj, self_pos_[static_cast<std::size_t>(sj)], -1.0, kb);
+        if (si >= 0 && sj >= 0) {
+            add_block(si, block_ij_[static_cast<std::size_t>(e)], 1.0, kb);
+            add_block(sj, block_ji_[static_cast<std::size_t>(e)], 1.0, kb);
+        }
+    });
+    const bool affine = terms_.fluid.model == FluidModel::affine && terms_.fluid.shear_rate != 0.0;
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const std::int64_t start = row_start_[static_cast<std::size_t>(k)];
+        const std::int64_t len = row_len_[static_cast<std::size_t>(k)];
+        if (inertial) {
+            const double bm = terms_.drag / terms_.mass;
+            for (int a = 0; a < 3; ++a) values[start + a * len + len - 1] = -bm;  // ∂v'/∂v
+        }
+        if (affine) {  // ∂u_x/∂y = rate, in the x row, y column of the grain's own block
+            const double coef = inertial ? terms_.drag * terms_.fluid.shear_rate / terms_.mass : terms_.fluid.shear_rate;
+            values[start + 3 * self_pos_[static_cast<std::size_t>(k)] + 1] += coef;
+        }
+    }
+}
+
+double GrainSystem::max_displacement2(double t, const double* y) const {
+    double max2 = 0.0;
+    for (std::int64_t k = 0; k < n_; ++k) {
+        const Eigen::Index i = grain_of(k);
+        double d2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double dd = y[3 * k + a] - ref_(a, i);
+            d2 += dd * dd;
+        }
+        max2 = std::max(max2, d2);
+    }
+    const double tau = t - t0_;
+    for (const Eigen::Index i : driven_)
+        max2 = std::max(max2, (u0_.col(i) + tau * vd_.col(i) - ref_.col(i)).squaredNorm());
+    return std::isfinite(max2) ? max2 : std::numeric_limits<double>::infinity();
+}
+
+void GrainSystem::set_reference(double t, const double* y) {
+    for (std::int64_t k = 0; k < n_; ++k)
+        for (int a = 0; a < 3; ++a) ref_(a, grain_of(k)) = y[3 * k + a];
+    const double tau = t - t0_;
+    for (const Eigen::Index i : driven_) ref_.col(i) = u0_.col(i) + tau * vd_.col(i);
+}
+
+}  // namespace shearcell

@@ -1,0 +1,336 @@
+#include "shearcell/integrate/implicit_integrator.hpp"
+
+#include "shearcell/core/error.hpp"
+#include "shearcell/wall/sundials_handles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cvode/cvode_ls.h>
+#include <exception>
+#include <fmt/format.h>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+#include <utility>
+
+namespace shearcell {
+
+namespace {
+
+// CVODE's name for a return flag; CVodeGetReturnFlagName returns malloc'ed text.
+std::string flag_name(int flag) {
+    const std::unique_ptr<char, decltype(&std::free)> name(CVodeGetReturnFlagName(flag), &std::free);
+    return name ? std::string(name.get()) : fmt::format("flag {}", flag);
+}
+
+// Setup calls fail only on a programming error or exhausted memory.
+void check_setup(int flag, const char* call) {
+    if (flag != 0) throw std::runtime_error(fmt::format("cvode-bdf: {} failed with {}", call, flag_name(flag)));
+}
+
+template <class T>
+T created(T object, const char* what) {
+    if (object == nullptr) throw std::runtime_error(fmt::format("cvode-bdf: could not create {}", what));
+    return object;
+}
+
+}  // namespace
+
+struct ImplicitIntegrator::Impl {
+    GrainSystem sys;
+    ImplicitTolerances tol;
+    double skin;
+    double t_out;   // s: the time of the last output state
+    double t_cur;   // s: CVODE's internal time (>= t_out)
+    LedgerIntegrals out_integrals;
+    // Destroyed in reverse order: the CVODE memory first, the context last.
+    sundials::Context ctx;
+    sundials::Vector y, y_prev, y_out, dy_out, atol;
+    sundials::Matrix a;
+    sundials::LinearSolver ls;
+    sundials::CvodeMemory mem;
+    const VerletList* nl = nullptr;     // set only inside advance()
+    CsrPattern pattern;                 // of the Jacobian, for the list build below
+    std::int64_t pattern_build = -1;    // the list build the matrix pattern belongs to
+    std::exception_ptr callback_error;
+    std::string last_message;
+    ImplicitStats banked;               // counters from before the last CVodeReInit
+    long pattern_rebuilds = 0, list_rebuilds = 0, restarts = 0, nnz = 0;
+    bool fresh = true;                  // no step since the last (re)initialization
+
+    Impl(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const ImplicitTolerances& t,
+         const Grains& g, const Box& box, const VerletList& list, double t0)
+        : sys(dynamics, terms, law, g, box, t0), tol(t), skin(list.skin()), t_out(t0), t_cur(t0) {
+        if (!(tol.rtol > 0.0) || !(tol.atol > 0.0))
+            throw InputError(fmt::format("cvode-bdf: tolerances must be > 0 (rtol = {}, atol = {} d)", tol.rtol, tol.atol));
+        const auto n = static_cast<sunindextype>(sys.size());
+        SUNContext raw = nullptr;
+        if (SUNContext_Create(nullptr, &raw) != 0 || raw == nullptr)
+            throw std::runtime_error("cvode-bdf: could not create a SUNDIALS context");
+        ctx.reset(raw);
+        y.reset(created(N_VNew_Serial(n, ctx.get()), "the state vector"));
+        y_prev.reset(created(N_VNew_Serial(n, ctx.get()), "the saved state vector"));
+        y_out.reset(created(N_VNew_Serial(n, ctx.get()), "the output vector"));
+        dy_out.reset(created(N_VNew_Serial(n, ctx.get()), "the output rate vector"));
+        atol.reset(created(N_VNew_Serial(n, ctx.get()), "the tolerance vector"));
+        sys.gather(g, box, N_VGetArrayPointer(y.get()));
+        sys.set_reference(t0, N_VGetArrayPointer(y.get()));
+        fill_atol(law, terms);
+
+        // A first pattern so the matrix and KLU can be created; the first
+        // Jacobian evaluation replaces it (pattern_build = -1).
+        a.reset(created(SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSR_MAT, ctx.get()), "the sparse Jacobian"));
+        write_identity_pattern();
+        ls.reset(created(SUNLinSol_KLU(y.get(), a.get(), ctx.get()), "the KLU linear solver"));
+        mem.reset(created(CVodeCreate(CV_BDF, ctx.get()), "the CVODE memory"));
+        void* m = mem.get();
+        check_setup(CVodeSetErrHandlerFn(m, &Impl::on_error, this), "CVodeSetErrHandlerFn");
+        check_setup(CVodeInit(m, &Impl::rhs, t0, y.get()), "CVodeInit");
+        check_setup(CVodeSetUserData(m, this), "CVodeSetUserData");
+        check_setup(CVodeSVtolerances(m, tol.rtol, atol.get()), "CVodeSVtolerances");
+        check_setup(CVodeSetLinearSolver(m, ls.get(), a.get()), "CVodeSetLinearSolver");
+        check_setup(CVodeSetJacFn(m, &Impl::jacobian), "CVodeSetJacFn");
+        check_setup(CVodeSetMaxNumSteps(m, tol.max_steps), "CVodeSetMaxNumSteps");
+        out_integrals = {};
+    }
+
+    void fill_atol(const LinearSpring& law, const SystemTerms& terms) {
+        double* w = N_VGetArrayPointer(atol.get());
+        const std::int64_t nf = sys.free_grains();
+        const double ax = tol.atol * law.d;
+        for (std::int64_t i = 0; i < 3 * nf; ++i) w[i] = ax;
+        if (sys.dynamics() == Dynamics::inertial) {
+            const double tau = std::numbers::pi * std::sqrt(terms.mass / (2.0 * law.k));
+            for (std::int64_t i = 3 * nf; i < 6 * nf; ++i) w[i] = ax / tau;
+        }
+        for (std::int64_t i = sys.ledger_offset(); i < sys.size(); ++i) w[i] = tol.atol * law.k * law.d * law.d;
+    }
+
+    void write_identity_pattern() {
+        const sunindextype n = SUNSparseMatrix_Rows(a.get());
+        sunindextype* ptr = SUNSparseMatrix_IndexPointers(a.get());
+        sunindextype* col = SUNSparseMatrix_IndexValues(a.get());
+        for (sunindextype r = 0; r < n; ++r) {
+            ptr[r] = r;
+            col[r] = r;
+        }
+        ptr[n] = n;
+    }
+
+    // A new pattern for the list's pairs, and KLU told to analyse it afresh.
+    void new_pattern(SUNMatrix jac) {
+        pattern = sys.pattern(*nl);
+        const int flag = SUNLinSol_KLUReInit(ls.get(), jac, static_cast<sunindextype>(pattern.nnz()), SUNKLU_REINIT_FULL);
+        if (flag != SUNLS_SUCCESS)
+            throw std::runtime_error(
+                fmt::format("cvode-bdf: SUNLinSol_KLUReInit failed with {} for {} nonzeros", flag, pattern.nnz()));
+        pattern_build = nl->builds();
+        nnz = static_cast<long>(pattern.nnz());
+        ++pattern_rebuilds;
+    }
+
+    // CVODE zeroes the matrix before each Jacobian evaluation, and
+    // SUNMatZero_Sparse clears the pattern with the values: write it every time
+    // (KLU's symbolic factorization still holds, the pattern is the same).
+    void write_pattern(SUNMatrix jac) const {
+        sunindextype* ptr = SUNSparseMatrix_IndexPointers(jac);
+        sunindextype* col = SUNSparseMatrix_IndexValues(jac);
+        std::copy(pattern.row_ptr.begin(), pattern.row_ptr.end(), ptr);
+        std::copy(pattern.col.begin(), pattern.col.end(), col);
+    }
+
+    static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void* user) {
+        auto& self = *static_cast<Impl*>(user);
+        try {
+            // A non-finite rate is recoverable (1): CVODE retries with a smaller step.
+            return self.sys.rhs(t, N_VGetArrayPointer(yv), N_VGetArrayPointer(ydot), *self.nl) ? 0 : 1;
+        } catch (...) {
+            self.callback_error = std::current_exception();
+            return -1;
+        }
+    }
+
+    static int jacobian(sunrealtype t, N_Vector yv, N_Vector /*fy*/, SUNMatrix jac, void* user, N_Vector /*tmp1*/,
+                        N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+        auto& self = *static_cast<Impl*>(user);
+        try {
+            if (self.pattern_build != self.nl->builds()) self.new_pattern(jac);
+            self.write_pattern(jac);
+            self.sys.jacobian(t, N_VGetArrayPointer(yv), *self.nl, SUNSparseMatrix_Data(jac));
+            return 0;
+        } catch (...) {
+            self.callback_error = std::current_exception();
+            return -1;
+        }
+    }
+
+    static void on_error(int /*code*/, const char* /*module*/, const char* function, char* msg, void* user) {
+        auto& self = *static_cast<Impl*>(user);
+        self.last_message = fmt::format("{}: {}", function != nullptr ? function : "CVODE", msg != nullptr ? msg : "");
+    }
+
+    [[nodiscard]] ImplicitStats counters() const {
+        ImplicitStats c;
+        void* m = mem.get();
+        CVodeGetNumSteps(m, &c.steps);
+        CVodeGetNumRhsEvals(m, &c.rhs_evals);
+        CVodeGetNumNonlinSolvIters(m, &c.nonlinear_iters);
+        CVodeGetNumNonlinSolvConvFails(m, &c.nonlinear_conv_failures);
+        CVodeGetNumLinIters(m, &c.linear_iters);
+        CVodeGetNumJacEvals(m, &c.jac_evals);
+        CVodeGetNumLinSolvSetups(m, &c.factorizations);
+        CVodeGetNumErrTestFails(m, &c.error_test_failures);
+        return c;
+    }
+
+    void bank() {
+        const ImplicitStats c = counters();
+        banked.steps += c.steps;
+        banked.rhs_evals += c.rhs_evals;
+        banked.nonlinear_iters += c.nonlinear_iters;
+        banked.nonlinear_conv_failures += c.nonlinear_conv_failures;
+        banked.linear_iters += c.linear_iters;
+        banked.jac_evals += c.jac_evals;
+        banked.factorizations += c.factorizations;
+        banked.error_test_failures += c.error_test_failures;
+    }
+
+    // Builds the list at CVODE's state (t, yy): positions scattered into g,
+    // wrapped, no reordering; the displacement reference moves there.
+    void rebuild(double t, const double* yy, Grains& g, const Box& box, VerletList& list) {
+        sys.scatter(t, yy, yy, g);  // velocities do not matter to the build
+        list.build(g, box, false);
+        sys.on_rebuild(g, box);
+        sys.set_reference(t, yy);
+        ++list_rebuilds;
+    }
+
+    [[noreturn]] void fail(int flag, double t) {
+        std::string klu;
+        if (flag == CV_LSETUP_FAIL || flag == CV_LSOLVE_FAIL)
+            klu = fmt::format(" (KLU last flag {})", static_cast<long>(SUNLinSolLastFlag(ls.get())));
+        throw BlowUpError(fmt::format("cvode-bdf ({} dynamics): CVODE failed with {}{} at t = {:.9g} s{}{}",
+                                      to_string(sys.dynamics()), flag_name(flag), klu, t,
+                                      last_message.empty() ? "" : ": ", last_message));
+    }
+
+    // The largest speed (m/s) of a free grain, from CVODE's derivative at t_cur.
+    double max_speed() {
+        if (CVodeGetDky(mem.get(), t_cur, 1, dy_out.get()) != CV_SUCCESS) return 0.0;
+        const double* dy = N_VGetArrayPointer(dy_out.get());
+        double v2 = 0.0;
+        for (std::int64_t k = 0; k < sys.free_grains(); ++k)
+            v2 = std::max(v2, dy[3 * k] * dy[3 * k] + dy[3 * k + 1] * dy[3 * k + 1] + dy[3 * k + 2] * dy[3 * k + 2]);
+        return std::sqrt(v2);
+    }
+
+    void advance(double t1, Grains& g, const Box& box, VerletList& list) {
+        if (!(t1 > t_out)) throw std::logic_error(fmt::format("cvode-bdf: advance to {} s, not after {} s", t1, t_out));
+        struct Hold {
+            Impl& s;
+            ~Hold() { s.nl = nullptr; }
+        } hold{*this};
+        nl = &list;
+        const double half2 = 0.25 * skin * skin, quarter2 = 0.0625 * skin * skin;
+        void* m = mem.get();
+        long steps = 0;
+        while (t_cur < t1) {
+            // One step per CVode call (CV_ONE_STEP), so CVODE's own step limit
+            // never triggers: count here, and report it under CVODE's flag.
+            if (++steps > tol.max_steps) {
+                last_message = fmt::format("{} internal steps on the way from {:.9g} s to {:.9g} s "
+                                           "(integrator.max_steps); the tolerances may be too tight",
+                                           tol.max_steps, t_out, t1);
+                fail(CV_TOO_MUCH_WORK, t_cur);
+            }
+            callback_error = nullptr;
+            last_message.clear();
+            N_VScale(1.0, y.get(), y_prev.get());
+            const double t_prev = t_cur;
+            // CVODE's derivative exists only after a step (not right after a (re)init,
+            // where the cap set at the restart stays).
+            if (!fresh) {
+                const double speed = max_speed();
+                check_setup(CVodeSetMaxStep(m, speed > 0.0 ? 0.25 * skin / speed : 0.0), "CVodeSetMaxStep");
+            }
+            double t_ret = t_cur;
+            const int flag = CVode(m, t1, y.get(), &t_ret, CV_ONE_STEP);
+            if (callback_error) std::rethrow_exception(std::exchange(callback_error, nullptr));
+            if (flag < 0) fail(flag, t_ret);
+            fresh = false;
+            t_cur = t_ret;
+            const double* yy = N_VGetArrayPointer(y.get());
+            const double d2 = sys.max_displacement2(t_cur, yy);
+            if (!std::isfinite(d2)) fail(CV_RHSFUNC_FAIL, t_cur);
+            if (d2 > half2) {
+                // The step may have missed a contact: redo it from t_prev with a
+                // fresh list and a smaller step.
+                double h_last = 0.0;
+                CVodeGetLastStep(m, &h_last);
+                bank();
+                N_VScale(1.0, y_prev.get(), y.get());
+                t_cur = t_prev;
+                rebuild(t_cur, N_VGetArrayPointer(y.get()), g, box, list);
+                check_setup(CVodeReInit(m, t_cur, y.get()), "CVodeReInit");
+                check_setup(CVodeSetMaxStep(m, 0.25 * h_last), "CVodeSetMaxStep");
+                fresh = true;
+                ++restarts;
+                if (restarts > 100 * (list_rebuilds + 1))
+                    throw BlowUpError(fmt::format("cvode-bdf: grains move more than skin/2 within every step at t = "
+                                                  "{:.9g} s; the neighbour list cannot follow", t_cur));
+                continue;
+            }
+            if (d2 > quarter2) rebuild(t_cur, yy, g, box, list);
+        }
+        int flag = CVodeGetDky(m, t1, 0, y_out.get());
+        if (flag != CV_SUCCESS) fail(flag, t1);
+        const double* yo = N_VGetArrayPointer(y_out.get());
+        const double* dyo = yo;
+        if (sys.dynamics() == Dynamics::overdamped) {
+            flag = CVodeGetDky(m, t1, 1, dy_out.get());
+            if (flag != CV_SUCCESS) fail(flag, t1);
+            dyo = N_VGetArrayPointer(dy_out.get());
+        }
+        sys.scatter(t1, yo, dyo, g);
+        const std::int64_t q = sys.ledger_offset();
+        out_integrals = {yo[q], yo[q + 1], yo[q + 2]};
+        t_out = t1;
+    }
+
+};
+
+ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law,
+                                       const ImplicitTolerances& tol, const Grains& g, const Box& box,
+                                       const VerletList& nl, double t0)
+    : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0)) {}
+
+ImplicitIntegrator::~ImplicitIntegrator() = default;
+
+void ImplicitIntegrator::advance(double t1, Grains& g, const Box& box, VerletList& nl) { impl_->advance(t1, g, box, nl); }
+
+double ImplicitIntegrator::time() const { return impl_->t_out; }
+LedgerIntegrals ImplicitIntegrator::integrals() const { return impl_->out_integrals; }
+Dynamics ImplicitIntegrator::dynamics() const { return impl_->sys.dynamics(); }
+
+ImplicitStats ImplicitIntegrator::stats() const {
+    ImplicitStats s = impl_->banked;
+    const ImplicitStats c = impl_->counters();
+    s.steps += c.steps;
+    s.rhs_evals += c.rhs_evals;
+    s.nonlinear_iters += c.nonlinear_iters;
+    s.nonlinear_conv_failures += c.nonlinear_conv_failures;
+    s.linear_iters += c.linear_iters;
+    s.jac_evals += c.jac_evals;
+    s.factorizations += c.factorizations;
+    s.error_test_failures += c.error_test_failures;
+    s.pattern_rebuilds = impl_->pattern_rebuilds;
+    s.list_rebuilds = impl_->list_rebuilds;
+    s.restarts = impl_->restarts;
+    s.nnz = impl_->nnz;
+    return s;
+}
+
+}  // namespace shearcell

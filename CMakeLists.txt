@@ -80,6 +80,7 @@ add_library(shearcell_lib STATIC
   src/io/scene_setup.cpp
   src/io/hdf5_file.cpp
   src/io/run_output.cpp
+  src/io/implicit_stats_io.cpp
   src/io/progress.cpp
   src/app/run.cpp
   src/app/bench.cpp

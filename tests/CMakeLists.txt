@@ -17,6 +17,7 @@ add_executable(shearcell_tests
   cell/test_cell.cpp
   protocol/test_deposit.cpp
   integrate/test_implicit.cpp
+  integrate/test_implicit_run.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp

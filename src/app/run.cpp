@@ -4,6 +4,7 @@
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/observables.hpp"
+#include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/progress.hpp"
 #include "shearcell/io/run_output.hpp"
 #include "shearcell/io/scene_setup.hpp"
@@ -19,6 +20,12 @@ namespace {
 // scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp).
 int run_cell_command(const Config& cfg, const std::filesystem::path& dir, bool force) {
     (void)check_cell_config(cfg);  // bad input costs nothing: no output is created
+    // The cell's walls move by a Drive each step, which the implicit state does not hold yet.
+    if (cfg.integrator.method != IntegratorMethod::verlet || cfg.scene.dynamics != Dynamics::inertial)
+        throw InputError(fmt::format("{}: scene.kind = \"cell\" runs with integrator.method = \"verlet\" and "
+                                     "scene.dynamics = \"inertial\" only (the cvode-bdf integrator and overdamped "
+                                     "dynamics are for box and import scenes so far)",
+                                     cfg.source.string()));
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
     for (const auto& [name, unit] : cell_columns()) {
@@ -58,7 +65,8 @@ int run_command(const RunOptions& opt) {
 
     Engine engine(build_scene(cfg), settings);
     const std::size_t n = engine.grains().size();
-    fmt::print("shearcell run: {}; {} steps of {:.4g} s\n", engine.scene().description, cfg.time.steps, engine.dt());
+    fmt::print("shearcell run: {}; {} steps of {:.4g} s; {} dynamics, {} integrator\n", engine.scene().description,
+               cfg.time.steps, engine.dt(), to_string(cfg.scene.dynamics), to_string(cfg.integrator.method));
 
     auto sample = [&](double rate) {
         std::vector<double> row;
@@ -92,9 +100,18 @@ int run_command(const RunOptions& opt) {
         progress.done();
         // The time series up to the last good sample is kept; the state with the
         // bad values is not written.
+        write_integrator_stats(out, engine);
         const auto path = out.finish(std::string("failed: ") + e.what());
         fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
         throw;
+    }
+    write_integrator_stats(out, engine);
+    if (const ImplicitIntegrator* imp = engine.implicit()) {
+        const ImplicitStats st = imp->stats();
+        fmt::print("shearcell run: cvode-bdf: {} steps, {} Newton iterations, {} Jacobians, {} factorizations, "
+                   "{} pattern rebuilds, {} error-test failures\n",
+                   st.steps, st.nonlinear_iters, st.jac_evals, st.factorizations, st.pattern_rebuilds,
+                   st.error_test_failures);
     }
     if (cfg.output.final_frame) {
         // The engine wraps positions only at neighbour rebuilds; files hold them wrapped.

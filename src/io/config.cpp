@@ -90,6 +90,16 @@ struct Names<FluidModel> {
         {{"still", FluidModel::still}, {"affine", FluidModel::affine}}};
 };
 template <>
+struct Names<Dynamics> {
+    static constexpr std::array<std::pair<std::string_view, Dynamics>, 2> list{
+        {{"inertial", Dynamics::inertial}, {"overdamped", Dynamics::overdamped}}};
+};
+template <>
+struct Names<IntegratorMethod> {
+    static constexpr std::array<std::pair<std::string_view, IntegratorMethod>, 2> list{
+        {{"verlet", IntegratorMethod::verlet}, {"cvode-bdf", IntegratorMethod::cvode_bdf}}};
+};
+template <>
 struct Names<Role> {
     static constexpr std::array<std::pair<std::string_view, Role>, 3> list{
         {{"free", Role::free}, {"fixed", Role::fixed}, {"driven", Role::driven}}};
@@ -140,6 +150,8 @@ void describe(Config& c, V& v) {
     SceneConfig& s = c.scene;
     v(s.kind, "scene.kind", "", any,
       "box: random grains in a periodic cube; import: read scene.import.file; cell: the shear cell protocol");
+    v(s.dynamics, "scene.dynamics", "", any,
+      "inertial (m dv/dt = F - b v - m g) or overdamped (b dx/dt = F - m g, the m -> 0 limit); box and import scenes");
     v(s.box.grains, "scene.box.grains", "", ge(1), "number of free grains");
     v(s.box.volume_fraction, "scene.box.volume_fraction", "", gt(0).lt(0.74),
       "grain volume over box volume, sets the cube side (0.74: close packing)");
@@ -203,6 +215,15 @@ void describe(Config& c, V& v) {
 
     v(c.output.sample_every, "output.sample_every", "steps", ge(1), "steps between time-series rows");
     v(c.output.final_frame, "output.final_frame", "", any, "write the last frame");
+
+    IntegratorConfig& in = c.integrator;
+    v(in.method, "integrator.method", "", any,
+      "verlet: explicit fixed steps (velocity-Verlet; forward Euler when overdamped); cvode-bdf: implicit "
+      "CVODE BDF with a sparse KLU Jacobian, adaptive steps inside each time.dt (box and import scenes)");
+    v(in.rtol, "integrator.rtol", "", gt(0).lt(1), "cvode-bdf: relative tolerance");
+    v(in.atol, "integrator.atol", "d", gt(0),
+      "cvode-bdf: absolute tolerance of positions (velocities: atol d / t_c; ledger integrals: atol k d^2)");
+    v(in.max_steps, "integrator.max_steps", "", ge(1), "cvode-bdf: internal steps allowed within one time.dt");
 }
 
 // ---- field <-> TOML node, shared by the writer and the markdown table ------

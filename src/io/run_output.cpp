@@ -315,4 +315,9 @@ void RunOutput::write_xdmf() const {
     }
 }
 
+h5::Group RunOutput::root() const {
+    require_open("root");
+    return file_->root();
+}
+
 }  // namespace shearcell

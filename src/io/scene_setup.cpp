@@ -43,6 +43,27 @@ Scene build_scene(const Config& cfg) {
 }
 
 EngineSettings engine_settings(const Config& cfg) {
+    const std::string file = cfg.source.string();
+    const bool overdamped = cfg.scene.dynamics == Dynamics::overdamped;
+    if (overdamped && !(cfg.material.drag > 0.0))
+        throw InputError(fmt::format("{}: scene.dynamics = \"overdamped\" needs material.drag > 0 (b dx/dt = F)", file));
+    EngineSettings s{cfg.time.dt, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap,
+                     cfg.guard.energy_growth};
+    s.method = cfg.integrator.method;
+    s.dynamics = cfg.scene.dynamics;
+    s.tolerances = {cfg.integrator.rtol, cfg.integrator.atol, static_cast<long>(cfg.integrator.max_steps)};
+    // cvode-bdf chooses its own steps; time.dt is only the sampling interval.
+    if (s.method == IntegratorMethod::cvode_bdf) return s;
+    if (overdamped) {
+        // Forward Euler on a binary contact: delta_{n+1} = (1 - 2 k dt / b) delta_n.
+        const double limit = cfg.material.drag / cfg.material.stiffness;
+        if (cfg.time.dt >= limit)
+            throw InputError(fmt::format(
+                "{}: time.dt = {:.4g} s is above forward Euler's stability limit for overdamped grains, b/k = {:.4g} s "
+                "(a packing needs below b/(k z)); use integrator.method = \"cvode-bdf\"",
+                file, cfg.time.dt, limit));
+        return s;
+    }
     // Velocity-Verlet on a binary contact is unstable above 2/omega0,
     // omega0 = sqrt(2k/m); a packing's limit is lower still (2/omega_max of the
     // contact network), which the run-time energy guard catches. A dt above the
@@ -53,7 +74,7 @@ EngineSettings engine_settings(const Config& cfg) {
             "{}: time.dt = {:.4g} s is above the stability limit of a binary contact, 2/sqrt(2k/m) = {:.4g} s "
             "(k = {:.4g} N/m, m = {:.4g} kg); a dense packing needs dt well below it (the paper: {:.4g} s)",
             cfg.source.string(), cfg.time.dt, limit, cfg.material.stiffness, cfg.material.mass, 2.0 / 45600.0));
-    return {cfg.time.dt, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap, cfg.guard.energy_growth};
+    return s;
 }
 
 }  // namespace shearcell

@@ -6,6 +6,7 @@
 // output file and `notes/config-keys.md` all come from that one table.
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/integrate/method.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
 #include <array>
@@ -62,6 +63,7 @@ struct CellSceneConfig {
 
 struct SceneConfig {
     SceneKind kind = SceneKind::box;
+    Dynamics dynamics = Dynamics::inertial;  // overdamped: b dx/dt = F (box and import scenes)
     BoxSceneConfig box;
     ImportSceneConfig import;
     CellSceneConfig cell;
@@ -92,6 +94,14 @@ struct OutputConfig {
     bool final_frame = true;
 };
 
+// The integrator of box and import scenes (integrate/method.hpp).
+struct IntegratorConfig {
+    IntegratorMethod method = IntegratorMethod::verlet;
+    double rtol = 1e-6;                   // cvode-bdf: relative tolerance
+    double atol = 1e-8;                   // cvode-bdf: absolute tolerance, in d (positions)
+    std::int64_t max_steps = 100000;      // cvode-bdf: internal steps allowed per time.dt
+};
+
 struct Config {
     int schema_version = kConfigSchemaVersion;
     Material material;
@@ -101,6 +111,7 @@ struct Config {
     NeighborConfig neighbor;
     GuardConfig guard;
     OutputConfig output;
+    IntegratorConfig integrator;
 
     std::filesystem::path source;         // the file it came from (for messages and relative paths)
 };

@@ -55,6 +55,10 @@ public:
     // Throws InputError if the sidecar cannot be written (run.h5 is complete).
     std::filesystem::path finish(const std::string& status);
 
+    // The open file's root group, for writers of their own groups and attributes
+    // (io/implicit_stats_io.hpp). Throws std::logic_error after finish().
+    [[nodiscard]] h5::Group root() const;
+
     [[nodiscard]] const std::filesystem::path& final_path() const { return final_; }
     [[nodiscard]] const std::filesystem::path& tmp_path() const { return tmp_; }
     [[nodiscard]] const std::filesystem::path& xdmf_path() const { return xdmf_; }

@@ -113,3 +113,8 @@ if(SHEARCELL_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The work-precision study of the two integrators across k (validation/,
+# notes/performance.md): `implicit_study [--grains N] [--target ERR] [--quick]`.
+add_executable(implicit_study validation/implicit_study.cpp)
+target_link_libraries(implicit_study PRIVATE shearcell_lib shearcell_options)

@@ -55,3 +55,7 @@ set_tests_properties(cli.demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "cycle 4: 
 # spec section 1: P d / k = 4.4e-3 and I = A omega d sqrt(rho/P) ~ 6e-4 at A = 0.05
 add_test(NAME cli.info_cell COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/cell.toml)
 set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\\.00438.*sqrt\\(rho/P\\) +0\\.000574")
+# The integrators' work-precision study (validation/implicit_study.cpp), quick
+# mode: k x 1 and x 1e4, 30 grains, a few seconds.
+add_test(NAME validation.implicit_study_quick COMMAND implicit_study --quick --grains 30)
+set_tests_properties(validation.implicit_study_quick PROPERTIES PASS_REGULAR_EXPRESSION "\\| overdamped \\| 6\\.54e\\+06 \\|")

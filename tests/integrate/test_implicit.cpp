@@ -154,8 +154,12 @@ TEST_CASE("implicit: a 100-grain packing follows velocity-Verlet over a short ho
     s.material.drag = mat.drag;
     random_velocities(s.grains, 5e-2, 5);
     const double horizon = 4.0 * tc;
+    // Skin 0.04 d: the fastest grains (~0.15 m/s) move 0.08 d over the horizon,
+    // so CVODE rebuilds the list (at skin/4) inside its integration, and the
+    // Jacobian gets new patterns, which the agreement must survive.
+    const double skin = 0.04 * d;
     auto verlet = [&](double dt) {
-        Engine e(s, settings(dt, 0.2 * d));
+        Engine e(s, settings(dt, skin));
         e.run(static_cast<std::int64_t>(std::llround(horizon / dt)));
         return flat(unwrapped_by_id(e.grains(), e.box()));
     };
@@ -164,7 +168,7 @@ TEST_CASE("implicit: a 100-grain packing follows velocity-Verlet over a short ho
     double verlet_err = 0.0;
     for (std::size_t i = 0; i < x1.size(); ++i) verlet_err = std::max(verlet_err, std::abs(x1[i] - x2[i]) / 3.0);
     const double rtol = 1e-8, atol = 1e-10;
-    Engine e(s, implicit_settings(horizon / 8.0, 0.2 * d, rtol, atol));
+    Engine e(s, implicit_settings(horizon / 8.0, skin, rtol, atol));
     e.run(8);
     const std::vector<double> xc = flat(unwrapped_by_id(e.grains(), e.box()));
     const double box = s.box.length().x();
@@ -175,7 +179,11 @@ TEST_CASE("implicit: a 100-grain packing follows velocity-Verlet over a short ho
     SHEARCELL_CHECK_CLOSE(xc, x2, 2.0 * (verlet_err + cvode_err) / box, box);
     const ImplicitStats st = e.implicit()->stats();
     CHECK(st.steps > 0);
-    CHECK(st.pattern_rebuilds >= 1);
+    CHECK(st.list_rebuilds >= 1);
+    // The first pattern, then at most one per build (a pattern is made at the
+    // first Jacobian evaluation after a build).
+    CHECK(st.pattern_rebuilds >= 2);
+    CHECK(st.pattern_rebuilds <= st.list_rebuilds + 1);
     CHECK(st.factorizations >= st.pattern_rebuilds);
     CHECK(st.nnz > 0);
     // The ledger closes to the integration tolerance (path integrals are states).

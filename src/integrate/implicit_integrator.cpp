@@ -85,6 +85,11 @@ struct ImplicitIntegrator::Impl {
         a.reset(created(SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSR_MAT, ctx.get()), "the sparse Jacobian"));
         write_identity_pattern();
         ls.reset(created(SUNLinSol_KLU(y.get(), a.get(), ctx.get()), "the KLU linear solver"));
+        // The pattern is structurally symmetric (every contact block has its
+        // transpose, x' = v pairs with the self block), so AMD suits it; it
+        // refactorized a 100-grain overdamped packing 30% faster than KLU's
+        // default COLAMD (notes/performance.md).
+        check_setup(SUNLinSol_KLUSetOrdering(ls.get(), 0), "SUNLinSol_KLUSetOrdering(AMD)");
         mem.reset(created(CVodeCreate(CV_BDF, ctx.get()), "the CVODE memory"));
         void* m = mem.get();
         check_setup(CVodeSetErrHandlerFn(m, &Impl::on_error, this), "CVodeSetErrHandlerFn");

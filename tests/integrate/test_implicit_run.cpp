@@ -106,3 +106,9 @@ TEST_CASE("run refuses what the implicit path does not cover, naming the key", "
     CHECK_THROWS_AS(run_command(options(cfg, dir / "d", cell)), InputError);
     CHECK_THROWS_WITH(run_command(options(cfg, dir / "d", cell)), Contains("integrator.method"));
 }
+
+TEST_CASE("the overdamped bed example parses into a cvode-bdf run", "[integrate][implicit][app]") {
+    const Config c = load_config(fs::path(SHEARCELL_SOURCE_DIR) / "configs/examples/bed_overdamped.toml");
+    CHECK(c.integrator.method == IntegratorMethod::cvode_bdf);
+    CHECK(c.scene.dynamics == Dynamics::overdamped);
+}

@@ -38,8 +38,9 @@ find_package(fmt REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 # HDF5 (C API): run output (src/io/hdf5_*.cpp only).
 find_package(HDF5 REQUIRED COMPONENTS C)
-# SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/). KLU (SuiteSparse)
-# for the sparse implicit whole-system integrator arrives with issue 5.
+# SUNDIALS CVODE: the stiff bottom-wall load law (src/wall/) and the implicit
+# whole-system integrator (src/integrate/implicit_integrator.cpp), which solves
+# its Newton systems with SUNDIALS' KLU (SuiteSparse) interface.
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 # voro++ 0.4.6 (Debian voro++-dev): the Voronoi tessellation of src/analysis/voronoi.cpp.
 # It ships no CMake config, so an imported target is made here; its headers are
@@ -81,6 +82,9 @@ add_library(shearcell_lib STATIC
   src/analysis/cna.cpp
   src/analysis/distribution.cpp
   src/analysis/frame_analysis.cpp
+  src/integrate/overdamped.cpp
+  src/integrate/grain_system.cpp
+  src/integrate/implicit_integrator.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
   src/io/config.cpp
@@ -93,6 +97,7 @@ add_library(shearcell_lib STATIC
   src/io/hdf5_file.cpp
   src/io/run_output.cpp
   src/io/checkpoint.cpp
+  src/io/implicit_stats_io.cpp
   src/io/progress.cpp
   src/io/analysis_io.cpp
   src/app/run.cpp
@@ -110,7 +115,9 @@ target_link_libraries(shearcell_lib
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared
           # the Voronoi tessellation (src/analysis/voronoi.cpp only)
-          voro::voro)
+          voro::voro
+          # the implicit whole-system integrator: sparse CSR Jacobian, KLU
+          SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")
@@ -144,3 +151,8 @@ if(SHEARCELL_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The work-precision study of the two integrators across k (validation/,
+# notes/performance.md): `implicit_study [--grains N] [--target ERR] [--quick]`.
+add_executable(implicit_study validation/implicit_study.cpp)
+target_link_libraries(implicit_study PRIVATE shearcell_lib shearcell_options)

@@ -17,6 +17,8 @@ add_executable(shearcell_tests
   cell/test_cell.cpp
   protocol/test_deposit.cpp
   protocol/test_checkpoint.cpp
+  integrate/test_implicit.cpp
+  integrate/test_implicit_run.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp
@@ -86,3 +88,7 @@ set_tests_properties(cli.analyze_run_file PROPERTIES FIXTURES_REQUIRED demo_run
   PASS_REGULAR_EXPRESSION "\"frame\": \"final\".*\"n_grains\": [0-9]+, \"n_free\": [0-9]+,.*\"phi_mean\": 0\\.[0-9]+")
 add_test(NAME cli.analyze_bad_neighbors_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --neighbors nearest:0; test $? -eq 2")
+# The integrators' work-precision study (validation/implicit_study.cpp), quick
+# mode: k x 1 and x 1e4, 30 grains, a few seconds.
+add_test(NAME validation.implicit_study_quick COMMAND implicit_study --quick --grains 30)
+set_tests_properties(validation.implicit_study_quick PROPERTIES PASS_REGULAR_EXPRESSION "\\| overdamped \\| 6\\.54e\\+06 \\|")

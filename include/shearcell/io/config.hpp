@@ -7,6 +7,7 @@
 #include "shearcell/analysis/neighbors.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/integrate/method.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
 #include <array>
@@ -84,6 +85,7 @@ struct CellSceneConfig {
 
 struct SceneConfig {
     SceneKind kind = SceneKind::box;
+    Dynamics dynamics = Dynamics::inertial;  // overdamped: b dx/dt = F (box and import scenes)
     BoxSceneConfig box;
     ImportSceneConfig import;
     CellSceneConfig cell;
@@ -124,6 +126,14 @@ struct OutputConfig {
     bool final_frame = true;
 };
 
+// The integrator of box and import scenes (integrate/method.hpp).
+struct IntegratorConfig {
+    IntegratorMethod method = IntegratorMethod::verlet;
+    double rtol = 1e-6;                   // cvode-bdf: relative tolerance
+    double atol = 1e-8;                   // cvode-bdf: absolute tolerance, in d (positions)
+    std::int64_t max_steps = 100000;      // cvode-bdf: internal steps allowed per time.dt
+};
+
 struct Config {
     int schema_version = kConfigSchemaVersion;
     Material material;
@@ -134,6 +144,7 @@ struct Config {
     GuardConfig guard;
     OutputConfig output;
     AnalysisConfig analysis;
+    IntegratorConfig integrator;
 
     std::filesystem::path source;         // the file it came from (for messages and relative paths)
 };

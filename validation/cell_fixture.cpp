@@ -6,6 +6,8 @@
 #include "shearcell/io/run_output.hpp"
 #include "shearcell/protocol/cell_run.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <fmt/format.h>
 #include <numbers>
 
@@ -92,6 +94,21 @@ CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt) {
     EngineSettings es{dt, cfg.neighbor.skin * d, cfg.guard.hard_overlap, cfg.guard.energy_growth, opt.drag_scheme};
     sim.engine = std::make_unique<Engine>(std::move(scene), es, sim.drive);
     return sim;
+}
+
+std::vector<std::int64_t> free_ids(const CellSim& sim) {
+    const Grains& g = sim.engine->grains();
+    std::vector<std::int64_t> ids;
+    for (std::size_t i = 0; i < g.id.size(); ++i)
+        if (g.role[i] == Role::free) ids.push_back(g.id[i]);
+    std::sort(ids.begin(), ids.end());
+    return ids;
+}
+
+double run_timed(CellSim& sim, std::int64_t steps) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.engine->run(steps);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace shearcell::validation

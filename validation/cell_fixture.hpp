@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace shearcell::validation {
 
@@ -43,5 +44,11 @@ struct CellSim {
     [[nodiscard]] Eigen::Matrix3Xd positions_by_id() const;
 };
 [[nodiscard]] CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt);
+
+// Ids of the free grains of a sim, ascending (columns of positions_by_id()).
+[[nodiscard]] std::vector<std::int64_t> free_ids(const CellSim& sim);
+// Steps the engine `steps` times and returns the wall-clock time spent, s
+// (std::chrono::steady_clock around the stepping only).
+double run_timed(CellSim& sim, std::int64_t steps);
 
 }  // namespace shearcell::validation

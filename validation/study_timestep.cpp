@@ -1,12 +1,418 @@
-// Study timestep: not written yet (see notes/validation/README.md for the plan).
+// Study 1: time-step convergence and work-precision (issue 6). One compressed
+// cell is sheared from the same state (t = 0, the CVODE wall active) at
+// dt = dt0 2^-k for both drag schemes of the grain integrator, against the
+// modified scheme at dt0 2^-kref (the reference: the smallest dt, not a
+// Richardson estimate, so its own error is stated as the k = kmax error / 4^(kref-kmax)).
+// Errors are sampled along the run, because a dense sheared packing is
+// chaotic: a difference between two runs grows exponentially, and once it
+// reaches the overlap scale P d / k the runs go through different
+// rearrangements and the error saturates at the grain scale whatever dt is.
+// The order is therefore asserted at a short horizon, and shown against the
+// horizon; a run from a perturbed state measures the divergence rate.
+#include "cell_fixture.hpp"
 #include "study.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <random>
+#include <set>
 
 namespace shearcell::validation {
 
-StudyResult study_timestep(const StudyContext&) {
+namespace {
+
+using Pair = std::pair<std::int64_t, std::int64_t>;
+
+// Pairs (by id, at least one free grain) that overlap now, from the Verlet list.
+std::set<Pair> contact_set(const CellSim& sim) {
+    const Grains& g = sim.engine->grains();
+    const VerletList& nl = sim.engine->neighbors();
+    const double d = sim.engine->scene().material.diameter;
+    std::set<Pair> out;
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::uint32_t j = nl.neighbors()[k];
+            const Eigen::Vector3d r = sim.engine->box().min_image(Eigen::Vector3d(g.x.col(static_cast<Eigen::Index>(i)) - g.x.col(j)));
+            if (r.norm() >= d) continue;
+            const std::int64_t a = g.id[i], b = g.id[j];
+            out.insert({std::min(a, b), std::max(a, b)});
+        }
+    return out;
+}
+
+std::size_t set_difference_size(const std::set<Pair>& a, const std::set<Pair>& b) {
+    std::size_t n = 0;
+    for (const Pair& p : a) n += b.count(p) ? 0 : 1;
+    for (const Pair& p : b) n += a.count(p) ? 0 : 1;
+    return n;
+}
+
+struct Sample {
+    Eigen::Matrix3Xd x;     // m, by id
+    double s = 0.0;         // m, the bottom wall's coordinate
+    double residual = 0.0;  // J, the energy ledger's residual
+    double seconds = 0.0;   // s of wall-clock time stepping so far
+    std::set<Pair> contacts;
+};
+struct Run {
+    std::vector<Sample> at;  // at t_j = j * every * dt0, j = 0..samples
+    WallStats wall;          // at the horizon sample
+};
+
+struct Plan {
+    double dt0 = 0.0;            // s
+    std::int64_t every = 0;      // steps at dt0 between samples
+    int samples = 0;             // samples after t = 0
+    int horizon = 0;             // the sample where the order is asserted
+};
+
+Run shear_run(const CompressedCell& c, CellSimOptions opt, const Plan& p, int k) {
+    opt.dt = p.dt0 / std::ldexp(1.0, k);
+    CellSim sim = shear_from(c, opt);
+    Run run;
+    double seconds = 0.0;
+    for (int j = 0; j <= p.samples; ++j) {
+        if (j > 0) seconds += run_timed(sim, p.every << k);
+        run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(), seconds,
+                          contact_set(sim)});
+        if (j == p.horizon) run.wall = sim.drive->wall()->stats();
+    }
+    return run;
+}
+
+struct Errors {
+    double max = 0.0, rms = 0.0;  // d: position error over the free grains
+    double s = 0.0;               // m
+};
+Errors errors(const Sample& a, const Sample& ref, const std::vector<std::int64_t>& ids, double d) {
+    Errors e;
+    for (const std::int64_t id : ids) {
+        const double r = (a.x.col(id) - ref.x.col(id)).norm() / d;
+        e.max = std::max(e.max, r);
+        e.rms += r * r;
+    }
+    e.rms = std::sqrt(e.rms / static_cast<double>(ids.size()));
+    e.s = std::abs(a.s - ref.s);
+    return e;
+}
+
+std::string ratios(const std::vector<double>& y) {
+    std::string out;
+    for (std::size_t i = 0; i + 1 < y.size(); ++i) out += fmt::format("{}{:.2f}", i ? ", " : "", y[i] / y[i + 1]);
+    return out;
+}
+
+// A dt series: one run per k and its errors at the horizon.
+struct DtSeries {
+    std::vector<Run> runs;
+    std::vector<double> dt, max, rms, s, residual, seconds, contacts_differ;
+};
+
+// The same cell with every free grain moved by eps * d in a random direction.
+CompressedCell perturbed(const CompressedCell& c, double eps, std::uint64_t seed) {
+    CompressedCell p = c;
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    Grains& g = p.state.grains;
+    for (Eigen::Index i = 0; i < g.cols(); ++i) {
+        if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+        const Eigen::Vector3d u(n(rng), n(rng), n(rng));
+        g.x.col(i) += eps * c.cfg.material.diameter * u.normalized();
+    }
+    return p;
+}
+
+std::string g3(double v) { return fmt::format("{:.3g}", v); }
+
+}  // namespace
+
+StudyResult study_timestep(const StudyContext& ctx) {
     StudyResult r;
-    r.markdown = "Not implemented yet: this study has no runs, so it reports nothing.\n";
-    r.check("study implemented", 0.0, 1.0, 1.0, "1", "a study that does not run cannot pass");
+    const auto started = std::chrono::steady_clock::now();
+    const bool q = ctx.quick();
+    const double omega = 10.0 * std::numbers::pi;  // rad/s: a period of 0.2 s
+    const std::int64_t per_cycle = 4560;            // the paper's dt, 4.386e-5 s
+    const double edge = q ? 5.0 : 8.0;
+    const CompressedCell cell = compressed_cell(cell_config(edge, 0.1, omega, per_cycle, 1), ctx.work / "compress");
+    const Material& mat = cell.cfg.material;
+    const double d = mat.diameter;
+    const double overlap_scale = cell.cfg.scene.cell.pressure * d / mat.stiffness;  // in d: P d^2 / (k d) / d
+    // Samples every 19 steps of dt0 (1/240 cycle, 0.83 ms) up to 1/8 cycle; the
+    // order is asserted at 76 steps (1/60 cycle, 3.3 ms, about 9 binary
+    // collision times), short of the divergence time measured below.
+    const Plan plan{2.0 * std::numbers::pi / omega / static_cast<double>(per_cycle), 19, 30, 4};
+    const int kmax = q ? 5 : 6, kref = kmax + 2;
+    CellSimOptions base;
+    base.wall_rtol = 1e-10;  // the wall's tolerance error below the smallest dt's splitting error
+    const double t_h = static_cast<double>(plan.every * plan.horizon) * plan.dt0;
+    auto t_of = [&](int j) { return static_cast<double>(plan.every * j) * plan.dt0; };
+
+    const Run ref = shear_run(cell, base, plan, kref);
+    std::vector<std::int64_t> ids;
+    {
+        CellSimOptions o = base;
+        o.dt = plan.dt0;
+        ids = free_ids(shear_from(cell, o));
+    }
+    const auto H = static_cast<std::size_t>(plan.horizon);
+    const Sample& href = ref.at[H];
+
+    auto dt_series = [&](DragScheme scheme) {
+        DtSeries s;
+        CellSimOptions o = base;
+        o.drag_scheme = scheme;
+        for (int k = 0; k <= kmax; ++k) {
+            s.runs.push_back(shear_run(cell, o, plan, k));
+            const Sample& h = s.runs.back().at[H];
+            const Errors e = errors(h, href, ids, d);
+            s.dt.push_back(plan.dt0 / std::ldexp(1.0, k));
+            s.max.push_back(e.max);
+            s.rms.push_back(e.rms);
+            s.s.push_back(e.s);
+            s.residual.push_back(std::abs(h.residual));
+            s.seconds.push_back(h.seconds);
+            s.contacts_differ.push_back(static_cast<double>(set_difference_size(h.contacts, href.contacts)));
+        }
+        return s;
+    };
+    const DtSeries mod = dt_series(DragScheme::trapezoidal);
+    const DtSeries pla = dt_series(DragScheme::explicit_half_step);
+    const double p_max = loglog_slope(mod.dt, mod.max), p_rms = loglog_slope(mod.dt, mod.rms);
+    const double p_s = loglog_slope(mod.dt, mod.s), p_res = loglog_slope(mod.dt, mod.residual);
+    const double x_max = loglog_slope(pla.dt, pla.max), x_rms = loglog_slope(pla.dt, pla.rms);
+    const double x_s = loglog_slope(pla.dt, pla.s), x_res = loglog_slope(pla.dt, pla.residual);
+
+    // The order against the horizon, and the coarsest run's error along the run.
+    std::vector<double> t_ms, o_max, o_s, o_res, c0;
+    std::vector<std::vector<double>> err_t(static_cast<std::size_t>(kmax + 1));
+    for (int j = 1; j <= plan.samples; ++j) {
+        std::vector<double> mx, ss, rs;
+        for (int k = 0; k <= kmax; ++k) {
+            const Run& run = mod.runs[static_cast<std::size_t>(k)];
+            const Errors e = errors(run.at[static_cast<std::size_t>(j)], ref.at[static_cast<std::size_t>(j)], ids, d);
+            mx.push_back(e.max);
+            ss.push_back(e.s);
+            rs.push_back(std::abs(run.at[static_cast<std::size_t>(j)].residual));
+            err_t[static_cast<std::size_t>(k)].push_back(e.max);
+        }
+        t_ms.push_back(1e3 * t_of(j));
+        o_max.push_back(loglog_slope(mod.dt, mx));
+        o_s.push_back(loglog_slope(mod.dt, ss));
+        o_res.push_back(loglog_slope(mod.dt, rs));
+        c0.push_back(static_cast<double>(set_difference_size(mod.runs[0].at[static_cast<std::size_t>(j)].contacts,
+                                                             ref.at[static_cast<std::size_t>(j)].contacts)));
+    }
+
+    // Divergence: the k = 2 run again from positions moved by 1e-9 d.
+    const double eps = 1e-9;
+    const Run pert = shear_run(perturbed(cell, eps, 11), base, plan, 2);
+    std::vector<double> growth;
+    double lam = 0.0;
+    {
+        std::vector<double> tt, lg;
+        for (int j = 1; j <= plan.samples; ++j) {
+            const double e = errors(pert.at[static_cast<std::size_t>(j)], mod.runs[2].at[static_cast<std::size_t>(j)], ids, d).max;
+            growth.push_back(e);
+            // The linear regime: far below the overlap scale.
+            if (e < 1e-2 * overlap_scale) {
+                tt.push_back(t_of(j));
+                lg.push_back(std::log(e));
+            }
+        }
+        // Least squares of ln(difference) against t: the largest Lyapunov exponent, 1/s.
+        double st = 0, sl = 0, stt = 0, stl = 0;
+        for (std::size_t i = 0; i < tt.size(); ++i) {
+            st += tt[i];
+            sl += lg[i];
+            stt += tt[i] * tt[i];
+            stl += tt[i] * lg[i];
+        }
+        const double n = static_cast<double>(tt.size());
+        lam = tt.size() >= 2 ? (n * stl - st * sl) / (n * stt - st * st) : std::nan("");
+    }
+    double t_order = 0.0;  // ms: the last sample before the positions' order leaves 2 +- 0.3 for good
+    for (std::size_t j = o_max.size(); j-- > 0;)
+        if (t_order == 0.0 && std::abs(o_max[j] - 2.0) <= 0.3) t_order = t_ms[j];
+    if (t_order == t_ms.back()) t_order = 0.0;
+    double t_div = 0.0;  // ms: the first sample where the coarsest run's error passes the overlap scale
+    for (std::size_t j = 0; j < err_t[0].size(); ++j)
+        if (t_div == 0.0 && err_t[0][j] > overlap_scale) t_div = t_ms[j];
+
+    // CVODE tolerance sweep of the wall law at dt0, against rtol 1e-12 at dt0
+    // (the same dt, so the grains' discretisation error cancels).
+    const std::vector<double> rtols{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10};
+    CellSimOptions tight = base;
+    tight.wall_rtol = 1e-12;
+    const Run wref = shear_run(cell, tight, plan, 0);
+    std::vector<double> w_s, w_x, w_sec, w_steps, w_rhs;
+    std::vector<std::vector<std::string>> w_rows;
+    for (const double rt : rtols) {
+        CellSimOptions o = base;
+        o.wall_rtol = rt;
+        const Run run = shear_run(cell, o, plan, 0);
+        const Errors e = errors(run.at[H], wref.at[H], ids, d);
+        w_s.push_back(e.s);
+        w_x.push_back(e.max);
+        w_sec.push_back(run.at[H].seconds);
+        w_steps.push_back(static_cast<double>(run.wall.steps));
+        w_rhs.push_back(static_cast<double>(run.wall.rhs_evals));
+        w_rows.push_back({fmt::format("{:.0e}", rt), g3(e.s), g3(e.max), fmt::format("{}", run.wall.steps),
+                          fmt::format("{}", run.wall.rhs_evals), fmt::format("{}", run.wall.jac_evals),
+                          fmt::format("{:.4f}", run.at[H].seconds)});
+    }
+
+
+    // s error at the config's default rtol (from the sweep).
+    double s_default = std::nan("");
+    for (std::size_t i = 0; i < rtols.size(); ++i)
+        if (std::abs(rtols[i] / cell.cfg.scene.cell.wall_rtol - 1.0) < 1e-9) s_default = w_s[i];
+
+    // The report.
+    std::vector<std::vector<std::string>> rows;
+    for (int k = 0; k <= kmax; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        rows.push_back({fmt::format("{}", k), fmt::format("{:.4g}", mod.dt[i]), g3(mod.max[i]), g3(mod.rms[i]), g3(mod.s[i]),
+                        g3(mod.residual[i]), fmt::format("{:.0f}", mod.contacts_differ[i]), g3(pla.max[i]), g3(pla.rms[i]),
+                        g3(pla.s[i]), g3(pla.residual[i]), fmt::format("{:.4f} / {:.4f}", mod.seconds[i], pla.seconds[i])});
+    }
+    const Run& r0 = mod.runs[0];
+    r.markdown = fmt::format(
+        "A cell of L = {} d ({} free grains, seed 1, A = 0.1, omega = 10 pi rad/s, the paper's material, P and "
+        "dt0 = {:.4g} s = 1/{} cycle) is compressed once and sheared from that state at t = 0 (load held at P L^2, "
+        "the overdamped bottom wall integrated by CVODE at rtol 1e-10, so the wall's tolerance error stays below the "
+        "splitting error of the smallest dt), at dt = dt0 2^-k, k = 0..{}. The reference is the modified scheme at "
+        "k = {} (the smallest dt, not a Richardson estimate); its own error is about the k = {} error / 16 = {:.2g} d. "
+        "Errors are taken at the horizon t_h = {:.3g} ms = 1/60 cycle ({} steps of dt0, {:.1f} binary collision "
+        "times t_c = pi/sqrt(2k/m)): positions of the free grains by id (max and rms, in d), the wall coordinate s "
+        "(m), and the ledger residual |(E - E0) - (W_walls - D_drag)| (J; exact: 0). Seconds are wall-clock "
+        "time of the stepping to t_h (std::chrono, one core).\n\n{}\n",
+        edge, ids.size(), plan.dt0, per_cycle, kmax, kref, kmax, mod.max.back() / 16.0, 1e3 * t_h,
+        plan.every * plan.horizon, t_h / (std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass)),
+        md_table({"k", "dt (s)", "modified: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "contacts differing",
+                  "plain VV: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "seconds mod / plain"},
+                 rows));
+    r.markdown += fmt::format(
+        "\nObserved orders (least-squares slope over k = 0..{}):\n\n{}\n"
+        "Pairwise ratios e(dt)/e(dt/2), modified scheme: positions (max) {}; s {}; residual {}. "
+        "Plain velocity-Verlet: positions (max) {}; s {}; residual {}. A ratio far from 4 (or 2) marks an error "
+        "that changes sign between dt and dt/2, so that one of the two is a cancellation.\n\n",
+        kmax,
+        md_table({"quantity", "modified velocity-Verlet (trapezoidal drag)", "plain velocity-Verlet (explicit half-step drag)"},
+                 {{"positions, max over grains", g3(p_max), g3(x_max)},
+                  {"positions, rms over grains", g3(p_rms), g3(x_rms)},
+                  {"wall coordinate s", g3(p_s), g3(x_s)},
+                  {"ledger residual", g3(p_res), g3(x_res)}}),
+        ratios(mod.max), ratios(mod.s), ratios(mod.residual), ratios(pla.max), ratios(pla.s), ratios(pla.residual));
+    r.markdown += fmt::format(
+        "The plain scheme lags the drag by half a step, an error b/m dt/2 per unit time (b/m = {:.3g} 1/s) that is "
+        "first order; at the largest dt the second-order contact error still dominates its positions, so their slope "
+        "lies between 1 and 2, while s and the ledger, which see the drag of every grain, show the first order.\n\n",
+        mat.drag / mat.mass);
+    r.markdown += fmt::format(
+        "**Why a short horizon.** The sheared packing is chaotic. The k = 2 run repeated from positions moved by "
+        "{:.0e} d diverges with a rate of {:.3g} 1/s (least squares of ln max|dx| against t while it is below "
+        "P d / k / 100), an e-folding time of {:.3g} ms. The coarsest run's position error passes the overlap scale "
+        "P d / k = {:.3g} d at t = {} ms; from there the runs go through different rearrangements (the contact sets "
+        "of the k = 0 run and the reference differ in {:.0f} pairs at t_h, {:.0f} at 1/8 cycle, of {} contacts), and the "
+        "error saturates at the grain scale whatever dt is. The observed order of the positions against the horizon "
+        "(figure) stays within 2 +- 0.3 up to t = {} ms and is {:.2g} at 1/8 cycle ({:.3g} ms): that fall is the "
+        "divergence of chaotic trajectories (the finer runs reach the saturation later, which flattens the slope), "
+        "not a loss of order of the scheme. Contact switching inside the horizon (the linear "
+        "spring's force is continuous with a kink at contact) adds an O(dt^2) local velocity error per opening or "
+        "closing, and a bounded number of them in a fixed horizon keep the global order 2, which is what the "
+        "measurement at t_h shows. The ledger residual, a sum over all grains, has order {:.2g} at 1/8 cycle; the "
+        "order of s, one collective coordinate whose error changes sign along the run, scatters from sample to sample.\n\n",
+        eps, lam, 1e3 / lam, overlap_scale, t_div > 0.0 ? fmt::format("{:.3g}", t_div) : "(never)",
+        mod.contacts_differ[0], c0.back(), href.contacts.size(), t_order > 0.0 ? fmt::format("{:.3g}", t_order) : "the end",
+        o_max.back(), t_ms.back(), o_res.back());
+    r.markdown += fmt::format(
+        "**CVODE tolerance sweep** of the wall law at dt0, against rtol 1e-12 at dt0 (the same grain step, so only "
+        "the wall's tolerance error remains), at t_h; CVODE's counters over the {} advances (one per grain step):\n\n{}\n"
+        "For scale: the dt0 discretisation error of s is {:.3g} m (table above); the config's default rtol is {:.0e}. "
+        "At the default rtol the wall's tolerance error of s is {:.2g} of the dt0 discretisation error. "
+        "The wall's internal steps at rtol 1e-10 are {} at k = 0 and {} at k = {} (with {} times the advances): CVODE "
+        "resolves the wall's own relaxation (rate k N_c / b_w), so its work grows far less than the number of grain "
+        "steps. At rtol 1e-10 the wall takes {:.0f}% of the stepping time at dt0 (the time at rtol 1e-3 is the grains' "
+        "share), so the dt sweeps' timings, all at rtol 1e-10, include that cost. The two drag schemes cost the same per step, "
+        "and at k = {} the plain scheme's position error is {:.3g} times the "
+        "modified one's.\n\n",
+        r0.wall.advances, md_table({"rtol", "ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
+        mod.s[0], cell.cfg.scene.cell.wall_rtol, s_default / mod.s[0], r0.wall.steps, mod.runs.back().wall.steps, kmax,
+        std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / w_sec.back()), kmax, pla.max.back() / mod.max.back());
+    r.markdown +=
+        "The work-precision panels have no series for the implicit whole-system integrator (CVODE BDF + KLU): it is "
+        "being built on branch `implicit` and does not support the cell scene.\n";
+
+    const std::string why = "velocity-Verlet is second order for forces that are Lipschitz in x (the linear spring "
+                            "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
+                            "(linear interpolation of the grains over a step) is second order. 0.3 allows the "
+                            "curvature of a fit over 6 points where the largest dt is near the asymptotic range";
+    r.check("observed order, positions (max over grains), modified velocity-Verlet, at t_h", p_max, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("observed order, positions (rms over grains), modified velocity-Verlet, at t_h", p_rms, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("observed order, wall coordinate s, modified velocity-Verlet, at t_h", p_s, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("observed order, ledger residual, modified velocity-Verlet, at t_h", p_res, 1.7, 2.3, "2 +- 0.3",
+            "the ledger's path integrals are trapezoidal and the integrator's energy error is O(dt^2)");
+    r.check("wall tolerance error of s at the default rtol / dt0 discretisation error of s", s_default / mod.s[0], 0.0, 1.0,
+            "< 1", "the default CVODE tolerance must not be what limits the accuracy at the paper's dt");
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (q)
+        r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",
+                "the whole quick harness must run in under 5 minutes on one core");
+
+    // Plots.
+    auto both = [&](const std::vector<double>& a, const std::vector<double>& b, const std::string& la, const std::string& lb) {
+        return std::vector<validation::Series>{{la, mod.dt, a, "o-"}, {lb, pla.dt, b, "s--"}};
+    };
+    std::vector<double> dt2;
+    for (const double h : mod.dt) dt2.push_back(mod.max[0] * (h / mod.dt[0]) * (h / mod.dt[0]));
+    auto pos = both(mod.max, pla.max, "modified VV, max", "plain VV, max");
+    pos.push_back({"modified VV, rms", mod.dt, mod.rms, "o:"});
+    pos.push_back({"plain VV, rms", pla.dt, pla.rms, "s:"});
+    pos.push_back({"dt^2", mod.dt, dt2, "k-"});
+    r.plots.push_back({"timestep_positions.png", fmt::format("Free grains' position error at t = {:.3g} ms", 1e3 * t_h),
+                       "dt (s)", "position error (d)", true, true, pos});
+    r.plots.push_back({"timestep_wall.png", fmt::format("Wall coordinate error at t = {:.3g} ms", 1e3 * t_h), "dt (s)",
+                       "|s - s_ref| (m)", true, true, both(mod.s, pla.s, "modified VV", "plain VV")});
+    r.plots.push_back({"timestep_ledger.png", fmt::format("Energy ledger residual at t = {:.3g} ms", 1e3 * t_h), "dt (s)",
+                       "|residual| (J)", true, true, both(mod.residual, pla.residual, "modified VV", "plain VV")});
+    r.plots.push_back({"timestep_horizon.png", "Observed order (modified VV) against the horizon", "t (ms)",
+                       "observed order", false, false,
+                       {{"positions, max", t_ms, o_max, "o-"}, {"wall s", t_ms, o_s, "s-"}, {"ledger residual", t_ms, o_res, "^-"}}});
+    std::vector<validation::Series> div;
+    for (int k = 0; k <= kmax; ++k) div.push_back({fmt::format("k = {}", k), t_ms, err_t[static_cast<std::size_t>(k)], "-"});
+    div.push_back({fmt::format("k = 2 from a {:.0e} d perturbation", eps), t_ms, growth, "k--"});
+    div.push_back({"overlap scale P d / k", {t_ms.front(), t_ms.back()}, {overlap_scale, overlap_scale}, "r:"});
+    r.plots.push_back({"timestep_divergence.png", "Max position error against the reference along the run", "t (ms)",
+                       "max |dx| (d)", false, true, div});
+    r.plots.push_back({"timestep_work_precision.png", fmt::format("Work-precision: positions at t = {:.3g} ms", 1e3 * t_h),
+                       "wall-clock seconds", "max position error (d)", true, true,
+                       {{"modified VV (dt sweep)", mod.seconds, mod.max, "o-"}, {"plain VV (dt sweep)", pla.seconds, pla.max, "s--"}}});
+    r.plots.push_back({"timestep_work_precision_wall.png", fmt::format("Work-precision: wall s at t = {:.3g} ms", 1e3 * t_h),
+                       "wall-clock seconds", "|s - s_ref| (m)", true, true,
+                       {{"modified VV (dt sweep, rtol 1e-10)", mod.seconds, mod.s, "o-"},
+                        {"plain VV (dt sweep, rtol 1e-10)", pla.seconds, pla.s, "s--"},
+                        {"CVODE rtol 1e-3..1e-10 at dt0 (vs rtol 1e-12)", w_sec, w_s, "^-"}}});
+    r.plots.push_back({"timestep_cvode.png", "CVODE wall: error and work against rtol (dt0)", "rtol", "value", true, true,
+                       {{"|s - s_ref| (m)", rtols, w_s, "o-"}, {"CVODE steps", rtols, w_steps, "s-"},
+                        {"rhs evaluations", rtols, w_rhs, "^-"}}});
+
+    Json j = Json::object();
+    j.set("edge_d", edge).set("free_grains", static_cast<std::int64_t>(ids.size())).set("dt0", plan.dt0);
+    j.set("horizon_s", t_h).set("kmax", kmax).set("kref", kref);
+    j.set("dt", mod.dt).set("modified_max", mod.max).set("modified_rms", mod.rms).set("modified_s", mod.s);
+    j.set("modified_residual", mod.residual).set("modified_seconds", mod.seconds).set("contacts_differing", mod.contacts_differ);
+    j.set("plain_max", pla.max).set("plain_rms", pla.rms).set("plain_s", pla.s).set("plain_residual", pla.residual);
+    j.set("plain_seconds", pla.seconds);
+    j.set("order_modified", Json::object().set("max", p_max).set("rms", p_rms).set("s", p_s).set("residual", p_res));
+    j.set("order_plain", Json::object().set("max", x_max).set("rms", x_rms).set("s", x_s).set("residual", x_res));
+    j.set("horizon_ms", t_ms).set("order_max_vs_horizon", o_max).set("order_s_vs_horizon", o_s).set("order_residual_vs_horizon", o_res);
+    j.set("lyapunov_rate", lam).set("divergence_ms", t_div);
+    j.set("cvode_rtol", rtols).set("cvode_s_error", w_s).set("cvode_max_error", w_x).set("cvode_seconds", w_sec);
+    j.set("cvode_steps", w_steps).set("cvode_rhs", w_rhs);
+    r.json = std::move(j);
     return r;
 }
 

@@ -78,6 +78,12 @@ Sweep sweep(const std::string& label, const CompressedCell& c, const CellSimOpti
     return s;
 }
 
+std::string ratios(const std::vector<double>& y) {
+    std::string out;
+    for (std::size_t i = 0; i + 1 < y.size(); ++i) out += fmt::format("{}{:.2f}", i ? ", " : "", y[i] / y[i + 1]);
+    return out;
+}
+
 std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
 
 }  // namespace
@@ -133,12 +139,14 @@ StudyResult study_energy(const StudyContext& ctx) {
                   "/ W_walls", "/ D_drag", "seconds"},
                  rows));
     r.markdown += fmt::format(
-        "\nObserved order of the residual (least-squares slope over k = 0..{}):\n\n{}\n",
+        "\nObserved order of the residual (least-squares slope over k = 0..{}):\n\n{}\n"
+        "Pairwise ratios of max |residual|, e(dt)/e(dt/2): {} {}; {} {}; {} {}.\n\n",
         kmax,
         md_table({"run", "max |residual| over the cycle", "|residual| at the cycle's end"},
                  {{b.label, g3(b.order_max), g3(b.order_end)},
                   {b0.label, g3(b0.order_max), g3(b0.order_end)},
-                  {pl.label, g3(pl.order_max), g3(pl.order_end)}}));
+                  {pl.label, g3(pl.order_max), g3(pl.order_end)}}),
+        b.label, ratios(b.max_res), b0.label, ratios(b0.max_res), pl.label, ratios(pl.max_res));
     r.markdown += fmt::format(
         "At the paper's dt the residual after one cycle is {:.2g} of the walls' work and {:.2g} of the dissipated "
         "energy with the paper's drag. Over a full cycle the runs at different dt have diverged (the packing is "
@@ -154,6 +162,18 @@ StudyResult study_energy(const StudyContext& ctx) {
         b.rel_walls[0], b.rel_drag[0], sign_text, sign_more, pl.order_max, kmax, pl.max_res.back() / b.max_res.back(),
         b0.max_res[0] / b.max_res[0]);
 
+    // A failing order is said in the text, with what the data show about it.
+    for (const Sweep* sw : {&b, &b0}) {
+        if (std::abs(sw->order_max - 2.0) <= 0.3) continue;
+        int pos = 0;
+        for (const CycleRun& run : sw->runs) pos += run.at.back().residual > 0.0 ? 1 : 0;
+        r.markdown += fmt::format(
+            "\n**The order for {} is {:.3g}, outside 2 +- 0.3, and the criterion fails.** The pairwise ratios are {}; "
+            "the residual at the cycle's end is positive in {} of {} runs and negative in the others, so the "
+            "maximum over the cycle comes from different episodes of the diverged runs, and the largest dt is not "
+            "yet in the asymptotic range.\n",
+            sw->label, sw->order_max, ratios(sw->max_res), pos, sw->runs.size());
+    }
     const std::string why = "the state energies are exact at the step ends, the path integrals (drag, the walls' "
                             "work as the trapezoid in space of the wall grains' forces) are trapezoidal, O(dt^2), and "
                             "the integrator's energy error is O(dt^2); 0.3 allows the run-to-run scatter of the "

@@ -59,6 +59,7 @@ struct Sample {
 };
 struct Run {
     std::vector<Sample> at;  // at t_j = j * every * dt0, j = 0..samples
+    std::vector<double> s;   // m: s at every multiple of dt0 (a time every run passes)
     WallStats wall;          // at the horizon sample
 };
 
@@ -74,8 +75,12 @@ Run shear_run(const CompressedCell& c, CellSimOptions opt, const Plan& p, int k)
     CellSim sim = shear_from(c, opt);
     Run run;
     double seconds = 0.0;
+    run.s.push_back(sim.drive->wall()->state().s);
     for (int j = 0; j <= p.samples; ++j) {
-        if (j > 0) seconds += run_timed(sim, p.every << k);
+        for (std::int64_t i = 0; j > 0 && i < p.every; ++i) {
+            seconds += run_timed(sim, std::int64_t{1} << k);
+            run.s.push_back(sim.drive->wall()->state().s);
+        }
         run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(), seconds,
                           contact_set(sim)});
         if (j == p.horizon) run.wall = sim.drive->wall()->stats();
@@ -84,18 +89,20 @@ Run shear_run(const CompressedCell& c, CellSimOptions opt, const Plan& p, int k)
 }
 
 struct Errors {
-    double max = 0.0, rms = 0.0;  // d: position error over the free grains
-    double s = 0.0;               // m
+    double max = 0.0, rms = 0.0;  // d: position error over the free grains at t_j
+    double s = 0.0;               // m: max |s - s_ref| over [0, t_j] (one scalar changes sign; a norm over the window does not)
 };
-Errors errors(const Sample& a, const Sample& ref, const std::vector<std::int64_t>& ids, double d) {
+Errors errors(const Run& run, const Run& ref, int j, const std::vector<std::int64_t>& ids, double d, std::int64_t every) {
+    const Sample& a = run.at[static_cast<std::size_t>(j)];
+    const Sample& b = ref.at[static_cast<std::size_t>(j)];
     Errors e;
     for (const std::int64_t id : ids) {
-        const double r = (a.x.col(id) - ref.x.col(id)).norm() / d;
+        const double r = (a.x.col(id) - b.x.col(id)).norm() / d;
         e.max = std::max(e.max, r);
         e.rms += r * r;
     }
     e.rms = std::sqrt(e.rms / static_cast<double>(ids.size()));
-    e.s = std::abs(a.s - ref.s);
+    for (std::size_t i = 0; i <= static_cast<std::size_t>(j * every); ++i) e.s = std::max(e.s, std::abs(run.s[i] - ref.s[i]));
     return e;
 }
 
@@ -125,6 +132,20 @@ CompressedCell perturbed(const CompressedCell& c, double eps, std::uint64_t seed
     return p;
 }
 
+// The observed order from the points with y above `floor` (NaN when fewer than 3).
+double slope_above(const std::vector<double>& x, const std::vector<double>& y, double floor) {
+    std::vector<double> xs, ys;
+    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+        if (y[i] > floor) {
+            xs.push_back(x[i]);
+            ys.push_back(y[i]);
+        }
+    return xs.size() >= 3 ? loglog_slope(xs, ys) : std::nan("");
+}
+std::size_t count_above(const std::vector<double>& y, double floor) {
+    return static_cast<std::size_t>(std::count_if(y.begin(), y.end(), [&](double v) { return v > floor; }));
+}
+
 std::string g3(double v) { return fmt::format("{:.3g}", v); }
 
 }  // namespace
@@ -146,7 +167,11 @@ StudyResult study_timestep(const StudyContext& ctx) {
     const Plan plan{2.0 * std::numbers::pi / omega / static_cast<double>(per_cycle), 19, 30, 4};
     const int kmax = q ? 5 : 6, kref = kmax + 2;
     CellSimOptions base;
-    base.wall_rtol = 1e-10;  // the wall's tolerance error below the smallest dt's splitting error
+    // The wall's tolerance error below the smallest dt's splitting error: rtol
+    // 1e-12 with atol_s = 1e-12 m; errors of s below 10 atol_s are tolerance
+    // noise and stay out of the fit of s (shown in the table and figure).
+    base.wall_rtol = 1e-12;
+    const double s_floor = 10.0 * cell.cfg.scene.cell.wall_atol_s;
     const double t_h = static_cast<double>(plan.every * plan.horizon) * plan.dt0;
     auto t_of = [&](int j) { return static_cast<double>(plan.every * j) * plan.dt0; };
 
@@ -167,7 +192,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         for (int k = 0; k <= kmax; ++k) {
             s.runs.push_back(shear_run(cell, o, plan, k));
             const Sample& h = s.runs.back().at[H];
-            const Errors e = errors(h, href, ids, d);
+            const Errors e = errors(s.runs.back(), ref, plan.horizon, ids, d, plan.every);
             s.dt.push_back(plan.dt0 / std::ldexp(1.0, k));
             s.max.push_back(e.max);
             s.rms.push_back(e.rms);
@@ -181,9 +206,9 @@ StudyResult study_timestep(const StudyContext& ctx) {
     const DtSeries mod = dt_series(DragScheme::trapezoidal);
     const DtSeries pla = dt_series(DragScheme::explicit_half_step);
     const double p_max = loglog_slope(mod.dt, mod.max), p_rms = loglog_slope(mod.dt, mod.rms);
-    const double p_s = loglog_slope(mod.dt, mod.s), p_res = loglog_slope(mod.dt, mod.residual);
+    const double p_s = slope_above(mod.dt, mod.s, s_floor), p_res = loglog_slope(mod.dt, mod.residual);
     const double x_max = loglog_slope(pla.dt, pla.max), x_rms = loglog_slope(pla.dt, pla.rms);
-    const double x_s = loglog_slope(pla.dt, pla.s), x_res = loglog_slope(pla.dt, pla.residual);
+    const double x_s = slope_above(pla.dt, pla.s, s_floor), x_res = loglog_slope(pla.dt, pla.residual);
 
     // The order against the horizon, and the coarsest run's error along the run.
     std::vector<double> t_ms, o_max, o_s, o_res, c0;
@@ -192,7 +217,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         std::vector<double> mx, ss, rs;
         for (int k = 0; k <= kmax; ++k) {
             const Run& run = mod.runs[static_cast<std::size_t>(k)];
-            const Errors e = errors(run.at[static_cast<std::size_t>(j)], ref.at[static_cast<std::size_t>(j)], ids, d);
+            const Errors e = errors(run, ref, j, ids, d, plan.every);
             mx.push_back(e.max);
             ss.push_back(e.s);
             rs.push_back(std::abs(run.at[static_cast<std::size_t>(j)].residual));
@@ -200,7 +225,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         }
         t_ms.push_back(1e3 * t_of(j));
         o_max.push_back(loglog_slope(mod.dt, mx));
-        o_s.push_back(loglog_slope(mod.dt, ss));
+        o_s.push_back(slope_above(mod.dt, ss, s_floor));
         o_res.push_back(loglog_slope(mod.dt, rs));
         c0.push_back(static_cast<double>(set_difference_size(mod.runs[0].at[static_cast<std::size_t>(j)].contacts,
                                                              ref.at[static_cast<std::size_t>(j)].contacts)));
@@ -214,7 +239,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
     {
         std::vector<double> tt, lg;
         for (int j = 1; j <= plan.samples; ++j) {
-            const double e = errors(pert.at[static_cast<std::size_t>(j)], mod.runs[2].at[static_cast<std::size_t>(j)], ids, d).max;
+            const double e = errors(pert, mod.runs[2], j, ids, d, plan.every).max;
             growth.push_back(e);
             // The linear regime: far below the overlap scale.
             if (e < 1e-2 * overlap_scale) {
@@ -242,18 +267,16 @@ StudyResult study_timestep(const StudyContext& ctx) {
         if (t_div == 0.0 && err_t[0][j] > overlap_scale) t_div = t_ms[j];
 
     // CVODE tolerance sweep of the wall law at dt0, against rtol 1e-12 at dt0
-    // (the same dt, so the grains' discretisation error cancels).
+    // (the dt series' k = 0 run: the same dt, so the grains' discretisation error cancels).
     const std::vector<double> rtols{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10};
-    CellSimOptions tight = base;
-    tight.wall_rtol = 1e-12;
-    const Run wref = shear_run(cell, tight, plan, 0);
+    const Run& wref = mod.runs[0];  // rtol 1e-12 at dt0
     std::vector<double> w_s, w_x, w_sec, w_steps, w_rhs;
     std::vector<std::vector<std::string>> w_rows;
     for (const double rt : rtols) {
         CellSimOptions o = base;
         o.wall_rtol = rt;
         const Run run = shear_run(cell, o, plan, 0);
-        const Errors e = errors(run.at[H], wref.at[H], ids, d);
+        const Errors e = errors(run, wref, plan.horizon, ids, d, plan.every);
         w_s.push_back(e.s);
         w_x.push_back(e.max);
         w_sec.push_back(run.at[H].seconds);
@@ -282,24 +305,26 @@ StudyResult study_timestep(const StudyContext& ctx) {
     r.markdown = fmt::format(
         "A cell of L = {} d ({} free grains, seed 1, A = 0.1, omega = 10 pi rad/s, the paper's material, P and "
         "dt0 = {:.4g} s = 1/{} cycle) is compressed once and sheared from that state at t = 0 (load held at P L^2, "
-        "the overdamped bottom wall integrated by CVODE at rtol 1e-10, so the wall's tolerance error stays below the "
-        "splitting error of the smallest dt), at dt = dt0 2^-k, k = 0..{}. The reference is the modified scheme at "
+        "the overdamped bottom wall integrated by CVODE at rtol 1e-12, atol_s {:.0e} m, so the wall's tolerance error "
+        "stays below the splitting error of the smallest dt), at dt = dt0 2^-k, k = 0..{}. The reference is the modified scheme at "
         "k = {} (the smallest dt, not a Richardson estimate); its own error is about the k = {} error / 16 = {:.2g} d. "
         "Errors are taken at the horizon t_h = {:.3g} ms = 1/60 cycle ({} steps of dt0, {:.1f} binary collision "
         "times t_c = pi/sqrt(2k/m)): positions of the free grains by id (max and rms, in d), the wall coordinate s "
-        "(m), and the ledger residual |(E - E0) - (W_walls - D_drag)| (J; exact: 0). Seconds are wall-clock "
+        "(m: the maximum of |s - s_ref| over [0, t_h] at every multiple of dt0, since one scalar error can pass "
+        "through zero at one instant), and the ledger residual |(E - E0) - (W_walls - D_drag)| (J; exact: 0). Seconds are wall-clock "
         "time of the stepping to t_h (std::chrono, one core).\n\n{}\n",
-        edge, ids.size(), plan.dt0, per_cycle, kmax, kref, kmax, mod.max.back() / 16.0, 1e3 * t_h,
+        edge, ids.size(), plan.dt0, per_cycle, cell.cfg.scene.cell.wall_atol_s, kmax, kref, kmax, mod.max.back() / 16.0, 1e3 * t_h,
         plan.every * plan.horizon, t_h / (std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass)),
         md_table({"k", "dt (s)", "modified: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "contacts differing",
                   "plain VV: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "seconds mod / plain"},
                  rows));
     r.markdown += fmt::format(
-        "\nObserved orders (least-squares slope over k = 0..{}):\n\n{}\n"
+        "\nObserved orders (least-squares slope over k = 0..{}; for s over the errors above 10 atol_s = {:.0e} m, "
+        "{} of {} points for the modified scheme, {} for the plain one):\n\n{}\n"
         "Pairwise ratios e(dt)/e(dt/2), modified scheme: positions (max) {}; s {}; residual {}. "
         "Plain velocity-Verlet: positions (max) {}; s {}; residual {}. A ratio far from 4 (or 2) marks an error "
         "that changes sign between dt and dt/2, so that one of the two is a cancellation.\n\n",
-        kmax,
+        kmax, s_floor, count_above(mod.s, s_floor), mod.s.size(), count_above(pla.s, s_floor),
         md_table({"quantity", "modified velocity-Verlet (trapezoidal drag)", "plain velocity-Verlet (explicit half-step drag)"},
                  {{"positions, max over grains", g3(p_max), g3(x_max)},
                   {"positions, rms over grains", g3(p_rms), g3(x_rms)},
@@ -309,8 +334,9 @@ StudyResult study_timestep(const StudyContext& ctx) {
     r.markdown += fmt::format(
         "The plain scheme lags the drag by half a step, an error b/m dt/2 per unit time (b/m = {:.3g} 1/s) that is "
         "first order; at the largest dt the second-order contact error still dominates its positions, so their slope "
-        "lies between 1 and 2, while s and the ledger, which see the drag of every grain, show the first order.\n\n",
-        mat.drag / mat.mass);
+        "lies between 1 and 2 ({:.3g}), while s and the ledger, which see the drag of every grain, have orders {:.3g} "
+        "and {:.3g}.\n\n",
+        mat.drag / mat.mass, x_max, x_s, x_res);
     r.markdown += fmt::format(
         "**Why a short horizon.** The sheared packing is chaotic. The k = 2 run repeated from positions moved by "
         "{:.0e} d diverges with a rate of {:.3g} 1/s (least squares of ln max|dx| against t while it is below "
@@ -323,25 +349,25 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "not a loss of order of the scheme. Contact switching inside the horizon (the linear "
         "spring's force is continuous with a kink at contact) adds an O(dt^2) local velocity error per opening or "
         "closing, and a bounded number of them in a fixed horizon keep the global order 2, which is what the "
-        "measurement at t_h shows. The ledger residual, a sum over all grains, has order {:.2g} at 1/8 cycle; the "
-        "order of s, one collective coordinate whose error changes sign along the run, scatters from sample to sample.\n\n",
+        "measurement at t_h shows. The ledger residual, a sum over all grains, has order {:.2g} at 1/8 cycle, and s "
+        "{:.2g}.\n\n",
         eps, lam, 1e3 / lam, overlap_scale, t_div > 0.0 ? fmt::format("{:.3g}", t_div) : "(never)",
         mod.contacts_differ[0], c0.back(), href.contacts.size(), t_order > 0.0 ? fmt::format("{:.3g}", t_order) : "the end",
-        o_max.back(), t_ms.back(), o_res.back());
+        o_max.back(), t_ms.back(), o_res.back(), o_s.back());
     r.markdown += fmt::format(
         "**CVODE tolerance sweep** of the wall law at dt0, against rtol 1e-12 at dt0 (the same grain step, so only "
         "the wall's tolerance error remains), at t_h; CVODE's counters over the {} advances (one per grain step):\n\n{}\n"
         "For scale: the dt0 discretisation error of s is {:.3g} m (table above); the config's default rtol is {:.0e}. "
         "At the default rtol the wall's tolerance error of s is {:.2g} of the dt0 discretisation error. "
-        "The wall's internal steps at rtol 1e-10 are {} at k = 0 and {} at k = {} (with {} times the advances): CVODE "
+        "The wall's internal steps at rtol 1e-12 are {} at k = 0 and {} at k = {} (with {} times the advances): CVODE "
         "resolves the wall's own relaxation (rate k N_c / b_w), so its work grows far less than the number of grain "
-        "steps. At rtol 1e-10 the wall takes {:.0f}% of the stepping time at dt0 (the time at rtol 1e-3 is the grains' "
-        "share), so the dt sweeps' timings, all at rtol 1e-10, include that cost. The two drag schemes cost the same per step, "
+        "steps. At rtol 1e-12 the wall takes {:.0f}% of the stepping time at dt0 (the time at rtol 1e-3 is the grains' "
+        "share), so the dt sweeps' timings, all at rtol 1e-12, include that cost. The two drag schemes cost the same per step, "
         "and at k = {} the plain scheme's position error is {:.3g} times the "
         "modified one's.\n\n",
         r0.wall.advances, md_table({"rtol", "ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
         mod.s[0], cell.cfg.scene.cell.wall_rtol, s_default / mod.s[0], r0.wall.steps, mod.runs.back().wall.steps, kmax,
-        std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / w_sec.back()), kmax, pla.max.back() / mod.max.back());
+        std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / mod.seconds[0]), kmax, pla.max.back() / mod.max.back());
     r.markdown +=
         "The work-precision panels have no series for the implicit whole-system integrator (CVODE BDF + KLU): it is "
         "being built on branch `implicit` and does not support the cell scene.\n";
@@ -349,7 +375,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
     const std::string why = "velocity-Verlet is second order for forces that are Lipschitz in x (the linear spring "
                             "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
                             "(linear interpolation of the grains over a step) is second order. 0.3 allows the "
-                            "curvature of a fit over 6 points where the largest dt is near the asymptotic range";
+                            "curvature of a fit whose largest dt is near the edge of the asymptotic range";
     r.check("observed order, positions (max over grains), modified velocity-Verlet, at t_h", p_max, 1.7, 2.3, "2 +- 0.3", why);
     r.check("observed order, positions (rms over grains), modified velocity-Verlet, at t_h", p_rms, 1.7, 2.3, "2 +- 0.3", why);
     r.check("observed order, wall coordinate s, modified velocity-Verlet, at t_h", p_s, 1.7, 2.3, "2 +- 0.3", why);
@@ -392,12 +418,11 @@ StudyResult study_timestep(const StudyContext& ctx) {
                        {{"modified VV (dt sweep)", mod.seconds, mod.max, "o-"}, {"plain VV (dt sweep)", pla.seconds, pla.max, "s--"}}});
     r.plots.push_back({"timestep_work_precision_wall.png", fmt::format("Work-precision: wall s at t = {:.3g} ms", 1e3 * t_h),
                        "wall-clock seconds", "|s - s_ref| (m)", true, true,
-                       {{"modified VV (dt sweep, rtol 1e-10)", mod.seconds, mod.s, "o-"},
-                        {"plain VV (dt sweep, rtol 1e-10)", pla.seconds, pla.s, "s--"},
+                       {{"modified VV (dt sweep, rtol 1e-12)", mod.seconds, mod.s, "o-"},
+                        {"plain VV (dt sweep, rtol 1e-12)", pla.seconds, pla.s, "s--"},
                         {"CVODE rtol 1e-3..1e-10 at dt0 (vs rtol 1e-12)", w_sec, w_s, "^-"}}});
-    r.plots.push_back({"timestep_cvode.png", "CVODE wall: error and work against rtol (dt0)", "rtol", "value", true, true,
-                       {{"|s - s_ref| (m)", rtols, w_s, "o-"}, {"CVODE steps", rtols, w_steps, "s-"},
-                        {"rhs evaluations", rtols, w_rhs, "^-"}}});
+    r.plots.push_back({"timestep_cvode.png", "CVODE wall at dt0: error of s against its work (rtol 1e-3 left ... 1e-10 right)",
+                       "right-hand-side evaluations to t_h", "|s - s_ref| (m)", true, true, {{"", w_rhs, w_s, "o-"}}});
 
     Json j = Json::object();
     j.set("edge_d", edge).set("free_grains", static_cast<std::int64_t>(ids.size())).set("dt0", plan.dt0);

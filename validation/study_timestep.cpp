@@ -185,10 +185,11 @@ StudyResult study_timestep(const StudyContext& ctx) {
     const auto H = static_cast<std::size_t>(plan.horizon);
     const Sample& href = ref.at[H];
 
-    auto dt_series = [&](DragScheme scheme) {
+    auto dt_series = [&](DragScheme scheme, double rtol) {
         DtSeries s;
         CellSimOptions o = base;
         o.drag_scheme = scheme;
+        o.wall_rtol = rtol;
         for (int k = 0; k <= kmax; ++k) {
             s.runs.push_back(shear_run(cell, o, plan, k));
             const Sample& h = s.runs.back().at[H];
@@ -203,8 +204,12 @@ StudyResult study_timestep(const StudyContext& ctx) {
         }
         return s;
     };
-    const DtSeries mod = dt_series(DragScheme::trapezoidal);
-    const DtSeries pla = dt_series(DragScheme::explicit_half_step);
+    const DtSeries mod = dt_series(DragScheme::trapezoidal, base.wall_rtol);
+    const DtSeries pla = dt_series(DragScheme::explicit_half_step, base.wall_rtol);
+    // What a user runs: the modified scheme at the config's default wall rtol
+    // (work-precision only: its tolerance error is a floor, so no order is fitted).
+    const double rtol_default = cell.cfg.scene.cell.wall_rtol;
+    const DtSeries dfl = dt_series(DragScheme::trapezoidal, rtol_default);
     const double p_max = loglog_slope(mod.dt, mod.max), p_rms = loglog_slope(mod.dt, mod.rms);
     const double p_s = slope_above(mod.dt, mod.s, s_floor), p_res = loglog_slope(mod.dt, mod.residual);
     const double x_max = loglog_slope(pla.dt, pla.max), x_rms = loglog_slope(pla.dt, pla.rms);
@@ -315,8 +320,8 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "time of the stepping to t_h (std::chrono, one core).\n\n{}\n",
         edge, ids.size(), plan.dt0, per_cycle, cell.cfg.scene.cell.wall_atol_s, kmax, kref, kmax, mod.max.back() / 16.0, 1e3 * t_h,
         plan.every * plan.horizon, t_h / (std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass)),
-        md_table({"k", "dt (s)", "modified: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "contacts differing",
-                  "plain VV: max dx (d)", "rms dx (d)", "ds (m)", "|residual| (J)", "seconds mod / plain"},
+        md_table({"k", "dt (s)", "modified: max dx (d)", "rms dx (d)", "max ds (m)", "|residual| (J)", "contacts differing",
+                  "plain VV: max dx (d)", "rms dx (d)", "max ds (m)", "|residual| (J)", "seconds mod / plain"},
                  rows));
     r.markdown += fmt::format(
         "\nObserved orders (least-squares slope over k = 0..{}; for s over the errors above 10 atol_s = {:.0e} m, "
@@ -365,9 +370,20 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "share), so the dt sweeps' timings, all at rtol 1e-12, include that cost. The two drag schemes cost the same per step, "
         "and at k = {} the plain scheme's position error is {:.3g} times the "
         "modified one's.\n\n",
-        r0.wall.advances, md_table({"rtol", "ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
+        r0.wall.advances, md_table({"rtol", "max ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
         mod.s[0], cell.cfg.scene.cell.wall_rtol, s_default / mod.s[0], r0.wall.steps, mod.runs.back().wall.steps, kmax,
         std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / mod.seconds[0]), kmax, pla.max.back() / mod.max.back());
+    std::vector<std::vector<std::string>> d_rows;
+    for (std::size_t i = 0; i < dfl.dt.size(); ++i)
+        d_rows.push_back({fmt::format("{}", i), g3(dfl.max[i]), g3(dfl.s[i]), fmt::format("{:.4f}", dfl.seconds[i]),
+                          fmt::format("{:.4f}", mod.seconds[i])});
+    r.markdown += fmt::format(
+        "The modified scheme at the default rtol {:.0e}, as a user runs it (work-precision panels). At k = 0 it "
+        "takes {:.2g} of the time at rtol 1e-12; at k = {} its position error is {:.3g} times and its error of s "
+        "{:.3g} times the ones at rtol 1e-12, so in this range the default tolerance sets no visible floor. "
+        "Timings are single measurements on a shared machine.\n\n{}\n",
+        rtol_default, dfl.seconds[0] / mod.seconds[0], kmax, dfl.max.back() / mod.max.back(), dfl.s.back() / mod.s.back(),
+        md_table({"k", "max dx (d)", "max ds (m)", "seconds", "seconds at rtol 1e-12"}, d_rows));
     r.markdown +=
         "The work-precision panels have no series for the implicit whole-system integrator (CVODE BDF + KLU): it is "
         "being built on branch `implicit` and does not support the cell scene.\n";
@@ -415,11 +431,14 @@ StudyResult study_timestep(const StudyContext& ctx) {
                        "max |dx| (d)", false, true, div});
     r.plots.push_back({"timestep_work_precision.png", fmt::format("Work-precision: positions at t = {:.3g} ms", 1e3 * t_h),
                        "wall-clock seconds", "max position error (d)", true, true,
-                       {{"modified VV (dt sweep)", mod.seconds, mod.max, "o-"}, {"plain VV (dt sweep)", pla.seconds, pla.max, "s--"}}});
+                       {{"modified VV (dt sweep, rtol 1e-12)", mod.seconds, mod.max, "o-"},
+                        {"plain VV (dt sweep, rtol 1e-12)", pla.seconds, pla.max, "s--"},
+                        {fmt::format("modified VV (dt sweep, default rtol {:.0e})", rtol_default), dfl.seconds, dfl.max, "d-."}}});
     r.plots.push_back({"timestep_work_precision_wall.png", fmt::format("Work-precision: wall s at t = {:.3g} ms", 1e3 * t_h),
                        "wall-clock seconds", "|s - s_ref| (m)", true, true,
                        {{"modified VV (dt sweep, rtol 1e-12)", mod.seconds, mod.s, "o-"},
                         {"plain VV (dt sweep, rtol 1e-12)", pla.seconds, pla.s, "s--"},
+                        {fmt::format("modified VV (dt sweep, default rtol {:.0e})", rtol_default), dfl.seconds, dfl.s, "d-."},
                         {"CVODE rtol 1e-3..1e-10 at dt0 (vs rtol 1e-12)", w_sec, w_s, "^-"}}});
     r.plots.push_back({"timestep_cvode.png", "CVODE wall at dt0: error of s against its work (rtol 1e-3 left ... 1e-10 right)",
                        "right-hand-side evaluations to t_h", "|s - s_ref| (m)", true, true, {{"", w_rhs, w_s, "o-"}}});
@@ -431,6 +450,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
     j.set("modified_residual", mod.residual).set("modified_seconds", mod.seconds).set("contacts_differing", mod.contacts_differ);
     j.set("plain_max", pla.max).set("plain_rms", pla.rms).set("plain_s", pla.s).set("plain_residual", pla.residual);
     j.set("plain_seconds", pla.seconds);
+    j.set("default_rtol_max", dfl.max).set("default_rtol_s", dfl.s).set("default_rtol_seconds", dfl.seconds);
     j.set("order_modified", Json::object().set("max", p_max).set("rms", p_rms).set("s", p_s).set("residual", p_res));
     j.set("order_plain", Json::object().set("max", x_max).set("rms", x_rms).set("s", x_s).set("residual", x_res));
     j.set("horizon_ms", t_ms).set("order_max_vs_horizon", o_max).set("order_s_vs_horizon", o_s).set("order_residual_vs_horizon", o_res);

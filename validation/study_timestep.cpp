@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <set>
@@ -54,7 +55,6 @@ struct Sample {
     Eigen::Matrix3Xd x;     // m, by id
     double s = 0.0;         // m, the bottom wall's coordinate
     double residual = 0.0;  // J, the energy ledger's residual
-    double seconds = 0.0;   // s of wall-clock time stepping so far
     std::set<Pair> contacts;
 };
 struct Run {
@@ -74,18 +74,29 @@ Run shear_run(const CompressedCell& c, CellSimOptions opt, const Plan& p, int k)
     opt.dt = p.dt0 / std::ldexp(1.0, k);
     CellSim sim = shear_from(c, opt);
     Run run;
-    double seconds = 0.0;
     run.s.push_back(sim.drive->wall()->state().s);
     for (int j = 0; j <= p.samples; ++j) {
         for (std::int64_t i = 0; j > 0 && i < p.every; ++i) {
-            seconds += run_timed(sim, std::int64_t{1} << k);
+            sim.engine->run(std::int64_t{1} << k);
             run.s.push_back(sim.drive->wall()->state().s);
         }
-        run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(), seconds,
+        run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(),
                           contact_set(sim)});
         if (j == p.horizon) run.wall = sim.drive->wall()->stats();
     }
     return run;
+}
+
+// Wall-clock seconds of the stepping from t = 0 to the horizon: the least of
+// `reps` fresh runs (the machine is shared; the least is the least disturbed).
+double time_to_horizon(const CompressedCell& c, CellSimOptions opt, const Plan& p, int k, int reps) {
+    opt.dt = p.dt0 / std::ldexp(1.0, k);
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < reps; ++i) {
+        CellSim sim = shear_from(c, opt);
+        best = std::min(best, run_timed(sim, (p.every * p.horizon) << k));
+    }
+    return best;
 }
 
 struct Errors {
@@ -199,7 +210,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
             s.rms.push_back(e.rms);
             s.s.push_back(e.s);
             s.residual.push_back(std::abs(h.residual));
-            s.seconds.push_back(h.seconds);
+            s.seconds.push_back(time_to_horizon(cell, o, plan, k, 3));
             s.contacts_differ.push_back(static_cast<double>(set_difference_size(h.contacts, href.contacts)));
         }
         return s;
@@ -207,7 +218,8 @@ StudyResult study_timestep(const StudyContext& ctx) {
     const DtSeries mod = dt_series(DragScheme::trapezoidal, base.wall_rtol);
     const DtSeries pla = dt_series(DragScheme::explicit_half_step, base.wall_rtol);
     // What a user runs: the modified scheme at the config's default wall rtol
-    // (work-precision only: its tolerance error is a floor, so no order is fitted).
+    // (work-precision only; no order is fitted, since its tolerance error is not
+    // held below the splitting error of the smallest dt).
     const double rtol_default = cell.cfg.scene.cell.wall_rtol;
     const DtSeries dfl = dt_series(DragScheme::trapezoidal, rtol_default);
     const double p_max = loglog_slope(mod.dt, mod.max), p_rms = loglog_slope(mod.dt, mod.rms);
@@ -284,14 +296,14 @@ StudyResult study_timestep(const StudyContext& ctx) {
         const Errors e = errors(run, wref, plan.horizon, ids, d, plan.every);
         w_s.push_back(e.s);
         w_x.push_back(e.max);
-        w_sec.push_back(run.at[H].seconds);
+        const double secs = time_to_horizon(cell, o, plan, 0, 3);
+        w_sec.push_back(secs);
         w_steps.push_back(static_cast<double>(run.wall.steps));
         w_rhs.push_back(static_cast<double>(run.wall.rhs_evals));
         w_rows.push_back({fmt::format("{:.0e}", rt), g3(e.s), g3(e.max), fmt::format("{}", run.wall.steps),
                           fmt::format("{}", run.wall.rhs_evals), fmt::format("{}", run.wall.jac_evals),
-                          fmt::format("{:.4f}", run.at[H].seconds)});
+                          fmt::format("{:.4f}", secs)});
     }
-
 
     // s error at the config's default rtol (from the sweep).
     double s_default = std::nan("");
@@ -317,7 +329,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "times t_c = pi/sqrt(2k/m)): positions of the free grains by id (max and rms, in d), the wall coordinate s "
         "(m: the maximum of |s - s_ref| over [0, t_h] at every multiple of dt0, since one scalar error can pass "
         "through zero at one instant), and the ledger residual |(E - E0) - (W_walls - D_drag)| (J; exact: 0). Seconds are wall-clock "
-        "time of the stepping to t_h (std::chrono, one core).\n\n{}\n",
+        "time of the stepping to t_h (std::chrono, one core, the least of 3 fresh runs).\n\n{}\n",
         edge, ids.size(), plan.dt0, per_cycle, cell.cfg.scene.cell.wall_atol_s, kmax, kref, kmax, mod.max.back() / 16.0, 1e3 * t_h,
         plan.every * plan.horizon, t_h / (std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass)),
         md_table({"k", "dt (s)", "modified: max dx (d)", "rms dx (d)", "max ds (m)", "|residual| (J)", "contacts differing",
@@ -349,7 +361,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "P d / k = {:.3g} d at t = {} ms; from there the runs go through different rearrangements (the contact sets "
         "of the k = 0 run and the reference differ in {:.0f} pairs at t_h, {:.0f} at 1/8 cycle, of {} contacts), and the "
         "error saturates at the grain scale whatever dt is. The observed order of the positions against the horizon "
-        "(figure) stays within 2 +- 0.3 up to t = {} ms and is {:.2g} at 1/8 cycle ({:.3g} ms): that fall is the "
+        "(figure) is within 2 +- 0.3 for the last time at t = {} ms and is {:.2g} at 1/8 cycle ({:.3g} ms): that fall is the "
         "divergence of chaotic trajectories (the finer runs reach the saturation later, which flattens the slope), "
         "not a loss of order of the scheme. Contact switching inside the horizon (the linear "
         "spring's force is continuous with a kink at contact) adds an O(dt^2) local velocity error per opening or "
@@ -367,12 +379,12 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "The wall's internal steps at rtol 1e-12 are {} at k = 0 and {} at k = {} (with {} times the advances): CVODE "
         "resolves the wall's own relaxation (rate k N_c / b_w), so its work grows far less than the number of grain "
         "steps. At rtol 1e-12 the wall takes {:.0f}% of the stepping time at dt0 (the time at rtol 1e-3 is the grains' "
-        "share), so the dt sweeps' timings, all at rtol 1e-12, include that cost. The two drag schemes cost the same per step, "
-        "and at k = {} the plain scheme's position error is {:.3g} times the "
-        "modified one's.\n\n",
+        "share), so the dt sweeps' timings, all at rtol 1e-12, include that cost. At k = {} the plain scheme's position error is {:.3g} times the "
+        "modified one's, in {:.2g} times its time (the two schemes do the same work per step).\n\n",
         r0.wall.advances, md_table({"rtol", "max ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
         mod.s[0], cell.cfg.scene.cell.wall_rtol, s_default / mod.s[0], r0.wall.steps, mod.runs.back().wall.steps, kmax,
-        std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / mod.seconds[0]), kmax, pla.max.back() / mod.max.back());
+        std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / mod.seconds[0]), kmax, pla.max.back() / mod.max.back(),
+        pla.seconds.back() / mod.seconds.back());
     std::vector<std::vector<std::string>> d_rows;
     for (std::size_t i = 0; i < dfl.dt.size(); ++i)
         d_rows.push_back({fmt::format("{}", i), g3(dfl.max[i]), g3(dfl.s[i]), fmt::format("{:.4f}", dfl.seconds[i]),
@@ -381,7 +393,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "The modified scheme at the default rtol {:.0e}, as a user runs it (work-precision panels). At k = 0 it "
         "takes {:.2g} of the time at rtol 1e-12; at k = {} its position error is {:.3g} times and its error of s "
         "{:.3g} times the ones at rtol 1e-12, so in this range the default tolerance sets no visible floor. "
-        "Timings are single measurements on a shared machine.\n\n{}\n",
+        "Timings are the least of 3 runs on a shared machine.\n\n{}\n",
         rtol_default, dfl.seconds[0] / mod.seconds[0], kmax, dfl.max.back() / mod.max.back(), dfl.s.back() / mod.s.back(),
         md_table({"k", "max dx (d)", "max ds (m)", "seconds", "seconds at rtol 1e-12"}, d_rows));
     r.markdown +=

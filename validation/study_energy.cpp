@@ -10,9 +10,11 @@
 #include "cell_fixture.hpp"
 #include "study.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <numbers>
 
 namespace shearcell::validation {
@@ -84,6 +86,17 @@ std::string ratios(const std::vector<double>& y) {
     return out;
 }
 
+double rmin(const std::vector<double>& y) {
+    double m = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i + 1 < y.size(); ++i) m = std::min(m, y[i] / y[i + 1]);
+    return m;
+}
+double rmax(const std::vector<double>& y) {
+    double m = 0.0;
+    for (std::size_t i = 0; i + 1 < y.size(); ++i) m = std::max(m, y[i] / y[i + 1]);
+    return m;
+}
+
 std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
 
 }  // namespace
@@ -151,7 +164,8 @@ StudyResult study_energy(const StudyContext& ctx) {
         "At the paper's dt the residual after one cycle is {:.2g} of the walls' work and {:.2g} of the dissipated "
         "energy with the paper's drag. Over a full cycle the runs at different dt have diverged (the packing is "
         "chaotic: study timestep), so each dt follows its own trajectory; the residual is a sum over all grains "
-        "and contacts and still scales as dt^2, but its coefficient differs from run to run, which is why the "
+        "and contacts and its coefficient of dt^2 differs from run to run: the pairwise ratios range from {:.3g} to "
+        "{:.3g} with the paper's b and from {:.3g} to {:.3g} with b = 0 (4 for an exact dt^2). That is why the "
         "maximum over the cycle (a norm over the run) is asserted rather than the value at one instant, which can "
         "pass through zero. The residual at the cycle's end is {} for every dt of the b = paper's sweep (energy "
         "{} than the sources account for).\n\nThe plain scheme's residual over the cycle has order {:.2g}, and at "
@@ -159,7 +173,7 @@ StudyResult study_energy(const StudyContext& ctx) {
         "first order (study timestep shows it in s), but over a cycle its ledger's balance error is as large as "
         "the modified scheme's, so the O(dt^2) terms the two schemes share dominate it. The drag is not the "
         "main source either: with b = 0 the maximum residual at dt0 is {:.3g} times the one with the paper's b.\n",
-        b.rel_walls[0], b.rel_drag[0], sign_text, sign_more, pl.order_max, kmax, pl.max_res.back() / b.max_res.back(),
+        b.rel_walls[0], b.rel_drag[0], rmin(b.max_res), rmax(b.max_res), rmin(b0.max_res), rmax(b0.max_res), sign_text, sign_more, pl.order_max, kmax, pl.max_res.back() / b.max_res.back(),
         b0.max_res[0] / b.max_res[0]);
 
     // A failing order is said in the text, with what the data show about it.
@@ -170,8 +184,8 @@ StudyResult study_energy(const StudyContext& ctx) {
         r.markdown += fmt::format(
             "\n**The order for {} is {:.3g}, outside 2 +- 0.3, and the criterion fails.** The pairwise ratios are {}; "
             "the residual at the cycle's end is positive in {} of {} runs and negative in the others, so the "
-            "maximum over the cycle comes from different episodes of the diverged runs, and the largest dt is not "
-            "yet in the asymptotic range.\n",
+            "maximum over the cycle comes from different episodes of the diverged runs. This study does not "
+            "explain the departure from dt^2; it is reported, not corrected.\n",
             sw->label, sw->order_max, ratios(sw->max_res), pos, sw->runs.size());
     }
     const std::string why = "the state energies are exact at the step ends, the path integrals (drag, the walls' "

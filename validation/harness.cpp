@@ -10,6 +10,7 @@
 #include <ctime>
 #include <fmt/format.h>
 #include <fstream>
+#include <iterator>
 
 namespace shearcell::validation {
 
@@ -124,15 +125,7 @@ int run_harness(const HarnessOptions& opt) {
     }
     std::filesystem::create_directories(opt.out);
     const char* mode = opt.mode == Mode::quick ? "quick" : "full";
-    std::string report = fmt::format(
-        "# shearcell validation report\n\nMade by `shearcell validate --{} --out {}` on {} (shearcell {}). "
-        "Every number and figure below comes from that run; the figures are drawn by "
-        "`validation/plot.py` from the studies' JSON files beside this report.\n\n",
-        mode, opt.out.string(), utc_now(), SHEARCELL_VERSION);
-    std::string summary = "## Summary\n\n";
-    std::vector<std::vector<std::string>> rows;
     int failed = 0;
-    std::string sections;
     for (const Study* s : chosen) {
         StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name};
         std::filesystem::remove_all(ctx.work);
@@ -160,17 +153,47 @@ int run_harness(const HarnessOptions& opt) {
         }
         r.json.set("criteria", std::move(crit));
         write_text(opt.out / (r.name + ".json"), r.json.dump() + "\n");
-        sections += fmt::format("## {}\n\n{}\n", r.title, r.markdown);
+        // The study's section, and its line of the summary: report.md is put
+        // together from every study's files in DIR, so studies can be rerun one
+        // at a time.
+        std::string section = fmt::format("## {}\n\n_{} mode, {}, {:.0f} s._\n\n{}\n", r.title, mode, utc_now(), secs,
+                                          r.markdown);
         if (!crit_rows.empty())
-            sections += "Criteria:\n\n" + md_table({"criterion", "measured", "bound", "result", "why this bound"}, crit_rows) + "\n";
-        for (const Plot& p : r.plots) sections += fmt::format("![{}]({})\n\n", p.title, p.file);
-        rows.push_back({r.name, r.passed() ? "pass" : "**FAIL**", fmt::format("{}", r.criteria.size()),
-                        fmt::format("{:.0f} s", secs)});
+            section += "Criteria:\n\n" + md_table({"criterion", "measured", "bound", "result", "why this bound"}, crit_rows) + "\n";
+        for (const Plot& p : r.plots) section += fmt::format("![{}]({})\n\n", p.title, p.file);
+        write_text(opt.out / (r.name + ".md"), section);
+        write_text(opt.out / (r.name + ".summary"),
+                   fmt::format("{}|{}|{}|{}|{:.0f} s\n", r.name, r.passed() ? "pass" : "**FAIL**", r.criteria.size(), mode, secs));
         fmt::print("validate: {} done in {:.1f} s: {}\n", s->name, secs, r.passed() ? "pass" : "FAIL");
         std::fflush(stdout);
     }
-    summary += md_table({"study", "result", "criteria", "run time"}, rows) + "\n";
-    write_text(opt.out / "report.md", report + summary + sections);
+    std::string report = fmt::format(
+        "# shearcell validation report\n\nMade by `shearcell validate` (shearcell {}); this file was assembled on {} "
+        "from the studies' sections in this directory, each stamped with its mode and date. Every number and figure "
+        "comes from those runs; the figures are drawn by `validation/plot.py` from the studies' JSON files.\n\n"
+        "## Summary\n\n",
+        SHEARCELL_VERSION, utc_now());
+    std::vector<std::vector<std::string>> rows;
+    std::string sections;
+    for (const Study& s : studies()) {
+        const std::filesystem::path md = opt.out / (std::string(s.name) + ".md"),
+                                    line = opt.out / (std::string(s.name) + ".summary");
+        if (!std::filesystem::exists(md) || !std::filesystem::exists(line)) continue;
+        std::ifstream a(md), b(line);
+        sections += std::string(std::istreambuf_iterator<char>(a), std::istreambuf_iterator<char>());
+        std::string l;
+        std::getline(b, l);
+        std::vector<std::string> cells;
+        for (std::size_t at = 0;;) {
+            const std::size_t bar = l.find('|', at);
+            cells.push_back(l.substr(at, bar - at));
+            if (bar == std::string::npos) break;
+            at = bar + 1;
+        }
+        rows.push_back(cells);
+    }
+    write_text(opt.out / "report.md",
+               report + md_table({"study", "result", "criteria", "mode", "run time"}, rows) + "\n" + sections);
     fmt::print("validate: report {}; {} failed criteria\n", (opt.out / "report.md").string(), failed);
     return failed;
 }

@@ -1,11 +1,14 @@
 #include "cell_fixture.hpp"
 
+#include "shearcell/analysis/frame_analysis.hpp"
 #include "shearcell/cell/geometry.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/run_output.hpp"
 #include "shearcell/protocol/cell_run.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 #include <numbers>
 
@@ -54,7 +57,29 @@ Eigen::Matrix3Xd CellSim::positions_by_id() const {
     return x;
 }
 
-CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt) {
+namespace {
+
+// The bottom wall's load law settings of `c` (as cell_run's), with opt's method and tolerance.
+WallSettings wall_settings(const CompressedCell& c, const CellSimOptions& opt, const CellKinematics& kin) {
+    const CellSceneConfig& cc = c.cfg.scene.cell;
+    const double n_bottom = static_cast<double>(count_walls(c.state.cut.wall)[static_cast<std::size_t>(WallId::bottom)]);
+    WallSettings ws;
+    ws.law = cc.wall_law;
+    ws.b_w = n_bottom * c.cfg.material.drag;
+    ws.m_b = n_bottom * c.cfg.material.mass;
+    ws.rtol = opt.wall_rtol > 0.0 ? opt.wall_rtol : cc.wall_rtol;
+    ws.atol_s = cc.wall_atol_s;
+    ws.atol_v = cc.wall_atol_v;
+    ws.s_min = kin.s0() - 0.5 * kin.geometry().ly();
+    ws.s_max = kin.s0() + 0.5 * kin.geometry().ly();
+    return ws;
+}
+
+// The engine and drive of `c` at stiffness factor x k, from `grains` (the
+// compressed state, or the cut) at t = 0. With `held`, the bottom wall starts
+// there under the load P L^2 (the engine's first placement sees it); without,
+// it is held at s0 (the cut's, until a load is set).
+CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grains& grains, const WallState* held) {
     const Config& cfg = c.cfg;
     const CellSceneConfig& cc = cfg.scene.cell;
     Material mat = cfg.material;
@@ -66,22 +91,14 @@ CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt) {
     sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
     sim.drive->set_backstops(cc.backstops);
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
-    // The load held at P L^2 from t = 0 (compress is over).
-    const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};
-    WallSettings ws;
-    const double n_bottom = static_cast<double>(count_walls(c.state.cut.wall)[static_cast<std::size_t>(WallId::bottom)]);
-    ws.law = cc.wall_law;
-    ws.b_w = n_bottom * cfg.material.drag;
-    ws.m_b = n_bottom * mat.mass;
-    ws.rtol = opt.wall_rtol > 0.0 ? opt.wall_rtol : cc.wall_rtol;
-    ws.atol_s = cc.wall_atol_s;
-    ws.atol_v = cc.wall_atol_v;
-    ws.s_min = kin.s0() - 0.5 * geo.ly();
-    ws.s_max = kin.s0() + 0.5 * geo.ly();
-    sim.drive->set_load(make_wall_integrator(opt.wall_method, ws, 0.0, c.state.wall), BottomLoad{load, c.state.wall_weight});
+    if (held) {
+        const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};
+        sim.drive->set_load(make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), 0.0, *held),
+                            BottomLoad{load, c.state.wall_weight});
+    }
 
     Scene scene;
-    scene.grains = c.state.grains;
+    scene.grains = grains;
     scene.box = geo.box();
     scene.material = mat;
     if (!opt.drag) scene.material.drag = 0.0;
@@ -92,6 +109,117 @@ CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt) {
     EngineSettings es{dt, cfg.neighbor.skin * d, cfg.guard.hard_overlap, cfg.guard.energy_growth, opt.drag_scheme};
     sim.engine = std::make_unique<Engine>(std::move(scene), es, sim.drive);
     return sim;
+}
+
+}  // namespace
+
+CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt) {
+    // The load held at P L^2 from t = 0 (compress is over).
+    return build_sim(c, opt, c.state.grains, &c.state.wall);
+}
+
+CellSim compress_from_cut(const CompressedCell& c, const CellSimOptions& opt) {
+    CellSim sim = build_sim(c, opt, c.state.cut.grains, nullptr);
+    sim.drive->set_shear(ShearDrive{0.0, c.cfg.scene.cell.omega}, 0.0);
+    // As CellRun::compress: one step with the bottom held at s0 gives the force
+    // it carries; the load ramps from that to P L^2 over scene.cell.ramp drag times.
+    sim.engine->step();
+    const Material& mat = c.cfg.material;
+    const double t = sim.engine->time();
+    const LoadRamp ramp{-sim.drive->bottom_contact_force() + c.state.wall_weight, c.state.load.to, t,
+                        c.cfg.scene.cell.ramp * mat.mass / mat.drag};
+    const CellKinematics& kin = sim.drive->kinematics();
+    sim.drive->set_load(make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), t, WallState{kin.s0(), 0.0}),
+                        BottomLoad{ramp, c.state.wall_weight});
+    (void)settle(sim, c, ramp.duration, 200.0 * 2.0 * std::numbers::pi / c.cfg.scene.cell.omega);
+    return sim;
+}
+
+CellSample sample(const CellSim& sim, const CompressedCell& c) {
+    const Engine& e = *sim.engine;
+    const CellKinematics& kin = sim.drive->kinematics();
+    const CellGeometry& geo = kin.geometry();
+    const CellState q = sim.drive->state(e.time());
+    const double d = e.scene().material.diameter;
+    const double n_free = static_cast<double>(e.grains().count(Role::free));
+    CellSample out;
+    out.time = e.time();
+    out.theta = q.theta;
+    out.s = q.s;
+    // As cell_run's phi_occupied: the bottom's inner face at y = t + s cos(theta) - s0.
+    out.height = geo.hinge_height() - (geo.t + q.s * std::cos(q.theta) - kin.s0());
+    out.phi_occupied = n_free * std::numbers::pi * d * d * d / 6.0 / (geo.L * geo.L * out.height);
+    out.kinetic = e.ledger().kinetic / n_free;
+    out.mean_overlap = e.contacts().mean_overlap();
+    out.max_overlap = e.contacts().max_overlap;
+    out.contacts = static_cast<double>(e.contacts().contacts);
+    const double load = c.state.load.to;
+    out.load_residual = std::abs(sim.drive->bottom_contact_force() + load - c.state.wall_weight) / load;
+    return out;
+}
+
+double voronoi_phi(const CellSim& sim, const CompressedCell& c) {
+    analysis::AnalysisOptions o;
+    o.diameter = c.cfg.material.diameter;
+    o.neighbors = c.cfg.analysis.neighbors;
+    o.crystal.bond_threshold = c.cfg.analysis.bond_threshold;
+    o.crystal.min_bonds = static_cast<std::size_t>(c.cfg.analysis.min_bonds);
+    o.min_neighbors = static_cast<std::size_t>(c.cfg.analysis.min_neighbors);
+    return analysis::analyze_frame(sim.engine->grains(), sim.engine->box(), o).phi_mean;
+}
+
+std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
+    const CellSceneConfig& cc = c.cfg.scene.cell;
+    const Material& mat = c.cfg.material;
+    Engine& e = *sim.engine;
+    sim.drive->set_shear(ShearDrive{0.0, cc.omega}, e.time());
+    sim.drive->reinit_wall(e.time());
+    // The protocol's tolerances (CellRun::settle): the deposit's g sets the scale.
+    const double ke_tol = cc.settle * mat.mass * c.cfg.forces.gravity * mat.diameter;  // J per grain
+    const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);                              // m/s
+    const std::int64_t start = e.step_index();
+    const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
+    const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
+    const auto max_steps = static_cast<std::int64_t>(std::ceil(max_time / e.dt()));
+    while (true) {
+        e.run(chunk);
+        const CellSample q = sample(sim, c);
+        const std::int64_t done = e.step_index() - start;
+        if (done >= min_steps && q.kinetic < ke_tol && std::abs(sim.drive->state(e.time()).s_dot) < v_tol &&
+            q.load_residual < 1e-3)
+            return done;
+        if (done > max_steps)
+            throw BlowUpError(fmt::format("settle: not at rest after {} steps ({:.3g} s): kinetic energy per grain "
+                                          "{:.3g} J (tolerance {:.3g}), |Q|/(P L^2) = {:.3g}",
+                                          done, static_cast<double>(done) * e.dt(), q.kinetic, ke_tol, q.load_residual));
+    }
+}
+
+std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir) {
+    const Material &a = c.cfg.material, &b = cfg.material;
+    if (a.mass != b.mass || a.diameter != b.diameter || a.stiffness != b.stiffness || a.drag != b.drag)
+        throw InputError("continue_protocol: the material differs from the compressed cell's");
+    const auto cell_dt = [](const CellSceneConfig& s) { return 2.0 * std::numbers::pi / s.omega / static_cast<double>(s.steps_per_cycle); };
+    const double dt0 = cell_dt(c.cfg.scene.cell), dt1 = cell_dt(cfg.scene.cell);
+    if (std::abs(dt1 - dt0) > 1e-12 * dt0)
+        throw InputError(fmt::format("continue_protocol: dt {:.6g} s differs from the compressed cell's {:.6g} s", dt1, dt0));
+    if (cfg.scene.cell.phases.size() < 4)
+        throw InputError("continue_protocol: no phase after compress");
+    std::filesystem::remove_all(dir);
+    RunOutputInfo info;
+    info.resolved_config = to_toml(cfg);
+    for (const auto& [name, unit] : cell_columns(cfg)) {
+        info.columns.push_back(name);
+        info.units.push_back(unit);
+    }
+    // The checkpoint's rows belong to the compress run's file; this file starts empty.
+    CellCheckpoint from = c.state;
+    from.rows = 0;
+    RunOutput out(dir, info, true);
+    CellRunControl control;
+    control.resume = &from;
+    (void)run_cell(cfg, out, control);
+    return out.finish("completed");
 }
 
 }  // namespace shearcell::validation

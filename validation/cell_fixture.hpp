@@ -9,6 +9,7 @@
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -43,5 +44,46 @@ struct CellSim {
     [[nodiscard]] Eigen::Matrix3Xd positions_by_id() const;
 };
 [[nodiscard]] CellSim shear_from(const CompressedCell& c, const CellSimOptions& opt);
+// The compress phase again, with opt's dt and stiffness, from c's cut (the
+// grains as deposited): the load ramps from what the bottom wall carries to
+// P L^2 over scene.cell.ramp drag times, then `settle` (below) until at rest.
+// So runs at different k share one deposited packing and each is compressed by
+// the protocol at its own k.
+[[nodiscard]] CellSim compress_from_cut(const CompressedCell& c, const CellSimOptions& opt);
+
+// What a study reads off a CellSim at one instant: the cell run's row columns
+// (protocol/cell_run.cpp), computed the same way.
+struct CellSample {
+    double time = 0.0;          // s
+    double theta = 0.0;         // rad
+    double s = 0.0;             // m, the bottom wall's coordinate along n
+    double height = 0.0;        // m, between the bottom's and the top's inner faces
+    double phi_occupied = 0.0;  // free grains' volume / (L^2 height)
+    double kinetic = 0.0;       // J per free grain
+    double mean_overlap = 0.0;  // d, over contacts
+    double max_overlap = 0.0;   // d
+    double contacts = 0.0;      // pairs with delta > 0 (free-free and free-wall)
+    double load_residual = 0.0; // |Q| / (P L^2): the wall's force balance
+};
+[[nodiscard]] CellSample sample(const CellSim& sim, const CompressedCell& c);
+// The Voronoi phi (mean phi_local over free grains, analysis::analyze_frame
+// with the config's analysis options). Only at theta = 0, where every wall
+// grain is inside the box the analysis uses.
+[[nodiscard]] double voronoi_phi(const CellSim& sim, const CompressedCell& c);
+
+// Holds the sidewalls at theta = 0 (load on) and steps until at rest by the
+// protocol's criterion (the relax and compress phases): kinetic energy per free
+// grain below scene.cell.settle x m g d, |ds/dt| below the speed of a grain
+// with that energy, |Q| < 1e-3 P L^2, and at least `min_time` (s) stepped.
+// Returns the steps taken; BlowUpError when not at rest within `max_time` (s).
+std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time);
+
+// Continues the protocol of `c` from its compressed state with `cfg`: the
+// phases of cfg after deposit, cut, compress (shear:N, relax; with
+// relax_each_cycle, omega, steps_per_cycle, amplitude as cfg has them), run by
+// run_cell itself, so the protocol's own code is what is measured. The
+// material and the time step must be c's (the checkpoint's clock counts steps
+// of that dt): InputError otherwise. Writes DIR/run.h5 and returns its path.
+std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir);
 
 }  // namespace shearcell::validation

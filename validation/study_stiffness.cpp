@@ -1,12 +1,392 @@
-// Study stiffness: not written yet (see notes/validation/README.md for the plan).
+// Study 2: stiffness and the hard-sphere limit. The spring constant k is
+// scanned over 2.5 decades around the paper's 654 N/m with dt ∝ 1/sqrt(k)
+// (steps per cycle ∝ sqrt(k), rounded to an integer), so every k has the same
+// number of steps per binary collision t_c = pi / sqrt(2k/m).
+//
+// One packing per seed: the deposit and the cut run once, at the stiffest k
+// of the scan (`compressed_cell`); at each k a fresh engine takes that cut
+// and runs the protocol's compress at its own k and dt (`compress_from_cut`:
+// the load ramps to P L^2 over 4 drag times, then at rest), then shear
+// cycles, then is brought to rest once more (`settle`). Why not deposit at
+// each k: each k would get a different packing, and the seed-to-seed spread of
+// phi (several 1e-3 in a small cell) would swamp the softness effect being
+// extrapolated. Why the stiffest k: the cut fixes the wall grains where the
+// deposit left them, so the deposit's overlaps are frozen into the cell as a
+// strain of its fixed walls; compressed at a stiffer k than it was deposited
+// at, that strain carries a stress ∝ k on top of the load, and the overlaps
+// fall more slowly than 1/k (a deposit at the paper's k gave a slope near
+// -0.86 and a virial pressure that grew with k). Deposited at the stiffest k,
+// the frozen strain is that of nearly hard spheres, small against every
+// load-induced overlap of the scan. (Re-settling the packing compressed at one
+// k at the others was tried too and dropped: switching k x 30 on a loaded
+// packing turns its overlaps into 30 times the load's forces, and the kicked
+// packing resettles looser.)
+//
+// Why the overlap should scale as 1/k: at rest every contact force is set by
+// force balance under the fixed load P L^2 and gravity (contact forces ~ P d^2
+// from the load, m g from the weight), independently of k in the hard-sphere
+// limit, and a linear spring turns a force F into delta = F / (k d). So the
+// mean overlap is P d / k and m g / (k d) up to k-independent factors: slope -1.
 #include "study.hpp"
+
+#include "cell_fixture.hpp"
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <functional>
+#include <numbers>
 
 namespace shearcell::validation {
 
-StudyResult study_stiffness(const StudyContext&) {
+namespace {
+
+struct Sizes {
+    double edge = 5.0;        // L in d
+    double amplitude = 0.05;  // A, rad
+    // The paper's omega and dt: at 10 pi the grains move fast enough during shear
+    // that collisions (delta ∝ k^-1/2) are a large part of the overlap.
+    double omega = std::numbers::pi;  // rad/s
+    std::int64_t base_steps = 45600;  // steps per cycle at the paper's k (the paper's dt)
+    int cycles = 1;
+    std::vector<double> factors{0.1, 0.3, 1.0, 3.0, 10.0, 30.0};  // k / k_paper
+    std::vector<std::uint64_t> seeds{1};
+};
+
+// One k, one seed.
+struct KRun {
+    double factor = 1.0;  // k / k_paper
+    std::int64_t steps_per_cycle = 0;
+    double dt = 0.0;                // s
+    double steps_per_collision = 0.0;
+    CellSample rest0, end_cycles, rest_cycles;       // after compress (at rest); at the last cycle's end; relaxed after it
+    double phi0 = 0.0, phi_end = 0.0, phi_rest = 0.0;  // Voronoi phi at those three moments
+    double shear_mean_overlap = 0.0;  // d: time average of the mean overlap over the cycles (8 samples per cycle)
+    double shear_max_overlap = 0.0;   // d: largest max overlap of those samples
+    double shear_kinetic = 0.0;       // J per grain, time average over the samples
+    std::int64_t settle0 = 0, settle1 = 0;  // steps to rest
+    double seconds = 0.0;
+};
+
+// Steps per cycle at k = factor x k_paper: ∝ sqrt(k), so dt ∝ 1/sqrt(k).
+std::int64_t steps_at(const Sizes& sz, double factor) {
+    return std::max<std::int64_t>(10, std::llround(static_cast<double>(sz.base_steps) * std::sqrt(factor)));
+}
+
+// `c` was deposited at k = f_dep x k_paper.
+KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep) {
+    KRun r;
+    r.factor = factor;
+    r.steps_per_cycle = steps_at(sz, factor);
+    r.dt = 2.0 * std::numbers::pi / sz.omega / static_cast<double>(r.steps_per_cycle);
+    const Material& mat = c.cfg.material;
+    r.steps_per_collision = std::numbers::pi / std::sqrt(2.0 * (factor / f_dep) * mat.stiffness / mat.mass) / r.dt;
+    const auto t0 = std::chrono::steady_clock::now();
+    CellSimOptions o;
+    o.dt = r.dt;
+    o.stiffness_factor = factor / f_dep;
+    // The protocol's compress at this k, from the shared cut.
+    CellSim sim = compress_from_cut(c, o);
+    r.settle0 = sim.engine->step_index();
+    const double drag_time = mat.mass / mat.drag;             // s
+    const double period = 2.0 * std::numbers::pi / sz.omega;  // s
+    r.rest0 = sample(sim, c);
+    r.phi0 = voronoi_phi(sim, c);
+
+    Engine& e = *sim.engine;
+    sim.drive->set_shear(ShearDrive{sz.amplitude, sz.omega}, e.time());
+    sim.drive->reinit_wall(e.time());
+    constexpr int per_cycle = 8;
+    int n = 0;
+    for (int cyc = 0; cyc < sz.cycles; ++cyc) {
+        for (int j = 0; j < per_cycle; ++j) {
+            e.run(r.steps_per_cycle * (j + 1) / per_cycle - r.steps_per_cycle * j / per_cycle);
+            const CellSample q = sample(sim, c);
+            r.shear_mean_overlap += q.mean_overlap;
+            r.shear_max_overlap = std::max(r.shear_max_overlap, q.max_overlap);
+            r.shear_kinetic += q.kinetic;
+            ++n;
+        }
+        sim.drive->reinit_wall(e.time());  // as the protocol does at every cycle end
+    }
+    r.shear_mean_overlap /= n;
+    r.shear_kinetic /= n;
+    r.end_cycles = sample(sim, c);
+    r.phi_end = voronoi_phi(sim, c);
+    r.settle1 = settle(sim, c, 4.0 * drag_time, 200.0 * period);
+    r.rest_cycles = sample(sim, c);
+    r.phi_rest = voronoi_phi(sim, c);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+// Least squares y = sum_j c_j x^j (j <= degree); returns c_0 and its standard
+// error from the residuals (NaN without a degree of freedom left).
+struct Intercept {
+    double value = 0.0, error = 0.0;
+    std::vector<double> coeffs;
+};
+Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>& y, int degree) {
+    const auto n = static_cast<Eigen::Index>(x.size());
+    Eigen::MatrixXd a(n, degree + 1);
+    Eigen::VectorXd b(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+        for (int j = 0; j <= degree; ++j) a(i, j) = std::pow(x[static_cast<std::size_t>(i)], j);
+        b(i) = y[static_cast<std::size_t>(i)];
+    }
+    const Eigen::VectorXd coef = a.colPivHouseholderQr().solve(b);
+    Intercept out;
+    out.value = coef(0);
+    for (Eigen::Index j = 0; j <= degree; ++j) out.coeffs.push_back(coef(j));
+    const Eigen::Index dof = n - degree - 1;
+    if (dof > 0) {
+        const double s2 = (a * coef - b).squaredNorm() / static_cast<double>(dof);
+        const Eigen::MatrixXd cov = s2 * (a.transpose() * a).inverse();
+        out.error = std::sqrt(cov(0, 0));
+    } else {
+        out.error = std::nan("");
+    }
+    return out;
+}
+
+std::string g4(double v) { return fmt::format("{:.4g}", v); }
+
+}  // namespace
+
+StudyResult study_stiffness(const StudyContext& ctx) {
     StudyResult r;
-    r.markdown = "Not implemented yet: this study has no runs, so it reports nothing.\n";
-    r.check("study implemented", 0.0, 1.0, 1.0, "1", "a study that does not run cannot pass");
+    Sizes sz;
+    if (!ctx.quick()) {
+        sz.edge = 8.0;
+        sz.cycles = 3;
+        sz.seeds = {1, 2, 3};
+    }
+    const double d = Material{}.diameter;
+    const double k_paper = Material{}.stiffness;
+
+    std::vector<std::vector<KRun>> runs;  // [seed][factor]
+    double deposit_seconds = 0.0;
+    std::size_t n_free = 0;
+    for (const std::uint64_t seed : sz.seeds) {
+        const auto t0 = std::chrono::steady_clock::now();
+        // The deposit at the stiffest k of the scan (see the header comment).
+        const double f_dep = sz.factors.back();
+        Config cfg = cell_config(sz.edge, 0.0, sz.omega, steps_at(sz, f_dep), seed);
+        cfg.material.stiffness *= f_dep;
+        const CompressedCell c = compressed_cell(cfg, ctx.work / fmt::format("seed{}", seed));
+        deposit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        for (const Role role : c.state.grains.role) n_free += role == Role::free ? 1 : 0;
+        std::vector<KRun> per;
+        for (const double f : sz.factors) {
+            per.push_back(run_k(c, sz, f, f_dep));
+            const KRun& k = per.back();
+            fmt::print("stiffness: seed {} k = {} k_paper: {} steps/cycle, phi {:.5f} -> {:.5f}, mean overlap {:.3g}, "
+                       "{} contacts, {:.1f} s\n", seed, f, k.steps_per_cycle, k.phi0, k.phi_rest, k.rest0.mean_overlap,
+                       k.rest0.contacts, k.seconds);
+            std::fflush(stdout);
+        }
+        runs.push_back(std::move(per));
+    }
+    n_free /= sz.seeds.size();
+
+    // ---- overlaps against k --------------------------------------------------------
+    std::vector<double> kx, mean0, max0, mean_sh, max_sh, ke_sh;  // pooled over seeds
+    for (const auto& per : runs)
+        for (const KRun& k : per) {
+            kx.push_back(k.factor);
+            mean0.push_back(k.rest0.mean_overlap);
+            max0.push_back(k.rest0.max_overlap);
+            mean_sh.push_back(k.shear_mean_overlap);
+            max_sh.push_back(k.shear_max_overlap);
+            ke_sh.push_back(k.shear_kinetic);
+        }
+    const double slope_mean0 = loglog_slope(kx, mean0), slope_max0 = loglog_slope(kx, max0);
+    std::vector<double> kx_hard, mean0_hard, mean_sh_hard;  // k >= k_paper
+    for (std::size_t i = 0; i < kx.size(); ++i)
+        if (kx[i] >= 1.0) {
+            kx_hard.push_back(kx[i]);
+            mean0_hard.push_back(mean0[i]);
+            mean_sh_hard.push_back(mean_sh[i]);
+        }
+    const double slope_mean0_hard = loglog_slope(kx_hard, mean0_hard);
+    const double slope_mean_sh_hard = loglog_slope(kx_hard, mean_sh_hard);
+    std::string local;  // seed 1: the slope between neighbouring k
+    for (std::size_t i = 1; i < runs[0].size(); ++i)
+        local += fmt::format("{}{}-{}: {:.3f}", i > 1 ? ", " : "", runs[0][i - 1].factor, runs[0][i].factor,
+                             std::log(runs[0][i].rest0.mean_overlap / runs[0][i - 1].rest0.mean_overlap) /
+                                 std::log(runs[0][i].factor / runs[0][i - 1].factor));
+    const double slope_mean_sh = loglog_slope(kx, mean_sh), slope_max_sh = loglog_slope(kx, max_sh);
+
+    std::vector<std::vector<std::string>> krows;
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            krows.push_back({fmt::format("{}", sz.seeds[s]), g4(k.factor), g4(k.factor * k_paper),
+                             fmt::format("{}", k.steps_per_cycle), fmt::format("{:.3f}", k.steps_per_collision),
+                             g4(k.rest0.mean_overlap), g4(k.rest0.max_overlap), g4(k.shear_mean_overlap),
+                             g4(k.shear_max_overlap), g4(k.shear_kinetic / (Material{}.mass * 9.81 * d)), fmt::format("{}", k.rest0.contacts),
+                             fmt::format("{} + {}", k.settle0, k.settle1), fmt::format("{:.1f}", k.seconds)});
+
+    // ---- observables against 1/k and the k -> infinity limit -------------------------
+    // x = k_paper / k: the paper's k is x = 1, the hard-sphere limit x = 0. The
+    // observables are linear in the overlap (a packing of the same contacts, each
+    // shortened by delta d), so linear in x as long as delta << 1: the fit uses
+    // k >= k_paper (delta ~ 1e-3 and below); a quadratic fit over every k is
+    // the check on that (their difference is an extrapolation uncertainty).
+    struct Observable {
+        std::string name, unit;
+        std::function<double(const KRun&)> value;
+        bool relative;  // deviation relative to the limit (else absolute, in `unit`)
+    };
+    const std::vector<Observable> obs{
+        {"phi (Voronoi), after compress", "1", [](const KRun& k) { return k.phi0; }, true},
+        {"phi_occupied, after compress", "1", [](const KRun& k) { return k.rest0.phi_occupied; }, true},
+        {"packing height h, after compress", "d", [d](const KRun& k) { return k.rest0.height / d; }, true},
+        {"s, after compress", "d", [d](const KRun& k) { return k.rest0.s / d; }, false},
+        {"phi (Voronoi), last cycle's end", "1", [](const KRun& k) { return k.phi_end; }, true},
+        {"phi_occupied, last cycle's end", "1", [](const KRun& k) { return k.end_cycles.phi_occupied; }, true},
+        {"packing height h, last cycle's end", "d", [d](const KRun& k) { return k.end_cycles.height / d; }, true},
+        {"phi (Voronoi), relaxed after the cycles", "1", [](const KRun& k) { return k.phi_rest; }, true},
+        {"phi_occupied, relaxed after the cycles", "1", [](const KRun& k) { return k.rest_cycles.phi_occupied; }, true},
+        {"packing height h, relaxed after the cycles", "d", [d](const KRun& k) { return k.rest_cycles.height / d; }, true},
+        {"s, relaxed after the cycles", "d", [d](const KRun& k) { return k.rest_cycles.s / d; }, false},
+    };
+    std::vector<std::vector<std::string>> orows;
+    Json jobs = Json::array();
+    double phi_dev_compress = 0.0;  // seed 1: phi(k_paper) - phi(inf), Voronoi, after compress
+    std::vector<Plot> fit_plots{
+        {"stiffness_phi.png", "Voronoi phi against k_paper / k, with the fits (k >= k_paper) to k -> inf",
+         "k_paper / k (0: hard spheres; 1: the paper's k)", "phi (Voronoi)", false, false, {}},
+        {"stiffness_height.png", "Packing height against k_paper / k, with the fits (k >= k_paper)",
+         "k_paper / k (0: hard spheres; 1: the paper's k)", "h / d", false, false, {}},
+    };
+    for (std::size_t s = 0; s < runs.size(); ++s) {
+        const auto& per = runs[s];
+        for (std::size_t oi = 0; oi < obs.size(); ++oi) {
+            const Observable& o = obs[oi];
+            std::vector<double> x, y, xs, ys;
+            double at_paper = std::nan("");
+            for (const KRun& k : per) {
+                x.push_back(1.0 / k.factor);
+                y.push_back(o.value(k));
+                if (k.factor >= 1.0) {
+                    xs.push_back(1.0 / k.factor);
+                    ys.push_back(o.value(k));
+                }
+                if (k.factor == 1.0) at_paper = o.value(k);
+            }
+            const Intercept lin = fit_intercept(xs, ys, 1), quad = fit_intercept(x, y, 2);
+            const double dev = o.relative ? (at_paper - lin.value) / lin.value : at_paper - lin.value;
+            const double dev_err = o.relative ? lin.error / std::abs(lin.value) : lin.error;
+            const double dev_quad = o.relative ? (at_paper - quad.value) / quad.value : at_paper - quad.value;
+            if (s == 0 && oi == 0) phi_dev_compress = at_paper - lin.value;
+            orows.push_back({fmt::format("{}", sz.seeds[s]), o.name, fmt::format("{:.6g}", at_paper),
+                             fmt::format("{:.6g} +- {:.2g}", lin.value, lin.error), fmt::format("{:.6g}", quad.value),
+                             o.relative ? fmt::format("{:.3g} +- {:.2g}", dev, dev_err)
+                                        : fmt::format("{:.3g} +- {:.2g} d", dev, dev_err),
+                             o.relative ? fmt::format("{:.3g}", dev_quad) : fmt::format("{:.3g} d", dev_quad)});
+            Json j = Json::object();
+            j.set("seed", static_cast<std::int64_t>(sz.seeds[s])).set("observable", o.name).set("unit", o.unit);
+            j.set("x_kpaper_over_k", x).set("values", y).set("at_paper_k", at_paper);
+            j.set("limit_linear", lin.value).set("limit_linear_error", lin.error).set("limit_quadratic", quad.value);
+            j.set("deviation_at_paper_k", dev).set("deviation_relative", o.relative);
+            jobs.push(std::move(j));
+            // The plots: phi (Voronoi) and h at the three moments, seed by seed.
+            const int plot = (oi == 0 || oi == 4 || oi == 7) ? 0 : (oi == 2 || oi == 6 || oi == 9) ? 1 : -1;
+            if (plot >= 0) {
+                const std::string moment = oi < 4 ? "after compress" : oi < 7 ? "cycle end" : "relaxed after cycles";
+                const std::string label = fmt::format("{}{}", moment, runs.size() > 1 ? fmt::format(", seed {}", sz.seeds[s]) : "");
+                fit_plots[static_cast<std::size_t>(plot)].series.push_back({label, x, y, "o"});
+                const std::vector<double> fx{0.0, 1.0};
+                fit_plots[static_cast<std::size_t>(plot)].series.push_back(
+                    {"", fx, {lin.coeffs[0], lin.coeffs[0] + lin.coeffs[1]}, "k--"});
+            }
+        }
+    }
+
+    // ---- plots -----------------------------------------------------------------------
+    std::vector<double> ref_x{sz.factors.front(), sz.factors.back()};
+    const double m1 = runs[0][2].rest0.mean_overlap;  // the paper's k, seed 1
+    r.plots.push_back({"stiffness_overlap.png", "Overlap against stiffness (dt ∝ 1/sqrt(k))", "k / k_paper",
+                       "overlap / d", true, true,
+                       {{"mean, at rest after compress", kx, mean0, "o"},
+                        {"max, at rest after compress", kx, max0, "s"},
+                        {"mean, time average over the cycles", kx, mean_sh, "^"},
+                        {"max over the cycles", kx, max_sh, "v"},
+                        {"slope -1", ref_x, {m1 / ref_x[0], m1 / ref_x[1]}, "k--"}}});
+    for (Plot& p : fit_plots) r.plots.push_back(std::move(p));
+
+    // ---- report ----------------------------------------------------------------------
+    double run_seconds = deposit_seconds;
+    for (const auto& per : runs)
+        for (const KRun& k : per) run_seconds += k.seconds;
+    r.markdown = fmt::format(
+        "{} mode: a cell of L = {} d ({} free grains), A = {} rad, omega = {:.4g} rad/s, {} cycles, seeds {}. "
+        "k = k_paper x {{{}}} (k_paper = {} N/m) with {} steps per cycle at k_paper and sqrt(k / k_paper) times "
+        "that at k (rounded), so dt ∝ 1/sqrt(k) and every k has {:.2f} steps per binary collision "
+        "t_c = pi/sqrt(2k/m) (table: to rounding). Each seed is deposited and cut once, at the stiffest k of the scan (the "
+        "cut freezes the deposit's overlaps into the fixed walls as a strain whose stress ∝ k, so it must be "
+        "that of the hardest grains); at each k the protocol's compress runs on that cut at k (the load ramped to P L^2 over 4 drag times, then at rest: "
+        "\"after compress\"), then {} shear cycles (8 samples per cycle for the overlap statistics), then at rest "
+        "again (\"relaxed\"). So all k share one deposited packing per seed and the extrapolation carries no "
+        "deposit-to-deposit noise; what differs between k is what the compress and the shear do at that k, and "
+        "after the first rearrangement the (chaotic) sheared states differ too, which is the scatter about the "
+        "fits. Depositing at each k would add the full seed-to-seed spread. Re-settling one compressed packing at each k "
+        "was tried first and dropped: switching k x 30 on a loaded packing turns its overlaps into 30 times the "
+        "load's forces, and the kicked packing resettles looser (a protocol artefact). The paper's own protocol "
+        "deposits at k_paper; its state differs from the \"k_paper\" one here by that frozen deposit strain. "
+        "Run time {:.1f} s.\n\n",
+        ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude, sz.omega, sz.cycles,
+        fmt::join(sz.seeds, ", "), fmt::join(sz.factors, ", "), k_paper, sz.base_steps, runs[0][2].steps_per_collision,
+        sz.cycles, run_seconds);
+    r.markdown += "Overlaps (in d) and the kinetic energy per grain during the cycles (in m g d), steps to rest "
+                  "(the compress at k + the rest after the cycles):\n\n";
+    r.markdown += md_table({"seed", "k/k_paper", "k (N/m)", "steps/cycle", "steps/collision", "mean, rest",
+                            "max, rest", "mean, cycles", "max, cycles", "E_kin, cycles", "contacts, rest", "settle steps", "run (s)"},
+                           krows);
+    r.markdown += fmt::format(
+        "\nLog-log slopes against k (every k{}): mean overlap at rest {:.4f} ({:.4f} for k >= k_paper; between "
+        "neighbouring k/k_paper, seed {}: {}), max at rest {:.4f}; over the cycles: mean {:.4f} ({:.4f} for "
+        "k >= k_paper), max {:.4f}. At rest the load sets the contact forces, so the overlap is F/(k d) ∝ 1/k "
+        "(the pressure scale P d / k = {:.3g} d and the gravity scale m g/(k d) = {:.3g} d at k_paper). "
+        "During shear a collision at relative speed v adds delta ~ v sqrt(m/2k) / d ∝ k^-1/2, so where the "
+        "grains move fast (the kinetic energy column) the sheared overlaps fall more slowly than 1/k. The contact count "
+        "(table) falls with k towards the isostatic network; at the softest k the extra contacts bend the curve.\n\n",
+        runs.size() > 1 ? ", every seed" : "", slope_mean0, slope_mean0_hard, sz.seeds[0], local, slope_max0,
+        slope_mean_sh, slope_mean_sh_hard, slope_max_sh,
+        954.0 * d / k_paper, Material{}.mass * 9.81 / (k_paper * d));
+    r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
+                  "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "
+                  "through every k as a check; the deviation at k_paper is relative for phi and h (the packing "
+                  "height between the walls' inner faces), absolute (in d) for the wall coordinate s:\n\n";
+    r.markdown += md_table({"seed", "observable", "at k_paper", "k -> inf (linear, k >= k_paper)",
+                            "k -> inf (quadratic, all k)", "deviation at k_paper", "deviation (quadratic)"},
+                           orows);
+
+    // ---- criteria --------------------------------------------------------------------
+    r.check("log-log slope of the mean overlap at rest (after compress) against k", slope_mean0, -1.1, -0.9,
+            "-1 +- 0.1",
+            "force balance under the fixed load fixes the contact forces, delta = F/(k d); the tolerance covers "
+            "the change of the contact network with k (more contacts at larger overlap, z - z_c ~ delta^1/2), "
+            "a few percent over the scan");
+    r.check("log-log slope of the mean overlap over the cycles (time average) against k", slope_mean_sh, -1.1, -0.9,
+            "-1 +- 0.1",
+            "the mean is set by the load as at rest; collisions add a part ∝ k^-1/2 that matters only if the "
+            "grains move fast (kinetic energy column), so a failure here says the shear is not slow enough for "
+            "the overlap to be quasi-static");
+    r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
+            1e-3, "|.| <= 1e-3",
+            "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
+            "k must move phi by less than 1e-3 from the hard-sphere value");
+
+    r.json.set("factors", sz.factors).set("k_paper", k_paper).set("edge", sz.edge).set("amplitude", sz.amplitude);
+    r.json.set("omega", sz.omega).set("cycles", sz.cycles).set("k_over_kpaper", kx).set("mean_overlap_rest", mean0);
+    r.json.set("max_overlap_rest", max0).set("mean_overlap_cycles", mean_sh).set("max_overlap_cycles", max_sh);
+    r.json.set("kinetic_per_grain_cycles", ke_sh);
+    r.json.set("slope_mean_rest", slope_mean0).set("slope_max_rest", slope_max0);
+    r.json.set("slope_mean_rest_k_ge_kpaper", slope_mean0_hard).set("slope_mean_cycles_k_ge_kpaper", slope_mean_sh_hard);
+    r.json.set("slope_mean_cycles", slope_mean_sh).set("slope_max_cycles", slope_max_sh);
+    r.json.set("observables", std::move(jobs));
     return r;
 }
 

@@ -255,10 +255,10 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     Json jobs = Json::array();
     double phi_dev_compress = 0.0;  // seed 1: phi(k_paper) - phi(inf), Voronoi, after compress
     std::vector<Plot> fit_plots{
-        {"stiffness_phi.png", "Voronoi phi against k_paper / k, with the fits (k >= k_paper) to k -> inf",
-         "k_paper / k (0: hard spheres; 1: the paper's k)", "phi (Voronoi)", false, false, {}},
-        {"stiffness_height.png", "Packing height against k_paper / k, with the fits (k >= k_paper)",
-         "k_paper / k (0: hard spheres; 1: the paper's k)", "h / d", false, false, {}},
+        {"stiffness_phi.png", "Voronoi phi against k; lines: fit a + b k_paper/k (k >= k_paper), dotted: its k -> inf",
+         "k / k_paper (1: the paper's k)", "phi (Voronoi)", true, false, {}},
+        {"stiffness_height.png", "Packing height against k; lines: fit a + b k_paper/k (k >= k_paper), dotted: k -> inf",
+         "k / k_paper (1: the paper's k)", "h / d", true, false, {}},
     };
     for (std::size_t s = 0; s < runs.size(); ++s) {
         const auto& per = runs[s];
@@ -296,10 +296,18 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             if (plot >= 0) {
                 const std::string moment = oi < 4 ? "after compress" : oi < 7 ? "cycle end" : "relaxed after cycles";
                 const std::string label = fmt::format("{}{}", moment, runs.size() > 1 ? fmt::format(", seed {}", sz.seeds[s]) : "");
-                fit_plots[static_cast<std::size_t>(plot)].series.push_back({label, x, y, "o"});
-                const std::vector<double> fx{0.0, 1.0};
-                fit_plots[static_cast<std::size_t>(plot)].series.push_back(
-                    {"", fx, {lin.coeffs[0], lin.coeffs[0] + lin.coeffs[1]}, "k--"});
+                std::vector<double> kf, fx, fy;
+                for (const KRun& k : per) kf.push_back(k.factor);
+                for (double f = 1.0; f <= 10.0 * sz.factors.back(); f *= 1.5) {
+                    fx.push_back(f);
+                    fy.push_back(lin.coeffs[0] + lin.coeffs[1] / f);
+                }
+                Plot& pl = fit_plots[static_cast<std::size_t>(plot)];
+                const std::size_t colour = pl.series.size() / 3;
+                pl.series.push_back({label, kf, y, fmt::format("C{}o", colour)});
+                pl.series.push_back({"", fx, fy, fmt::format("C{}-", colour)});
+                pl.series.push_back({"", {sz.factors.front(), 10.0 * sz.factors.back()}, {lin.value, lin.value},
+                                     fmt::format("C{}:", colour)});
             }
         }
     }
@@ -375,7 +383,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             "grains move fast (kinetic energy column), so a failure here says the shear is not slow enough for "
             "the overlap to be quasi-static");
     r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
-            1e-3, "|.| <= 1e-3",
+            1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
             "k must move phi by less than 1e-3 from the hard-sphere value");
 

@@ -21,6 +21,7 @@
 
 #include "cell_fixture.hpp"
 
+#include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 
 #include <chrono>
@@ -98,21 +99,25 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                                         {"continuous, omega/4", 4, false},
                                         {"relax after each cycle, omega", 1, true}};
     const auto nv = variants.size();
-    const auto ns = sz.seeds.size();
-    std::vector<std::vector<RunResult>> res(nv, std::vector<RunResult>(ns));  // [variant][seed]
+    std::vector<std::vector<RunResult>> res(nv);  // [variant][seed], the seeds whose runs all completed
+    std::vector<std::uint64_t> seeds;             // those seeds
+    std::vector<std::vector<std::string>> stopped;  // seed, variant, the guard's message
     std::size_t n_free = 0;
     double deposit_seconds = 0.0;
 
-    for (std::size_t s = 0; s < ns; ++s) {
+    for (const std::uint64_t seed : sz.seeds) {
         const auto t0 = std::chrono::steady_clock::now();
-        Config base = cell_config(sz.edge, sz.amplitude, sz.omega, sz.steps, sz.seeds[s]);
+        Config base = cell_config(sz.edge, sz.amplitude, sz.omega, sz.steps, seed);
         base.analysis.enabled = true;  // the Voronoi phi after compress (row 0)
-        const std::filesystem::path seed_dir = ctx.work / fmt::format("seed{}", sz.seeds[s]);
+        const std::filesystem::path seed_dir = ctx.work / fmt::format("seed{}", seed);
         const CompressedCell c = compressed_cell(base, seed_dir / "compress");
         deposit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const TimeSeries start = read_series(seed_dir / "compress" / "run.h5");
-        for (const Role role : c.state.grains.role) n_free += role == Role::free ? 1 : 0;
-        for (std::size_t v = 0; v < nv; ++v) {
+        std::size_t free = 0;
+        for (const Role role : c.state.grains.role) free += role == Role::free ? 1 : 0;
+        std::vector<RunResult> per(nv);
+        bool complete = true;
+        for (std::size_t v = 0; v < nv && complete; ++v) {
             const auto t1 = std::chrono::steady_clock::now();
             Config cfg = c.cfg;
             CellSceneConfig& cc = cfg.scene.cell;
@@ -123,9 +128,21 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             cc.sample_every = 1;
             cc.phases = {{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1},
                          {PhaseKind::shear, sz.cycles}, {PhaseKind::relax, -1}};
-            const TimeSeries run = read_series(continue_protocol(c, cfg, seed_dir / fmt::format("variant{}", v)));
+            TimeSeries run;
+            try {
+                run = read_series(continue_protocol(c, cfg, seed_dir / fmt::format("variant{}", v)));
+            } catch (const BlowUpError& err) {
+                // A guard stopped it (containment, overlap): reported; the seed is left out, since
+                // its differences can no longer be paired.
+                std::string msg = err.what();
+                for (char& ch : msg)
+                    if (ch == '|' || ch == '\n') ch = ' ';
+                stopped.push_back({fmt::format("{}", seed), variants[v].name, msg});
+                complete = false;
+                continue;
+            }
             // Rows: cycles 1..C at the cycle ends, then the final relax (at rest).
-            RunResult& o = res[v][s];
+            RunResult& o = per[v];
             o.phi_by_cycle.push_back(start.phi.front());
             for (int i = 0; i < sz.cycles; ++i) {
                 o.phi_by_cycle.push_back(run.phi[static_cast<std::size_t>(i)]);
@@ -136,11 +153,17 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             o.compaction_occupied = (run.phi_occupied.back() - start.phi_occupied.front()) / sz.cycles;
             o.dilation_end = run.phi.back() - run.phi[static_cast<std::size_t>(sz.cycles - 1)];
             o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-            fmt::print("quasistatic: seed {} {}: compaction {:.3e} per cycle, {:.1f} s\n", sz.seeds[s], variants[v].name,
+            fmt::print("quasistatic: seed {} {}: compaction {:.3e} per cycle, {:.1f} s\n", seed, variants[v].name,
                        o.compaction, o.seconds);
             std::fflush(stdout);
         }
+        if (!complete) continue;
+        seeds.push_back(seed);
+        n_free += free;
+        for (std::size_t v = 0; v < nv; ++v) res[v].push_back(std::move(per[v]));
     }
+    const std::size_t ns = seeds.size();
+    if (ns < 2) throw BlowUpError("quasistatic: fewer than two seeds completed, no spread to compare with");
     n_free /= ns;
     for (auto& row : res)
         for (RunResult& o : row) o.kinetic_end /= static_cast<double>(n_free);
@@ -176,7 +199,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     double seconds = deposit_seconds;
     std::vector<std::vector<std::string>> runs_rows;
     for (std::size_t s = 0; s < ns; ++s) {
-        std::vector<std::string> row{fmt::format("{}", sz.seeds[s])};
+        std::vector<std::string> row{fmt::format("{}", seeds[s])};
         for (std::size_t v = 0; v < nv; ++v) {
             row.push_back(e3(res[v][s].compaction));
             seconds += res[v][s].seconds;
@@ -211,6 +234,9 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude, sz.omega, sz.steps,
         2.0 * std::numbers::pi / sz.omega / static_cast<double>(sz.steps), sz.cycles, fmt::join(sz.seeds, ", "),
         sz.cycles, sz.cycles, seconds, md_table(header, runs_rows));
+    if (!stopped.empty())
+        r.markdown += "\nRuns stopped by a guard (their seeds are left out of every statistic below):\n\n" +
+                      md_table({"seed", "variant", "message"}, stopped);
     r.markdown += "\nBy variant: mean over seeds, the seed-to-seed spread (standard deviation) and the standard error "
                   "of the mean; phi_occupied likewise; the kinetic energy per grain at the cycle ends (in m g d; the "
                   "walls move at their fastest there) and the dilation of the moving packing there (phi at rest "
@@ -222,20 +248,34 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                   "grains): mean, spread and standard error over seeds, and abs(mean) / s.e.; a difference is resolved "
                   "when abs(mean) > 2 s.e.\n\n";
     r.markdown += md_table({"difference", "mean", "spread (sd)", "s.e.", "abs(mean)/s.e.", "resolved"}, diff_rows);
-    const double need1 = d1.mean != 0.0 ? std::pow(2.0 * d1.sd / std::abs(d1.mean), 2.0) : std::nan("");
+    // The relax runs are at rest at every cycle end, so their cycle-to-cycle
+    // changes are compaction alone: how intermittent is it?
+    int quiet = 0, counted = 0;
+    double largest = 0.0;
+    for (const RunResult& o : res[3])
+        for (std::size_t i = 1; i < o.phi_by_cycle.size(); ++i) {
+            const double step = std::abs(o.phi_by_cycle[i] - o.phi_by_cycle[i - 1]);
+            quiet += step < 1e-4 ? 1 : 0;
+            largest = std::max(largest, step);
+            ++counted;
+        }
+    r.markdown += fmt::format(
+        "\nIn the relax-each-cycle runs (at rest at every cycle end, so each cycle's change of phi is compaction "
+        "alone) {} of {} cycles changed phi by less than 1e-4, and the largest change in one cycle was {:.2e}: "
+        "the compaction of this small cell comes in rare rearrangements.\n",
+        quiet, counted, largest);
     r.markdown += fmt::format(
         "\n{}",
         resolved1 && resolved2
             ? std::string("Both omega differences are resolved above their paired standard errors.\n")
-            : fmt::format("**Not resolved at these sizes**: the compaction of a small cell comes in rare "
-                          "rearrangements (most cycles move phi by almost nothing, a few by 1e-3 and more), so the "
-                          "seed-to-seed spread of a few cycles is larger than the differences between the omegas. "
-                          "If the measured mean D1 were the true one, resolving it at 2 s.e. with this spread would "
-                          "take about {:.0f} seeds of {} cycles (the spread per cycle falls as 1/sqrt(cycles) and, "
-                          "for independent regions, as 1/sqrt(N)). The full mode runs L = 8 d (about 4x the grains), "
-                          "16 cycles and 10 seeds.\n",
-                          need1, sz.cycles));
-
+            : fmt::format("**Not resolved at these sizes**: D1 = {:.2e} +- {:.2e} and D2 = {:.2e} +- {:.2e} per "
+                          "cycle (s.e.) against a mean compaction of {:.2e} per cycle at omega. With the compaction "
+                          "in rare rearrangements, the seed-to-seed spread over {} cycles is as large as the "
+                          "compaction itself, and the data show no omega dependence of the compaction per cycle "
+                          "above 2 s.e. ({:.2e} and {:.2e} per cycle); whether the differences shrink cannot be "
+                          "judged from differences that are not resolved. The full mode runs L = 8 d (about 4x the "
+                          "grains), 16 cycles and 10 seeds.\n",
+                          d1.mean, d1.se, d2.mean, d2.se, comp[0].mean, sz.cycles, 2.0 * d1.se, 2.0 * d2.se));
     r.markdown += fmt::format(
         "\nWhat does converge visibly at these sizes is the moving state itself: the kinetic energy per grain at "
         "the cycle ends falls from {:.3g} to {:.3g} to {:.3g} m g d as omega halves twice (log-log slope {:.2f} "
@@ -259,7 +299,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     for (std::size_t s = 0; s < ns; ++s) {
         std::vector<double> y;
         for (std::size_t v = 0; v < 3; ++v) y.push_back(res[v][s].compaction);
-        pc.series.push_back({fmt::format("seed {}", sz.seeds[s]), w, y, "o"});
+        pc.series.push_back({fmt::format("seed {}", seeds[s]), w, y, "o"});
     }
     pc.series.push_back({"continuous: mean", w, m, "k-"});
     pc.series.push_back({"mean - spread", w, lo, "k:"});
@@ -323,7 +363,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         jv.push(std::move(j));
     }
     r.json.set("edge", sz.edge).set("amplitude", sz.amplitude).set("cycles", sz.cycles);
-    std::vector<double> seeds_d(sz.seeds.begin(), sz.seeds.end());
+    std::vector<double> seeds_d(seeds.begin(), seeds.end());
     r.json.set("seeds", seeds_d).set("variants", std::move(jv));
     r.json.set("d1_mean", d1.mean).set("d1_se", d1.se).set("d2_mean", d2.mean).set("d2_se", d2.se);
     r.json.set("relax_diff_mean", dr.mean).set("relax_diff_se", dr.se);

@@ -31,6 +31,8 @@
 
 #include "cell_fixture.hpp"
 
+#include "shearcell/core/error.hpp"
+
 #include <Eigen/Dense>
 #include <chrono>
 #include <cmath>
@@ -165,7 +167,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     const double d = Material{}.diameter;
     const double k_paper = Material{}.stiffness;
 
-    std::vector<std::vector<KRun>> runs;  // [seed][factor]
+    std::vector<std::vector<KRun>> runs;  // [seed][factor]: the runs that completed
+    std::vector<std::vector<std::string>> stopped;  // seed, factor, the guard's message
     double deposit_seconds = 0.0;
     std::size_t n_free = 0;
     for (const std::uint64_t seed : sz.seeds) {
@@ -179,7 +182,18 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         for (const Role role : c.state.grains.role) n_free += role == Role::free ? 1 : 0;
         std::vector<KRun> per;
         for (const double f : sz.factors) {
-            per.push_back(run_k(c, sz, f, f_dep));
+            try {
+                per.push_back(run_k(c, sz, f, f_dep));
+            } catch (const BlowUpError& err) {
+                // A guard stopped it (at the softest k the overlaps come near the hard bound): it is
+                // reported, and left out of the slopes and fits.
+                std::string msg = err.what();
+                for (char& ch : msg)
+                    if (ch == '|' || ch == '\n') ch = ' ';
+                stopped.push_back({fmt::format("{}", seed), g4(f), msg});
+                fmt::print("stiffness: seed {} k = {} k_paper: stopped: {}\n", seed, f, err.what());
+                continue;
+            }
             const KRun& k = per.back();
             fmt::print("stiffness: seed {} k = {} k_paper: {} steps/cycle, phi {:.5f} -> {:.5f}, mean overlap {:.3g}, "
                        "{} contacts, {:.1f} s\n", seed, f, k.steps_per_cycle, k.phi0, k.phi_rest, k.rest0.mean_overlap,
@@ -314,7 +328,11 @@ StudyResult study_stiffness(const StudyContext& ctx) {
 
     // ---- plots -----------------------------------------------------------------------
     std::vector<double> ref_x{sz.factors.front(), sz.factors.back()};
-    const double m1 = runs[0][2].rest0.mean_overlap;  // the paper's k, seed 1
+    const KRun* paper = nullptr;  // seed 1 at the paper's k
+    for (const KRun& k : runs[0])
+        if (k.factor == 1.0) paper = &k;
+    if (!paper) throw BlowUpError("stiffness: the run at the paper's k stopped");
+    const double m1 = paper->rest0.mean_overlap;
     r.plots.push_back({"stiffness_overlap.png", "Overlap against stiffness (dt ∝ 1/sqrt(k))", "k / k_paper",
                        "overlap / d", true, true,
                        {{"mean, at rest after compress", kx, mean0, "o"},
@@ -345,13 +363,16 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "deposits at k_paper; its state differs from the \"k_paper\" one here by that frozen deposit strain. "
         "Run time {:.1f} s.\n\n",
         ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude, sz.omega, sz.cycles,
-        fmt::join(sz.seeds, ", "), fmt::join(sz.factors, ", "), k_paper, sz.base_steps, runs[0][2].steps_per_collision,
+        fmt::join(sz.seeds, ", "), fmt::join(sz.factors, ", "), k_paper, sz.base_steps, paper->steps_per_collision,
         sz.cycles, run_seconds);
     r.markdown += "Overlaps (in d) and the kinetic energy per grain during the cycles (in m g d), steps to rest "
                   "(the compress at k + the rest after the cycles):\n\n";
     r.markdown += md_table({"seed", "k/k_paper", "k (N/m)", "steps/cycle", "steps/collision", "mean, rest",
                             "max, rest", "mean, cycles", "max, cycles", "E_kin, cycles", "contacts, rest", "settle steps", "run (s)"},
                            krows);
+    if (!stopped.empty())
+        r.markdown += "\nRuns stopped by a guard (left out of the slopes and fits):\n\n" +
+                      md_table({"seed", "k/k_paper", "message"}, stopped);
     r.markdown += fmt::format(
         "\nLog-log slopes against k (every k{}): mean overlap at rest {:.4f} ({:.4f} for k >= k_paper; between "
         "neighbouring k/k_paper, seed {}: {}), max at rest {:.4f}; over the cycles: mean {:.4f} ({:.4f} for "
@@ -359,7 +380,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "(the pressure scale P d / k = {:.3g} d and the gravity scale m g/(k d) = {:.3g} d at k_paper). "
         "During shear a collision at relative speed v adds delta ~ v sqrt(m/2k) / d ∝ k^-1/2, so where the "
         "grains move fast (the kinetic energy column) the sheared overlaps fall more slowly than 1/k. The contact count "
-        "(table) falls with k towards the isostatic network; at the softest k the extra contacts bend the curve.\n\n",
+        "(table) falls as k grows: a softer packing under the same load has more contacts, and at the softest k "
+        "these bend the curve.\n\n",
         runs.size() > 1 ? ", every seed" : "", slope_mean0, slope_mean0_hard, sz.seeds[0], local, slope_max0,
         slope_mean_sh, slope_mean_sh_hard, slope_max_sh,
         954.0 * d / k_paper, Material{}.mass * 9.81 / (k_paper * d));

@@ -251,31 +251,32 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     // The relax runs are at rest at every cycle end, so their cycle-to-cycle
     // changes are compaction alone: how intermittent is it?
     int quiet = 0, counted = 0;
-    double largest = 0.0;
+    double largest = 0.0, mean_step = 0.0;
     for (const RunResult& o : res[3])
         for (std::size_t i = 1; i < o.phi_by_cycle.size(); ++i) {
             const double step = std::abs(o.phi_by_cycle[i] - o.phi_by_cycle[i - 1]);
             quiet += step < 1e-4 ? 1 : 0;
             largest = std::max(largest, step);
+            mean_step += step;
             ++counted;
         }
+    mean_step /= counted;
     r.markdown += fmt::format(
         "\nIn the relax-each-cycle runs (at rest at every cycle end, so each cycle's change of phi is compaction "
-        "alone) {} of {} cycles changed phi by less than 1e-4, and the largest change in one cycle was {:.2e}: "
-        "the compaction of this small cell comes in rare rearrangements.\n",
-        quiet, counted, largest);
+        "alone) {} of {} cycles changed phi by less than 1e-4; the mean absolute change per cycle was {:.2e} and "
+        "the largest {:.2e}, {:.1f} times the mean: a few large rearrangements carry much of the change.\n",
+        quiet, counted, mean_step, largest, largest / mean_step);
     r.markdown += fmt::format(
         "\n{}",
         resolved1 && resolved2
             ? std::string("Both omega differences are resolved above their paired standard errors.\n")
             : fmt::format("**Not resolved at these sizes**: D1 = {:.2e} +- {:.2e} and D2 = {:.2e} +- {:.2e} per "
-                          "cycle (s.e.) against a mean compaction of {:.2e} per cycle at omega. With the compaction "
-                          "in rare rearrangements, the seed-to-seed spread over {} cycles is as large as the "
-                          "compaction itself, and the data show no omega dependence of the compaction per cycle "
+                          "cycle (s.e.) against a mean compaction of {:.2e} per cycle at omega, whose seed-to-seed "
+                          "spread over {} cycles is {:.2e}. The data show no omega dependence of the compaction per cycle "
                           "above 2 s.e. ({:.2e} and {:.2e} per cycle); whether the differences shrink cannot be "
                           "judged from differences that are not resolved. The full mode runs L = 8 d (about 4x the "
                           "grains), 16 cycles and 10 seeds.\n",
-                          d1.mean, d1.se, d2.mean, d2.se, comp[0].mean, sz.cycles, 2.0 * d1.se, 2.0 * d2.se));
+                          d1.mean, d1.se, d2.mean, d2.se, comp[0].mean, sz.cycles, comp[0].sd, 2.0 * d1.se, 2.0 * d2.se));
     r.markdown += fmt::format(
         "\nWhat does converge visibly at these sizes is the moving state itself: the kinetic energy per grain at "
         "the cycle ends falls from {:.3g} to {:.3g} to {:.3g} m g d as omega halves twice (log-log slope {:.2f} "

@@ -232,13 +232,20 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                                  std::log(runs[0][i].factor / runs[0][i - 1].factor));
     const double slope_mean_sh = loglog_slope(kx, mean_sh), slope_max_sh = loglog_slope(kx, max_sh);
 
+    // The overlap of a binary collision at the grains' rms speed during the
+    // cycles: v / (d sqrt(2k/m)), v = sqrt(2 E_kin / m), in d.
+    const auto collision_scale = [&](const KRun& k) {
+        const Material mat;
+        return std::sqrt(2.0 * k.shear_kinetic / mat.mass) / (d * std::sqrt(2.0 * k.factor * k_paper / mat.mass));
+    };
     std::vector<std::vector<std::string>> krows;
     for (std::size_t s = 0; s < runs.size(); ++s)
         for (const KRun& k : runs[s])
             krows.push_back({fmt::format("{}", sz.seeds[s]), g4(k.factor), g4(k.factor * k_paper),
                              fmt::format("{}", k.steps_per_cycle), fmt::format("{:.3f}", k.steps_per_collision),
                              g4(k.rest0.mean_overlap), g4(k.rest0.max_overlap), g4(k.shear_mean_overlap),
-                             g4(k.shear_max_overlap), g4(k.shear_kinetic / (Material{}.mass * 9.81 * d)), fmt::format("{}", k.rest0.contacts),
+                             g4(k.shear_max_overlap), g4(k.shear_kinetic / (Material{}.mass * 9.81 * d)),
+                             g4(collision_scale(k)), fmt::format("{}", k.rest0.contacts),
                              fmt::format("{} + {}", k.settle0, k.settle1), fmt::format("{:.1f}", k.seconds)});
 
     // ---- observables against 1/k and the k -> infinity limit -------------------------
@@ -353,7 +360,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "t_c = pi/sqrt(2k/m) (table: to rounding). Each seed is deposited and cut once, at the stiffest k of the scan (the "
         "cut freezes the deposit's overlaps into the fixed walls as a strain whose stress ∝ k, so it must be "
         "that of the hardest grains); at each k the protocol's compress runs on that cut at k (the load ramped to P L^2 over 4 drag times, then at rest: "
-        "\"after compress\"), then {} shear cycles (8 samples per cycle for the overlap statistics), then at rest "
+        "\"after compress\"), then {} shear cycle(s) (8 samples per cycle for the overlap statistics), then at rest "
         "again (\"relaxed\"). So all k share one deposited packing per seed and the extrapolation carries no "
         "deposit-to-deposit noise; what differs between k is what the compress and the shear do at that k, and "
         "after the first rearrangement the (chaotic) sheared states differ too, which is the scatter about the "
@@ -368,7 +375,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.markdown += "Overlaps (in d) and the kinetic energy per grain during the cycles (in m g d), steps to rest "
                   "(the compress at k + the rest after the cycles):\n\n";
     r.markdown += md_table({"seed", "k/k_paper", "k (N/m)", "steps/cycle", "steps/collision", "mean, rest",
-                            "max, rest", "mean, cycles", "max, cycles", "E_kin, cycles", "contacts, rest", "settle steps", "run (s)"},
+                            "max, rest", "mean, cycles", "max, cycles", "E_kin, cycles", "collision overlap at v_rms", "contacts, rest",
+                            "settle steps", "run (s)"},
                            krows);
     if (!stopped.empty())
         r.markdown += "\nRuns stopped by a guard (left out of the slopes and fits):\n\n" +
@@ -379,7 +387,10 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "k >= k_paper), max {:.4f}. At rest the load sets the contact forces, so the overlap is F/(k d) ∝ 1/k "
         "(the pressure scale P d / k = {:.3g} d and the gravity scale m g/(k d) = {:.3g} d at k_paper). "
         "During shear a collision at relative speed v adds delta ~ v sqrt(m/2k) / d ∝ k^-1/2, so where the "
-        "grains move fast (the kinetic energy column) the sheared overlaps fall more slowly than 1/k. The contact count "
+        "grains move fast the sheared overlaps fall more slowly than 1/k; the table's collision overlap at the "
+        "rms speed of the cycles (from the measured kinetic energy) is that scale. It accounts for part of the "
+        "excess of the sheared mean over the rest value at large k, not necessarily all: the rest is not "
+        "decomposed here. The contact count "
         "(table) falls as k grows: a softer packing under the same load has more contacts, and at the softest k "
         "these bend the curve.\n\n",
         runs.size() > 1 ? ", every seed" : "", slope_mean0, slope_mean0_hard, sz.seeds[0], local, slope_max0,

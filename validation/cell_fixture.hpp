@@ -1,9 +1,13 @@
 #pragma once
 // Shear-cell scenes for the studies. `compressed_cell` runs the protocol
-// (deposit, cut, compress) once and keeps its checkpoint; `CellSim` starts an
-// engine from that state at t = 0 with any time step, stiffness or wall
+// (deposit, cut, compress) once and keeps its checkpoint; `shear_from` starts
+// an engine from that state at t = 0 with any time step, stiffness or wall
 // method, the load held at P L^2 and theta = A sin(omega t) from t = 0, so runs
-// that differ only in dt start from the same grains.
+// that differ only in dt start from the same grains; `compress_from_cut` runs
+// the compress again from the cut at any k and dt. `sample`, `voronoi_phi` and
+// `settle` read and relax such an engine as the protocol does; and
+// `continue_protocol` runs the protocol itself on from the compressed state
+// with other shear settings.
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/io/checkpoint.hpp"

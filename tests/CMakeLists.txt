@@ -92,3 +92,9 @@ add_test(NAME cli.analyze_bad_neighbors_exits_2
 # mode: k x 1 and x 1e4, 30 grains, a few seconds.
 add_test(NAME validation.implicit_study_quick COMMAND implicit_study --quick --grains 30)
 set_tests_properties(validation.implicit_study_quick PROPERTIES PASS_REGULAR_EXPRESSION "\\| overdamped \\| 6\\.54e\\+06 \\|")
+# The validation harness, quick mode (issue 6): every study runs and asserts
+# its criteria; those listed in validation/known_failures.txt are reported as
+# failing but do not fail the test. A few minutes on one core.
+add_test(NAME validation.quick
+         COMMAND sh -c "SHEARCELL=$<TARGET_FILE:shearcell> bash ${PROJECT_SOURCE_DIR}/validation/run --quick --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation && test -s ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/report.md && ls ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/timestep_positions.png")
+set_tests_properties(validation.quick PROPERTIES TIMEOUT 900)

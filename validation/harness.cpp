@@ -109,7 +109,43 @@ std::string utc_now() {
 
 }  // namespace
 
+namespace {
+
+struct KnownFailure {
+    std::string study, prefix, reason;
+};
+
+std::string trimmed(const std::string& t) {
+    const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t\r");
+    return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+}
+
+std::vector<KnownFailure> read_known_failures(const std::filesystem::path& file) {
+    std::vector<KnownFailure> out;
+    if (file.empty()) return out;
+    std::ifstream in(file);
+    if (!in) throw InputError(fmt::format("{}: cannot read the known-failures file", file.string()));
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n) {
+        if (trimmed(line).empty() || trimmed(line)[0] == '#') continue;
+        const auto a = line.find('|'), b = a == std::string::npos ? a : line.find('|', a + 1);
+        if (b == std::string::npos)
+            throw InputError(fmt::format("{}:{}: expected \"study | criterion | reason\"", file.string(), n));
+        out.push_back({trimmed(line.substr(0, a)), trimmed(line.substr(a + 1, b - a - 1)), trimmed(line.substr(b + 1))});
+    }
+    return out;
+}
+
+const KnownFailure* known(const std::vector<KnownFailure>& list, const std::string& study, const std::string& what) {
+    for (const KnownFailure& k : list)
+        if (k.study == study && what.rfind(k.prefix, 0) == 0) return &k;
+    return nullptr;
+}
+
+}  // namespace
+
 int run_harness(const HarnessOptions& opt) {
+    const std::vector<KnownFailure> known_failures = read_known_failures(opt.known_failures);
     std::vector<const Study*> chosen;
     for (const Study& s : studies())
         if (opt.names.empty() || std::find(opt.names.begin(), opt.names.end(), s.name) != opt.names.end())
@@ -142,14 +178,21 @@ int run_harness(const HarnessOptions& opt) {
         r.json.set("study", r.name).set("mode", mode).set("seconds", secs).set("plots", std::move(plots));
         Json crit = Json::array();
         std::vector<std::vector<std::string>> crit_rows;
+        int unknown = 0, known_count = 0;
         for (const Criterion& c : r.criteria) {
             Json o = Json::object();
             o.set("what", c.what).set("value", c.value).set("bound", c.bound).set("pass", c.pass).set("reason", c.reason);
             crit.push(std::move(o));
-            crit_rows.push_back({c.what, fmt::format("{:.4g}", c.value), c.bound, c.pass ? "pass" : "**FAIL**", c.reason});
+            const KnownFailure* k = known(known_failures, r.name, c.what);
+            const std::string result = c.pass ? (k ? "pass (listed as a known failure)" : "pass")
+                                              : (k ? "**FAIL** (known: " + k->reason + ")" : "**FAIL**");
+            crit_rows.push_back({c.what, fmt::format("{:.4g}", c.value), c.bound, result, c.reason});
             fmt::print("validate: {}: {}: {:.4g} (bound {}) {}\n", s->name, c.what, c.value, c.bound,
-                       c.pass ? "pass" : "FAIL");
-            failed += c.pass ? 0 : 1;
+                       c.pass ? (k ? "pass, listed as a known failure: remove it from the list" : "pass")
+                              : (k ? "FAIL (known failure)" : "FAIL"));
+            failed += c.pass || k ? 0 : 1;
+            unknown += c.pass || k ? 0 : 1;
+            known_count += !c.pass && k ? 1 : 0;
         }
         r.json.set("criteria", std::move(crit));
         write_text(opt.out / (r.name + ".json"), r.json.dump() + "\n");
@@ -163,7 +206,9 @@ int run_harness(const HarnessOptions& opt) {
         for (const Plot& p : r.plots) section += fmt::format("![{}]({})\n\n", p.title, p.file);
         write_text(opt.out / (r.name + ".md"), section);
         write_text(opt.out / (r.name + ".summary"),
-                   fmt::format("{}|{}|{}|{}|{:.0f} s\n", r.name, r.passed() ? "pass" : "**FAIL**", r.criteria.size(), mode, secs));
+                   fmt::format("{}|{}|{}|{}|{:.0f} s\n", r.name,
+                               unknown ? "**FAIL**" : known_count ? fmt::format("**FAIL** ({} known)", known_count) : "pass",
+                               r.criteria.size(), mode, secs));
         fmt::print("validate: {} done in {:.1f} s: {}\n", s->name, secs, r.passed() ? "pass" : "FAIL");
         std::fflush(stdout);
     }
@@ -194,7 +239,7 @@ int run_harness(const HarnessOptions& opt) {
     }
     write_text(opt.out / "report.md",
                report + md_table({"study", "result", "criteria", "mode", "run time"}, rows) + "\n" + sections);
-    fmt::print("validate: report {}; {} failed criteria\n", (opt.out / "report.md").string(), failed);
+    fmt::print("validate: report {}; {} failed criteria not listed as known failures\n", (opt.out / "report.md").string(), failed);
     return failed;
 }
 

@@ -79,10 +79,17 @@ StudyResult study_extreme(const StudyContext&);
 // The harness: runs the named studies (all when empty) into `out`, writes
 // NAME.json per study and report.md, prints one line per criterion. Returns
 // the number of failed criteria. InputError for an unknown study name.
+//
+// `known_failures` (validation/known_failures.txt): criteria known to fail,
+// one per line, "study | start of the criterion's text | reason". They are
+// still reported as failing, with the reason, but not counted in the return
+// value, so CI can run the studies and keep an honest failure visible. A
+// listed criterion that passes is reported as such, so the line can go.
 struct HarnessOptions {
     std::vector<std::string> names;
     Mode mode = Mode::quick;
     std::filesystem::path out = "validation-report";
+    std::filesystem::path known_failures;  // empty: every failure counts
 };
 int run_harness(const HarnessOptions& opt);
 

@@ -81,6 +81,9 @@ int main(int argc, char** argv) {
     val_cmd->add_flag("--quick", val_quick, "Small sizes, for CI (the default)");
     val_cmd->add_flag("--full", val_full, "The sizes a paper needs")->excludes("--quick");
     val_cmd->add_option("--out", val.out, "Output directory")->capture_default_str();
+    val_cmd->add_option("--known-failures", val.known_failures,
+                        "File of criteria known to fail (study | criterion | reason): reported, not counted")
+        ->check(CLI::ExistingFile);
 
     CLI11_PARSE(app, argc, argv);
     try {

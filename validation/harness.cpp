@@ -128,10 +128,11 @@ std::vector<KnownFailure> read_known_failures(const std::filesystem::path& file)
     std::string line;
     for (int n = 1; std::getline(in, line); ++n) {
         if (trimmed(line).empty() || trimmed(line)[0] == '#') continue;
-        const auto a = line.find('|'), b = a == std::string::npos ? a : line.find('|', a + 1);
+        // Fields are separated by " | " (a criterion may contain "|x|").
+        const auto a = line.find(" | "), b = a == std::string::npos ? a : line.find(" | ", a + 3);
         if (b == std::string::npos)
             throw InputError(fmt::format("{}:{}: expected \"study | criterion | reason\"", file.string(), n));
-        out.push_back({trimmed(line.substr(0, a)), trimmed(line.substr(a + 1, b - a - 1)), trimmed(line.substr(b + 1))});
+        out.push_back({trimmed(line.substr(0, a)), trimmed(line.substr(a + 3, b - a - 3)), trimmed(line.substr(b + 3))});
     }
     return out;
 }

@@ -245,9 +245,7 @@ void Engine::step_implicit() {
     ledger_.drag_dissipated = li.drag_dissipated;
     ledger_.fluid_work = li.fluid_work;
     ledger_.work_driven = li.work_driven;
-    last_kick_ = kr;
-    update_energy_scale();
-    check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
+    close_step(kr);
 }
 
 void Engine::step_overdamped() {
@@ -269,6 +267,10 @@ void Engine::step_overdamped() {
     ledger_.kinetic = 0.0;
     ledger_.spring = contacts_.energy;
     ledger_.gravity = dr.gravity_energy;
+    close_step(kr);
+}
+
+void Engine::close_step(const KickResult& kr) {
     last_kick_ = kr;
     update_energy_scale();
     check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
@@ -312,9 +314,7 @@ void Engine::step() {
     } else {
         ledger_.work_driven += half_dt * (last_kick_.driven_power + kr.driven_power);
     }
-    last_kick_ = kr;
-    update_energy_scale();
-    check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
+    close_step(kr);
 }
 
 }  // namespace shearcell

@@ -20,21 +20,11 @@ namespace shearcell {
 
 namespace {
 
-// CVODE's name for a return flag; CVodeGetReturnFlagName returns malloc'ed text.
-std::string flag_name(int flag) {
-    const std::unique_ptr<char, decltype(&std::free)> name(CVodeGetReturnFlagName(flag), &std::free);
-    return name ? std::string(name.get()) : fmt::format("flag {}", flag);
-}
-
-// Setup calls fail only on a programming error or exhausted memory.
-void check_setup(int flag, const char* call) {
-    if (flag != 0) throw std::runtime_error(fmt::format("cvode-bdf: {} failed with {}", call, flag_name(flag)));
-}
-
+using sundials::flag_name;
+void check_setup(int flag, const char* call) { sundials::check_setup(flag, call, "cvode-bdf"); }
 template <class T>
 T created(T object, const char* what) {
-    if (object == nullptr) throw std::runtime_error(fmt::format("cvode-bdf: could not create {}", what));
-    return object;
+    return sundials::created(object, what, "cvode-bdf");
 }
 
 }  // namespace

@@ -18,23 +18,11 @@ namespace shearcell {
 
 namespace {
 
-// CVODE's name for a return flag ("CV_CONV_FAILURE"). CVodeGetReturnFlagName
-// returns a malloc'ed string that the caller frees.
-std::string flag_name(int flag) {
-    const std::unique_ptr<char, decltype(&std::free)> name(CVodeGetReturnFlagName(flag), &std::free);
-    return name ? std::string(name.get()) : fmt::format("flag {}", flag);
-}
-
-// Setup calls only fail on a programming error (bad argument) or exhausted memory.
-void check_setup(int flag, const char* call) {
-    if (flag != CV_SUCCESS)
-        throw std::runtime_error(fmt::format("wall: {} failed with {}", call, flag_name(flag)));
-}
-
+using sundials::flag_name;
+void check_setup(int flag, const char* call) { sundials::check_setup(flag, call, "wall"); }
 template <class T>
 T created(T object, const char* what) {
-    if (object == nullptr) throw std::runtime_error(fmt::format("wall: could not create {}", what));
-    return object;
+    return sundials::created(object, what, "wall");
 }
 
 class CvodeWall final : public WallIntegrator {

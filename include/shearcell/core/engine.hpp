@@ -143,6 +143,9 @@ private:
     void start();  // the first placement, list build, forces and ledger at step_
     void follow_fluid();  // an affine fluid's shear rate from the drive, at time()
     void update_contacts();
+    // The end of every step kind: the step-end powers become the next step's left
+    // ends, the energy scale follows, and the energy guard runs.
+    void close_step(const KickResult& kr);
     void update_energy_scale();
     void reject_coincident_grains() const;
     double place_driven();  // returns the largest |displacement since build|^2 of driven grains

@@ -2,7 +2,7 @@
 // The run configuration: plain validated structs. TOML is parsed in exactly one
 // place (src/io/config.cpp) and nothing else in the program sees strings.
 // Every key, its unit, its default and its range are declared once, in
-// `describe()` in config.cpp; parsing, the resolved-config dump stored in every
+// `describe()` in src/io/config_table.hpp; parsing, the resolved-config dump stored in every
 // output file and `notes/config-keys.md` all come from that one table.
 #include "shearcell/analysis/neighbors.hpp"
 #include "shearcell/core/grains.hpp"

@@ -19,6 +19,7 @@ add_executable(shearcell_tests
   protocol/test_checkpoint.cpp
   integrate/test_implicit.cpp
   integrate/test_implicit_run.cpp
+  integrate/test_implicit_drive.cpp
   wall/test_wall_law.cpp
   io/test_config.cpp
   io/test_import_export.cpp

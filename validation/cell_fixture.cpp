@@ -76,6 +76,13 @@ WallSettings wall_settings(const CompressedCell& c, const CellSimOptions& opt, c
     return ws;
 }
 
+// opt's bottom wall: its own integrator, or one coupled to the grains' cvode-bdf.
+std::unique_ptr<WallIntegrator> make_wall(const CompressedCell& c, const CellSimOptions& opt,
+                                          const CellKinematics& kin, double t, WallState state) {
+    if (opt.method == IntegratorMethod::cvode_bdf) return make_coupled_wall(wall_settings(c, opt, kin), t, state);
+    return make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), t, state);
+}
+
 // The engine and drive of `c` at stiffness factor x k, from `grains` (the
 // compressed state, or the cut) at t = 0. With `held`, the bottom wall starts
 // there under the load P L^2 (the engine's first placement sees it); without,
@@ -94,8 +101,7 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
     if (held) {
         const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};
-        sim.drive->set_load(make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), 0.0, *held),
-                            BottomLoad{load, c.state.wall_weight});
+        sim.drive->set_load(make_wall(c, opt, kin, 0.0, *held), BottomLoad{load, c.state.wall_weight});
     }
 
     Scene scene;
@@ -108,6 +114,8 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     scene.fluid.y_ref = kin.affine_reference_height();
     const double dt = opt.dt > 0.0 ? opt.dt : 2.0 * std::numbers::pi / cc.omega / static_cast<double>(cc.steps_per_cycle);
     EngineSettings es{dt, cfg.neighbor.skin * d, cfg.guard.hard_overlap, cfg.guard.energy_growth, opt.drag_scheme};
+    es.method = opt.method;
+    es.tolerances = opt.tolerances;
     sim.engine = std::make_unique<Engine>(std::move(scene), es, sim.drive);
     return sim;
 }
@@ -145,8 +153,7 @@ CellSim compress_from_cut(const CompressedCell& c, const CellSimOptions& opt) {
     const LoadRamp ramp{-sim.drive->bottom_contact_force() + c.state.wall_weight, c.state.load.to, t,
                         c.cfg.scene.cell.ramp * mat.mass / mat.drag};
     const CellKinematics& kin = sim.drive->kinematics();
-    sim.drive->set_load(make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), t, WallState{kin.s0(), 0.0}),
-                        BottomLoad{ramp, c.state.wall_weight});
+    sim.drive->set_load(make_wall(c, opt, kin, t, WallState{kin.s0(), 0.0}), BottomLoad{ramp, c.state.wall_weight});
     (void)settle(sim, c, ramp.duration, 200.0 * 2.0 * std::numbers::pi / c.cfg.scene.cell.omega);
     return sim;
 }

@@ -40,6 +40,10 @@ struct CellSimOptions {
     double wall_rtol = 0.0;              // 0: the config's
     bool drag = true;                    // false: b = 0 for the grains (the wall keeps N_b b)
     DragScheme drag_scheme = DragScheme::trapezoidal;
+    // cvode_bdf: the whole system (grains and bottom wall) by CVODE BDF at
+    // `tolerances`; dt is then the sampling interval, and wall_method unused.
+    IntegratorMethod method = IntegratorMethod::verlet;
+    ImplicitTolerances tolerances{};
 };
 
 struct CellSim {

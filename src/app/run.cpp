@@ -25,11 +25,10 @@ namespace {
 // or resumed from DIR's last checkpoint.
 int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesystem::path& dir) {
     (void)check_cell_config(cfg);  // bad input costs nothing: no output is created
-    // The cell's walls move by a Drive each step, which the implicit state does not hold yet.
-    if (cfg.integrator.method != IntegratorMethod::verlet || cfg.scene.dynamics != Dynamics::inertial)
-        throw InputError(fmt::format("{}: scene.kind = \"cell\" runs with integrator.method = \"verlet\" and "
-                                     "scene.dynamics = \"inertial\" only (the cvode-bdf integrator and overdamped "
-                                     "dynamics are for box and import scenes so far)",
+    // The protocol's settling tests and FIRE are written for grains with inertia.
+    if (cfg.scene.dynamics != Dynamics::inertial)
+        throw InputError(fmt::format("{}: scene.kind = \"cell\" runs with scene.dynamics = \"inertial\" only "
+                                     "(overdamped dynamics are for box and import scenes so far)",
                                      cfg.source.string()));
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
@@ -140,8 +139,8 @@ int run_command(const RunOptions& opt) {
         throw;
     }
     write_integrator_stats(out, engine);
-    if (const ImplicitIntegrator* imp = engine.implicit()) {
-        const ImplicitStats st = imp->stats();
+    if (engine.implicit() != nullptr) {
+        const ImplicitStats st = engine.implicit_stats();
         fmt::print("shearcell run: cvode-bdf: {} steps, {} Newton iterations, {} Jacobians, {} factorizations, "
                    "{} pattern rebuilds, {} error-test failures\n",
                    st.steps, st.nonlinear_iters, st.jac_evals, st.factorizations, st.pattern_rebuilds,

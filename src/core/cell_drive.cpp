@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <stdexcept>
 
 namespace shearcell {
 
@@ -42,10 +43,17 @@ double CellDrive::fluid_shear_rate(double t) const {
 }
 
 DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
+    return backstop_forces(state(t), g, f, true);
+}
+
+DriveForces CellDrive::add_forces_at(double t, const DriveDofs& q, const Grains& g, Eigen::Matrix3Xd& f) {
+    return backstop_forces(state_at(t, q), g, f, false);
+}
+
+DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record) {
     DriveForces out;
     if (!backstops_) return out;
-    if (touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
-    const CellState q = state(t);
+    if (record && touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
     const CellGeometry& geo = kin_.geometry();
     const double c = std::cos(q.theta), sn = std::sin(q.theta);
     const Eigen::Vector3d m(c, -sn, 0.0);  // the sidewalls' normal, pointing to +x at theta = 0
@@ -93,7 +101,7 @@ DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f
             push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
             push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
         }
-        if (touching) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
+        if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
     }
     return out;
 }
@@ -102,6 +110,7 @@ void CellDrive::set_bottom(std::function<std::pair<double, double>(double)> s_of
     const double s0 = kin_.s0();
     s_of_t_ = s_of_t ? std::move(s_of_t) : [s0](double) { return std::pair<double, double>{s0, 0.0}; };
     integrator_.reset();
+    ++epoch_;
 }
 
 void CellDrive::set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load) {
@@ -109,15 +118,18 @@ void CellDrive::set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load) 
     if (!load.force) throw InputError("cell drive: set_load needs the load P L^2(t)");
     integrator_ = std::move(wall);
     load_ = std::move(load);
+    ++epoch_;
 }
 
 void CellDrive::set_shear(const ShearDrive& shear, double t0) {
     shear_ = shear;
     shear_start_ = t0;
+    ++epoch_;
 }
 
 void CellDrive::reinit_wall(double t) {
     if (integrator_) integrator_->reinit(t, integrator_->state());
+    ++epoch_;
 }
 
 double CellDrive::theta(double t) const { return t < shear_start_ ? 0.0 : shear_.theta(t - shear_start_); }
@@ -130,6 +142,78 @@ CellState CellDrive::state(double t) const {
     }
     const auto [s, s_dot] = s_of_t_(t);
     return {theta(t), theta_dot(t), s, s_dot};
+}
+
+// ---- the whole-system implicit integrator ----
+
+int CellDrive::dofs() const {
+    if (!integrator_ || !integrator_->coupled()) return 0;
+    return integrator_->settings().law == WallLaw::inertial ? 2 : 1;
+}
+
+DriveDofs CellDrive::dof_state() const {
+    DriveDofs q;
+    if (!integrator_) return q;
+    const WallState& w = integrator_->state();
+    q.q = {w.s, w.v};
+    q.rate = {w.v, 0.0};
+    return q;
+}
+
+CellState CellDrive::state_at(double t, const DriveDofs& q) const {
+    if (!integrator_) return state(t);
+    return {theta(t), theta_dot(t), q.q[0], q.rate[0]};
+}
+
+void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
+                                  Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const {
+    if (integrator_ && !integrator_->coupled())
+        throw std::logic_error("cell drive: the bottom wall advances itself (its own CVODE or Euler); an implicit "
+                               "run needs a wall coupled to the grains (make_coupled_wall)");
+    // u: the velocity with s held fixed (a prescribed bottom moves with its own s_dot).
+    CellState at = state_at(t, q);
+    if (integrator_) at.s_dot = 0.0;
+    const Eigen::Vector3d n = integrator_ ? kin_.d_position_ds(WallId::bottom, at) : Eigen::Vector3d::Zero();
+    for (const Eigen::Index i : driven) {
+        const auto id = g.id[static_cast<std::size_t>(i)];
+        const WallId w = wall_[static_cast<std::size_t>(id)];
+        x.col(i) = kin_.position(w, reference_.col(id), at);
+        u.col(i) = kin_.velocity(w, reference_.col(id), at);
+        e.col(i) = w == WallId::bottom ? n : Eigen::Vector3d::Zero();
+    }
+}
+
+DofRates CellDrive::dof_rates(double t, const DriveDofs& q, double force) const {
+    DofRates r;
+    if (!integrator_) return r;
+    const WallSettings& ws = integrator_->settings();
+    const double th = theta(t), s = q.q[0];
+    const Eigen::Vector3d n = sidewall_direction(th);
+    // The fluid along n at r_b (the Load's u_n): gamma_dot s n_y n_x.
+    const double du_ds = affine_fluid_ ? fluid_shear_rate(t) * n.y() * n.x() : 0.0;
+    const LoadSample sample{force + (load_.force(t) - load_.weight) * n.y(), 0.0, du_ds * s};
+    const WallRate w = wall_rate(ws, sample, q.q[1]);
+    if (ws.law == WallLaw::overdamped) {
+        r.rate = {w.ds, 0.0};
+        r.d_force = {1.0 / ws.b_w, 0.0};
+        r.d_q[0][0] = du_ds;
+    } else {
+        r.rate = {w.ds, w.dv};
+        r.d_force = {0.0, 1.0 / ws.m_b};
+        r.d_q[0][1] = 1.0;
+        r.d_q[1][0] = ws.b_w * du_ds / ws.m_b;
+        r.d_q[1][1] = -ws.b_w / ws.m_b;
+    }
+    return r;
+}
+
+void CellDrive::adopt(double t, const DriveDofs& q, double force, const Grains& g) {
+    if (integrator_) {
+        const bool inertial = integrator_->settings().law == WallLaw::inertial;
+        integrator_->adopt(t, WallState{q.q[0], inertial ? q.q[1] : q.rate[0]});
+    }
+    bottom_force_ = force;
+    check_containment(g, state(t), t);
 }
 
 void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {

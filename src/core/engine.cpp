@@ -47,6 +47,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     drive_power_ = state.drive_power;
     gravity0_ = state.gravity0;
     energy_scale_ = state.energy_scale;
+    implicit_stale_ = true;  // its path integrals must continue from the saved ledger
 }
 
 void Engine::start() {
@@ -62,12 +63,10 @@ void Engine::start() {
     last_kick_ = rates();
     if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
     if (settings_.method == IntegratorMethod::cvode_bdf) {
-        if (drive_)
-            throw InputError("engine: the cvode-bdf integrator does not support a Drive (the shear cell's walls) "
-                             "yet; use integrator.method = \"verlet\"");
-        implicit_.ptr = std::make_unique<ImplicitIntegrator>(
-            settings_.dynamics, SystemTerms{scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
-            law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time());
+        if (!scene_.planes.empty())
+            throw InputError("engine: the cvode-bdf integrator does not include the scene's flat walls (a deposit's "
+                             "container) in its right-hand side; use integrator.method = \"verlet\" for this scene");
+        ensure_implicit();
     }
 
     ledger_.kinetic = last_kick_.kinetic;
@@ -108,6 +107,7 @@ void Engine::fire_update(FireState& st) {
     last_kick_ = initial_acceleration(g, params_);
     ledger_.kinetic = last_kick_.kinetic;
     ledger_.quenched += before - ledger_.kinetic;
+    implicit_stale_ = true;  // the velocities jumped
 }
 
 void Engine::follow_fluid() {
@@ -115,7 +115,29 @@ void Engine::follow_fluid() {
         params_.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());
 }
 
-void Engine::rebuild_now() { nl_.build(scene_.grains, scene_.box); }
+void Engine::rebuild_now() {
+    nl_.build(scene_.grains, scene_.box);
+    implicit_stale_ = true;  // the grains were reordered
+}
+
+void Engine::ensure_implicit() {
+    const std::uint64_t epoch = drive_ ? drive_->epoch() : 0;
+    if (implicit_.ptr && !implicit_stale_ && epoch == implicit_epoch_) return;
+    if (implicit_.ptr) implicit_banked_ += implicit_.ptr->stats();
+    implicit_.ptr.reset();
+    implicit_.ptr = std::make_unique<ImplicitIntegrator>(
+        settings_.dynamics, SystemTerms{scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
+        law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time(), drive_.get());
+    implicit_base_ = {ledger_.drag_dissipated, ledger_.fluid_work, ledger_.work_driven};
+    implicit_epoch_ = epoch;
+    implicit_stale_ = false;
+}
+
+ImplicitStats Engine::implicit_stats() const {
+    ImplicitStats s = implicit_banked_;
+    if (implicit_.ptr) s += implicit_.ptr->stats();
+    return s;
+}
 
 EngineState Engine::state() const {
     return {step_, nl_.builds(), params_.gravity, ledger_, last_kick_, drive_power_, gravity0_, energy_scale_};
@@ -192,8 +214,7 @@ KickResult Engine::rates() {
 }
 
 void Engine::set_gravity(double gravity) {
-    if (implicit_.ptr)  // its right-hand side holds g: it would need a restart
-        throw InputError("engine: set_gravity is not supported with the cvode-bdf integrator yet");
+    implicit_stale_ = true;  // its right-hand side holds g
     const double before = ledger_.gravity;
     params_.gravity = scene_.gravity = gravity;
     ledger_.gravity = gravity_energy(scene_.grains, scene_.box, params_);
@@ -233,18 +254,21 @@ double Engine::place_driven() {
 
 void Engine::step_implicit() {
     Grains& g = scene_.grains;
+    ensure_implicit();
     ++step_;
     implicit_.ptr->advance(time(), g, scene_.box, nl_);
+    if (drive_) drive_->adopt(time(), implicit_.ptr->drive_state(), implicit_.ptr->drive_force(), g);
     update_contacts();
+    follow_fluid();
     const KickResult kr = rates();
     if (!kr.finite) report_non_finite(g, {step_, time()});
     const LedgerIntegrals li = implicit_.ptr->integrals();
     ledger_.kinetic = kr.kinetic;
     ledger_.spring = contacts_.energy;
     ledger_.gravity = gravity_energy(g, scene_.box, params_);
-    ledger_.drag_dissipated = li.drag_dissipated;
-    ledger_.fluid_work = li.fluid_work;
-    ledger_.work_driven = li.work_driven;
+    ledger_.drag_dissipated = implicit_base_.drag_dissipated + li.drag_dissipated;
+    ledger_.fluid_work = implicit_base_.fluid_work + li.fluid_work;
+    ledger_.work_driven = implicit_base_.work_driven + li.work_driven;
     close_step(kr);
 }
 
@@ -277,7 +301,7 @@ void Engine::close_step(const KickResult& kr) {
 }
 
 void Engine::step() {
-    if (implicit_.ptr) return step_implicit();
+    if (settings_.method == IntegratorMethod::cvode_bdf) return step_implicit();
     if (settings_.dynamics == Dynamics::overdamped) {
         if (drive_) throw InputError("engine: overdamped dynamics with a Drive (the shear cell) are not supported yet");
         return step_overdamped();

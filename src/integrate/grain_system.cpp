@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <stdexcept>
 
 namespace shearcell {
 
@@ -46,8 +47,8 @@ void for_each_listed(const VerletList& nl, const Eigen::Matrix3Xd& x, Fn&& fn) {
 }  // namespace
 
 GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const Grains& g,
-                         const Box& box, double t0)
-    : dynamics_(dynamics), terms_(terms), law_(law), t0_(t0) {
+                         const Box& box, double t0, Drive* drive)
+    : dynamics_(dynamics), terms_(terms), law_(law), drive_(drive), t0_(t0) {
     if (dynamics_ == Dynamics::overdamped && !(terms_.drag > 0.0))
         throw InputError(fmt::format("overdamped dynamics need a drag constant b > 0 (material.drag = {})", terms_.drag));
     if (dynamics_ == Dynamics::inertial && !(terms_.mass > 0.0))
@@ -63,21 +64,45 @@ GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const Line
         }
     }
     n_ = static_cast<std::int64_t>(free_.size());
-    size_ = (dynamics_ == Dynamics::inertial ? 6 * n_ : 3 * n_) + 3;
+    dofs_ = drive_ ? drive_->dofs() : 0;
+    if (dofs_ < 0 || dofs_ > 2) throw std::logic_error(fmt::format("grain system: a drive with {} dofs", dofs_));
+    dof_offset_ = dynamics_ == Dynamics::inertial ? 6 * n_ : 3 * n_;
+    size_ = dof_offset_ + dofs_ + 3;
     shift_ = image_shift(g, box);
     u0_ = g.x + shift_;
     vd_.setZero(3, g.cols());
     for (const Eigen::Index i : driven_) vd_.col(i) = g.v.col(i);
-    x_ = g.x;
+    work_ = g;
     f_.setZero(3, g.cols());
+    dx_.setZero(3, g.cols());
+    du_.setZero(3, g.cols());
+    de_.setZero(3, g.cols());
+    moves_.assign(g.size(), 0);
+    if (drive_) {
+        std::vector<double> y(static_cast<std::size_t>(size_), 0.0);
+        const DriveDofs q = drive_->dof_state();
+        for (int m = 0; m < dofs_; ++m) y[static_cast<std::size_t>(dof_offset_ + m)] = q.q[static_cast<std::size_t>(m)];
+        place_driven(t0, y.data());
+        for (const Eigen::Index i : driven_) moves_[static_cast<std::size_t>(i)] = de_.col(i).squaredNorm() > 0.0 ? 1 : 0;
+        for (const Eigen::Index i : driven_) u0_.col(i) = dx_.col(i);
+    }
     ref_ = u0_;
+}
+
+DriveDofs GrainSystem::drive_state(const double* y, const double* ydot) const {
+    DriveDofs q;
+    for (int m = 0; m < dofs_; ++m) {
+        q.q[static_cast<std::size_t>(m)] = y[dof_offset_ + m];
+        q.rate[static_cast<std::size_t>(m)] = ydot != nullptr ? ydot[dof_offset_ + m] : 0.0;
+    }
+    return q;
 }
 
 void GrainSystem::on_rebuild(const Grains& g, const Box& box) {
     shift_ = image_shift(g, box);
     // Fixed grains never move, but a build may wrap them into the box.
     for (Eigen::Index i = 0; i < g.cols(); ++i)
-        if (g.role[static_cast<std::size_t>(i)] == Role::fixed) x_.col(i) = g.x.col(i);
+        if (g.role[static_cast<std::size_t>(i)] == Role::fixed) work_.x.col(i) = g.x.col(i);
 }
 
 void GrainSystem::gather(const Grains& g, const Box& box, double* y) const {
@@ -90,20 +115,30 @@ void GrainSystem::gather(const Grains& g, const Box& box, double* y) const {
             if (dynamics_ == Dynamics::inertial) y[3 * n_ + 3 * k + a] = g.v(a, i);
         }
     }
-    for (std::int64_t q = ledger_offset(); q < size_; ++q) y[q] = 0.0;
+    const DriveDofs q = drive_ ? drive_->dof_state() : DriveDofs{};
+    for (int m = 0; m < dofs_; ++m) y[dof_offset_ + m] = q.q[static_cast<std::size_t>(m)];
+    for (std::int64_t r = ledger_offset(); r < size_; ++r) y[r] = 0.0;
+}
+
+void GrainSystem::place_driven(double t, const double* y) {
+    if (drive_) {
+        drive_->driven_kinematics(t, drive_state(y, nullptr), work_, driven_, dx_, du_, de_);
+        return;
+    }
+    const double tau = t - t0_;
+    for (const Eigen::Index i : driven_) dx_.col(i) = u0_.col(i) + tau * vd_.col(i);
 }
 
 void GrainSystem::positions(double t, const double* y) {
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
-        for (int a = 0; a < 3; ++a) x_(a, i) = y[3 * k + a] - shift_(a, i);
+        for (int a = 0; a < 3; ++a) work_.x(a, i) = y[3 * k + a] - shift_(a, i);
     }
-    const double tau = t - t0_;
-    for (const Eigen::Index i : driven_) x_.col(i) = u0_.col(i) + tau * vd_.col(i) - shift_.col(i);
+    place_driven(t, y);
+    for (const Eigen::Index i : driven_) work_.x.col(i) = dx_.col(i) - shift_.col(i);
 }
 
-void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains& g) const {
-    const double tau = t - t0_;
+void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains& g) {
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
         for (int a = 0; a < 3; ++a) {
@@ -111,19 +146,47 @@ void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains&
             g.v(a, i) = dynamics_ == Dynamics::inertial ? y[3 * n_ + 3 * k + a] : ydot[3 * k + a];
         }
     }
-    for (const Eigen::Index i : driven_) g.x.col(i) = u0_.col(i) + tau * vd_.col(i) - shift_.col(i);
+    place_driven(t, y);
+    const double rate = dofs_ > 0 && ydot != nullptr ? ydot[dof_offset_] : 0.0;
+    for (const Eigen::Index i : driven_) {
+        g.x.col(i) = dx_.col(i) - shift_.col(i);
+        if (drive_) g.v.col(i) = du_.col(i) + rate * de_.col(i);
+    }
 }
 
 bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList& nl) {
     positions(t, y);
-    (void)compute_contacts(law_, nl, x_, f_);
+    (void)compute_contacts(law_, nl, work_.x, f_);
+    // The drive's rates first: the backstops' power needs the wall's speed.
+    double driven = 0.0, check = 0.0;
+    double q0_rate = 0.0;
+    if (drive_) {
+        double qc = 0.0;
+        for (const Eigen::Index i : driven_)
+            if (moves_[static_cast<std::size_t>(i)]) qc += f_.col(i).dot(de_.col(i));
+        drive_force_ = qc;
+        DriveDofs q = drive_state(y, nullptr);
+        if (dofs_ > 0) {
+            const DofRates r = drive_->dof_rates(t, q, qc);
+            for (int m = 0; m < dofs_; ++m) {
+                ydot[dof_offset_ + m] = r.rate[static_cast<std::size_t>(m)];
+                check += r.rate[static_cast<std::size_t>(m)];
+            }
+            q.rate = r.rate;
+            q0_rate = r.rate[0];
+        }
+        // Backstops act on free grains only; their reaction does not load the wall.
+        const DriveForces df = drive_->add_forces_at(t, q, work_, f_);
+        driven += df.power;
+    }
     const double b = terms_.drag, gy = -terms_.gravity;
     const bool affine = terms_.fluid.model == FluidModel::affine;
-    const double rate = terms_.fluid.shear_rate, y_ref = terms_.fluid.y_ref;
-    double dissipation = 0.0, fluid = 0.0, check = 0.0;
+    const double rate = affine && drive_ ? drive_->fluid_shear_rate(t) : terms_.fluid.shear_rate;
+    const double y_ref = terms_.fluid.y_ref;
+    double dissipation = 0.0, fluid = 0.0;
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
-        const double ux = affine ? rate * (x_(1, i) - y_ref) : 0.0;
+        const double ux = affine ? rate * (work_.x(1, i) - y_ref) : 0.0;
         double vel[3];
         if (dynamics_ == Dynamics::inertial) {
             const double inv_m = 1.0 / terms_.mass;
@@ -148,8 +211,11 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
         fluid -= b * rx * ux;
         check += vel[0] + vel[1] + vel[2];
     }
-    double driven = 0.0;
-    for (const Eigen::Index i : driven_) driven -= f_.col(i).dot(vd_.col(i));
+    if (drive_) {
+        for (const Eigen::Index i : driven_) driven -= f_.col(i).dot(du_.col(i) + q0_rate * de_.col(i));
+    } else {
+        for (const Eigen::Index i : driven_) driven -= f_.col(i).dot(vd_.col(i));
+    }
     const std::int64_t q = ledger_offset();
     ydot[q] = dissipation;
     ydot[q + 1] = fluid;
@@ -158,16 +224,23 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
 }
 
 CsrPattern GrainSystem::pattern(const VerletList& nl) {
-    // Free partners of each free grain, itself included, ascending.
+    // Free partners of each free grain, itself included, ascending; and which
+    // free grains are listed with a grain that moves with q0.
     std::vector<std::vector<std::int64_t>> partners(static_cast<std::size_t>(n_));
     for (std::int64_t k = 0; k < n_; ++k) partners[static_cast<std::size_t>(k)].push_back(k);
+    std::vector<std::uint8_t> coupled(static_cast<std::size_t>(n_), 0);
     const std::uint32_t* nb = nl.neighbors();
     for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
         for (std::int64_t e = nl.begin(i); e < nl.end(i); ++e) {
-            const std::int64_t si = state_of_[i], sj = state_of_[nb[e]];
+            const std::size_t j = nb[e];
+            const std::int64_t si = state_of_[i], sj = state_of_[j];
             if (si >= 0 && sj >= 0) {
                 partners[static_cast<std::size_t>(si)].push_back(sj);
                 partners[static_cast<std::size_t>(sj)].push_back(si);
+            } else if (dofs_ > 0 && si >= 0 && moves_[j]) {
+                coupled[static_cast<std::size_t>(si)] = 1;
+            } else if (dofs_ > 0 && sj >= 0 && moves_[i]) {
+                coupled[static_cast<std::size_t>(sj)] = 1;
             }
         }
     for (auto& p : partners) std::sort(p.begin(), p.end());
@@ -185,10 +258,18 @@ CsrPattern GrainSystem::pattern(const VerletList& nl) {
                 block_ji_[static_cast<std::size_t>(e)] = position(sj, si);
             }
         }
-    self_pos_.resize(static_cast<std::size_t>(n_));
-    row_start_.resize(static_cast<std::size_t>(n_));
-    row_len_.resize(static_cast<std::size_t>(n_));
-    for (std::int64_t k = 0; k < n_; ++k) self_pos_[static_cast<std::size_t>(k)] = position(k, k);
+    const auto nn = static_cast<std::size_t>(n_);
+    self_pos_.resize(nn);
+    row_start_.resize(nn);
+    row_len_.resize(nn);
+    drag_col_.assign(nn, -1);
+    dof_col_.assign(nn, -1);
+    coupled_.assign(nn, -1);
+    n_coupled_ = 0;
+    for (std::int64_t k = 0; k < n_; ++k) {
+        self_pos_[static_cast<std::size_t>(k)] = position(k, k);
+        if (coupled[static_cast<std::size_t>(k)]) coupled_[static_cast<std::size_t>(k)] = n_coupled_++;
+    }
 
     CsrPattern p;
     p.row_ptr.reserve(static_cast<std::size_t>(size_ + 1));
@@ -202,15 +283,28 @@ CsrPattern GrainSystem::pattern(const VerletList& nl) {
             end_row();
         }
     for (std::int64_t k = 0; k < n_; ++k) {
-        const auto& part = partners[static_cast<std::size_t>(k)];
-        row_start_[static_cast<std::size_t>(k)] = p.nnz();
+        const auto kk = static_cast<std::size_t>(k);
+        const auto& part = partners[kk];
+        row_start_[kk] = p.nnz();
         for (int a = 0; a < 3; ++a) {
             for (const std::int64_t l : part)
                 for (int c = 0; c < 3; ++c) p.col.push_back(3 * l + c);
             if (inertial) p.col.push_back(3 * n_ + 3 * k + a);  // the drag, and the diagonal of v'
+            if (coupled_[kk] >= 0) p.col.push_back(dof_offset_);  // the force's dependence on q0
             end_row();
         }
-        row_len_[static_cast<std::size_t>(k)] = (p.nnz() - row_start_[static_cast<std::size_t>(k)]) / 3;
+        row_len_[kk] = (p.nnz() - row_start_[kk]) / 3;
+        const std::int64_t blocks = 3 * static_cast<std::int64_t>(part.size());
+        drag_col_[kk] = inertial ? blocks : -1;
+        dof_col_[kk] = coupled_[kk] >= 0 ? blocks + (inertial ? 1 : 0) : -1;
+    }
+    dof_row_start_ = p.nnz();
+    for (int m = 0; m < dofs_; ++m) {  // the rows of q: the coupled grains' x, then every q
+        for (std::int64_t k = 0; k < n_; ++k)
+            if (coupled_[static_cast<std::size_t>(k)] >= 0)
+                for (int c = 0; c < 3; ++c) p.col.push_back(3 * k + c);
+        for (int l = 0; l < dofs_; ++l) p.col.push_back(dof_offset_ + l);
+        end_row();
     }
     for (std::int64_t r = ledger_offset(); r < size_; ++r) {  // the path integrals: diagonal only
         p.col.push_back(r);
@@ -223,7 +317,7 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
     positions(t, y);
     const bool inertial = dynamics_ == Dynamics::inertial;
     const double c = inertial ? 1.0 / terms_.mass : 1.0 / terms_.drag;
-    // Zero the contact rows and the path integrals; fill the x' = v rows.
+    // Zero the contact rows, the rows of q and the path integrals; fill the x' = v rows.
     std::int64_t first = 0;
     if (inertial) {
         for (std::int64_t r = 0; r < 3 * n_; ++r) {
@@ -232,48 +326,79 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
         }
         first = 6 * n_;
     }
-    const std::int64_t total = (n_ > 0 ? row_start_.back() + 3 * row_len_.back() : first) + 3;
+    const std::int64_t dof_row_len = 3 * n_coupled_ + dofs_;
+    const std::int64_t total = dof_row_start_ + dofs_ * dof_row_len + 3;
     std::fill(values + first, values + total, 0.0);
-    auto add_block = [&](std::int64_t k, std::int64_t pos, double sign, const double (&kb)[3][3]) {
-        const std::int64_t base = row_start_[static_cast<std::size_t>(k)] + 3 * pos;
-        const std::int64_t len = row_len_[static_cast<std::size_t>(k)];
-        for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) values[base + a * len + b] += sign * kb[a][b];
+    auto entry = [&](std::int64_t k, int a, std::int64_t col) -> double& {
+        const auto kk = static_cast<std::size_t>(k);
+        return values[row_start_[kk] + a * row_len_[kk] + col];
     };
+    auto add_block = [&](std::int64_t k, std::int64_t pos, double sign, const double (&kb)[3][3]) {
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) entry(k, a, 3 * pos + b) += sign * kb[a][b];
+    };
+    // The drive's law: the q rows are d_force dQ_c/d(x, q0) + d_q.
+    DofRates r;
+    if (dofs_ > 0) r = drive_->dof_rates(t, drive_state(y, nullptr), 0.0);
+    double dqc_dq0 = 0.0;
     const double d = law_.d, kk = law_.k, d2 = d * d;
-    for_each_listed(nl, x_, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
+    for_each_listed(nl, work_.x, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
         const double r2 = dx * dx + dy * dy + dz * dz;
         if (!(r2 < d2)) return;  // not touching: the block stays zero
-        const double r = std::sqrt(r2);
-        const double nh[3] = {dx / r, dy / r, dz / r};
-        const double normal = c * kk, transverse = c * kk * (1.0 - d / r);
-        double kb[3][3];
+        const double rr = std::sqrt(r2);
+        const double nh[3] = {dx / rr, dy / rr, dz / rr};
+        const double normal = kk, transverse = kk * (1.0 - d / rr);
+        double kraw[3][3], kb[3][3];  // K (N/m) and c K
         for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) kb[a][b] = (normal - transverse) * nh[a] * nh[b] + (a == b ? transverse : 0.0);
+            for (int b = 0; b < 3; ++b) {
+                kraw[a][b] = (normal - transverse) * nh[a] * nh[b] + (a == b ? transverse : 0.0);
+                kb[a][b] = c * kraw[a][b];
+            }
         const std::int64_t si = state_of_[i], sj = state_of_[j];
         if (si >= 0) add_block(si, self_pos_[static_cast<std::size_t>(si)], -1.0, kb);
         if (sj >= 0) add_block(sj, self_pos_[static_cast<std::size_t>(sj)], -1.0, kb);
         if (si >= 0 && sj >= 0) {
             add_block(si, block_ij_[static_cast<std::size_t>(e)], 1.0, kb);
             add_block(sj, block_ji_[static_cast<std::size_t>(e)], 1.0, kb);
+            return;
+        }
+        if (dofs_ == 0) return;
+        // A free grain k against a grain w that moves with q0 along e_w.
+        const std::int64_t k = si >= 0 ? si : sj;
+        const std::size_t w = si >= 0 ? j : i;
+        if (k < 0 || !moves_[w]) return;
+        const double ew[3] = {de_(0, static_cast<Eigen::Index>(w)), de_(1, static_cast<Eigen::Index>(w)),
+                              de_(2, static_cast<Eigen::Index>(w))};
+        double ke[3];  // K e_w (N/m)
+        for (int a = 0; a < 3; ++a) ke[a] = kraw[a][0] * ew[0] + kraw[a][1] * ew[1] + kraw[a][2] * ew[2];
+        for (int a = 0; a < 3; ++a) entry(k, a, dof_col_[static_cast<std::size_t>(k)]) += c * ke[a];
+        dqc_dq0 -= ew[0] * ke[0] + ew[1] * ke[1] + ew[2] * ke[2];
+        const std::int64_t place = coupled_[static_cast<std::size_t>(k)];
+        for (int m = 0; m < dofs_; ++m) {
+            const double df = r.d_force[static_cast<std::size_t>(m)];
+            for (int b = 0; b < 3; ++b) values[dof_row_start_ + m * dof_row_len + 3 * place + b] += df * ke[b];
         }
     });
-    const bool affine = terms_.fluid.model == FluidModel::affine && terms_.fluid.shear_rate != 0.0;
+    for (int m = 0; m < dofs_; ++m)
+        for (int l = 0; l < dofs_; ++l)
+            values[dof_row_start_ + m * dof_row_len + 3 * n_coupled_ + l] =
+                r.d_q[static_cast<std::size_t>(m)][static_cast<std::size_t>(l)] +
+                (l == 0 ? r.d_force[static_cast<std::size_t>(m)] * dqc_dq0 : 0.0);
+    const bool affine = terms_.fluid.model == FluidModel::affine;
+    const double rate = affine && drive_ ? drive_->fluid_shear_rate(t) : terms_.fluid.shear_rate;
     for (std::int64_t k = 0; k < n_; ++k) {
-        const std::int64_t start = row_start_[static_cast<std::size_t>(k)];
-        const std::int64_t len = row_len_[static_cast<std::size_t>(k)];
         if (inertial) {
             const double bm = terms_.drag / terms_.mass;
-            for (int a = 0; a < 3; ++a) values[start + a * len + len - 1] = -bm;  // ∂v'/∂v
+            for (int a = 0; a < 3; ++a) entry(k, a, drag_col_[static_cast<std::size_t>(k)]) = -bm;  // ∂v'/∂v
         }
-        if (affine) {  // ∂u_x/∂y = rate, in the x row, y column of the grain's own block
-            const double coef = inertial ? terms_.drag * terms_.fluid.shear_rate / terms_.mass : terms_.fluid.shear_rate;
-            values[start + 3 * self_pos_[static_cast<std::size_t>(k)] + 1] += coef;
+        if (affine && rate != 0.0) {  // ∂u_x/∂y = rate, in the x row, y column of the grain's own block
+            const double coef = inertial ? terms_.drag * rate / terms_.mass : rate;
+            entry(k, 0, 3 * self_pos_[static_cast<std::size_t>(k)] + 1) += coef;
         }
     }
 }
 
-double GrainSystem::max_displacement2(double t, const double* y) const {
+double GrainSystem::max_displacement2(double t, const double* y) {
     double max2 = 0.0;
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
@@ -284,17 +409,16 @@ double GrainSystem::max_displacement2(double t, const double* y) const {
         }
         max2 = std::max(max2, d2);
     }
-    const double tau = t - t0_;
-    for (const Eigen::Index i : driven_)
-        max2 = std::max(max2, (u0_.col(i) + tau * vd_.col(i) - ref_.col(i)).squaredNorm());
+    place_driven(t, y);
+    for (const Eigen::Index i : driven_) max2 = std::max(max2, (dx_.col(i) - ref_.col(i)).squaredNorm());
     return std::isfinite(max2) ? max2 : std::numeric_limits<double>::infinity();
 }
 
 void GrainSystem::set_reference(double t, const double* y) {
     for (std::int64_t k = 0; k < n_; ++k)
         for (int a = 0; a < 3; ++a) ref_(a, grain_of(k)) = y[3 * k + a];
-    const double tau = t - t0_;
-    for (const Eigen::Index i : driven_) ref_.col(i) = u0_.col(i) + tau * vd_.col(i);
+    place_driven(t, y);
+    for (const Eigen::Index i : driven_) ref_.col(i) = dx_.col(i);
 }
 
 }  // namespace shearcell

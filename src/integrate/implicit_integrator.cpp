@@ -36,6 +36,8 @@ struct ImplicitIntegrator::Impl {
     double t_out;   // s: the time of the last output state
     double t_cur;   // s: CVODE's internal time (>= t_out)
     LedgerIntegrals out_integrals;
+    DriveDofs out_drive;        // the drive's state at t_out
+    double out_drive_force = 0.0;  // N, Q_c at t_out
     // Destroyed in reverse order: the CVODE memory first, the context last.
     sundials::Context ctx;
     sundials::Vector y, y_prev, y_out, dy_out, atol;
@@ -52,8 +54,8 @@ struct ImplicitIntegrator::Impl {
     bool fresh = true;                  // no step since the last (re)initialization
 
     Impl(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const ImplicitTolerances& t,
-         const Grains& g, const Box& box, const VerletList& list, double t0)
-        : sys(dynamics, terms, law, g, box, t0), tol(t), skin(list.skin()), t_out(t0), t_cur(t0) {
+         const Grains& g, const Box& box, const VerletList& list, double t0, Drive* drive)
+        : sys(dynamics, terms, law, g, box, t0, drive), tol(t), skin(list.skin()), t_out(t0), t_cur(t0) {
         if (!(tol.rtol > 0.0) || !(tol.atol > 0.0))
             throw InputError(fmt::format("cvode-bdf: tolerances must be > 0 (rtol = {}, atol = {} d)", tol.rtol, tol.atol));
         const auto n = static_cast<sunindextype>(sys.size());
@@ -67,6 +69,7 @@ struct ImplicitIntegrator::Impl {
         dy_out.reset(created(N_VNew_Serial(n, ctx.get()), "the output rate vector"));
         atol.reset(created(N_VNew_Serial(n, ctx.get()), "the tolerance vector"));
         sys.gather(g, box, N_VGetArrayPointer(y.get()));
+        out_drive = sys.drive_state(N_VGetArrayPointer(y.get()), nullptr);
         sys.set_reference(t0, N_VGetArrayPointer(y.get()));
         fill_atol(law, terms);
 
@@ -97,10 +100,10 @@ struct ImplicitIntegrator::Impl {
         const std::int64_t nf = sys.free_grains();
         const double ax = tol.atol * law.d;
         for (std::int64_t i = 0; i < 3 * nf; ++i) w[i] = ax;
-        if (sys.dynamics() == Dynamics::inertial) {
-            const double tau = std::numbers::pi * std::sqrt(terms.mass / (2.0 * law.k));
+        const double tau = std::numbers::pi * std::sqrt(terms.mass / (2.0 * law.k));
+        if (sys.dynamics() == Dynamics::inertial)
             for (std::int64_t i = 3 * nf; i < 6 * nf; ++i) w[i] = ax / tau;
-        }
+        for (int m = 0; m < sys.drive_dofs(); ++m) w[sys.dof_offset() + m] = m == 0 ? ax : ax / tau;
         for (std::int64_t i = sys.ledger_offset(); i < sys.size(); ++i) w[i] = tol.atol * law.k * law.d * law.d;
     }
 
@@ -181,17 +184,7 @@ struct ImplicitIntegrator::Impl {
         return c;
     }
 
-    void bank() {
-        const ImplicitStats c = counters();
-        banked.steps += c.steps;
-        banked.rhs_evals += c.rhs_evals;
-        banked.nonlinear_iters += c.nonlinear_iters;
-        banked.nonlinear_conv_failures += c.nonlinear_conv_failures;
-        banked.linear_iters += c.linear_iters;
-        banked.jac_evals += c.jac_evals;
-        banked.factorizations += c.factorizations;
-        banked.error_test_failures += c.error_test_failures;
-    }
+    void bank() { banked += counters(); }
 
     // Builds the list at CVODE's state (t, yy): positions scattered into g,
     // wrapped, no reordering; the displacement reference moves there.
@@ -283,15 +276,13 @@ struct ImplicitIntegrator::Impl {
         int flag = CVodeGetDky(m, t1, 0, y_out.get());
         if (flag != CV_SUCCESS) fail(flag, t1);
         const double* yo = N_VGetArrayPointer(y_out.get());
-        const double* dyo = yo;
-        if (sys.dynamics() == Dynamics::overdamped) {
-            flag = CVodeGetDky(m, t1, 1, dy_out.get());
-            if (flag != CV_SUCCESS) fail(flag, t1);
-            dyo = N_VGetArrayPointer(dy_out.get());
-        }
+        double* dyo = N_VGetArrayPointer(dy_out.get());
+        if (!sys.rhs(t1, yo, dyo, list)) fail(CV_RHSFUNC_FAIL, t1);
         sys.scatter(t1, yo, dyo, g);
         const std::int64_t q = sys.ledger_offset();
         out_integrals = {yo[q], yo[q + 1], yo[q + 2]};
+        out_drive = sys.drive_state(yo, dyo);
+        out_drive_force = sys.drive_force();
         t_out = t1;
     }
 
@@ -299,28 +290,38 @@ struct ImplicitIntegrator::Impl {
 
 ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law,
                                        const ImplicitTolerances& tol, const Grains& g, const Box& box,
-                                       const VerletList& nl, double t0)
-    : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0)) {}
+                                       const VerletList& nl, double t0, Drive* drive)
+    : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0, drive)) {}
 
 ImplicitIntegrator::~ImplicitIntegrator() = default;
 
 void ImplicitIntegrator::advance(double t1, Grains& g, const Box& box, VerletList& nl) { impl_->advance(t1, g, box, nl); }
 
 double ImplicitIntegrator::time() const { return impl_->t_out; }
+DriveDofs ImplicitIntegrator::drive_state() const { return impl_->out_drive; }
+double ImplicitIntegrator::drive_force() const { return impl_->out_drive_force; }
+
+ImplicitStats& ImplicitStats::operator+=(const ImplicitStats& o) {
+    steps += o.steps;
+    rhs_evals += o.rhs_evals;
+    nonlinear_iters += o.nonlinear_iters;
+    nonlinear_conv_failures += o.nonlinear_conv_failures;
+    linear_iters += o.linear_iters;
+    jac_evals += o.jac_evals;
+    factorizations += o.factorizations;
+    error_test_failures += o.error_test_failures;
+    pattern_rebuilds += o.pattern_rebuilds;
+    list_rebuilds += o.list_rebuilds;
+    restarts += o.restarts;
+    nnz = o.nnz;
+    return *this;
+}
 LedgerIntegrals ImplicitIntegrator::integrals() const { return impl_->out_integrals; }
 Dynamics ImplicitIntegrator::dynamics() const { return impl_->sys.dynamics(); }
 
 ImplicitStats ImplicitIntegrator::stats() const {
     ImplicitStats s = impl_->banked;
-    const ImplicitStats c = impl_->counters();
-    s.steps += c.steps;
-    s.rhs_evals += c.rhs_evals;
-    s.nonlinear_iters += c.nonlinear_iters;
-    s.nonlinear_conv_failures += c.nonlinear_conv_failures;
-    s.linear_iters += c.linear_iters;
-    s.jac_evals += c.jac_evals;
-    s.factorizations += c.factorizations;
-    s.error_test_failures += c.error_test_failures;
+    s += impl_->counters();
     s.pattern_rebuilds = impl_->pattern_rebuilds;
     s.list_rebuilds = impl_->list_rebuilds;
     s.restarts = impl_->restarts;

@@ -10,12 +10,11 @@ void write_integrator_stats(const RunOutput& out, const Engine& engine) {
     g.set_attr("method", std::string(to_string(s.method)));
     g.set_attr("dynamics", std::string(to_string(s.dynamics)));
     g.set_attr("output_dt", s.dt);
-    const ImplicitIntegrator* imp = engine.implicit();
-    if (imp == nullptr) return;
+    if (engine.implicit() == nullptr) return;
     g.set_attr("rtol", s.tolerances.rtol);
     g.set_attr("atol", s.tolerances.atol);
     g.set_attr("atol_unit", "d");
-    const ImplicitStats st = imp->stats();
+    const ImplicitStats st = engine.implicit_stats();
     const auto put = [&g](const char* name, long v) { g.set_attr(name, std::int64_t{v}); };
     put("steps", st.steps);
     put("rhs_evals", st.rhs_evals);

@@ -8,9 +8,11 @@
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/analysis_io.hpp"
+#include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/protocol/deposit.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <string_view>
@@ -18,6 +20,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <memory>
 #include <optional>
 
 namespace shearcell {
@@ -111,6 +114,7 @@ public:
             if (halted) return CellRunEnd::halted;
         }
         frame("final");
+        write_integrator_stats(out_, *engine_);  // this process's part of the run
         const std::size_t n_free = engine_->grains().count(Role::free);
         if (fewest_inside_ == n_free)
             fmt::print("containment: all {} free grains inside the cell at every row\n", n_free);
@@ -136,7 +140,13 @@ private:
         ds.settle_fraction = cc_.settle;
         ds.grains = static_cast<std::size_t>(
             std::ceil(1.15 * 0.62 * geo_.lx() * geo_.ly() * geo_.lz() / (std::numbers::pi * d * d * d / 6.0)));
-        const DepositResult dep = deposit(mat, cfg_.forces.gravity, es_, ds);
+        // The pour is preparation: velocity-Verlet always (cvode-bdf does not
+        // include the container's flat walls, and a pour is not stiff), at the
+        // cell's dt or at most t_c / 8 (t_c the binary collision time).
+        EngineSettings pour = es_;
+        pour.method = IntegratorMethod::verlet;
+        pour.dt = std::min(es_.dt, std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass) / 8.0);
+        const DepositResult dep = deposit(mat, cfg_.forces.gravity, pour, ds);
         fmt::print("deposit: {} grains settled in {} steps, top at {:.3f} d\n", ds.grains, dep.steps, dep.top / d);
         if (dep.top < geo_.ly())
             throw BlowUpError(fmt::format("deposit: the packing's top ({:.3f} d) is below the cell's height ({:.3f} d)",
@@ -158,8 +168,7 @@ private:
         const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
         weight_ = n_bottom * mat.mass * (cc_.gravity_after_deposit ? cfg_.forces.gravity : 0.0);
         ramp_ = {-drive_->bottom_contact_force() + weight_, load(), engine_->time(), cc_.ramp * mat.mass / mat.drag};
-        drive_->set_load(make_wall_integrator(cc_.wall_method, wall_settings(), engine_->time(), {kin_->s0(), 0.0}),
-                         BottomLoad{ramp_, weight_});
+        drive_->set_load(make_wall(engine_->time(), {kin_->s0(), 0.0}), BottomLoad{ramp_, weight_});
         settle("compress", ramp_.t0 + ramp_.duration);
         fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
                    engine_->step_index(), -drive_->bottom_contact_force(), load() - weight_);
@@ -372,8 +381,7 @@ private:
         drive_->set_backstop_touched(c.backstop_touched);
         ramp_ = c.load;
         weight_ = c.wall_weight;
-        drive_->set_load(make_wall_integrator(cc_.wall_method, wall_settings(), c.wall_time, c.wall),
-                         BottomLoad{ramp_, weight_});
+        drive_->set_load(make_wall(c.wall_time, c.wall), BottomLoad{ramp_, weight_});
         drive_->wall()->restore_stats(c.wall_stats);
         build_engine(c.grains, &c.engine);
         cycle_ = c.cycle;
@@ -392,6 +400,14 @@ private:
     }
 
     [[nodiscard]] double load() const { return cc_.pressure * geo_.loaded_area(); }
+
+    // The bottom wall's integrator: its own (scene.cell.wall_method), or, with
+    // integrator.method = "cvode-bdf", a wall whose s is a state of the grains'
+    // implicit system (GrainSystem), integrated with them.
+    [[nodiscard]] std::unique_ptr<WallIntegrator> make_wall(double t, WallState state) const {
+        if (es_.method == IntegratorMethod::cvode_bdf) return make_coupled_wall(wall_settings(), t, state);
+        return make_wall_integrator(cc_.wall_method, wall_settings(), t, state);
+    }
 
     [[nodiscard]] WallSettings wall_settings() const {
         const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
@@ -436,6 +452,11 @@ EngineSettings check_cell_config(const Config& cfg) {
         throw InputError(fmt::format("{}: forces.fluid.shear_rate and forces.fluid.y_ref are set by the shear cell "
                                      "(theta_dot / cos^2 theta, at rest at the hinge height); leave them at 0",
                                      cfg.source.string()));
+    if (cfg.integrator.method == IntegratorMethod::cvode_bdf && cfg.scene.cell.wall_method != WallMethod::cvode_bdf)
+        throw InputError(fmt::format("{}: scene.cell.wall_method = \"{}\" has no meaning with integrator.method = "
+                                     "\"cvode-bdf\": the bottom wall is then a state of the whole implicit system; "
+                                     "leave it at \"cvode-bdf\"",
+                                     cfg.source.string(), to_string(cfg.scene.cell.wall_method)));
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
     (void)CellGeometry::make(cfg.scene.cell.edge * cfg.material.diameter, cfg.material.diameter,

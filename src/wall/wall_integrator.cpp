@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <memory>
 #include <stdexcept>
 
 namespace shearcell {
@@ -67,6 +68,49 @@ void WallIntegrator::check_interval(double t0, double t1) const {
         throw std::logic_error(fmt::format("wall: advance({:.17g}, {:.17g}) s does not continue from "
                                            "t = {:.17g} s; call reinit() after a jump in time",
                                            t0, t1, t_));
+}
+
+void WallIntegrator::adopt(double /*t*/, WallState /*state*/) {
+    throw std::logic_error(fmt::format("wall: the {} wall advances itself; adopt() is for a wall coupled to the "
+                                       "grains' implicit integrator",
+                                       to_string(method())));
+}
+
+namespace {
+
+class CoupledWall final : public WallIntegrator {
+public:
+    CoupledWall(const WallSettings& settings, double t0, WallState initial) : WallIntegrator(settings, t0, initial) {}
+
+    void advance(double t0, double t1, const LoadModel& /*load*/) override {
+        throw std::logic_error(fmt::format("wall: advance({}, {}) s on a wall coupled to the grains' cvode-bdf "
+                                           "integrator, which moves it",
+                                           t0, t1));
+    }
+    void adopt(double t, WallState state) override {
+        ++stats_.advances;
+        check_admissible(state.s, t, stats_.advances);
+        state_ = state;
+        t_ = t;
+    }
+    void reinit(double t, WallState state) override {
+        ++stats_.reinits;
+        state_ = state;
+        t_ = t;
+    }
+    [[nodiscard]] bool coupled() const override { return true; }
+    [[nodiscard]] WallStats stats() const override { return stats_; }
+    void restore_stats(const WallStats& saved) override { stats_ = saved; }
+    [[nodiscard]] WallMethod method() const override { return WallMethod::cvode_bdf; }
+
+private:
+    WallStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<WallIntegrator> make_coupled_wall(const WallSettings& settings, double t0, WallState initial) {
+    return std::make_unique<CoupledWall>(settings, t0, initial);
 }
 
 std::unique_ptr<WallIntegrator> make_wall_integrator(WallMethod method, const WallSettings& settings,

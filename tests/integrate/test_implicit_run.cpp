@@ -101,10 +101,14 @@ TEST_CASE("run refuses what the implicit path does not cover, naming the key", "
     CHECK_THROWS_WITH(run_command(options(cfg, dir / "b", {"integrator.method=verlet", "time.dt=1e-5"})),
                       Contains("forward Euler") && Contains("b/k"));
     CHECK_THROWS_WITH(run_command(options(cfg, dir / "c", {"material.drag=0"})), Contains("material.drag > 0"));
-    // The shear cell with cvode-bdf.
+    // The shear cell with overdamped grains; and with cvode-bdf and a wall method of its own.
     const std::vector<std::string> cell{"scene.kind=cell", "forces.gravity=9.81"};
     CHECK_THROWS_AS(run_command(options(cfg, dir / "d", cell)), InputError);
-    CHECK_THROWS_WITH(run_command(options(cfg, dir / "d", cell)), Contains("integrator.method"));
+    CHECK_THROWS_WITH(run_command(options(cfg, dir / "d", cell)), Contains("scene.dynamics"));
+    const std::vector<std::string> euler{"scene.kind=cell", "forces.gravity=9.81", "scene.dynamics=inertial",
+                                         "scene.cell.wall_method=explicit-euler"};
+    CHECK_THROWS_WITH(run_command(options(cfg, dir / "e", euler)), Contains("scene.cell.wall_method"));
+    CHECK_FALSE(fs::exists(dir / "e" / "run.h5"));  // refused before any output
 }
 
 TEST_CASE("the overdamped bed example parses into a cvode-bdf run", "[integrate][implicit][app]") {

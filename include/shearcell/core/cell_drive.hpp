@@ -94,6 +94,24 @@ public:
     [[nodiscard]] std::vector<std::int64_t> backstop_touched() const;
     void set_backstop_touched(const std::vector<std::int64_t>& ids);
 
+    // ---- the whole-system implicit integrator (core/drive.hpp) ----
+    // With a coupled wall (make_coupled_wall) the bottom's s, and ds/dt for
+    // the inertial law, are states of the grain system: 1 or 2 dofs. With a
+    // prescribed bottom, none. A wall that advances itself (CVODE's or
+    // Euler's own) cannot be part of an implicit run: driven_kinematics
+    // throws std::logic_error.
+    [[nodiscard]] int dofs() const override;
+    [[nodiscard]] DriveDofs dof_state() const override;
+    void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
+                           Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const override;
+    // The wall law of wall_integrator.hpp with Q = force + (P L^2(t) - m_b g) n_y.
+    [[nodiscard]] DofRates dof_rates(double t, const DriveDofs& q, double force) const override;
+    DriveForces add_forces_at(double t, const DriveDofs& q, const Grains& g, Eigen::Matrix3Xd& f) override;
+    // Takes the wall state, sets bottom_contact_force() = force, and checks
+    // containment (every step end: there is no place() call per list build).
+    void adopt(double t, const DriveDofs& q, double force, const Grains& g) override;
+    [[nodiscard]] std::uint64_t epoch() const override { return epoch_; }
+
     // theta, dtheta/dt at t; s and ds/dt as last placed (loaded) or prescribed.
     [[nodiscard]] CellState state(double t) const;
     [[nodiscard]] const CellKinematics& kinematics() const { return kin_; }
@@ -112,6 +130,10 @@ private:
         Eigen::Vector3d shift;      // m: separation = r_bottom - x_free - shift
     };
     class Load;
+    // The backstop planes' forces in wall state q; `record` marks the touched grains.
+    DriveForces backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record);
+    // The walls at t with the bottom at q (the implicit integrator's trial state).
+    [[nodiscard]] CellState state_at(double t, const DriveDofs& q) const;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);
     void check_containment(const Grains& g, const CellState& q, double t) const;
 
@@ -133,6 +155,7 @@ private:
     bool backstops_ = false;
     bool affine_fluid_ = false;
     std::vector<std::uint8_t> touched_;  // by id: 1 if the grain ever touched a backstop
+    std::uint64_t epoch_ = 0;            // bumped by every change of the law (Drive::epoch)
 };
 
 }  // namespace shearcell

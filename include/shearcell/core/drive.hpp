@@ -8,6 +8,11 @@
 #include "shearcell/core/grains.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
+#include <array>
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+
 namespace shearcell {
 
 // What a drive's own flat walls did at one step end (see Drive::add_forces).
@@ -16,6 +21,25 @@ struct DriveForces {
     double power = 0.0;        // W, sum F . u: the power the moving walls deliver to the grains
     double max_overlap = 0.0;  // largest overlap with a wall, in d
     std::int64_t grain = -1;   // id of the grain with that overlap (-1: none)
+};
+
+// The drive's own degrees of freedom at one instant, for the whole-system
+// implicit integrator (integrate/grain_system.hpp), which integrates them with
+// the grains. q[0] moves the driven grains (the shear cell's bottom wall: its
+// coordinate s, m); q[1] is its rate for a wall with inertia (m/s).
+struct DriveDofs {
+    std::array<double, 2> q{};
+    std::array<double, 2> rate{};  // dq/dt
+};
+
+// The rates of those degrees of freedom at (t, q) under Q_c = sum_j F_j . dx_j/dq0
+// (N), the generalized contact force of the grains on the driven grains, and the
+// derivatives the Newton iteration needs. The law must be linear in Q_c
+// (d_force does not depend on it).
+struct DofRates {
+    std::array<double, 2> rate{};                // dq/dt
+    std::array<double, 2> d_force{};             // d rate_m / d Q_c
+    std::array<std::array<double, 2>, 2> d_q{};  // d rate_m / d q_l at fixed Q_c
 };
 
 class Drive {
@@ -44,6 +68,50 @@ public:
         (void)t, (void)g, (void)f;
         return {};
     }
+
+    // ---- For the whole-system implicit integrator (cvode-bdf) -----------------
+    // There, the engine does not call place(): the grain system asks for the
+    // driven grains at any trial time and state, and the drive's own degrees of
+    // freedom become states of the system. A drive that does not implement
+    // driven_kinematics() cannot be integrated implicitly.
+
+    // How many degrees of freedom the drive integrates with the grains (0, 1 or
+    // 2). With none, its grains are known functions of time.
+    [[nodiscard]] virtual int dofs() const { return 0; }
+    // Their values now (the last place() or adopt()).
+    [[nodiscard]] virtual DriveDofs dof_state() const { return {}; }
+    // For each index i in `driven` (g's order; g supplies ids and roles only):
+    // x.col(i), the position (m) at (t, q); u.col(i), the velocity (m/s) with q
+    // held fixed; e.col(i) = dx/dq0 (1). The grain's velocity is u + e dq0/dt.
+    virtual void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
+                                   Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const;
+    // dq/dt at (t, q) under the generalized contact force `force` (N).
+    [[nodiscard]] virtual DofRates dof_rates(double t, const DriveDofs& q, double force) const {
+        (void)t, (void)q, (void)force;
+        return {};
+    }
+    // add_forces() with the drive in the trial state q (at t, with q.rate set),
+    // for the right-hand side: the same forces and power, without recording
+    // anything in the drive.
+    virtual DriveForces add_forces_at(double t, const DriveDofs& q, const Grains& g, Eigen::Matrix3Xd& f) {
+        (void)t, (void)q, (void)g, (void)f;
+        return {};
+    }
+    // The integrator's state at the step end t: the drive takes q as its own
+    // (what state queries report from now on), with `force` = Q_c at t and g
+    // the grains at t (positions placed).
+    virtual void adopt(double t, const DriveDofs& q, double force, const Grains& g) {
+        (void)t, (void)q, (void)force, (void)g;
+    }
+    // Changes whenever the drive's law changes (a new load, a new shear, a wall
+    // restart): the implicit integrator restarts its history there.
+    [[nodiscard]] virtual std::uint64_t epoch() const { return 0; }
 };
+
+inline void Drive::driven_kinematics(double, const DriveDofs&, const Grains&, std::span<const Eigen::Index>,
+                                     Eigen::Matrix3Xd&, Eigen::Matrix3Xd&, Eigen::Matrix3Xd&) const {
+    throw std::logic_error("this drive cannot be integrated by cvode-bdf: it does not give its grains' positions "
+                           "at any time (Drive::driven_kinematics)");
+}
 
 }  // namespace shearcell

@@ -12,7 +12,9 @@
 // advance over [t_n, t_{n+1}] (CVODE takes its own steps inside; dt is only the
 // interval at which the engine samples, books the ledger and runs the guards),
 // the path integrals of the ledger come from the integrator, and the list is
-// rebuilt by the integrator, without reordering. With dynamics = overdamped and
+// rebuilt by the integrator, without reordering. A Drive's walls and its own
+// degrees of freedom (the loaded bottom wall) are part of the implicit system;
+// after each advance the drive adopts the integrator's state (Drive::adopt). With dynamics = overdamped and
 // method = verlet, steps 1 and 4 are a forward-Euler step (integrate/overdamped.hpp).
 // See notes/ARCHITECTURE.md for how to add a force term or an observable.
 #include "shearcell/contact/linear_spring.hpp"
@@ -135,8 +137,12 @@ public:
     [[nodiscard]] double dt() const { return params_.dt; }
     // J: the energy the ledger residual is measured against (guards, reports).
     [[nodiscard]] double energy_scale() const { return energy_scale_; }
-    // The implicit integrator (null with method = verlet), for its statistics.
+    // The implicit integrator (null with method = verlet).
     [[nodiscard]] const ImplicitIntegrator* implicit() const { return implicit_.ptr.get(); }
+    // Its work counters over every integrator this engine made (it makes a new
+    // one whenever the drive's law changes, the grains are reordered, gravity is
+    // switched or FIRE changes the velocities: CVODE's history is void there).
+    [[nodiscard]] ImplicitStats implicit_stats() const;
     [[nodiscard]] const EngineSettings& settings() const { return settings_; }
 
 private:
@@ -150,6 +156,10 @@ private:
     void reject_coincident_grains() const;
     double place_driven();  // returns the largest |displacement since build|^2 of driven grains
     void step_implicit();
+    // A fresh implicit integrator from the current state (the ledger's path
+    // integrals continue from their current values), when there is none, it
+    // is stale, or the drive's law changed.
+    void ensure_implicit();
     void step_overdamped();
     KickResult rates();     // a (inertial) or v = dx/dt (overdamped) at the current state
 
@@ -166,6 +176,10 @@ private:
     double drive_power_ = 0.0;           // W, DriveForces::power at the current step end
     std::shared_ptr<Drive> drive_;
     ImplicitSlot implicit_;
+    ImplicitStats implicit_banked_;      // counters of the integrators before the current one
+    LedgerIntegrals implicit_base_;      // J: the path integrals when the current one started
+    std::uint64_t implicit_epoch_ = 0;   // the drive's epoch it was made for
+    bool implicit_stale_ = false;        // the state changed under it between steps
     std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
     std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
     Eigen::Matrix3Xd driven_before_;     // their positions before place(), m

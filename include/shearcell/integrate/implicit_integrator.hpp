@@ -23,9 +23,14 @@
 // end and CVODE restarted there (counted as a restart). The step size is capped
 // at (skin/4) / (largest speed), so restarts are rare.
 //
-// Tolerances: rtol (1) and atol in d, applied as atol d (m) to positions,
-// atol d / tau (m/s) to velocities (tau = the binary collision time
-// pi sqrt(m / 2k)) and atol k d^2 (J) to the ledger's path integrals.
+// Tolerances: rtol (1) and atol in d, applied as atol d (m) to positions and
+// to the drive's coordinate q0, atol d / tau (m/s) to velocities and q1 (tau =
+// the binary collision time pi sqrt(m / 2k)) and atol k d^2 (J) to the
+// ledger's path integrals.
+//
+// Output: the state at t1 is CVODE's interpolant; its rates (the overdamped
+// grains' velocities, the wall's ds/dt, Q_c) come from one right-hand-side
+// evaluation there.
 //
 // Failures of CVODE or KLU throw BlowUpError naming CVODE's flag
 // (CVodeGetReturnFlagName), KLU's last flag, the time and CVODE's message.
@@ -42,6 +47,9 @@ namespace shearcell {
 
 // Work counters, accumulated over restarts (CVODE resets its own at CVodeReInit).
 struct ImplicitStats {
+    // Adds another integrator's counters (an engine restarts its integrator when
+    // the drive's law changes); nnz becomes o's, the latest pattern's.
+    ImplicitStats& operator+=(const ImplicitStats& o);
     long steps = 0;                    // CVODE internal steps
     long rhs_evals = 0;                // right-hand-side evaluations (contact force loops)
     long nonlinear_iters = 0;          // Newton iterations
@@ -65,10 +73,11 @@ struct LedgerIntegrals {
 
 class ImplicitIntegrator {
 public:
-    // Starts at time t0 (s) from the grains' state. `nl` must be built for g.
+    // Starts at time t0 (s) from the grains' state and the drive's (may be
+    // null; see GrainSystem). `nl` must be built for g.
     ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law,
                        const ImplicitTolerances& tol, const Grains& g, const Box& box, const VerletList& nl,
-                       double t0);
+                       double t0, Drive* drive = nullptr);
     ~ImplicitIntegrator();
     ImplicitIntegrator(const ImplicitIntegrator&) = delete;
     ImplicitIntegrator& operator=(const ImplicitIntegrator&) = delete;
@@ -80,6 +89,9 @@ public:
     void advance(double t1, Grains& g, const Box& box, VerletList& nl);
 
     [[nodiscard]] double time() const;  // s, of the last output state
+    // The drive's degrees of freedom and their rates at time(), and Q_c there (N).
+    [[nodiscard]] DriveDofs drive_state() const;
+    [[nodiscard]] double drive_force() const;
     [[nodiscard]] LedgerIntegrals integrals() const;  // at time()
     [[nodiscard]] ImplicitStats stats() const;
     [[nodiscard]] Dynamics dynamics() const;

@@ -107,6 +107,14 @@ public:
     [[nodiscard]] const WallSettings& settings() const { return settings_; }
     [[nodiscard]] virtual WallMethod method() const = 0;
 
+    // A wall integrated together with the grains by the whole-system implicit
+    // integrator (make_coupled_wall) does not advance itself: advance() is a
+    // logic error, and adopt() takes the state the whole system reached at t.
+    [[nodiscard]] virtual bool coupled() const { return false; }
+    // Throws BlowUpError, like advance(), when s is non-finite or outside
+    // [s_min, s_max]; std::logic_error for a wall that advances itself.
+    virtual void adopt(double t, WallState state);
+
 protected:
     // Validates the settings (InputError naming the bad value) and the initial state.
     WallIntegrator(const WallSettings& settings, double t0, WallState initial);
@@ -119,6 +127,15 @@ protected:
     WallState state_;
     double t_;  // s
 };
+
+// A wall whose s (and ds/dt) are states of the whole grain system integrated by
+// CVODE (integrator.method = "cvode-bdf", integrate/grain_system.hpp): it holds
+// the settings, the state and the counters; the grain system evaluates the same
+// law (wall_rate) inside its right-hand side. method() is cvode_bdf; stats()
+// counts advances (adopted step ends) and reinits, its steps stay 0 (the
+// whole-system integrator's steps are in its own statistics).
+[[nodiscard]] std::unique_ptr<WallIntegrator> make_coupled_wall(const WallSettings& settings, double t0,
+                                                                WallState initial);
 
 // The integrator for `method`, starting at time t0 (s) from `initial`.
 [[nodiscard]] std::unique_ptr<WallIntegrator> make_wall_integrator(WallMethod method,

@@ -305,6 +305,47 @@ StudyResult study_timestep(const StudyContext& ctx) {
                           fmt::format("{:.4f}", secs)});
     }
 
+    // The implicit whole-system integrator (CVODE BDF + KLU: grains and the
+    // bottom wall in one system, no splitting), a tolerance sweep sampled at
+    // every dt0 up to t_h, against the same Verlet reference.
+    const std::vector<double> imp_rtols = q ? std::vector<double>{1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
+                                            : std::vector<double>{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10};
+    Plan short_plan = plan;
+    short_plan.samples = plan.horizon;
+    std::vector<double> i_max, i_rms, i_s, i_res, i_sec, i_steps, i_rhs, i_fact;
+    std::vector<std::vector<std::string>> i_rows;
+    for (const double rt : imp_rtols) {
+        CellSimOptions o = base;
+        o.method = IntegratorMethod::cvode_bdf;
+        o.tolerances.rtol = rt;
+        o.tolerances.atol = 1e-2 * rt;  // in d: below rtol |x| (|x| ~ L), so rtol governs
+        CellSim sim = shear_from(cell, [&] { CellSimOptions oo = o; oo.dt = plan.dt0; return oo; }());
+        Run run;
+        run.s.push_back(sim.drive->wall()->state().s);
+        for (int j = 0; j <= short_plan.samples; ++j) {
+            for (std::int64_t i = 0; j > 0 && i < plan.every; ++i) {
+                sim.engine->step();
+                run.s.push_back(sim.drive->wall()->state().s);
+            }
+            run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(), {}});
+        }
+        const ImplicitStats st = sim.engine->implicit_stats();
+        const Errors e = errors(run, ref, plan.horizon, ids, d, plan.every);
+        const double secs = time_to_horizon(cell, o, plan, 0, 2);
+        i_max.push_back(e.max);
+        i_rms.push_back(e.rms);
+        i_s.push_back(e.s);
+        i_res.push_back(std::abs(run.at[H].residual));
+        i_sec.push_back(secs);
+        i_steps.push_back(static_cast<double>(st.steps));
+        i_rhs.push_back(static_cast<double>(st.rhs_evals));
+        i_fact.push_back(static_cast<double>(st.factorizations));
+        i_rows.push_back({fmt::format("{:.0e}", rt), g3(e.max), g3(e.rms), g3(e.s), g3(std::abs(run.at[H].residual)),
+                          fmt::format("{}", st.steps), fmt::format("{}", st.rhs_evals),
+                          fmt::format("{}", st.jac_evals), fmt::format("{}", st.factorizations),
+                          fmt::format("{}", st.error_test_failures), fmt::format("{:.3f}", secs)});
+    }
+
     // s error at the config's default rtol (from the sweep).
     double s_default = std::nan("");
     for (std::size_t i = 0; i < rtols.size(); ++i)
@@ -396,9 +437,30 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "Timings are the least of 3 runs on a shared machine.\n\n{}\n",
         rtol_default, dfl.seconds[0] / mod.seconds[0], kmax, dfl.max.back() / mod.max.back(), dfl.s.back() / mod.s.back(),
         md_table({"k", "max dx (d)", "max ds (m)", "seconds", "seconds at rtol 1e-12"}, d_rows));
-    r.markdown +=
-        "The work-precision panels have no series for the implicit whole-system integrator (CVODE BDF + KLU): it is "
-        "being built on branch `implicit` and does not support the cell scene.\n";
+    // How the tightest implicit run compares with the reference's own error.
+    const double ref_err = mod.max.back() / 16.0;
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < i_max.size(); ++i)
+        if (i_max[i] < i_max[best]) best = i;
+    const double p_imp = loglog_slope(imp_rtols, i_max);
+    r.markdown += fmt::format(
+        "**The implicit whole-system integrator** (integrator.method = \"cvode-bdf\": CVODE BDF with Newton and the "
+        "sparse KLU Jacobian; the grains and the bottom wall's s are one ODE system, so there is no splitting between "
+        "them), sampled at every dt0 (the engine's dt is only its output interval), from the same compressed state, "
+        "against the same velocity-Verlet reference, atol = rtol / 100 d. Counters are CVODE's over the horizon; "
+        "seconds the least of 2 runs:\n\n{}\n"
+        "The position error falls with the tolerance as rtol^{:.2g} (least squares over the sweep); the "
+        "smallest, {:.3g} d at rtol {:.0e}, is {:.2g} times the reference's own error estimate ({:.2g} d), so "
+        "the two integrators, built independently, agree to within their error estimates. At equal position error "
+        "the implicit integrator costs more than velocity-Verlet at this stiffness (work-precision panels): a "
+        "contact is about 180 times underdamped, so BDF has to resolve the ringing with steps shorter than a "
+        "collision, and each step costs Newton iterations with a sparse factorization (notes/performance.md). It is "
+        "the reference and the solver for stiff and overdamped cases, not the production integrator at the paper's "
+        "k.\n",
+        md_table({"rtol", "max dx (d)", "rms dx (d)", "max ds (m)", "|residual| (J)", "CVODE steps", "rhs evaluations",
+                  "Jacobians", "factorizations", "error-test failures", "seconds"},
+                 i_rows),
+        p_imp, i_max[best], imp_rtols[best], i_max[best] / ref_err, ref_err);
 
     const std::string why = "velocity-Verlet is second order for forces that are Lipschitz in x (the linear spring "
                             "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
@@ -411,6 +473,12 @@ StudyResult study_timestep(const StudyContext& ctx) {
             "the ledger's path integrals are trapezoidal and the integrator's energy error is O(dt^2)");
     r.check("wall tolerance error of s at the default rtol / dt0 discretisation error of s", s_default / mod.s[0], 0.0, 1.0,
             "< 1", "the default CVODE tolerance must not be what limits the accuracy at the paper's dt");
+    r.check("implicit (cvode-bdf) at its tightest rtol: max position error against the Verlet reference, over the "
+            "reference's own error estimate plus the implicit run's tolerance scale",
+            i_max[best] / (ref_err + imp_rtols[best] * edge), 0.0, 10.0, "< 10",
+            "independent integrators of one ODE system agree to within their error estimates: the reference's "
+            "(the k = kmax error / 16, order 2) and CVODE's (rtol |x|, |x| ~ L = edge d, in d); 10 allows the "
+            "growth of local errors over the horizon");
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
         r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",
@@ -445,13 +513,15 @@ StudyResult study_timestep(const StudyContext& ctx) {
                        "wall-clock seconds", "max position error (d)", true, true,
                        {{"modified VV (dt sweep, rtol 1e-12)", mod.seconds, mod.max, "o-"},
                         {"plain VV (dt sweep, rtol 1e-12)", pla.seconds, pla.max, "s--"},
-                        {fmt::format("modified VV (dt sweep, default rtol {:.0e})", rtol_default), dfl.seconds, dfl.max, "d-."}}});
+                        {fmt::format("modified VV (dt sweep, default rtol {:.0e})", rtol_default), dfl.seconds, dfl.max, "d-."},
+                        {"cvode-bdf whole system (rtol sweep)", i_sec, i_max, "^-"}}});
     r.plots.push_back({"timestep_work_precision_wall.png", fmt::format("Work-precision: wall s at t = {:.3g} ms", 1e3 * t_h),
                        "wall-clock seconds", "|s - s_ref| (m)", true, true,
                        {{"modified VV (dt sweep, rtol 1e-12)", mod.seconds, mod.s, "o-"},
                         {"plain VV (dt sweep, rtol 1e-12)", pla.seconds, pla.s, "s--"},
                         {fmt::format("modified VV (dt sweep, default rtol {:.0e})", rtol_default), dfl.seconds, dfl.s, "d-."},
-                        {"CVODE rtol 1e-3..1e-10 at dt0 (vs rtol 1e-12)", w_sec, w_s, "^-"}}});
+                        {"CVODE rtol 1e-3..1e-10 at dt0 (vs rtol 1e-12)", w_sec, w_s, "^-"},
+                        {"cvode-bdf whole system (rtol sweep)", i_sec, i_s, "v-"}}});
     r.plots.push_back({"timestep_cvode.png", "CVODE wall at dt0: error of s against its work (rtol 1e-3 left ... 1e-10 right)",
                        "right-hand-side evaluations to t_h", "|s - s_ref| (m)", true, true, {{"", w_rhs, w_s, "o-"}}});
 
@@ -469,6 +539,9 @@ StudyResult study_timestep(const StudyContext& ctx) {
     j.set("lyapunov_rate", lam).set("divergence_ms", t_div);
     j.set("cvode_rtol", rtols).set("cvode_s_error", w_s).set("cvode_max_error", w_x).set("cvode_seconds", w_sec);
     j.set("cvode_steps", w_steps).set("cvode_rhs", w_rhs);
+    j.set("implicit_rtol", imp_rtols).set("implicit_max", i_max).set("implicit_rms", i_rms).set("implicit_s", i_s);
+    j.set("implicit_residual", i_res).set("implicit_seconds", i_sec).set("implicit_steps", i_steps);
+    j.set("implicit_rhs", i_rhs).set("implicit_factorizations", i_fact).set("implicit_order_in_rtol", p_imp);
     r.json = std::move(j);
     return r;
 }

@@ -103,6 +103,43 @@ TEST_CASE("a cell run halted at a checkpoint and resumed repeats the uninterrupt
     CHECK(test::read_series(file)["cycle"] == std::vector<double>{0, 1, 2, 3, 4});
 }
 
+TEST_CASE("a cvode-bdf cell run closes its ledger and repeats bit for bit when halted and resumed",
+          "[protocol][checkpoint][implicit]") {
+    // The grains and the bottom wall as one implicit system (integrator.method
+    // = "cvode-bdf"): two cycles of a small cell, halted after the first.
+    const std::string text = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 4.0\nseed = 1\namplitude = 0.1\n"
+                             "omega = 31.41592653589793\nsteps_per_cycle = 4560\ncycles = 2\ncheckpoint_every = 1\n"
+                             "[integrator]\nmethod = \"cvode-bdf\"\n";
+    const fs::path dir = test::scratch_dir("checkpoint_implicit");
+    const fs::path cfg = test::write_file(dir / "cell.toml", text);
+    REQUIRE(run_command(options(cfg, dir / "ref")) == 0);
+    const test::Series ref = test::read_series(dir / "ref" / "run.h5");
+    CHECK(ref["cycle"] == std::vector<double>{0, 1, 2});
+    // The wall is a state of the implicit system: it takes no steps of its own.
+    CHECK(ref["wall_steps"] == std::vector<double>{0, 0, 0});
+    // The ledger closes to CVODE's tolerance. At the default rtol 1e-6 (atol
+    // 1e-8 d) the residual is set by the positions' tolerance rtol |x|, |x| ~ L
+    // (an energy error of about F rtol L per contact): measured 1.1e-3 of the
+    // work after compress, 3.3e-4 and 1.7e-4 with atol 1e-9 and 1e-10 d. A
+    // wrong sign or a missing term in the wall's work would leave a residual of
+    // the order of the work itself.
+    for (std::size_t i = 0; i < ref.rows(); ++i) {
+        INFO("row " << i << ": residual " << ref["ledger_residual"][i] << " J, work " << ref["work_driven"][i] << " J");
+        CHECK(std::abs(ref["ledger_residual"][i]) < 1e-2 * std::abs(ref["work_driven"][i]));
+    }
+    {
+        const h5::File f(dir / "ref" / "run.h5", h5::File::Mode::read_only);
+        const h5::Group g = f.root().open_group("integrator");
+        CHECK(g.attr_string("method") == "cvode-bdf");
+        CHECK(g.attr_int("steps") > 0);
+    }
+    RunOptions halt = options(cfg, dir / "out");
+    halt.halt_after_cycle = 1;
+    REQUIRE(run_command(halt) == 0);
+    REQUIRE(run_command(resume(cfg, dir / "out")) == 0);
+    CHECK(first_difference(dir / "ref" / "run.h5", dir / "out" / "run.h5") == "");
+}
+
 TEST_CASE("a damaged newest checkpoint is passed over for the previous one, and the run still repeats exactly",
           "[protocol][checkpoint]") {
     const fs::path dir = test::scratch_dir("checkpoint_damaged");

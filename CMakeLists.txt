@@ -85,6 +85,7 @@ add_library(shearcell_lib STATIC
   src/integrate/overdamped.cpp
   src/integrate/grain_system.cpp
   src/integrate/implicit_integrator.cpp
+  src/integrate/contact_newton.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
   src/io/config.cpp

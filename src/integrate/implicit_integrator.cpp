@@ -1,6 +1,7 @@
 #include "shearcell/integrate/implicit_integrator.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/integrate/contact_newton.hpp"
 #include "shearcell/wall/sundials_handles.hpp"
 
 #include <algorithm>
@@ -43,6 +44,7 @@ struct ImplicitIntegrator::Impl {
     sundials::Vector y, y_prev, y_out, dy_out, atol;
     sundials::Matrix a;
     sundials::LinearSolver ls;
+    sundials::NonlinearSolver nls;
     sundials::CvodeMemory mem;
     const VerletList* nl = nullptr;     // set only inside advance()
     CsrPattern pattern;                 // of the Jacobian, for the list build below
@@ -89,6 +91,10 @@ struct ImplicitIntegrator::Impl {
         check_setup(CVodeInit(m, &Impl::rhs, t0, y.get()), "CVodeInit");
         check_setup(CVodeSetUserData(m, this), "CVodeSetUserData");
         check_setup(CVodeSVtolerances(m, tol.rtol, atol.get()), "CVodeSVtolerances");
+        // Newton that falls back to a full Newton iteration when a contact forms
+        // inside a step (integrate/contact_newton.hpp).
+        nls.reset(created(make_contact_newton(y.get(), ctx.get()), "the Newton solver"));
+        check_setup(CVodeSetNonlinearSolver(m, nls.get()), "CVodeSetNonlinearSolver");
         check_setup(CVodeSetLinearSolver(m, ls.get(), a.get()), "CVodeSetLinearSolver");
         check_setup(CVodeSetJacFn(m, &Impl::jacobian), "CVodeSetJacFn");
         check_setup(CVodeSetMaxNumSteps(m, tol.max_steps), "CVodeSetMaxNumSteps");
@@ -230,7 +236,9 @@ struct ImplicitIntegrator::Impl {
             // never triggers: count here, and report it under CVODE's flag.
             if (++steps > tol.max_steps) {
                 last_message = fmt::format("{} internal steps on the way from {:.9g} s to {:.9g} s "
-                                           "(integrator.max_steps); the tolerances may be too tight",
+                                           "(integrator.max_steps): raise integrator.max_steps or lower "
+                                           "time.dt if the system is just stiff and busy (a landing "
+                                           "packing), loosen integrator.rtol if it is too tight",
                                            tol.max_steps, t_out, t1);
                 fail(CV_TOO_MUCH_WORK, t_cur);
             }
@@ -313,6 +321,8 @@ ImplicitStats& ImplicitStats::operator+=(const ImplicitStats& o) {
     pattern_rebuilds += o.pattern_rebuilds;
     list_rebuilds += o.list_rebuilds;
     restarts += o.restarts;
+    full_newton_solves += o.full_newton_solves;
+    full_newton_successes += o.full_newton_successes;
     nnz = o.nnz;
     return *this;
 }
@@ -326,6 +336,8 @@ ImplicitStats ImplicitIntegrator::stats() const {
     s.list_rebuilds = impl_->list_rebuilds;
     s.restarts = impl_->restarts;
     s.nnz = impl_->nnz;
+    s.full_newton_solves = contact_newton_full_solves(impl_->nls.get());
+    s.full_newton_successes = contact_newton_full_successes(impl_->nls.get());
     return s;
 }
 

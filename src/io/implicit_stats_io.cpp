@@ -27,6 +27,8 @@ void write_integrator_stats(const RunOutput& out, const Engine& engine) {
     put("pattern_rebuilds", st.pattern_rebuilds);
     put("list_rebuilds", st.list_rebuilds);
     put("restarts", st.restarts);
+    put("full_newton_solves", st.full_newton_solves);
+    put("full_newton_successes", st.full_newton_successes);
     put("jacobian_nnz", st.nnz);
 }
 

@@ -61,6 +61,8 @@ struct ImplicitStats {
     long pattern_rebuilds = 0;         // new sparsity patterns: KLU symbolic factorizations
     long list_rebuilds = 0;            // neighbour-list builds inside the integration
     long restarts = 0;                 // steps undone because a grain moved more than skin/2
+    long full_newton_solves = 0;       // chord iterations that failed and fell back to full Newton
+    long full_newton_successes = 0;    // of those, the ones that converged (integrate/contact_newton.hpp)
     long nnz = 0;                      // entries of the current Jacobian pattern
 };
 

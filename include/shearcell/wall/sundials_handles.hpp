@@ -14,6 +14,7 @@
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nonlinearsolver.h>
 #include <type_traits>
 
 namespace shearcell::sundials {
@@ -30,6 +31,9 @@ struct MatrixDestroy {
 struct LinearSolverFree {
     void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
 };
+struct NonlinearSolverFree {
+    void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
+};
 struct CvodeFree {
     void operator()(void* mem) const { CVodeFree(&mem); }
 };
@@ -38,6 +42,7 @@ using Context = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextFree>;
 using Vector = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDestroy>;
 using Matrix = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDestroy>;
 using LinearSolver = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverFree>;
+using NonlinearSolver = std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverFree>;
 using CvodeMemory = std::unique_ptr<void, CvodeFree>;
 
 // CVODE's name for a return flag ("CV_CONV_FAILURE"). CVodeGetReturnFlagName

@@ -271,6 +271,37 @@ TEST_CASE("implicit: a stiff overdamped grain settles on a fixed grain in far fe
     CHECK(static_cast<double>(cvode_steps) * 1e4 < euler_steps);
 }
 
+TEST_CASE("implicit: a stiff overdamped column lands grain by grain and rests under its weight",
+          "[integrate][implicit][stiff]") {
+    // k x 1e4. Four free grains above a fixed grain, 0.1 d apart, fall at
+    // m g / b (overdamped) and land one on another: contacts form inside CVODE
+    // steps, where the chord iteration's Jacobian (at the prediction) lacks the
+    // new contact, and the Newton solver falls back to full Newton
+    // (integrate/contact_newton.hpp; measured: 79 steps, 4 fallbacks, all
+    // converged; with the chord retry of SUNDIALS' own Newton instead, 86
+    // steps). At rest the contact under grain j carries the weight of the
+    // grains from j up: delta_j = (5 - j) m g / (k d).
+    Material mat = paper_material();
+    mat.stiffness *= 1e4;
+    const double d = mat.diameter, g = 9.81;
+    Scene s = empty_scene(5, cube(10 * d, {true, false, true}), mat, g);
+    s.grains.role[0] = Role::fixed;
+    for (Eigen::Index i = 0; i < 5; ++i) s.grains.x.col(i) = Eigen::Vector3d(5 * d, (2.0 + 1.1 * i) * d, 5 * d);
+    const double fall = 0.4 * d / (mat.mass * g / mat.drag);  // s: the top grain's fall
+    const int samples = 40;
+    Engine e(s, implicit_settings(3.0 * fall / samples, 0.3 * d, 1e-6, 1e-10, Dynamics::overdamped));
+    e.run(samples);
+    const Eigen::Matrix3Xd u = unwrapped_by_id(e.grains(), e.box());
+    for (Eigen::Index j = 1; j < 5; ++j) {
+        const double delta = 1.0 - (u.col(j) - u.col(j - 1)).norm() / d;
+        INFO("contact under grain " << j);
+        SHEARCELL_CHECK_CLOSE(delta, static_cast<double>(5 - j) * mat.mass * g / (mat.stiffness * d), 1e-4);
+    }
+    const ImplicitStats st = e.implicit_stats();
+    WARN("stiff overdamped column: " << st.steps << " CVODE steps, " << st.full_newton_solves
+                                     << " full-Newton fallbacks (" << st.full_newton_successes << " converged)");
+}
+
 TEST_CASE("implicit: a stiff, strongly damped inertial grain settles in far fewer CVODE steps than Verlet needs",
           "[integrate][implicit][stiff]") {
     // k x 1e4 and a drag five times critical for one contact, b = 10 sqrt(k m):

@@ -272,7 +272,8 @@ void describe(Config& c, V& v) {
     IntegratorConfig& in = c.integrator;
     v(in.method, "integrator.method", "", any,
       "verlet: explicit fixed steps (velocity-Verlet; forward Euler when overdamped); cvode-bdf: implicit "
-      "CVODE BDF with a sparse KLU Jacobian, adaptive steps inside each time.dt (box and import scenes)");
+      "CVODE BDF with a sparse KLU Jacobian, adaptive steps inside each time.dt (in a cell: the grains and the "
+      "bottom wall as one system; the pour stays verlet)");
     v(in.rtol, "integrator.rtol", "", gt(0).lt(1), "cvode-bdf: relative tolerance");
     v(in.atol, "integrator.atol", "d", gt(0),
       "cvode-bdf: absolute tolerance of positions (velocities: atol d / t_c; ledger integrals: atol k d^2)");

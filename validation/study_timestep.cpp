@@ -308,8 +308,8 @@ StudyResult study_timestep(const StudyContext& ctx) {
     // The implicit whole-system integrator (CVODE BDF + KLU: grains and the
     // bottom wall in one system, no splitting), a tolerance sweep sampled at
     // every dt0 up to t_h, against the same Verlet reference.
-    const std::vector<double> imp_rtols = q ? std::vector<double>{1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
-                                            : std::vector<double>{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10};
+    // (rtol 1e-9 and 1e-10 at L = 8 d took over 20 minutes together: left out.)
+    const std::vector<double> imp_rtols{1e-4, 1e-5, 1e-6, 1e-7, 1e-8};
     Plan short_plan = plan;
     short_plan.samples = plan.horizon;
     std::vector<double> i_max, i_rms, i_s, i_res, i_sec, i_steps, i_rhs, i_fact;
@@ -322,6 +322,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         CellSim sim = shear_from(cell, [&] { CellSimOptions oo = o; oo.dt = plan.dt0; return oo; }());
         Run run;
         run.s.push_back(sim.drive->wall()->state().s);
+        const auto t_start = std::chrono::steady_clock::now();
         for (int j = 0; j <= short_plan.samples; ++j) {
             for (std::int64_t i = 0; j > 0 && i < plan.every; ++i) {
                 sim.engine->step();
@@ -329,9 +330,10 @@ StudyResult study_timestep(const StudyContext& ctx) {
             }
             run.at.push_back({sim.positions_by_id(), sim.drive->wall()->state().s, sim.engine->ledger().residual(), {}});
         }
+        // One run (its sampling is a copy of the positions per dt0 x 19, negligible).
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
         const ImplicitStats st = sim.engine->implicit_stats();
         const Errors e = errors(run, ref, plan.horizon, ids, d, plan.every);
-        const double secs = time_to_horizon(cell, o, plan, 0, 2);
         i_max.push_back(e.max);
         i_rms.push_back(e.rms);
         i_s.push_back(e.s);
@@ -448,7 +450,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "sparse KLU Jacobian; the grains and the bottom wall's s are one ODE system, so there is no splitting between "
         "them), sampled at every dt0 (the engine's dt is only its output interval), from the same compressed state, "
         "against the same velocity-Verlet reference, atol = rtol / 100 d. Counters are CVODE's over the horizon; "
-        "seconds the least of 2 runs:\n\n{}\n"
+        "seconds of that one run:\n\n{}\n"
         "The position error falls with the tolerance as rtol^{:.2g} (least squares over the sweep); the "
         "smallest, {:.3g} d at rtol {:.0e}, is {:.2g} times the reference's own error estimate ({:.2g} d), so "
         "the two integrators, built independently, agree to within their error estimates. At equal position error "

@@ -1,22 +1,22 @@
 // Study 5: quasistatic convergence. At a fixed amplitude A the compaction per
-// cycle is measured at omega, omega/2, omega/4 (steps per cycle doubling as
-// omega halves, so dt is the same), and continuous dissipation is compared
-// with relax-after-each-cycle (scene.cell.relax_each_cycle, the paper's SM
-// Fig. S4) at omega.
+// cycle is measured on a ladder of rates, 4 omega, 2 omega, omega, omega/2,
+// omega/4 (steps per cycle scaled so dt is the same), and continuous
+// dissipation is compared with relax-after-each-cycle
+// (scene.cell.relax_each_cycle, the paper's SM Fig. S4) at omega.
 //
 // Compaction per cycle of one run = (phi after C cycles, at rest - phi after
-// compress) / C, with phi the Voronoi phi (the paper's). Both ends are at rest:
-// every run ends with a relax phase, so a continuous run's end is not read off
-// a moving packing (at a cycle end the walls move at their fastest, and the
-// packing is dilated by its motion, more so the faster the shear).
+// compress) / C, with phi the Voronoi phi (the paper's) and, beside it,
+// phi_occupied (the free grains' volume over the volume between the bottom and
+// top walls: the wall coordinate s). Both ends are at rest: every run ends with
+// a relax phase, so a continuous run's end is not read off a moving packing.
 //
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
-// its four variants continue from that one compressed state through the
-// protocol's own code (`continue_protocol`: run_cell resumed from the
-// checkpoint with the variant's omega, steps per cycle and relax setting). So
-// the variants of a seed start from the same grains, and the differences
-// between variants are paired: their spread over seeds is what a difference is
-// compared against (twice the standard error of the mean paired difference).
+// its variants continue from that one compressed state through the protocol's
+// own code (`continue_protocol`). So the differences between the variants of a
+// seed are paired: the noise level of a difference is the standard error of
+// its mean over seeds, from the spread of the per-seed differences (not the
+// spread of the absolute values, which holds the seed-to-seed differences of
+// the compressed states).
 #include "study.hpp"
 
 #include "cell_fixture.hpp"
@@ -37,7 +37,7 @@ namespace {
 struct Sizes {
     double edge = 5.0;        // L in d
     double amplitude = 0.1;   // A, rad
-    double omega = 10.0 * std::numbers::pi;  // rad/s, the fastest
+    double omega = 10.0 * std::numbers::pi;  // rad/s, the ladder's middle rung
     std::int64_t steps = 4560;  // steps per cycle at omega (the paper's dt)
     int cycles = 4;
     std::vector<std::uint64_t> seeds{1, 2, 3, 4};
@@ -45,7 +45,7 @@ struct Sizes {
 
 struct Variant {
     std::string name;
-    int divide = 1;  // omega / divide, steps x divide
+    int shift = 0;  // omega x 2^shift, steps per cycle x 2^-shift
     bool relax = false;
 };
 
@@ -84,6 +84,12 @@ Stats stats(const std::vector<double>& v) {
 
 std::string e3(double v) { return fmt::format("{:.3e}", v); }
 
+std::string rate_name(int shift) {
+    if (shift == 0) return "omega";
+    if (shift > 0) return fmt::format("{} omega", 1 << shift);
+    return fmt::format("omega/{}", 1 << -shift);
+}
+
 }  // namespace
 
 StudyResult study_quasistatic(const StudyContext& ctx) {
@@ -92,13 +98,22 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     if (!ctx.quick()) {
         sz.edge = 8.0;
         sz.cycles = 16;
-        sz.seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+        sz.seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
     }
-    const std::vector<Variant> variants{{"continuous, omega", 1, false},
-                                        {"continuous, omega/2", 2, false},
-                                        {"continuous, omega/4", 4, false},
-                                        {"relax after each cycle, omega", 1, true}};
+    const std::vector<int> ladder{2, 1, 0, -1, -2};  // omega x 4, 2, 1, 1/2, 1/4
+    const int relax_shift = 0;                        // relax-each-cycle at omega
+    std::vector<Variant> variants;
+    for (const int s : ladder) variants.push_back({"continuous, " + rate_name(s), s, false});
+    const std::size_t nl = variants.size();  // the continuous ladder, fastest first
+    variants.push_back({"relax after each cycle, " + rate_name(relax_shift), relax_shift, true});
+    std::size_t relax_partner = 0;  // the continuous run at the relax variant's rate
+    for (std::size_t v = 0; v < nl; ++v)
+        if (variants[v].shift == relax_shift) relax_partner = v;
     const auto nv = variants.size();
+    const auto omega_of = [&](const Variant& v) { return std::ldexp(sz.omega, v.shift); };
+    const auto steps_of = [&](const Variant& v) {
+        return v.shift >= 0 ? sz.steps >> v.shift : sz.steps << -v.shift;
+    };
     std::vector<std::vector<RunResult>> res(nv);  // [variant][seed], the seeds whose runs all completed
     std::vector<std::uint64_t> seeds;             // those seeds
     std::vector<std::vector<std::string>> stopped;  // seed, variant, the guard's message
@@ -121,8 +136,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             const auto t1 = std::chrono::steady_clock::now();
             Config cfg = c.cfg;
             CellSceneConfig& cc = cfg.scene.cell;
-            cc.omega = sz.omega / variants[v].divide;
-            cc.steps_per_cycle = sz.steps * variants[v].divide;
+            cc.omega = omega_of(variants[v]);
+            cc.steps_per_cycle = steps_of(variants[v]);
             cc.relax_each_cycle = variants[v].relax;
             cc.checkpoint_every = 0;
             cc.sample_every = 1;
@@ -131,9 +146,10 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             TimeSeries run;
             try {
                 run = read_series(continue_protocol(c, cfg, seed_dir / fmt::format("variant{}", v)));
-            } catch (const BlowUpError& err) {
-                // A guard stopped it (containment, overlap): reported; the seed is left out, since
-                // its differences can no longer be paired.
+            } catch (const std::runtime_error& err) {
+                // A guard stopped it (containment, overlap: BlowUpError), or the analysis refused a
+                // cycle end (InputError: a wall grain outside the analysis box, as at 8 omega):
+                // reported; the seed is left out, since its differences can no longer be paired.
                 std::string msg = err.what();
                 for (char& ch : msg)
                     if (ch == '|' || ch == '\n') ch = ' ';
@@ -153,8 +169,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             o.compaction_occupied = (run.phi_occupied.back() - start.phi_occupied.front()) / sz.cycles;
             o.dilation_end = run.phi.back() - run.phi[static_cast<std::size_t>(sz.cycles - 1)];
             o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-            fmt::print("quasistatic: seed {} {}: compaction {:.3e} per cycle, {:.1f} s\n", seed, variants[v].name,
-                       o.compaction, o.seconds);
+            fmt::print("quasistatic: seed {} {}: compaction {:.3e} (occupied {:.3e}) per cycle, {:.1f} s\n", seed,
+                       variants[v].name, o.compaction, o.compaction_occupied, o.seconds);
             std::fflush(stdout);
         }
         if (!complete) continue;
@@ -174,28 +190,61 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         for (const RunResult& o : res[v]) out.push_back(o.*m);
         return out;
     };
-    const auto paired = [&](std::size_t a, std::size_t b) {
+    // Per seed: variant a minus variant b.
+    const auto paired = [&](std::size_t a, std::size_t b, double RunResult::*m) {
         std::vector<double> out;
-        for (std::size_t s = 0; s < ns; ++s) out.push_back(res[a][s].compaction - res[b][s].compaction);
-        return stats(out);
+        for (std::size_t s = 0; s < ns; ++s) out.push_back(res[a][s].*m - res[b][s].*m);
+        return out;
     };
-    std::vector<Stats> comp(nv), comp_occ(nv), ke(nv), dil(nv);
+    std::vector<Stats> ke(nv), dil(nv);
     for (std::size_t v = 0; v < nv; ++v) {
-        comp[v] = stats(column(v, &RunResult::compaction));
-        comp_occ[v] = stats(column(v, &RunResult::compaction_occupied));
         ke[v] = stats(column(v, &RunResult::kinetic_end));
         dil[v] = stats(column(v, &RunResult::dilation_end));
     }
-    const Stats d1 = paired(0, 1), d2 = paired(1, 2), dr = paired(0, 3);
-    std::vector<double> dil_diff;  // the moving packing's dilation at the cycle end, omega minus omega/4
-    for (std::size_t s = 0; s < ns; ++s) dil_diff.push_back(res[0][s].dilation_end - res[2][s].dilation_end);
-    const Stats ddil = stats(dil_diff);
-    const bool resolved1 = std::abs(d1.mean) > 2.0 * d1.se;
-    const bool resolved2 = std::abs(d2.mean) > 2.0 * d2.se;
-    const bool resolved_r = std::abs(dr.mean) > 2.0 * dr.se;
+
+    // The two measures of compaction, each with its ladder of paired differences
+    // D_k = c(rung k) - c(rung k+1) (fastest first) and the shrink test of each
+    // slower D_k against the fastest D_0: per seed g = sgn(mean D_0) D_0 -
+    // sgn(mean D_k) D_k, whose mean is |mean D_0| - |mean D_k| and whose spread
+    // over seeds carries the correlation of the two (a variant can be in both).
+    // Taking the sign of an unresolved mean D_k from the data biases |mean D_k|
+    // upward, so the test errs on the side of "not shrunk".
+    struct Measure {
+        std::string name, key;
+        double RunResult::*member;
+        std::vector<Stats> comp;     // by variant
+        std::vector<Stats> diff;     // D_k, k = 0 .. nl-2
+        std::vector<Stats> shrink;   // g_k, k = 1 .. nl-2 (index k-1)
+        Stats relax;                 // continuous minus relax-each-cycle at the relax variant's rate
+    };
+    std::vector<Measure> measures{{"Voronoi phi", "voronoi", &RunResult::compaction, {}, {}, {}, {}},
+                                  {"phi_occupied (wall coordinate s)", "occupied", &RunResult::compaction_occupied, {}, {}, {}, {}}};
+    for (Measure& me : measures) {
+        for (std::size_t v = 0; v < nv; ++v) me.comp.push_back(stats(column(v, me.member)));
+        std::vector<std::vector<double>> d;
+        for (std::size_t k = 0; k + 1 < nl; ++k) {
+            d.push_back(paired(k, k + 1, me.member));
+            me.diff.push_back(stats(d.back()));
+        }
+        for (std::size_t k = 1; k < d.size(); ++k) {
+            const double s0 = me.diff[0].mean >= 0.0 ? 1.0 : -1.0, sk = me.diff[k].mean >= 0.0 ? 1.0 : -1.0;
+            std::vector<double> g;
+            for (std::size_t s = 0; s < ns; ++s) g.push_back(s0 * d[0][s] - sk * d[k][s]);
+            me.shrink.push_back(stats(g));
+        }
+        me.relax = stats(paired(relax_partner, nl, me.member));
+    }
+    const auto resolved = [](const Stats& st) { return std::abs(st.mean) > 2.0 * st.se; };
+    const auto pair_name = [&](std::size_t k) {
+        return fmt::format("D({} - {})", rate_name(variants[k].shift), rate_name(variants[k + 1].shift));
+    };
 
     // ---- report ----------------------------------------------------------------------
-    const double mgd = Material{}.mass * 9.81 * Material{}.diameter;  // J, the energy unit of the tables
+    const Material mat{};
+    const double mgd = mat.mass * 9.81 * mat.diameter;  // J, the energy unit of the tables
+    const double rho = mat.mass / (std::numbers::pi * std::pow(mat.diameter, 3) / 6.0);
+    const double pressure = CellSceneConfig{}.pressure;
+    const auto inertial = [&](double omega) { return sz.amplitude * omega * mat.diameter * std::sqrt(rho / pressure); };
     double seconds = deposit_seconds;
     std::vector<std::vector<std::string>> runs_rows;
     for (std::size_t s = 0; s < ns; ++s) {
@@ -207,52 +256,85 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         runs_rows.push_back(std::move(row));
     }
     std::vector<std::vector<std::string>> var_rows;
-    for (std::size_t v = 0; v < nv; ++v)
-        var_rows.push_back({variants[v].name, fmt::format("{:.4g}", sz.omega / variants[v].divide),
-                            fmt::format("{}", sz.steps * variants[v].divide), e3(comp[v].mean), e3(comp[v].sd),
-                            e3(comp[v].se), e3(comp_occ[v].mean), e3(comp_occ[v].sd), e3(ke[v].mean / mgd),
-                            e3(dil[v].mean)});
-    const auto diff_row = [&](const std::string& what, const Stats& st, bool resolved) {
-        return std::vector<std::string>{what, e3(st.mean), e3(st.sd), e3(st.se), fmt::format("{:.2f}", std::abs(st.mean) / st.se),
-                                        resolved ? "yes" : "**not resolved**"};
-    };
-    const std::vector<std::vector<std::string>> diff_rows{
-        diff_row("D1 = omega - omega/2", d1, resolved1), diff_row("D2 = omega/2 - omega/4", d2, resolved2),
-        diff_row("continuous - relax-each-cycle, at omega", dr, resolved_r),
-        diff_row("dilation at the cycle end (not compaction): omega - omega/4", ddil, std::abs(ddil.mean) > 2.0 * ddil.se)};
+    for (std::size_t v = 0; v < nv; ++v) {
+        const Measure &a = measures[0], &b = measures[1];
+        var_rows.push_back({variants[v].name, fmt::format("{:.4g}", omega_of(variants[v])),
+                            fmt::format("{}", steps_of(variants[v])), fmt::format("{:.2g}", inertial(omega_of(variants[v]))),
+                            e3(a.comp[v].mean), e3(a.comp[v].sd), e3(a.comp[v].se), e3(b.comp[v].mean), e3(b.comp[v].sd),
+                            e3(b.comp[v].se), e3(ke[v].mean / mgd), e3(dil[v].mean)});
+    }
     std::vector<std::string> header{"seed"};
     for (const Variant& v : variants) header.push_back(v.name);
 
     r.markdown = fmt::format(
-        "{} mode: L = {} d ({} free grains), A = {} rad, omega = {:.4g} rad/s ({} steps per cycle, the paper's dt "
-        "= {:.4g} s), omega/2 and omega/4 at the same dt, {} cycles, seeds {}. Compaction per cycle = (Voronoi phi "
-        "at rest after the {} cycles - phi after compress) / {}: every run ends with a relax phase (walls at "
-        "theta = 0, load on, until at rest), so both ends are packings at rest. All variants of a seed continue "
-        "from the same compressed state, through the protocol's own code (run_cell resumed from the compress "
-        "checkpoint with the variant's omega, steps per cycle and scene.cell.relax_each_cycle). Run time {:.1f} s.\n\n"
+        "{} mode: L = {} d ({} free grains), A = {} rad, a ladder of rates 4 omega, 2 omega, omega, omega/2, "
+        "omega/4 with omega = {:.4g} rad/s ({} steps per cycle at the paper's dt = {:.4g} s; the steps per cycle scale as "
+        "1/omega, so dt is the same on every rung, and omega/4 = 2.5 pi rad/s is 2.5 times the paper's rate), {} "
+        "cycles, seeds {}. Compaction per cycle = (phi at rest after the {} cycles - phi after compress) / {}, for "
+        "two measures of phi: the Voronoi phi (the paper's: mean phi_local over free grains) and phi_occupied (the "
+        "free grains' volume over the volume between the bottom and top walls, i.e. the wall coordinate s after "
+        "relaxing). Every run ends with a relax phase (walls at theta = 0, load on, until at rest), so both ends "
+        "are packings at rest. All variants of a seed continue from the same compressed state, through the "
+        "protocol's own code (run_cell resumed from the compress checkpoint with the variant's omega, steps per "
+        "cycle and scene.cell.relax_each_cycle), so differences between variants are paired per seed.\n\n"
+        "Why the ladder reaches above omega: at omega, omega/2, omega/4 the omega dependence of the "
+        "compaction was below what the seeds could resolve in an earlier version of this study (rungs omega, "
+        "omega/2, omega/4 only; the table below shows it again). A convergence study must show a difference where it is large "
+        "and then show it shrink; asking that the difference between two slow rates be resolved would ask the "
+        "compaction *not* to have converged there. The fast rungs (inertial number I = A omega d sqrt(rho/P) up "
+        "to {:.2g}) are also the cheap ones: a cycle costs 1/omega. A rung at 8 omega was tried while this study "
+        "was designed and dropped: at its cycle ends the bottom wall grains lie outside the box the Voronoi "
+        "analysis uses. Run time {:.1f} s.\n\n"
         "Compaction per cycle (Voronoi phi) by seed:\n\n{}\n",
         ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude, sz.omega, sz.steps,
         2.0 * std::numbers::pi / sz.omega / static_cast<double>(sz.steps), sz.cycles, fmt::join(sz.seeds, ", "),
-        sz.cycles, sz.cycles, seconds, md_table(header, runs_rows));
+        sz.cycles, sz.cycles, inertial(omega_of(variants.front())), seconds, md_table(header, runs_rows));
     if (!stopped.empty())
         r.markdown += "\nRuns stopped by a guard (their seeds are left out of every statistic below):\n\n" +
                       md_table({"seed", "variant", "message"}, stopped);
-    r.markdown += "\nBy variant: mean over seeds, the seed-to-seed spread (standard deviation) and the standard error "
-                  "of the mean; phi_occupied likewise; the kinetic energy per grain at the cycle ends (in m g d; the "
-                  "walls move at their fastest there) and the dilation of the moving packing there (phi at rest "
-                  "after the last cycle minus phi at its end):\n\n";
-    r.markdown += md_table({"variant", "omega (rad/s)", "steps/cycle", "compaction/cycle", "spread (sd)", "s.e.",
-                            "phi_occupied/cycle", "spread", "E_kin at cycle ends", "dilation at the end"},
+    r.markdown += "\nBy variant: mean over seeds, the seed-to-seed spread (standard deviation, sd) and the standard "
+                  "error of the mean (s.e.), for both measures; the kinetic energy per grain at the cycle ends (in "
+                  "m g d; the walls move at their fastest there) and the dilation of the moving packing there "
+                  "(Voronoi phi at rest after the last cycle minus phi at its end):\n\n";
+    r.markdown += md_table({"variant", "omega (rad/s)", "steps/cycle", "I", "Voronoi: compaction/cycle", "sd", "s.e.",
+                            "occupied: compaction/cycle", "sd", "s.e.", "E_kin at cycle ends", "dilation at the end"},
                            var_rows);
-    r.markdown += "\nPaired differences of the compaction per cycle (each seed's variants start from the same "
-                  "grains): mean, spread and standard error over seeds, and abs(mean) / s.e.; a difference is resolved "
-                  "when abs(mean) > 2 s.e.\n\n";
-    r.markdown += md_table({"difference", "mean", "spread (sd)", "s.e.", "abs(mean)/s.e.", "resolved"}, diff_rows);
+    r.markdown += "\nPaired differences between successive rungs, D = c(faster) - c(slower), per cycle: mean, the "
+                  "spread of the per-seed differences and its standard error; a difference is resolved when "
+                  "abs(mean) > 2 s.e. The shrink test compares each slower D with the fastest one, D_0: the mean of "
+                  "the per-seed sgn(D_0) D_0 - sgn(D) D, which is abs(D_0) - abs(D), in units of its own s.e. "
+                  "(>= 2: the difference has shrunk by more than its noise). Bound: abs(D) + 2 s.e., the largest "
+                  "omega dependence the data leave open between the two rungs.\n\n";
+    std::vector<std::vector<std::string>> diff_rows;
+    for (const Measure& me : measures)
+        for (std::size_t k = 0; k < me.diff.size(); ++k) {
+            const Stats& d = me.diff[k];
+            diff_rows.push_back({me.key, pair_name(k), e3(d.mean), e3(d.sd), e3(d.se),
+                                 fmt::format("{:.2f}", std::abs(d.mean) / d.se), resolved(d) ? "yes" : "**no**",
+                                 e3(std::abs(d.mean) + 2.0 * d.se),
+                                 k == 0 ? "-" : fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.shrink[k - 1].mean,
+                                                            me.shrink[k - 1].se, me.shrink[k - 1].mean / me.shrink[k - 1].se)});
+        }
+    r.markdown += md_table({"measure", "difference", "mean", "spread (sd)", "s.e.", "abs(mean)/s.e.", "resolved",
+                            "bound abs(D) + 2 s.e.", "shrink: abs(D_0) - abs(D)"},
+                           diff_rows);
+    std::vector<std::vector<std::string>> relax_rows;
+    for (const Measure& me : measures)
+        relax_rows.push_back({me.key, e3(me.comp[relax_partner].mean), e3(me.comp[nl].mean), e3(me.relax.mean),
+                              e3(me.relax.sd), e3(me.relax.se), fmt::format("{:.2f}", std::abs(me.relax.mean) / me.relax.se),
+                              e3(std::abs(me.relax.mean) + 2.0 * me.relax.se)});
+    r.markdown += fmt::format("\nContinuous dissipation against relax-after-each-cycle, both at {} (the paper's SM "
+                              "Fig. S4 compares the two at A = 0.05 and finds them similar up to phi = 0.646), paired "
+                              "per seed:\n\n",
+                              rate_name(relax_shift));
+    r.markdown += md_table({"measure", "continuous", "relax each cycle", "difference", "spread (sd)", "s.e.",
+                            "abs(mean)/s.e.", "bound abs + 2 s.e."},
+                           relax_rows);
     // The relax runs are at rest at every cycle end, so their cycle-to-cycle
     // changes are compaction alone: how intermittent is it?
     int quiet = 0, counted = 0;
     double largest = 0.0, mean_step = 0.0;
-    for (const RunResult& o : res[3])
+    for (const RunResult& o : res[nl])
         for (std::size_t i = 1; i < o.phi_by_cycle.size(); ++i) {
             const double step = std::abs(o.phi_by_cycle[i] - o.phi_by_cycle[i - 1]);
             quiet += step < 1e-4 ? 1 : 0;
@@ -263,54 +345,118 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     mean_step /= counted;
     r.markdown += fmt::format(
         "\nIn the relax-each-cycle runs (at rest at every cycle end, so each cycle's change of phi is compaction "
-        "alone) {} of {} cycles changed phi by less than 1e-4; the mean absolute change per cycle was {:.2e} and "
-        "the largest {:.2e}, {:.1f} times the mean: a few large rearrangements carry much of the change.\n",
+        "alone) {} of {} cycles changed the Voronoi phi by less than 1e-4; the mean absolute change per cycle was "
+        "{:.2e} and the largest {:.2e}, {:.1f} times the mean: a few large rearrangements carry much of the "
+        "change, which is why the compaction per cycle of one run is so noisy and why the paired differences "
+        "do not cancel it (the variants of a seed start from the same grains, but a sheared packing is chaotic, "
+        "so their rearrangements differ after a fraction of a cycle).\n",
         quiet, counted, mean_step, largest, largest / mean_step);
+
+    // The finding, from the numbers above.
+    for (const Measure& me : measures) {
+        const Stats& d0 = me.diff[0];
+        std::string lower;
+        for (std::size_t k = 1; k < me.diff.size(); ++k)
+            lower += fmt::format("{}{} = {:.2e} +- {:.2e} (bound {:.2e}{})", k == 1 ? "" : k + 1 == me.diff.size() ? " and " : ", ",
+                                 pair_name(k), me.diff[k].mean, me.diff[k].se, std::abs(me.diff[k].mean) + 2.0 * me.diff[k].se,
+                                 resolved(me.diff[k]) ? ", resolved" : "");
+        int shrunk = 0;
+        for (const Stats& g : me.shrink) shrunk += g.mean > 2.0 * g.se ? 1 : 0;
+        r.markdown += fmt::format(
+            "\n**{}**: the fastest difference {} = {:.2e} +- {:.2e} per cycle (s.e.) is {}; the slower ones are {}. "
+            "{} of the {} slower differences are smaller than the fastest by more than 2 s.e. of that comparison. ",
+            me.name, pair_name(0), d0.mean, d0.se, resolved(d0) ? "resolved" : "**not resolved**", lower, shrunk,
+            me.shrink.size());
+        if (resolved(d0) && shrunk == static_cast<int>(me.shrink.size()))
+            r.markdown += "So the compaction per cycle converges as omega falls: the differences shrink below the "
+                          "resolved fast-end difference, and below omega no omega dependence is left above the "
+                          "bounds given.\n";
+        else if (resolved(d0))
+            r.markdown += "The fast end resolves an omega dependence, but not every slower difference is shown "
+                          "smaller than it: at these sizes the shrinking is not established for those rungs.\n";
+        else
+            r.markdown += "Not even the fastest pair resolves an omega dependence at these sizes: the compaction is "
+                          "rate-independent within the bounds given, and that the differences shrink cannot be "
+                          "shown from differences that are all within noise.\n";
+    }
+    std::vector<double> wl, kel;
+    for (std::size_t v = 0; v < nl; ++v) {
+        wl.push_back(omega_of(variants[v]));
+        kel.push_back(ke[v].mean);
+    }
     r.markdown += fmt::format(
-        "\n{}",
-        resolved1 && resolved2
-            ? std::string("Both omega differences are resolved above their paired standard errors.\n")
-            : fmt::format("**Not resolved at these sizes**: D1 = {:.2e} +- {:.2e} and D2 = {:.2e} +- {:.2e} per "
-                          "cycle (s.e.) against a mean compaction of {:.2e} per cycle at omega, whose seed-to-seed "
-                          "spread over {} cycles is {:.2e}. The data show no omega dependence of the compaction per cycle "
-                          "above 2 s.e. ({:.2e} and {:.2e} per cycle); whether the differences shrink cannot be "
-                          "judged from differences that are not resolved. The full mode runs L = 8 d (about 4x the "
-                          "grains), 16 cycles and 10 seeds.\n",
-                          d1.mean, d1.se, d2.mean, d2.se, comp[0].mean, sz.cycles, comp[0].sd, 2.0 * d1.se, 2.0 * d2.se));
-    r.markdown += fmt::format(
-        "\nWhat does converge visibly at these sizes is the moving state itself: the kinetic energy per grain at "
-        "the cycle ends falls from {:.3g} to {:.3g} to {:.3g} m g d as omega halves twice (log-log slope {:.2f} "
-        "against omega; an affine motion at the walls' rate would give 2), and the dilation of the moving packing "
-        "at the cycle end (phi at rest minus phi moving) from {:.3g} to {:.3g} to {:.3g} (paired difference omega - "
-        "omega/4 in the table). The relax-each-cycle runs end every cycle at rest (E_kin {:.2g} m g d).\n",
-        ke[0].mean / mgd, ke[1].mean / mgd, ke[2].mean / mgd,
-        loglog_slope({sz.omega, sz.omega / 2.0, sz.omega / 4.0}, {ke[0].mean, ke[1].mean, ke[2].mean}), dil[0].mean,
-        dil[1].mean, dil[2].mean, ke[3].mean / mgd);
+        "\nWhat converges visibly at any size is the moving state itself: the kinetic energy per grain at the "
+        "cycle ends is {} m g d down the ladder (log-log slope {:.2f} against omega; an affine motion at the "
+        "walls' rate would give 2), and the dilation of the moving packing at the cycle end (phi at rest minus "
+        "phi moving) is {}. The relax-each-cycle runs end every cycle at rest (E_kin {:.2g} m g d).\n",
+        [&] {
+            std::string s;
+            for (std::size_t v = 0; v < nl; ++v) s += fmt::format("{}{:.3g}", v ? ", " : "", ke[v].mean / mgd);
+            return s;
+        }(),
+        loglog_slope(wl, kel),
+        [&] {
+            std::string s;
+            for (std::size_t v = 0; v < nl; ++v) s += fmt::format("{}{:.3g}", v ? ", " : "", dil[v].mean);
+            return s;
+        }(),
+        ke[nl].mean / mgd);
 
     // ---- plots -----------------------------------------------------------------------
-    Plot pc{"quasistatic_compaction.png", fmt::format("Compaction per cycle, A = {}: seeds, mean and mean +- spread", sz.amplitude),
+    // Error bars are drawn as vertical segments (plot.py draws lines and markers).
+    const auto bar = [](double x, double lo, double hi, const std::string& style) {
+        return Series{"", {x, x}, {lo, hi}, style};
+    };
+    Plot pc{"quasistatic_compaction.png",
+            fmt::format("Compaction per cycle (Voronoi phi), A = {}; bars: mean +- s.e.", sz.amplitude),
             "omega (rad/s)", "Voronoi phi per cycle (rest to rest)", true, false, {}};
-    std::vector<double> w, m, lo, hi;
-    for (std::size_t v = 0; v < 3; ++v) {
-        w.push_back(sz.omega / variants[v].divide);
-        m.push_back(comp[v].mean);
-        lo.push_back(comp[v].mean - comp[v].sd);
-        hi.push_back(comp[v].mean + comp[v].sd);
+    {
+        const Measure& me = measures[0];
+        std::vector<double> m, lo, hi;
+        for (std::size_t v = 0; v < nl; ++v) {
+            m.push_back(me.comp[v].mean);
+            lo.push_back(me.comp[v].mean - me.comp[v].sd);
+            hi.push_back(me.comp[v].mean + me.comp[v].sd);
+        }
+        for (std::size_t s = 0; s < ns; ++s) {
+            std::vector<double> y;
+            for (std::size_t v = 0; v < nl; ++v) y.push_back(res[v][s].compaction);
+            pc.series.push_back({s == 0 ? "seeds" : "", wl, y, "o"});
+            pc.series.back().style = "C7o";
+        }
+        pc.series.push_back({"continuous: mean", wl, m, "k-"});
+        for (std::size_t v = 0; v < nl; ++v)
+            pc.series.push_back(bar(wl[v], me.comp[v].mean - me.comp[v].se, me.comp[v].mean + me.comp[v].se, "k-"));
+        pc.series.push_back({"mean +- spread (sd)", wl, lo, "k:"});
+        pc.series.push_back({"", wl, hi, "k:"});
+        const double xr = omega_of(variants[nl]) * 1.08;  // beside its continuous partner
+        std::vector<double> yr;
+        for (std::size_t s = 0; s < ns; ++s) yr.push_back(res[nl][s].compaction);
+        pc.series.push_back({fmt::format("relax each cycle (seeds), at {}", rate_name(relax_shift)),
+                             std::vector<double>(ns, xr), yr, "rx"});
+        pc.series.push_back({"relax each cycle: mean +- s.e.", {xr, xr, xr},
+                             {me.comp[nl].mean - me.comp[nl].se, me.comp[nl].mean, me.comp[nl].mean + me.comp[nl].se}, "r_-"});
     }
-    for (std::size_t s = 0; s < ns; ++s) {
-        std::vector<double> y;
-        for (std::size_t v = 0; v < 3; ++v) y.push_back(res[v][s].compaction);
-        pc.series.push_back({fmt::format("seed {}", seeds[s]), w, y, "o"});
-    }
-    pc.series.push_back({"continuous: mean", w, m, "k-"});
-    pc.series.push_back({"mean - spread", w, lo, "k:"});
-    pc.series.push_back({"mean + spread", w, hi, "k:"});
-    std::vector<double> wr(ns, sz.omega * 1.08), yr;  // drawn beside omega so the markers do not hide each other
-    for (std::size_t s = 0; s < ns; ++s) yr.push_back(res[3][s].compaction);
-    pc.series.push_back({"relax each cycle (seeds), at omega", wr, yr, "rx"});
-    pc.series.push_back({"relax each cycle: mean +- spread", {sz.omega * 1.08, sz.omega * 1.08, sz.omega * 1.08},
-                         {comp[3].mean - comp[3].sd, comp[3].mean, comp[3].mean + comp[3].sd}, "r_-"});
     r.plots.push_back(std::move(pc));
+
+    // The differences against the rung pair's geometric-mean omega, +- 2 s.e.
+    Plot pd{"quasistatic_differences.png",
+            "Paired differences of successive rungs, mean +- 2 s.e.",
+            "omega of the pair (geometric mean, rad/s)", "D (phi per cycle)", true, false, {}};
+    for (std::size_t i = 0; i < measures.size(); ++i) {
+        const Measure& me = measures[i];
+        std::vector<double> x, y;
+        for (std::size_t k = 0; k < me.diff.size(); ++k) {
+            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (i == 0 ? 0.97 : 1.03));  // side by side
+            y.push_back(me.diff[k].mean);
+        }
+        const std::string style = i == 0 ? "C0" : "C1";
+        pd.series.push_back({me.name, x, y, style + "o"});
+        for (std::size_t k = 0; k < me.diff.size(); ++k)
+            pd.series.push_back(bar(x[k], y[k] - 2.0 * me.diff[k].se, y[k] + 2.0 * me.diff[k].se, style + "-"));
+    }
+    pd.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
+    r.plots.push_back(std::move(pd));
 
     Plot pp{"quasistatic_phi.png", "Voronoi phi at the cycle ends, mean over seeds (cycle 0: after compress)", "cycle",
             "phi (Voronoi)", false, false, {}};
@@ -329,45 +475,67 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     }
     r.plots.push_back(std::move(pp));
 
-    std::vector<double> kem;
-    for (std::size_t v = 0; v < 3; ++v) kem.push_back(ke[v].mean);
     r.plots.push_back({"quasistatic_kinetic.png", "Kinetic energy per grain at the cycle ends (mean over seeds)",
                        "omega (rad/s)", "E_kin per grain (J)", true, true,
-                       {{"continuous", w, kem, "o-"},
-                        {"slope 2", {w.front(), w.back()}, {kem.front(), kem.front() * std::pow(w.back() / w.front(), 2.0)}, "k--"}}});
+                       {{"continuous", wl, kel, "o-"},
+                        {"slope 2", {wl.front(), wl.back()}, {kel.front(), kel.front() * std::pow(wl.back() / wl.front(), 2.0)}, "k--"}}});
 
     // ---- criteria --------------------------------------------------------------------
-    r.check("D1 = compaction per cycle at omega minus at omega/2, in units of its paired s.e.",
-            std::abs(d1.mean) / d1.se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (resolved)",
-            "a difference below twice its standard error (from the seed-to-seed spread of the paired differences) "
-            "cannot be told from seed noise, and whether the differences shrink can only be judged on resolved ones");
-    const double ratio = std::abs(d2.mean) / std::abs(d1.mean);
-    r.criteria.push_back({"abs(D2) / abs(D1), D2 = compaction at omega/2 minus at omega/4 (differences shrink as omega -> 0)",
-                          ratio, "< 1, with D1 resolved", resolved1 && std::isfinite(ratio) && ratio < 1.0,
-                          resolved1 ? "convergence: the slower pair differs less"
-                                    : "not resolved: D1 is within 2 s.e. of zero, so the ratio compares noise"});
-    r.check(fmt::format("continuous minus relax-each-cycle at omega, in units of its paired s.e. (a difference "
-                        "above 2 s.e. = {:.2e} per cycle would be detected)", 2.0 * dr.se),
-            std::abs(dr.mean) / dr.se, 0.0, 2.0, "<= 2 (agree)",
-            "the paper's SM Fig. S4 finds the two relaxation methods similar; agreement within 2 s.e. says only "
-            "that no difference larger than 2 s.e. is present");
+    for (const Measure& me : measures) {
+        r.check(fmt::format("{}: {} = compaction per cycle at {} minus at {}, in units of its paired s.e.", me.key,
+                            pair_name(0), rate_name(variants[0].shift), rate_name(variants[1].shift)),
+                std::abs(me.diff[0].mean) / me.diff[0].se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (resolved)",
+                "a convergence study must first see the omega dependence where it is largest (the fastest pair); a "
+                "difference below twice its standard error (from the spread of the per-seed paired differences) "
+                "cannot be told from seed noise");
+        for (std::size_t k = 1; k < me.diff.size(); ++k)
+            r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the differences shrink as omega falls)",
+                                me.key, pair_name(0), pair_name(k)),
+                    me.shrink[k - 1].mean / me.shrink[k - 1].se, 2.0, std::numeric_limits<double>::infinity(),
+                    ">= 2 (shrunk)",
+                    "convergence as omega -> 0: each slower difference must be smaller than the fastest one by more "
+                    "than twice the standard error of that comparison (per-seed, so the correlation of the two "
+                    "differences is in it); with an unresolved fastest difference this compares noise and fails");
+        r.check(fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
+                            "above 2 s.e. = {:.2e} per cycle would be detected)",
+                            me.key, rate_name(relax_shift), 2.0 * me.relax.se),
+                std::abs(me.relax.mean) / me.relax.se, 0.0, 2.0, "<= 2 (agree)",
+                "the paper's SM Fig. S4 finds the two relaxation methods similar; agreement within 2 s.e. says only "
+                "that no difference larger than 2 s.e. is present");
+    }
 
     Json jv = Json::array();
     for (std::size_t v = 0; v < nv; ++v) {
         Json j = Json::object();
-        j.set("variant", variants[v].name).set("omega", sz.omega / variants[v].divide);
-        j.set("steps_per_cycle", sz.steps * variants[v].divide).set("relax_each_cycle", variants[v].relax);
+        j.set("variant", variants[v].name).set("omega", omega_of(variants[v]));
+        j.set("steps_per_cycle", steps_of(variants[v])).set("relax_each_cycle", variants[v].relax);
+        j.set("inertial_number", inertial(omega_of(variants[v])));
         j.set("compaction_per_cycle", column(v, &RunResult::compaction));
         j.set("compaction_occupied_per_cycle", column(v, &RunResult::compaction_occupied));
         j.set("kinetic_end_per_grain", column(v, &RunResult::kinetic_end));
-        j.set("mean", comp[v].mean).set("spread", comp[v].sd).set("se", comp[v].se);
+        j.set("dilation_end", column(v, &RunResult::dilation_end));
+        j.set("seconds", column(v, &RunResult::seconds));
+        j.set("mean", measures[0].comp[v].mean).set("spread", measures[0].comp[v].sd).set("se", measures[0].comp[v].se);
+        j.set("occupied_mean", measures[1].comp[v].mean).set("occupied_spread", measures[1].comp[v].sd);
+        j.set("occupied_se", measures[1].comp[v].se);
         jv.push(std::move(j));
     }
-    r.json.set("edge", sz.edge).set("amplitude", sz.amplitude).set("cycles", sz.cycles);
+    r.json.set("edge", sz.edge).set("amplitude", sz.amplitude).set("cycles", sz.cycles).set("omega", sz.omega);
     std::vector<double> seeds_d(seeds.begin(), seeds.end());
     r.json.set("seeds", seeds_d).set("variants", std::move(jv));
-    r.json.set("d1_mean", d1.mean).set("d1_se", d1.se).set("d2_mean", d2.mean).set("d2_se", d2.se);
-    r.json.set("relax_diff_mean", dr.mean).set("relax_diff_se", dr.se);
+    for (const Measure& me : measures) {
+        Json jd = Json::array();
+        for (std::size_t k = 0; k < me.diff.size(); ++k) {
+            Json j = Json::object();
+            j.set("pair", pair_name(k)).set("mean", me.diff[k].mean).set("spread", me.diff[k].sd).set("se", me.diff[k].se);
+            if (k > 0) j.set("shrink_mean", me.shrink[k - 1].mean).set("shrink_se", me.shrink[k - 1].se);
+            jd.push(std::move(j));
+        }
+        Json jm = Json::object();
+        jm.set("differences", std::move(jd)).set("relax_diff_mean", me.relax.mean).set("relax_diff_se", me.relax.se);
+        r.json.set(me.key, std::move(jm));
+    }
+    r.json.set("seconds", seconds);
     return r;
 }
 

@@ -62,6 +62,8 @@ TimeSeries read_series(const std::filesystem::path& file) {
 struct RunResult {
     double compaction = 0.0;           // Voronoi phi per cycle, at rest to at rest
     double compaction_occupied = 0.0;  // phi_occupied per cycle
+    double steady = 0.0;               // Voronoi phi per cycle from the end of cycle 1 to the end of cycle C
+    double start = 0.0;                // Voronoi phi at the end of cycle 1 minus after compress
     double kinetic_end = 0.0;          // J per free grain, mean over the cycle ends
     double dilation_end = 0.0;         // phi at rest after the last cycle minus phi at its end
     std::vector<double> phi_by_cycle;  // cycle 0 (after compress) .. C, at the cycle ends
@@ -168,6 +170,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             o.compaction = (run.phi.back() - start.phi.front()) / sz.cycles;
             o.compaction_occupied = (run.phi_occupied.back() - start.phi_occupied.front()) / sz.cycles;
             o.dilation_end = run.phi.back() - run.phi[static_cast<std::size_t>(sz.cycles - 1)];
+            o.steady = (run.phi[static_cast<std::size_t>(sz.cycles - 1)] - run.phi.front()) / (sz.cycles - 1);
+            o.start = run.phi.front() - start.phi.front();
             o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
             fmt::print("quasistatic: seed {} {}: compaction {:.3e} (occupied {:.3e}) per cycle, {:.1f} s\n", seed,
                        variants[v].name, o.compaction, o.compaction_occupied, o.seconds);
@@ -196,10 +200,11 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         for (std::size_t s = 0; s < ns; ++s) out.push_back(res[a][s].*m - res[b][s].*m);
         return out;
     };
-    std::vector<Stats> ke(nv), dil(nv);
+    std::vector<Stats> ke(nv), dil(nv), st_start(nv);
     for (std::size_t v = 0; v < nv; ++v) {
         ke[v] = stats(column(v, &RunResult::kinetic_end));
         dil[v] = stats(column(v, &RunResult::dilation_end));
+        st_start[v] = stats(column(v, &RunResult::start));
     }
 
     // The two measures of compaction, each with its ladder of paired differences
@@ -212,13 +217,22 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     struct Measure {
         std::string name, key;
         double RunResult::*member;
+        bool criteria = true;        // false: reported as a cross-check only
         std::vector<Stats> comp;     // by variant
         std::vector<Stats> diff;     // D_k, k = 0 .. nl-2
         std::vector<Stats> shrink;   // g_k, k = 1 .. nl-2 (index k-1)
         Stats relax;                 // continuous minus relax-each-cycle at the relax variant's rate
+        // Over two halvings each: the fast half c(4 omega) - c(omega), the slow half
+        // c(omega) - c(omega/4), and the shrink test of the slow half against the fast one.
+        Stats fast2, slow2, shrink2;
     };
-    std::vector<Measure> measures{{"Voronoi phi", "voronoi", &RunResult::compaction, {}, {}, {}, {}},
-                                  {"phi_occupied (wall coordinate s)", "occupied", &RunResult::compaction_occupied, {}, {}, {}, {}}};
+    std::vector<Measure> measures{
+        {"Voronoi phi, at rest to at rest", "voronoi", &RunResult::compaction, true, {}, {}, {}, {}, {}, {}, {}},
+        {"phi_occupied (wall coordinate s), at rest to at rest", "occupied", &RunResult::compaction_occupied, false,
+         {}, {}, {}, {}, {}, {}, {}},
+        {"Voronoi phi, steady (cycle 1 to cycle C, at the cycle ends)", "steady", &RunResult::steady, true,
+         {}, {}, {}, {}, {}, {}, {}}};
+    const std::size_t mid = nl / 2;  // omega, the middle rung
     for (Measure& me : measures) {
         for (std::size_t v = 0; v < nv; ++v) me.comp.push_back(stats(column(v, me.member)));
         std::vector<std::vector<double>> d;
@@ -233,6 +247,13 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             me.shrink.push_back(stats(g));
         }
         me.relax = stats(paired(relax_partner, nl, me.member));
+        const std::vector<double> f2 = paired(0, mid, me.member), s2 = paired(mid, nl - 1, me.member);
+        me.fast2 = stats(f2);
+        me.slow2 = stats(s2);
+        const double sf = me.fast2.mean >= 0.0 ? 1.0 : -1.0, ss = me.slow2.mean >= 0.0 ? 1.0 : -1.0;
+        std::vector<double> g;
+        for (std::size_t s = 0; s < ns; ++s) g.push_back(sf * f2[s] - ss * s2[s]);
+        me.shrink2 = stats(g);
     }
     const auto resolved = [](const Stats& st) { return std::abs(st.mean) > 2.0 * st.se; };
     const auto pair_name = [&](std::size_t k) {
@@ -270,11 +291,16 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         "{} mode: L = {} d ({} free grains), A = {} rad, a ladder of rates 4 omega, 2 omega, omega, omega/2, "
         "omega/4 with omega = {:.4g} rad/s ({} steps per cycle at the paper's dt = {:.4g} s; the steps per cycle scale as "
         "1/omega, so dt is the same on every rung, and omega/4 = 2.5 pi rad/s is 2.5 times the paper's rate), {} "
-        "cycles, seeds {}. Compaction per cycle = (phi at rest after the {} cycles - phi after compress) / {}, for "
-        "two measures of phi: the Voronoi phi (the paper's: mean phi_local over free grains) and phi_occupied (the "
-        "free grains' volume over the volume between the bottom and top walls, i.e. the wall coordinate s after "
-        "relaxing). Every run ends with a relax phase (walls at theta = 0, load on, until at rest), so both ends "
-        "are packings at rest. All variants of a seed continue from the same compressed state, through the "
+        "cycles, seeds {}. Compaction per cycle, three measures: (1) `voronoi`: (Voronoi phi at rest after the {} cycles - "
+        "phi after compress) / {}, the Voronoi phi being the paper's (mean phi_local over free grains); every run "
+        "ends with a relax phase (walls at theta = 0, load on, until at rest), so both ends are packings at rest; "
+        "(2) `occupied`: the same for phi_occupied (the free grains' volume over the volume between the bottom and "
+        "top walls, i.e. the wall coordinate s after relaxing), a cross-check; (3) `steady`: (Voronoi phi at the "
+        "end of cycle C - at the end of cycle 1) / (C - 1), both read on the moving packing at the same phase "
+        "(theta = 0, walls at their fastest) and the same rate, so the rate's dilation of the moving packing "
+        "cancels to the extent it is steady, and the one-off transients of the run (set in motion from rest in "
+        "cycle 1, brought to rest from motion at the end) are left out; they enter (1) and (2) divided by C, "
+        "which is a rate dependence but not one per cycle (decomposition below). All variants of a seed continue from the same compressed state, through the "
         "protocol's own code (run_cell resumed from the compress checkpoint with the variant's omega, steps per "
         "cycle and scene.cell.relax_each_cycle), so differences between variants are paired per seed.\n\n"
         "Why the ladder reaches above omega: at omega, omega/2, omega/4 the omega dependence of the "
@@ -299,6 +325,21 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     r.markdown += md_table({"variant", "omega (rad/s)", "steps/cycle", "I", "Voronoi: compaction/cycle", "sd", "s.e.",
                             "occupied: compaction/cycle", "sd", "s.e.", "E_kin at cycle ends", "dilation at the end"},
                            var_rows);
+    std::vector<std::vector<std::string>> parts_rows;
+    for (std::size_t v = 0; v < nv; ++v) {
+        const double total = measures[0].comp[v].mean * sz.cycles;
+        const double steady = measures[2].comp[v].mean * (sz.cycles - 1);
+        parts_rows.push_back({variants[v].name, e3(total), e3(st_start[v].mean), e3(st_start[v].se), e3(steady),
+                              e3(measures[2].comp[v].se * (sz.cycles - 1)), e3(dil[v].mean), e3(dil[v].se)});
+    }
+    r.markdown += fmt::format(
+        "\nWhere the change of the Voronoi phi over a run comes from (means over seeds, with s.e.): the total "
+        "(at rest after {} cycles minus after compress) is the start (end of cycle 1, moving, minus after "
+        "compress: cycle 1's compaction less the dilation of setting the packing in motion) plus the steady part "
+        "(cycles 1 to {}, moving) plus the recovery when the packing is brought to rest at the end (the dilation "
+        "at the end, which a relax-each-cycle run, at rest at every cycle end, does not have):\n\n",
+        sz.cycles, sz.cycles);
+    r.markdown += md_table({"variant", "total", "start", "s.e.", "steady", "s.e.", "end recovery", "s.e."}, parts_rows);
     r.markdown += "\nPaired differences between successive rungs, D = c(faster) - c(slower), per cycle: mean, the "
                   "spread of the per-seed differences and its standard error; a difference is resolved when "
                   "abs(mean) > 2 s.e. The shrink test compares each slower D with the fastest one, D_0: the mean of "
@@ -318,6 +359,22 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     r.markdown += md_table({"measure", "difference", "mean", "spread (sd)", "s.e.", "abs(mean)/s.e.", "resolved",
                             "bound abs(D) + 2 s.e.", "shrink: abs(D_0) - abs(D)"},
                            diff_rows);
+    std::vector<std::vector<std::string>> half_rows;
+    const std::string fast_name = fmt::format("c({}) - c({})", rate_name(variants[0].shift), rate_name(variants[mid].shift));
+    const std::string slow_name = fmt::format("c({}) - c({})", rate_name(variants[mid].shift), rate_name(variants[nl - 1].shift));
+    for (const Measure& me : measures)
+        half_rows.push_back({me.key, fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.fast2.mean, me.fast2.se, std::abs(me.fast2.mean) / me.fast2.se),
+                             fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.slow2.mean, me.slow2.se, std::abs(me.slow2.mean) / me.slow2.se),
+                             fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean),
+                             fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.shrink2.mean, me.shrink2.se, me.shrink2.mean / me.shrink2.se)});
+    r.markdown += fmt::format(
+        "\nThe same over two halvings each, which pools rungs and so has less noise per halving: the fast half {} "
+        "against the slow half {}, paired per seed. If the compaction approached its quasistatic limit linearly "
+        "in omega (the leading correction in the inertial number I), the slow half would be 1/4 of the fast half "
+        "(omega - omega/4 against 4 omega - omega); a change by the same amount at every halving (no convergence "
+        "on this ladder) gives 1.\n\n",
+        fast_name, slow_name);
+    r.markdown += md_table({"measure", fast_name, slow_name, "ratio slow / fast", "shrink: abs(fast) - abs(slow)"}, half_rows);
     std::vector<std::vector<std::string>> relax_rows;
     for (const Measure& me : measures)
         relax_rows.push_back({me.key, e3(me.comp[relax_partner].mean), e3(me.comp[nl].mean), e3(me.relax.mean),
@@ -362,22 +419,61 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                                  resolved(me.diff[k]) ? ", resolved" : "");
         int shrunk = 0;
         for (const Stats& g : me.shrink) shrunk += g.mean > 2.0 * g.se ? 1 : 0;
+        // Is the mean compaction ordered along the ladder (rising or falling at every halving)?
+        bool rising = true, falling = true;
+        for (std::size_t k = 0; k < me.diff.size(); ++k) {
+            rising = rising && me.diff[k].mean < 0.0;
+            falling = falling && me.diff[k].mean > 0.0;
+        }
+        std::string means;
+        for (std::size_t v = 0; v < nl; ++v) means += fmt::format("{}{:.2e}", v ? ", " : "", me.comp[v].mean);
         r.markdown += fmt::format(
-            "\n**{}**: the fastest difference {} = {:.2e} +- {:.2e} per cycle (s.e.) is {}; the slower ones are {}. "
-            "{} of the {} slower differences are smaller than the fastest by more than 2 s.e. of that comparison. ",
-            me.name, pair_name(0), d0.mean, d0.se, resolved(d0) ? "resolved" : "**not resolved**", lower, shrunk,
-            me.shrink.size());
-        if (resolved(d0) && shrunk == static_cast<int>(me.shrink.size()))
+            "\n**{}**: the mean compaction per cycle down the ladder is {}{}. The fastest difference {} = {:.2e} +- "
+            "{:.2e} per cycle (s.e.) is {}; the slower ones are {}. {} of the {} slower differences are smaller than "
+            "the fastest by more than 2 s.e. of that comparison. Over two halvings, {} = {:.2e} +- {:.2e} and {} = "
+            "{:.2e} +- {:.2e} ({}; ratio {:.2f}, where linear convergence in omega would give 0.25); the slow half "
+            "is {} smaller than the fast half by more than 2 s.e. ",
+            me.name, means,
+            rising ? " (it rises at every halving of omega)" : falling ? " (it falls at every halving of omega)" : "",
+            pair_name(0), d0.mean, d0.se, resolved(d0) ? "resolved" : "**not resolved**", lower, shrunk,
+            me.shrink.size(), fast_name, me.fast2.mean, me.fast2.se, slow_name, me.slow2.mean, me.slow2.se,
+            resolved(me.slow2) ? "resolved: the compaction still depends on omega between omega and omega/4"
+                               : fmt::format("not resolved: bounded by {:.2e}", std::abs(me.slow2.mean) + 2.0 * me.slow2.se),
+            me.slow2.mean / me.fast2.mean, me.shrink2.mean > 2.0 * me.shrink2.se ? "" : "**not**");
+        const bool all_shrunk = shrunk == static_cast<int>(me.shrink.size()) && me.shrink2.mean > 2.0 * me.shrink2.se;
+        if (resolved(d0) && all_shrunk)
             r.markdown += "So the compaction per cycle converges as omega falls: the differences shrink below the "
                           "resolved fast-end difference, and below omega no omega dependence is left above the "
                           "bounds given.\n";
         else if (resolved(d0))
-            r.markdown += "The fast end resolves an omega dependence, but not every slower difference is shown "
-                          "smaller than it: at these sizes the shrinking is not established for those rungs.\n";
+            r.markdown += "So the fast end resolves an omega dependence, but its shrinking as omega falls is not "
+                          "established at these sizes: the slower differences are within their noise, and their "
+                          "noise is as large as the fast-end difference. Convergence in omega is neither shown nor "
+                          "ruled out; the bounds above are what the data give.\n";
         else
             r.markdown += "Not even the fastest pair resolves an omega dependence at these sizes: the compaction is "
                           "rate-independent within the bounds given, and that the differences shrink cannot be "
                           "shown from differences that are all within noise.\n";
+    }
+    {
+        // The fast-end difference split into its steady part and the transients (start + end recovery).
+        std::vector<double> tr;
+        for (std::size_t s = 0; s < ns; ++s)
+            tr.push_back((res[0][s].start + res[0][s].dilation_end - res[1][s].start - res[1][s].dilation_end) / sz.cycles);
+        const Stats t = stats(tr);
+        const Stats &dv = measures[0].diff[0], &ds = measures[2].diff[0];
+        r.markdown += fmt::format(
+            "\n**Where the fast-end difference sits.** {} of the rest-to-rest measure is {:.2e} +- {:.2e} per cycle "
+            "({}); the steady part's is {:.2e} +- {:.2e} ({}), and the transients' (start + end recovery, divided by "
+            "C) {:.2e} +- {:.2e} ({}). {}\n",
+            pair_name(0), dv.mean, dv.se, resolved(dv) ? "resolved" : "not resolved", ds.mean, ds.se,
+            resolved(ds) ? "resolved" : "not resolved", t.mean, t.se, resolved(t) ? "resolved" : "not resolved",
+            resolved(dv) && !resolved(ds)
+                ? "So the omega dependence that the rest-to-rest compaction resolves at the fast end is a property "
+                  "of the run's beginning and end (how much of the dilation of a fast-moving packing is recovered "
+                  "when it is brought to rest), which shrinks as 1/C with more cycles, not a dependence of the "
+                  "compaction per cycle during shear."
+                : "");
     }
     std::vector<double> wl, kel;
     for (std::size_t v = 0; v < nl; ++v) {
@@ -447,10 +543,10 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         const Measure& me = measures[i];
         std::vector<double> x, y;
         for (std::size_t k = 0; k < me.diff.size(); ++k) {
-            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (i == 0 ? 0.97 : 1.03));  // side by side
+            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (0.96 + 0.04 * static_cast<double>(i)));  // side by side
             y.push_back(me.diff[k].mean);
         }
-        const std::string style = i == 0 ? "C0" : "C1";
+        const std::string style = fmt::format("C{}", i);
         pd.series.push_back({me.name, x, y, style + "o"});
         for (std::size_t k = 0; k < me.diff.size(); ++k)
             pd.series.push_back(bar(x[k], y[k] - 2.0 * me.diff[k].se, y[k] + 2.0 * me.diff[k].se, style + "-"));
@@ -482,6 +578,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
 
     // ---- criteria --------------------------------------------------------------------
     for (const Measure& me : measures) {
+        if (!me.criteria) continue;
         r.check(fmt::format("{}: {} = compaction per cycle at {} minus at {}, in units of its paired s.e.", me.key,
                             pair_name(0), rate_name(variants[0].shift), rate_name(variants[1].shift)),
                 std::abs(me.diff[0].mean) / me.diff[0].se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (resolved)",
@@ -496,6 +593,11 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                     "convergence as omega -> 0: each slower difference must be smaller than the fastest one by more "
                     "than twice the standard error of that comparison (per-seed, so the correlation of the two "
                     "differences is in it); with an unresolved fastest difference this compares noise and fails");
+        r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (two halvings each: the differences shrink)",
+                            me.key, fast_name, slow_name),
+                me.shrink2.mean / me.shrink2.se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (shrunk)",
+                "the same convergence test on differences over two halvings each, which pool three rungs and so "
+                "resolve a smaller shrinking; linear convergence in omega predicts a slow half 1/4 of the fast half");
         r.check(fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
                             "above 2 s.e. = {:.2e} per cycle would be detected)",
                             me.key, rate_name(relax_shift), 2.0 * me.relax.se),
@@ -533,6 +635,9 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         }
         Json jm = Json::object();
         jm.set("differences", std::move(jd)).set("relax_diff_mean", me.relax.mean).set("relax_diff_se", me.relax.se);
+        jm.set("fast_half_mean", me.fast2.mean).set("fast_half_se", me.fast2.se);
+        jm.set("slow_half_mean", me.slow2.mean).set("slow_half_se", me.slow2.se);
+        jm.set("half_shrink_mean", me.shrink2.mean).set("half_shrink_se", me.shrink2.se);
         r.json.set(me.key, std::move(jm));
     }
     r.json.set("seconds", seconds);

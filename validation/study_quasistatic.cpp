@@ -4,11 +4,21 @@
 // dissipation is compared with relax-after-each-cycle
 // (scene.cell.relax_each_cycle, the paper's SM Fig. S4) at omega.
 //
-// Compaction per cycle of one run = (phi after C cycles, at rest - phi after
-// compress) / C, with phi the Voronoi phi (the paper's) and, beside it,
-// phi_occupied (the free grains' volume over the volume between the bottom and
-// top walls: the wall coordinate s). Both ends are at rest: every run ends with
-// a relax phase, so a continuous run's end is not read off a moving packing.
+// Compaction per cycle of one run, three measures: `voronoi` = (phi after C
+// cycles, at rest - phi after compress) / C, with phi the Voronoi phi (the
+// paper's); both ends are at rest, since every run ends with a relax phase;
+// `occupied`, the same for phi_occupied (the free grains' volume over the
+// volume between the bottom and top walls: the wall coordinate s), a
+// cross-check; `steady` = (Voronoi phi at the end of cycle C - at the end of
+// cycle 1) / (C - 1), both on the moving packing at the same phase and rate, so
+// the one-off start and end transients (set in motion, brought to rest), which
+// enter the rest-to-rest measures divided by C, are left out.
+//
+// Criteria: the fastest difference D(4 omega - 2 omega) must be resolved (> 2
+// paired s.e.), each slower difference must be smaller than it by > 2 s.e. of
+// that comparison, and so must the slow half c(omega) - c(omega/4) against the
+// fast half c(4 omega) - c(omega); continuous and relax-each-cycle must agree
+// within 2 s.e.
 //
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
 // its variants continue from that one compressed state through the protocol's
@@ -216,7 +226,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     // upward, so the test errs on the side of "not shrunk".
     struct Measure {
         std::string name, key;
-        double RunResult::*member;
+        double RunResult::*member = nullptr;
         bool criteria = true;        // false: reported as a cross-check only
         std::vector<Stats> comp;     // by variant
         std::vector<Stats> diff;     // D_k, k = 0 .. nl-2
@@ -225,13 +235,22 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         // Over two halvings each: the fast half c(4 omega) - c(omega), the slow half
         // c(omega) - c(omega/4), and the shrink test of the slow half against the fast one.
         Stats fast2, slow2, shrink2;
+        // The slow half without the seed whose slow-half difference is largest in size (a
+        // heavy-tailed seed can carry a mean): that seed, and the mean and s.e. without it.
+        std::uint64_t slow2_top_seed = 0;
+        Stats slow2_without;
     };
-    std::vector<Measure> measures{
-        {"Voronoi phi, at rest to at rest", "voronoi", &RunResult::compaction, true, {}, {}, {}, {}, {}, {}, {}},
-        {"phi_occupied (wall coordinate s), at rest to at rest", "occupied", &RunResult::compaction_occupied, false,
-         {}, {}, {}, {}, {}, {}, {}},
-        {"Voronoi phi, steady (cycle 1 to cycle C, at the cycle ends)", "steady", &RunResult::steady, true,
-         {}, {}, {}, {}, {}, {}, {}}};
+    std::vector<Measure> measures(3);
+    measures[0].name = "Voronoi phi, at rest to at rest";
+    measures[0].key = "voronoi";
+    measures[0].member = &RunResult::compaction;
+    measures[1].name = "phi_occupied (wall coordinate s), at rest to at rest";
+    measures[1].key = "occupied";
+    measures[1].member = &RunResult::compaction_occupied;
+    measures[1].criteria = false;
+    measures[2].name = "Voronoi phi, steady (cycle 1 to cycle C, at the cycle ends)";
+    measures[2].key = "steady";
+    measures[2].member = &RunResult::steady;
     const std::size_t mid = nl / 2;  // omega, the middle rung
     for (Measure& me : measures) {
         for (std::size_t v = 0; v < nv; ++v) me.comp.push_back(stats(column(v, me.member)));
@@ -254,6 +273,14 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         std::vector<double> g;
         for (std::size_t s = 0; s < ns; ++s) g.push_back(sf * f2[s] - ss * s2[s]);
         me.shrink2 = stats(g);
+        std::size_t top = 0;
+        for (std::size_t s = 1; s < ns; ++s)
+            if (std::abs(s2[s]) > std::abs(s2[top])) top = s;
+        std::vector<double> rest;
+        for (std::size_t s = 0; s < ns; ++s)
+            if (s != top) rest.push_back(s2[s]);
+        me.slow2_top_seed = seeds[top];
+        me.slow2_without = stats(rest);
     }
     const auto resolved = [](const Stats& st) { return std::abs(st.mean) > 2.0 * st.se; };
     const auto pair_name = [&](std::size_t k) {
@@ -365,7 +392,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     for (const Measure& me : measures)
         half_rows.push_back({me.key, fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.fast2.mean, me.fast2.se, std::abs(me.fast2.mean) / me.fast2.se),
                              fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.slow2.mean, me.slow2.se, std::abs(me.slow2.mean) / me.slow2.se),
-                             fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean),
+                             resolved(me.fast2) ? fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean) : std::string("- (fast half not resolved)"),
                              fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.shrink2.mean, me.shrink2.se, me.shrink2.mean / me.shrink2.se)});
     r.markdown += fmt::format(
         "\nThe same over two halvings each, which pools rungs and so has less noise per halving: the fast half {} "
@@ -431,15 +458,20 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             "\n**{}**: the mean compaction per cycle down the ladder is {}{}. The fastest difference {} = {:.2e} +- "
             "{:.2e} per cycle (s.e.) is {}; the slower ones are {}. {} of the {} slower differences are smaller than "
             "the fastest by more than 2 s.e. of that comparison. Over two halvings, {} = {:.2e} +- {:.2e} and {} = "
-            "{:.2e} +- {:.2e} ({}; ratio {:.2f}, where linear convergence in omega would give 0.25); the slow half "
+            "{:.2e} +- {:.2e} ({}; ratio {}, where linear convergence in omega would give 0.25); the slow half "
             "is {} smaller than the fast half by more than 2 s.e. ",
             me.name, means,
             rising ? " (it rises at every halving of omega)" : falling ? " (it falls at every halving of omega)" : "",
             pair_name(0), d0.mean, d0.se, resolved(d0) ? "resolved" : "**not resolved**", lower, shrunk,
             me.shrink.size(), fast_name, me.fast2.mean, me.fast2.se, slow_name, me.slow2.mean, me.slow2.se,
-            resolved(me.slow2) ? "resolved: the compaction still depends on omega between omega and omega/4"
-                               : fmt::format("not resolved: bounded by {:.2e}", std::abs(me.slow2.mean) + 2.0 * me.slow2.se),
-            me.slow2.mean / me.fast2.mean, me.shrink2.mean > 2.0 * me.shrink2.se ? "" : "**not**");
+            resolved(me.slow2)
+                ? fmt::format("resolved at {:.2f} s.e.; without seed {}, whose slow-half difference is the largest, it is "
+                              "{:.2e} +- {:.2e}, {}",
+                              std::abs(me.slow2.mean) / me.slow2.se, me.slow2_top_seed, me.slow2_without.mean,
+                              me.slow2_without.se, resolved(me.slow2_without) ? "still resolved" : "no longer resolved")
+                : fmt::format("not resolved: bounded by {:.2e}", std::abs(me.slow2.mean) + 2.0 * me.slow2.se),
+            resolved(me.fast2) ? fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean) : std::string("undefined: the fast half is not resolved"),
+            me.shrink2.mean > 2.0 * me.shrink2.se ? "" : "**not**");
         const bool all_shrunk = shrunk == static_cast<int>(me.shrink.size()) && me.shrink2.mean > 2.0 * me.shrink2.se;
         if (resolved(d0) && all_shrunk)
             r.markdown += "So the compaction per cycle converges as omega falls: the differences shrink below the "
@@ -450,6 +482,12 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                           "established at these sizes: the slower differences are within their noise, and their "
                           "noise is as large as the fast-end difference. Convergence in omega is neither shown nor "
                           "ruled out; the bounds above are what the data give.\n";
+        else if (resolved(me.slow2))
+            r.markdown += "So the fastest pair resolves no omega dependence (the bounds above), while over the slow "
+                          "half the compaction per cycle rises as omega falls: on this ladder the differences do not "
+                          "shrink towards small omega. That rests on the omega/4 rung, whose seed spread is the "
+                          "largest of the ladder (a few large rearrangements), so it is a 2-s.e. indication, not a "
+                          "measured law; convergence in omega is not shown.\n";
         else
             r.markdown += "Not even the fastest pair resolves an omega dependence at these sizes: the compaction is "
                           "rate-independent within the bounds given, and that the differences shrink cannot be "
@@ -504,8 +542,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         return Series{"", {x, x}, {lo, hi}, style};
     };
     Plot pc{"quasistatic_compaction.png",
-            fmt::format("Compaction per cycle (Voronoi phi), A = {}; bars: mean +- s.e.", sz.amplitude),
-            "omega (rad/s)", "Voronoi phi per cycle (rest to rest)", true, false, {}};
+            fmt::format("Compaction per cycle (Voronoi phi), A = {}; bars: +- s.e.", sz.amplitude),
+            "omega (rad/s)", "Voronoi phi per cycle", true, false, {}};
     {
         const Measure& me = measures[0];
         std::vector<double> m, lo, hi;
@@ -520,9 +558,17 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             pc.series.push_back({s == 0 ? "seeds" : "", wl, y, "o"});
             pc.series.back().style = "C7o";
         }
-        pc.series.push_back({"continuous: mean", wl, m, "k-"});
+        pc.series.push_back({"continuous, rest to rest: mean +- s.e.", wl, m, "k-"});
         for (std::size_t v = 0; v < nl; ++v)
             pc.series.push_back(bar(wl[v], me.comp[v].mean - me.comp[v].se, me.comp[v].mean + me.comp[v].se, "k-"));
+        const Measure& sm = measures[2];
+        std::vector<double> ms;
+        for (std::size_t v = 0; v < nl; ++v) ms.push_back(sm.comp[v].mean);
+        std::vector<double> wls;
+        for (const double w : wl) wls.push_back(w * 1.04);  // beside the rest-to-rest bars
+        pc.series.push_back({"steady (cycles 1 to C, moving): mean +- s.e.", wls, ms, "g-"});
+        for (std::size_t v = 0; v < nl; ++v)
+            pc.series.push_back(bar(wls[v], sm.comp[v].mean - sm.comp[v].se, sm.comp[v].mean + sm.comp[v].se, "g-"));
         pc.series.push_back({"mean +- spread (sd)", wl, lo, "k:"});
         pc.series.push_back({"", wl, hi, "k:"});
         const double xr = omega_of(variants[nl]) * 1.08;  // beside its continuous partner

@@ -7,6 +7,18 @@
 // balance error; it is measured over one shear cycle against dt, with the
 // paper's drag b and with b = 0 for the grains (the wall keeps its drag N_b b),
 // and for the plain velocity-Verlet scheme for comparison.
+//
+// Without drag the residual of one run is a sum of single-event errors: a
+// linear spring's force has a kink at delta = 0, so every contact onset and
+// release costs an energy error O(dt^2) whose sign and size depend on where in
+// the step the event falls (a random phase), and the runs at different dt
+// follow different (chaotic) trajectories with different events. One run per
+// dt is then one draw per dt, and the order fitted through six draws scatters
+// by several tenths. The b = 0 order is therefore taken from an ensemble of
+// independently deposited packings (seeds): at each dt the RMS over seeds of
+// the run's max |residual| estimates the scale of the distribution, which is
+// what goes as dt^2; the single run of seed 2 (the b = paper's packing) is
+// still reported, with every seed's own order as the spread.
 #include "cell_fixture.hpp"
 #include "study.hpp"
 
@@ -30,6 +42,7 @@ struct Terms {
 struct CycleRun {
     std::vector<Terms> at;        // every `every` steps of dt0, and at the cycle's end
     double max_residual = 0.0;    // J: max |residual| over every step of the cycle
+    double rms_residual = 0.0;    // J: RMS of the residual over every step of the cycle
     double seconds = 0.0;         // s of stepping
 };
 
@@ -46,11 +59,15 @@ CycleRun cycle_run(const CompressedCell& c, CellSimOptions opt, double dt0, std:
     sample();
     const std::int64_t steps = steps0 << k, per = every << k;
     const auto t0 = std::chrono::steady_clock::now();
+    double sum2 = 0.0;
     for (std::int64_t s = 1; s <= steps; ++s) {
         sim.engine->step();
-        run.max_residual = std::max(run.max_residual, std::abs(sim.engine->ledger().residual()));
+        const double res = sim.engine->ledger().residual();
+        run.max_residual = std::max(run.max_residual, std::abs(res));
+        sum2 += res * res;
         if (s % per == 0) sample();
     }
+    run.rms_residual = std::sqrt(sum2 / static_cast<double>(steps));
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
 }
@@ -58,7 +75,7 @@ CycleRun cycle_run(const CompressedCell& c, CellSimOptions opt, double dt0, std:
 struct Sweep {
     std::string label;
     std::vector<CycleRun> runs;
-    std::vector<double> dt, max_res, end_res, rel_walls, rel_drag;
+    std::vector<double> dt, max_res, end_res, rms_res, rel_walls, rel_drag;
     double order_max = 0.0, order_end = 0.0;
 };
 
@@ -72,12 +89,59 @@ Sweep sweep(const std::string& label, const CompressedCell& c, const CellSimOpti
         s.dt.push_back(dt0 / std::ldexp(1.0, k));
         s.max_res.push_back(s.runs.back().max_residual);
         s.end_res.push_back(std::abs(e.residual));
+        s.rms_res.push_back(s.runs.back().rms_residual);
         s.rel_walls.push_back(std::abs(e.residual) / std::abs(e.walls));
         s.rel_drag.push_back(e.drag > 0.0 ? std::abs(e.residual) / e.drag : std::nan(""));
     }
     s.order_max = loglog_slope(s.dt, s.max_res);
     s.order_end = loglog_slope(s.dt, s.end_res);
     return s;
+}
+
+
+// The b = 0 sweep over independently deposited packings: per dt, statistics
+// over the seeds of each run's max |residual| and time-RMS residual.
+struct Ensemble {
+    std::vector<std::uint64_t> seeds;
+    std::vector<Sweep> sweeps;                 // one per seed
+    std::vector<double> rms_max, median_max, min_max, max_max, rms_rms;  // per dt, J
+    std::vector<double> seed_orders;           // order of max |residual| of each seed's sweep
+    double order_rms_max = 0.0, order_median_max = 0.0, order_rms_rms = 0.0;
+};
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+Ensemble ensemble(std::vector<std::uint64_t> seeds, std::vector<Sweep> sweeps) {
+    Ensemble e;
+    e.seeds = std::move(seeds);
+    e.sweeps = std::move(sweeps);
+    const std::vector<double>& dt = e.sweeps.front().dt;
+    for (std::size_t k = 0; k < dt.size(); ++k) {
+        std::vector<double> m, t;
+        for (const Sweep& s : e.sweeps) {
+            m.push_back(s.max_res[k]);
+            t.push_back(s.rms_res[k]);
+        }
+        const auto rms = [](const std::vector<double>& v) {
+            double a = 0.0;
+            for (const double x : v) a += x * x;
+            return std::sqrt(a / static_cast<double>(v.size()));
+        };
+        e.rms_max.push_back(rms(m));
+        e.median_max.push_back(median(m));
+        e.min_max.push_back(*std::min_element(m.begin(), m.end()));
+        e.max_max.push_back(*std::max_element(m.begin(), m.end()));
+        e.rms_rms.push_back(rms(t));
+    }
+    for (const Sweep& s : e.sweeps) e.seed_orders.push_back(s.order_max);
+    e.order_rms_max = loglog_slope(dt, e.rms_max);
+    e.order_median_max = loglog_slope(dt, e.median_max);
+    e.order_rms_rms = loglog_slope(dt, e.rms_rms);
+    return e;
 }
 
 std::string ratios(const std::vector<double>& y) {
@@ -121,6 +185,22 @@ StudyResult study_energy(const StudyContext& ctx) {
     const Sweep b = sweep("modified VV, b = paper's", cell, with_drag, dt0, per_cycle, every, kmax);
     const Sweep b0 = sweep("modified VV, b = 0", cell, no_drag, dt0, per_cycle, every, kmax);
     const Sweep pl = sweep("plain VV, b = paper's", cell, plain, dt0, per_cycle, every, kmax);
+    // The b = 0 ensemble: seed 2 is the sweep above, the others are deposited and compressed as it was.
+    const int n_seeds = q ? 6 : 8;
+    std::vector<std::uint64_t> seeds;
+    std::vector<Sweep> seed_sweeps;
+    for (int i = 1; i <= n_seeds; ++i) {
+        const auto seed = static_cast<std::uint64_t>(i);
+        seeds.push_back(seed);
+        if (seed == 2) {
+            seed_sweeps.push_back(b0);
+            continue;
+        }
+        const CompressedCell other = compressed_cell(cell_config(edge, amplitude, omega, per_cycle, seed),
+                                                     ctx.work / fmt::format("compress_seed{}", seed));
+        seed_sweeps.push_back(sweep(fmt::format("modified VV, b = 0, seed {}", seed), other, no_drag, dt0, per_cycle, every, kmax));
+    }
+    const Ensemble ens = ensemble(seeds, std::move(seed_sweeps));
 
     std::vector<std::vector<std::string>> rows;
     for (const Sweep* s : {&b, &b0, &pl})
@@ -177,23 +257,88 @@ StudyResult study_energy(const StudyContext& ctx) {
         b0.max_res[0] / b.max_res[0]);
 
     // A failing order is said in the text, with what the data show about it.
-    for (const Sweep* sw : {&b, &b0}) {
-        if (std::abs(sw->order_max - 2.0) <= 0.3) continue;
+    if (std::abs(b.order_max - 2.0) > 0.3) {
         int pos = 0;
-        for (const CycleRun& run : sw->runs) pos += run.at.back().residual > 0.0 ? 1 : 0;
+        for (const CycleRun& run : b.runs) pos += run.at.back().residual > 0.0 ? 1 : 0;
         r.markdown += fmt::format(
             "\n**The order for {} is {:.3g}, outside 2 +- 0.3, and the criterion fails.** The pairwise ratios are {}; "
-            "the residual at the cycle's end is positive in {} of {} runs and negative in the others, so the "
-            "maximum over the cycle comes from different episodes of the diverged runs. This study does not "
-            "explain the departure from dt^2; it is reported, not corrected.\n",
-            sw->label, sw->order_max, ratios(sw->max_res), pos, sw->runs.size());
+            "the residual at the cycle's end is positive in {} of {} runs and negative in the others. This study "
+            "does not explain the departure from dt^2; it is reported, not corrected.\n",
+            b.label, b.order_max, ratios(b.max_res), pos, b.runs.size());
     }
+
+    // ---- b = 0: the ensemble over seeds -------------------------------------------------
+    std::vector<std::vector<std::string>> erows;
+    for (std::size_t k = 0; k < ens.rms_max.size(); ++k)
+        erows.push_back({fmt::format("{}", k), fmt::format("{:.4g}", b0.dt[k]), g3(ens.rms_max[k]), g3(ens.median_max[k]),
+                         g3(ens.min_max[k]), g3(ens.max_max[k]), fmt::format("{:.3g}", ens.max_max[k] / ens.min_max[k]),
+                         g3(ens.rms_rms[k]), g3(b0.max_res[k])});
+    std::vector<std::vector<std::string>> srows;
+    double mean_order = 0.0, var_order = 0.0;
+    for (const double o : ens.seed_orders) mean_order += o / static_cast<double>(ens.seed_orders.size());
+    for (const double o : ens.seed_orders) var_order += (o - mean_order) * (o - mean_order) / static_cast<double>(ens.seed_orders.size() - 1);
+    const double sd_order = std::sqrt(var_order);
+    for (std::size_t i = 0; i < ens.seeds.size(); ++i) {
+        const Sweep& sw = ens.sweeps[i];
+        srows.push_back({fmt::format("{}", ens.seeds[i]), fmt::format("{:.3g}", sw.order_max), fmt::format("{:.3g}", sw.order_end),
+                         fmt::format("{:.3g}", loglog_slope(sw.dt, sw.rms_res)), ratios(sw.max_res)});
+    }
+    int ens_positive = 0, ens_runs = 0;
+    for (const Sweep& sw : ens.sweeps)
+        for (const CycleRun& run : sw.runs) {
+            ens_positive += run.at.back().residual > 0.0 ? 1 : 0;
+            ++ens_runs;
+        }
+    const auto [omin, omax] = std::minmax_element(ens.seed_orders.begin(), ens.seed_orders.end());
+    r.markdown += fmt::format(
+        "\n**b = 0 over {} packings.** Without drag nothing dissipates, and the residual of a run is the "
+        "integrator's energy error: the shadow energy of velocity-Verlet is conserved for a smooth force, but the "
+        "linear spring's force has a kink at delta = 0, so each contact onset and release changes the energy by "
+        "O(dt^2) with a sign and size set by where in the step the event falls, a random phase. Over a cycle the "
+        "residual is a sum of such events, and as the runs at different dt diverge each dt has its own events: "
+        "one run per dt is one draw per dt from a distribution whose scale goes as dt^2. The signs show it: with "
+        "the paper's b the residual at the cycle's end has the same sign in {} of {} runs (a coherent error that "
+        "grows along the cycle, pairwise ratios near 4), with b = 0 it is positive in {} of the {} runs of the "
+        "ensemble. So the b = 0 order is measured on an ensemble: the same cycle on {} "
+        "independently deposited and compressed packings (seeds {}; seed 2 is the sweep above), and at each dt the "
+        "RMS over the seeds of each run's max |residual| over the cycle, an estimate of the distribution's scale. "
+        "The median and the spread (smallest and largest run) are shown, and the RMS over time of the residual "
+        "(every step of the cycle) as a second norm:\n\n{}\n",
+        ens.seeds.size(), std::max(positive, n_runs - positive), n_runs, ens_positive, ens_runs, ens.seeds.size(),
+        fmt::join(ens.seeds, ", "),
+        md_table({"k", "dt (s)", "RMS over seeds of max |residual| (J)", "median (J)", "smallest (J)", "largest (J)",
+                  "largest / smallest", "RMS over seeds of the time-RMS residual (J)", "seed 2 alone: max |residual| (J)"},
+                 erows));
+    r.markdown += fmt::format(
+        "\nObserved orders (least-squares slope over k = 0..{}): RMS over seeds of max |residual| {:.3g}, median "
+        "over seeds {:.3g}, RMS over seeds of the time-RMS residual {:.3g}. Each seed's own order (a single run "
+        "per dt, as the single-run figure above):\n\n{}\n"
+        "The seeds' own orders of max |residual| range from {:.3g} to {:.3g} (mean {:.3g}, standard deviation "
+        "{:.2g}): a single run's order is uncertain by that much, which is why seed 2's {:.3g} is reported but "
+        "not asserted. With {} seeds the ensemble's scale at each dt has a relative uncertainty of about "
+        "1/sqrt(2 x {}) = {:.2g} if the runs' values were Gaussian draws.\n",
+        kmax, ens.order_rms_max, ens.order_median_max, ens.order_rms_rms,
+        md_table({"seed", "order of max |residual|", "order of |residual| at the end", "order of the time-RMS residual",
+                  "pairwise ratios of max |residual|"},
+                 srows),
+        *omin, *omax, mean_order, sd_order, b0.order_max, ens.seeds.size(), ens.seeds.size(),
+        1.0 / std::sqrt(2.0 * static_cast<double>(ens.seeds.size())));
+    if (std::abs(ens.order_rms_max - 2.0) > 0.3)
+        r.markdown += fmt::format("\n**The ensemble order for b = 0 is {:.3g}, outside 2 +- 0.3, and the criterion fails.**\n",
+                                  ens.order_rms_max);
+
     const std::string why = "the state energies are exact at the step ends, the path integrals (drag, the walls' "
                             "work as the trapezoid in space of the wall grains' forces) are trapezoidal, O(dt^2), and "
                             "the integrator's energy error is O(dt^2); 0.3 allows the run-to-run scatter of the "
                             "coefficient over a full cycle of diverged trajectories";
     r.check("observed order of max |residual| over a cycle, modified VV, b = paper's", b.order_max, 1.7, 2.3, "2 +- 0.3", why);
-    r.check("observed order of max |residual| over a cycle, modified VV, b = 0", b0.order_max, 1.7, 2.3, "2 +- 0.3", why);
+    r.check(fmt::format("observed order of the RMS over {} seeds of max |residual| over a cycle, modified VV, b = 0",
+                        ens.seeds.size()),
+            ens.order_rms_max, 1.7, 2.3, "2 +- 0.3",
+            "as with the drag the residual is O(dt^2); without drag it is a sum of single contact events with a random "
+            "phase (the linear spring's kink at delta = 0), so one run per dt is one draw from a distribution whose "
+            "scale goes as dt^2, and the order is fitted to that scale estimated over independently deposited "
+            "packings; 0.3 covers the ensemble's remaining sampling error (table)");
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
         r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",
@@ -208,6 +353,19 @@ StudyResult study_energy(const StudyContext& ctx) {
                         {b0.label + ", at the end", b0.dt, b0.end_res, "s:"},
                         {pl.label + ", max over cycle", pl.dt, pl.max_res, "^--"},
                         {"dt^2", b.dt, dt2, "k-"}}});
+    {
+        std::vector<double> ens2;
+        for (const double h : b0.dt) ens2.push_back(ens.rms_max[0] * (h / b0.dt[0]) * (h / b0.dt[0]));
+        r.plots.push_back({"energy_b0_ensemble.png",
+                           fmt::format("b = 0: max |residual| over a cycle, {} packings", ens.seeds.size()), "dt (s)",
+                           "max |residual| (J)", true, true,
+                           {{"RMS over seeds", b0.dt, ens.rms_max, "o-"},
+                            {"median over seeds", b0.dt, ens.median_max, "s--"},
+                            {"smallest run", b0.dt, ens.min_max, "v:"},
+                            {"largest run", b0.dt, ens.max_max, "^:"},
+                            {"seed 2 alone", b0.dt, b0.max_res, "x-"},
+                            {"dt^2", b0.dt, ens2, "k-"}}});
+    }
     auto column = [](const CycleRun& run, double Terms::*m) {
         std::vector<double> v;
         for (const Terms& t : run.at) v.push_back(t.*m);
@@ -239,6 +397,23 @@ StudyResult study_energy(const StudyContext& ctx) {
         j.set(s->label, std::move(o));
     }
     j.set("walls_work_end_k0", e0.walls).set("drag_end_k0", e0.drag);
+    {
+        Json o = Json::object();
+        std::vector<double> sd;
+        for (const std::uint64_t v : ens.seeds) sd.push_back(static_cast<double>(v));
+        Json per = Json::array();
+        for (const Sweep& sw : ens.sweeps) {
+            Json x = Json::object();
+            x.set("max_residual", sw.max_res).set("end_residual", sw.end_res).set("rms_residual", sw.rms_res);
+            x.set("order_max", sw.order_max);
+            per.push(std::move(x));
+        }
+        o.set("seeds", sd).set("rms_over_seeds_of_max", ens.rms_max).set("median_over_seeds_of_max", ens.median_max);
+        o.set("smallest_max", ens.min_max).set("largest_max", ens.max_max).set("rms_over_seeds_of_time_rms", ens.rms_rms);
+        o.set("order_rms_max", ens.order_rms_max).set("order_median_max", ens.order_median_max);
+        o.set("order_rms_time_rms", ens.order_rms_rms).set("seed_orders_max", ens.seed_orders).set("per_seed", std::move(per));
+        j.set("b0_ensemble", std::move(o));
+    }
     r.json = std::move(j);
     return r;
 }

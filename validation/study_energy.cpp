@@ -289,6 +289,15 @@ StudyResult study_energy(const StudyContext& ctx) {
             ens_positive += run.at.back().residual > 0.0 ? 1 : 0;
             ++ens_runs;
         }
+    double first_lo = 1e300, first_hi = 0.0;  // each seed's e(dt0)/e(dt0/2)
+    for (const Sweep& sw : ens.sweeps) {
+        first_lo = std::min(first_lo, sw.max_res[0] / sw.max_res[1]);
+        first_hi = std::max(first_hi, sw.max_res[0] / sw.max_res[1]);
+    }
+    int first_above = 0;
+    for (const Sweep& sw : ens.sweeps) first_above += sw.max_res[0] / sw.max_res[1] > 6.0 ? 1 : 0;
+    const double order_tail = loglog_slope(std::vector<double>(b0.dt.begin() + 1, b0.dt.end()),
+                                           std::vector<double>(ens.rms_max.begin() + 1, ens.rms_max.end()));
     const auto [omin, omax] = std::minmax_element(ens.seed_orders.begin(), ens.seed_orders.end());
     r.markdown += fmt::format(
         "\n**b = 0 over {} packings.** Without drag nothing dissipates, and the residual of a run is the "
@@ -316,13 +325,22 @@ StudyResult study_energy(const StudyContext& ctx) {
         "The seeds' own orders of max |residual| range from {:.3g} to {:.3g} (mean {:.3g}, standard deviation "
         "{:.2g}): a single run's order is uncertain by that much, which is why seed 2's {:.3g} is reported but "
         "not asserted. With {} seeds the ensemble's scale at each dt has a relative uncertainty of about "
-        "1/sqrt(2 x {}) = {:.2g} if the runs' values were Gaussian draws.\n",
+        "1/sqrt(2 x {}) = {:.2g} if the runs' values were Gaussian draws.\n\n"
+        "Pairwise ratios of the RMS over seeds, e(dt)/e(dt/2): {} (4 for an exact dt^2); the first, from the "
+        "paper's dt to half of it, ranges from {:.3g} to {:.3g} in the single seeds. Without the "
+        "paper's dt (k = 1..{}) the ensemble's order is {:.3g}. {}\n",
         kmax, ens.order_rms_max, ens.order_median_max, ens.order_rms_rms,
         md_table({"seed", "order of max |residual|", "order of |residual| at the end", "order of the time-RMS residual",
                   "pairwise ratios of max |residual|"},
                  srows),
         *omin, *omax, mean_order, sd_order, b0.order_max, ens.seeds.size(), ens.seeds.size(),
-        1.0 / std::sqrt(2.0 * static_cast<double>(ens.seeds.size())));
+        1.0 / std::sqrt(2.0 * static_cast<double>(ens.seeds.size())), ratios(ens.rms_max), first_lo, first_hi,
+        kmax, order_tail,
+        ens.rms_max[0] / ens.rms_max[1] > 6.0
+            ? fmt::format("So at the paper's dt the b = 0 residual carries a part that falls faster than dt^2 ({} "
+                          "seeds of {} have a first ratio above 6), which this study measures but does not explain.",
+                          first_above, ens.seeds.size())
+            : std::string());
     if (std::abs(ens.order_rms_max - 2.0) > 0.3)
         r.markdown += fmt::format("\n**The ensemble order for b = 0 is {:.3g}, outside 2 +- 0.3, and the criterion fails.**\n",
                                   ens.order_rms_max);
@@ -411,6 +429,7 @@ StudyResult study_energy(const StudyContext& ctx) {
         o.set("seeds", sd).set("rms_over_seeds_of_max", ens.rms_max).set("median_over_seeds_of_max", ens.median_max);
         o.set("smallest_max", ens.min_max).set("largest_max", ens.max_max).set("rms_over_seeds_of_time_rms", ens.rms_rms);
         o.set("order_rms_max", ens.order_rms_max).set("order_median_max", ens.order_median_max);
+        o.set("order_rms_max_without_dt0", order_tail);
         o.set("order_rms_time_rms", ens.order_rms_rms).set("seed_orders_max", ens.seed_orders).set("per_seed", std::move(per));
         j.set("b0_ensemble", std::move(o));
     }

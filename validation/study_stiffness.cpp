@@ -28,14 +28,16 @@
 // limit, and a linear spring turns a force F into delta = F / (k d). So the
 // mean overlap is P d / k and m g / (k d) up to k-independent factors: slope -1.
 //
-// During the cycles that holds where the walls are in the rest geometry
-// (theta = 0, where they also move fastest, so a collisional part ∝ k^-1/2
-// would show there). At the turning points theta = +-A the walls stand still
-// but impose their tilt on the loaded packing, which raises its contact forces
-// by a static factor (the study quenches the packing there to show that it
-// stays) that grows with k over this scan; so the time average over a cycle
-// falls more slowly than 1/k. It is reported with that decomposition, and the
-// -1 law is asserted at rest and at the cycles' theta = 0.
+// During the cycles the study takes the overlap apart by the phase of the
+// cycle: at theta = 0 (the walls in the rest geometry and fastest) and at the
+// turning points theta = +-A (the walls at rest, the tilt largest), which it
+// also quenches (walls held, packing brought to rest), and after the cycles at
+// rest. The excess over the rest value stays when the packing is brought to
+// rest, so it is a static force level the shear leaves, not collisions; it
+// grows with k over the scan, which is why the sheared overlaps fall more
+// slowly than 1/k (the criterion on the time average fails, listed in
+// validation/known_failures.txt with the measured figures).
+
 #include "study.hpp"
 
 #include "cell_fixture.hpp"
@@ -314,10 +316,10 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     // theta = 0 (the rest geometry, the walls fastest) against the turning points
     // (the walls at rest, the tilt largest), and the turning points quenched.
     const double mgd = Material{}.mass * 9.81 * d;  // J
-    std::vector<double> zero_sh, turn_sh, turn_q;  // pooled like kx
+    std::vector<double> zero_sh, turn_sh, turn_q, relaxed;  // pooled like kx
     std::vector<std::vector<std::string>> prows;
     double r0_lo = 1e300, r0_hi = 0.0, rt_lo = 1e300, rt_hi = 0.0, keep_lo = 1e300, keep_hi = 0.0;
-    double ke0_lo = 1e300, ke0_hi = 0.0, ket_lo = 1e300, ket_hi = 0.0;
+    double ke0_lo = 1e300, ke0_hi = 0.0, ket_lo = 1e300, ket_hi = 0.0, rl_lo = 1e300, rl_hi = 0.0;
     for (std::size_t s = 0; s < runs.size(); ++s)
         for (const KRun& k : runs[s]) {
             const double turn = 0.5 * (k.turn_mean_overlap[0] + k.turn_mean_overlap[1]);
@@ -327,6 +329,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             zero_sh.push_back(k.zero_mean_overlap);
             turn_sh.push_back(turn);
             turn_q.push_back(quenched);
+            relaxed.push_back(k.rest_cycles.mean_overlap);
+            rl_lo = std::min(rl_lo, k.rest_cycles.mean_overlap / rest);
+            rl_hi = std::max(rl_hi, k.rest_cycles.mean_overlap / rest);
             r0_lo = std::min(r0_lo, k.zero_mean_overlap / rest);
             r0_hi = std::max(r0_hi, k.zero_mean_overlap / rest);
             rt_lo = std::min(rt_lo, turn / rest);
@@ -346,10 +351,11 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                              fmt::format("{} -> {}", g4(k.arrive[0].mean_overlap), g4(k.quenched[0].mean_overlap)),
                              fmt::format("{} -> {}", g4(k.arrive[1].mean_overlap), g4(k.quenched[1].mean_overlap)),
                              fmt::format("{:.3f}", quenched / rest),
-                             fmt::format("{} + {}", k.quench_steps[0], k.quench_steps[1])});
+                             fmt::format("{} + {}", k.quench_steps[0], k.quench_steps[1]), g4(k.rest_cycles.mean_overlap),
+                             fmt::format("{:.3f}", k.rest_cycles.mean_overlap / rest)});
         }
     const double slope_zero = loglog_slope(kx, zero_sh), slope_turn = loglog_slope(kx, turn_sh);
-    const double slope_quenched = loglog_slope(kx, turn_q);
+    const double slope_quenched = loglog_slope(kx, turn_q), slope_relaxed = loglog_slope(kx, relaxed);
     // The quenched turning points between the two stiffest k, mean over seeds: does r(k) level off?
     double q_hi = 0.0, q_lo = 0.0;
     int n_hi = 0, n_lo = 0;
@@ -522,7 +528,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         slope_mean_sh, slope_mean_sh_hard, slope_max_sh,
         954.0 * d / k_paper, Material{}.mass * 9.81 / (k_paper * d));
     r.markdown += fmt::format(
-        "**Why the time average over the cycles does not fall as 1/k.** Along a cycle two things change: the "
+        "**Why the overlap over the cycles does not fall as 1/k.** Along a cycle two things change: the "
         "walls' speed (largest at theta = 0, zero at the turning points theta = +-A) and the tilt they impose on "
         "the packing (zero at theta = 0, largest at +-A). The samples are taken apart by phase, averaged over the "
         "cycles: at theta = 0 (omega t = pi, 2 pi) and at +A and -A (omega t = pi/2, 3 pi/2). After the relaxed "
@@ -530,32 +536,32 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "packing is brought to rest by the protocol's criterion (\"quenched\"), then on to -A and the same. "
         "Overlaps in d, kinetic energy per grain in m g d:\n\n{}\n"
         "At theta = 0, where the walls move fastest (kinetic energy {:.2g} to {:.2g} m g d), the mean overlap is "
-        "{:.3f} to {:.3f} times the rest value and its slope against k is {:.4f}: {} (a collision at the rms speed "
-        "would add the k^-1/2 scale of the first table's \"collision overlap\" column). At the turning points the walls stop and the kinetic "
-        "energy is {:.2g} to {:.2g} m g d, yet the mean overlap is {:.3f} to {:.3f} times the rest value; held "
-        "there and brought to rest, the packing keeps it: the quenched mean overlap is {:.3f} to {:.3f} times the "
-        "arriving one (\"arriving -> quenched\"). So the excess is static: the tilt, imposed on a packing that the fixed load "
-        "holds against the walls, raises its contact forces (on either side, so it is even in theta), and it is "
-        "not a collisional part. Its ratio to the rest value grows with k over this scan (the softer packings "
-        "take the same tilt with less added force), so the turning-point overlap falls more slowly than 1/k: "
-        "slope {:.4f} as sampled in the cycles, {:.4f} quenched, and {:.4f} quenched between the two stiffest "
-        "k ({} and {} k_paper, mean over seeds). The time average mixes the phases and so falls as "
-        "k^{:.3f}. In the hard-sphere limit the forces at every tilt are set by the load and the geometry alone, "
-        "so the ratio must level off and the -1 law return for every phase; this scan reaches that only at its "
-        "stiffest end, if at all (the last slope). What the -1 law is asserted for is therefore the overlap the "
-        "load alone sets: at rest and, during the cycles, at theta = 0, where the walls are in the rest geometry "
-        "and the shear's motion is largest; the time average is reported with the reason it differs.\n\n",
+        "{:.3f} to {:.3f} times the rest value (slope against k {:.4f}). At the turning points the walls stop and "
+        "the kinetic energy is {:.2g} to {:.2g} m g d, and the mean overlap is {:.3f} to {:.3f} times the rest "
+        "value (slope {:.4f}); held there and brought to rest, the packing keeps it: the quenched mean overlap is "
+        "{:.3f} to {:.3f} times the arriving one (slope {:.4f} quenched, {:.4f} between the two stiffest k, {} and "
+        "{} k_paper, mean over seeds). Brought to rest at theta = 0 after the cycles, it is {:.3f} to {:.3f} times "
+        "the rest value before them (slope {:.4f}): {}. So at the turning points the excess over the rest value "
+        "is static, not a collisional part that the grains' motion adds (that would vanish when the packing is "
+        "brought to rest): the tilted walls hold the packing at contact forces above those the load alone sets, "
+        "and their ratio to the load-set forces grows with k over this scan (table), so the sheared overlaps fall "
+        "more slowly than 1/k; the time average, k^{:.3f}, mixes the phases. A static force level that rises with k "
+        "is what a kinematic constraint gives: the sidewalls and the top are prescribed, only the bottom is held "
+        "by a force, so where the sheared packing must dilate against the fixed walls its misfit is taken up "
+        "elastically, with a force ∝ k, until rearrangements cap it at what the load can hold (∝ P, k-independent). "
+        "That reading (not measured here beyond the table) predicts that the ratio levels off and the -1 law "
+        "returns for the sheared packing in the hard-sphere limit, beyond the stiffest k of this scan; the "
+        "slope between the two stiffest k is the study's check on it.\n\n",
         md_table({"seed", "k/k_paper", "mean, rest", "theta = 0", "/ rest", "E_kin, theta = 0", "+A", "-A", "+-A / rest",
                   "E_kin, +-A", "+A: arriving -> quenched", "-A: arriving -> quenched", "quenched / rest",
-                  "quench steps"},
+                  "quench steps", "relaxed after the cycles (theta = 0)", "/ rest"},
                  prows),
-        ke0_lo, ke0_hi, r0_lo, r0_hi, slope_zero,
-        std::abs(slope_zero + 1.0) <= 0.1
-            ? "within -1 +- 0.1, so the grains' motion adds no overlap that falls markedly more slowly than 1/k; "
-              "the ratio to the rest value bounds what it adds"
-            : "outside -1 +- 0.1, so here the grains' motion does add an overlap that falls more slowly than 1/k",
-        ket_lo, ket_hi, rt_lo, rt_hi, keep_lo, keep_hi, slope_turn,
-        slope_quenched, slope_quenched_top, f_next, f_top, slope_mean_sh);
+        ke0_lo, ke0_hi, r0_lo, r0_hi, slope_zero, ket_lo, ket_hi, rt_lo, rt_hi, slope_turn, keep_lo, keep_hi,
+        slope_quenched, slope_quenched_top, f_next, f_top, rl_lo, rl_hi, slope_relaxed,
+        rl_lo > 1.1   ? "the cycles leave a static excess at the rest geometry too"
+        : rl_hi < 1.1 ? "within 10% of it, so what the cycles add at theta = 0 is not locked in once the walls are back"
+                      : "an excess in some runs and not in others",
+        slope_mean_sh);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
                   "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "
                   "through every k as a check; the deviation at k_paper is relative for phi and h (the packing "
@@ -570,13 +576,12 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             "force balance under the fixed load fixes the contact forces, delta = F/(k d); the tolerance covers "
             "the change of the contact network with k (more contacts at larger overlap, z - z_c ~ delta^1/2), "
             "a few percent over the scan");
-    r.check("log-log slope of the mean overlap over the cycles at theta = 0 (the rest geometry) against k", slope_zero,
-            -1.1, -0.9, "-1 +- 0.1",
-            "there the walls are in the rest geometry, so the load sets the contact forces as at rest, and the "
-            "walls move fastest, so a collisional part (∝ k^-1/2) would show most; the tolerance as at rest. Not "
-            "the time average over the cycle (reported: -> text): at the turning points the tilt raises the "
-            "contact forces by a static factor that grows with k over this scan (measured by quenching there), so "
-            "the average is not expected to fall as 1/k before that factor levels off");
+    r.check("log-log slope of the mean overlap over the cycles (time average) against k", slope_mean_sh, -1.1, -0.9,
+            "-1 +- 0.1",
+            "the law at rest, delta = F/(k d) with F set by the load, holds during the cycles if the contact forces "
+            "there are set by the load and the geometry alone, as in the hard-sphere limit; the tolerance as at "
+            "rest. The text takes the cycle apart (theta = 0, the turning points quenched, the relaxed state after "
+            "it) to show what a failure is made of");
     r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
             1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
@@ -591,6 +596,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.json.set("slope_mean_cycles", slope_mean_sh).set("slope_max_cycles", slope_max_sh);
     r.json.set("mean_overlap_theta0", zero_sh).set("mean_overlap_turning", turn_sh).set("mean_overlap_turning_quenched", turn_q);
     r.json.set("slope_mean_theta0", slope_zero).set("slope_mean_turning", slope_turn);
+    r.json.set("mean_overlap_relaxed_after_cycles", relaxed).set("slope_mean_relaxed_after_cycles", slope_relaxed);
     r.json.set("slope_mean_turning_quenched", slope_quenched).set("slope_mean_turning_quenched_two_stiffest", slope_quenched_top);
     r.json.set("observables", std::move(jobs));
     return r;

@@ -32,10 +32,10 @@
 // cycle: at theta = 0 (the walls in the rest geometry and fastest) and at the
 // turning points theta = +-A (the walls at rest, the tilt largest), which it
 // also quenches (walls held, packing brought to rest), and after the cycles at
-// rest. The excess over the rest value stays when the packing is brought to
-// rest, so it is a static force level the shear leaves, not collisions; it
-// grows with k over the scan, which is why the sheared overlaps fall more
-// slowly than 1/k (the criterion on the time average fails, listed in
+// rest. At the turning points the excess over the rest value stays when the
+// packing is brought to rest there, so it is a static force level the tilted
+// walls hold, not collisions; it grows with k over the scan, which is why the
+// sheared overlaps fall more slowly than 1/k (the criterion on the time average fails, listed in
 // validation/known_failures.txt with the measured figures).
 
 #include "study.hpp"
@@ -95,7 +95,6 @@ struct KRun {
 std::int64_t steps_at(const Sizes& sz, double factor) {
     return std::max<std::int64_t>(10, std::llround(static_cast<double>(sz.base_steps) * std::sqrt(factor)));
 }
-
 
 // Holds the sidewalls at their present tilt theta_c and steps until the
 // packing is at rest by the protocol's criterion (as `settle`, which instead
@@ -365,6 +364,16 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         if (kx[i] == f_next) { q_lo += std::log(turn_q[i]); ++n_lo; }
     }
     const double slope_quenched_top = (q_hi / n_hi - q_lo / n_lo) / std::log(f_top / f_next);
+    // The relaxed state after the cycles over the rest value at the softest k that ran and at the stiffest.
+    const double f_first = *std::min_element(kx.begin(), kx.end());
+    double rl_first = 0.0, rl_top = 0.0;
+    int n_first = 0, n_top = 0;
+    for (std::size_t i = 0; i < kx.size(); ++i) {
+        if (kx[i] == f_first) { rl_first += relaxed[i] / mean0[i]; ++n_first; }
+        if (kx[i] == f_top) { rl_top += relaxed[i] / mean0[i]; ++n_top; }
+    }
+    rl_first /= n_first;
+    rl_top /= n_top;
 
     // The overlap of a binary collision at the grains' rms speed during the
     // cycles: v / (d sqrt(2k/m)), v = sqrt(2 E_kin / m), in d.
@@ -558,9 +567,11 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                  prows),
         ke0_lo, ke0_hi, r0_lo, r0_hi, slope_zero, ket_lo, ket_hi, rt_lo, rt_hi, slope_turn, keep_lo, keep_hi,
         slope_quenched, slope_quenched_top, f_next, f_top, rl_lo, rl_hi, slope_relaxed,
-        rl_lo > 1.1   ? "the cycles leave a static excess at the rest geometry too"
-        : rl_hi < 1.1 ? "within 10% of it, so what the cycles add at theta = 0 is not locked in once the walls are back"
-                      : "an excess in some runs and not in others",
+        rl_hi < 1.1 ? std::string("within 10% of it, so what the cycles add at theta = 0 is not locked in once the "
+                                  "walls are back")
+                    : fmt::format("{:.3f} at {} k_paper and {:.3f} at {} k_paper (mean over seeds), so the cycles "
+                                  "leave a static excess at the rest geometry too, growing with k",
+                                  rl_first, f_first, rl_top, f_top),
         slope_mean_sh);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
                   "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "

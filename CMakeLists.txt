@@ -139,6 +139,7 @@ add_library(shearcell_validation STATIC
   validation/study_energy.cpp
   validation/study_overlap.cpp
   validation/study_quasistatic.cpp
+  validation/quasistatic_plots.cpp
   validation/study_containment.cpp
   validation/study_extreme.cpp
 )

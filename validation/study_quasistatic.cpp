@@ -30,6 +30,7 @@
 #include "study.hpp"
 
 #include "cell_fixture.hpp"
+#include "quasistatic_parts.hpp"
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
@@ -44,21 +45,6 @@ namespace shearcell::validation {
 
 namespace {
 
-struct Sizes {
-    double edge = 5.0;        // L in d
-    double amplitude = 0.1;   // A, rad
-    double omega = 10.0 * std::numbers::pi;  // rad/s, the ladder's middle rung
-    std::int64_t steps = 4560;  // steps per cycle at omega (the paper's dt)
-    int cycles = 4;
-    std::vector<std::uint64_t> seeds{1, 2, 3, 4};
-};
-
-struct Variant {
-    std::string name;
-    int shift = 0;  // omega x 2^shift, steps per cycle x 2^-shift
-    bool relax = false;
-};
-
 // One run's time series (the columns used here).
 struct TimeSeries {
     std::vector<double> cycle, phi, phi_occupied, kinetic;
@@ -69,38 +55,7 @@ TimeSeries read_series(const std::filesystem::path& file) {
     return {ts.read_doubles("cycle"), ts.read_doubles("phi"), ts.read_doubles("phi_occupied"), ts.read_doubles("kinetic")};
 }
 
-struct RunResult {
-    double compaction = 0.0;           // Voronoi phi per cycle, at rest to at rest
-    double compaction_occupied = 0.0;  // phi_occupied per cycle
-    double steady = 0.0;               // Voronoi phi per cycle from the end of cycle 1 to the end of cycle C
-    double start = 0.0;                // Voronoi phi at the end of cycle 1 minus after compress
-    double kinetic_end = 0.0;          // J per free grain, mean over the cycle ends
-    double dilation_end = 0.0;         // phi at rest after the last cycle minus phi at its end
-    std::vector<double> phi_by_cycle;  // cycle 0 (after compress) .. C, at the cycle ends
-    double phi_final = 0.0;            // at rest after C cycles
-    double seconds = 0.0;
-};
-
-struct Stats {
-    double mean = 0.0, sd = 0.0, se = 0.0;  // sd: the seed-to-seed spread; se = sd / sqrt(n)
-};
-Stats stats(const std::vector<double>& v) {
-    Stats s;
-    const auto n = static_cast<double>(v.size());
-    for (const double x : v) s.mean += x / n;
-    for (const double x : v) s.sd += (x - s.mean) * (x - s.mean);
-    s.sd = v.size() > 1 ? std::sqrt(s.sd / (n - 1.0)) : std::nan("");
-    s.se = s.sd / std::sqrt(n);
-    return s;
-}
-
 std::string e3(double v) { return fmt::format("{:.3e}", v); }
-
-std::string rate_name(int shift) {
-    if (shift == 0) return "omega";
-    if (shift > 0) return fmt::format("{} omega", 1 << shift);
-    return fmt::format("omega/{}", 1 << -shift);
-}
 
 }  // namespace
 
@@ -224,22 +179,6 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     // over seeds carries the correlation of the two (a variant can be in both).
     // Taking the sign of an unresolved mean D_k from the data biases |mean D_k|
     // upward, so the test errs on the side of "not shrunk".
-    struct Measure {
-        std::string name, key;
-        double RunResult::*member = nullptr;
-        bool criteria = true;        // false: reported as a cross-check only
-        std::vector<Stats> comp;     // by variant
-        std::vector<Stats> diff;     // D_k, k = 0 .. nl-2
-        std::vector<Stats> shrink;   // g_k, k = 1 .. nl-2 (index k-1)
-        Stats relax;                 // continuous minus relax-each-cycle at the relax variant's rate
-        // Over two halvings each: the fast half c(4 omega) - c(omega), the slow half
-        // c(omega) - c(omega/4), and the shrink test of the slow half against the fast one.
-        Stats fast2, slow2, shrink2;
-        // The slow half without the seed whose slow-half difference is largest in size (a
-        // heavy-tailed seed can carry a mean): that seed, and the mean and s.e. without it.
-        std::uint64_t slow2_top_seed = 0;
-        Stats slow2_without;
-    };
     std::vector<Measure> measures(3);
     measures[0].name = "Voronoi phi, at rest to at rest";
     measures[0].key = "voronoi";
@@ -536,91 +475,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         }(),
         ke[nl].mean / mgd);
 
-    // ---- plots -----------------------------------------------------------------------
-    // Error bars are drawn as vertical segments (plot.py draws lines and markers).
-    const auto bar = [](double x, double lo, double hi, const std::string& style) {
-        return Series{"", {x, x}, {lo, hi}, style};
-    };
-    Plot pc{"quasistatic_compaction.png",
-            fmt::format("Compaction per cycle (Voronoi phi), A = {}; bars: +- s.e.", sz.amplitude),
-            "omega (rad/s)", "Voronoi phi per cycle", true, false, {}};
-    {
-        const Measure& me = measures[0];
-        std::vector<double> m, lo, hi;
-        for (std::size_t v = 0; v < nl; ++v) {
-            m.push_back(me.comp[v].mean);
-            lo.push_back(me.comp[v].mean - me.comp[v].sd);
-            hi.push_back(me.comp[v].mean + me.comp[v].sd);
-        }
-        for (std::size_t s = 0; s < ns; ++s) {
-            std::vector<double> y;
-            for (std::size_t v = 0; v < nl; ++v) y.push_back(res[v][s].compaction);
-            pc.series.push_back({s == 0 ? "seeds" : "", wl, y, "o"});
-            pc.series.back().style = "C7o";
-        }
-        pc.series.push_back({"continuous, rest to rest: mean +- s.e.", wl, m, "k-"});
-        for (std::size_t v = 0; v < nl; ++v)
-            pc.series.push_back(bar(wl[v], me.comp[v].mean - me.comp[v].se, me.comp[v].mean + me.comp[v].se, "k-"));
-        const Measure& sm = measures[2];
-        std::vector<double> ms;
-        for (std::size_t v = 0; v < nl; ++v) ms.push_back(sm.comp[v].mean);
-        std::vector<double> wls;
-        for (const double w : wl) wls.push_back(w * 1.04);  // beside the rest-to-rest bars
-        pc.series.push_back({"steady (cycles 1 to C, moving): mean +- s.e.", wls, ms, "g-"});
-        for (std::size_t v = 0; v < nl; ++v)
-            pc.series.push_back(bar(wls[v], sm.comp[v].mean - sm.comp[v].se, sm.comp[v].mean + sm.comp[v].se, "g-"));
-        pc.series.push_back({"mean +- spread (sd)", wl, lo, "k:"});
-        pc.series.push_back({"", wl, hi, "k:"});
-        const double xr = omega_of(variants[nl]) * 1.08;  // beside its continuous partner
-        std::vector<double> yr;
-        for (std::size_t s = 0; s < ns; ++s) yr.push_back(res[nl][s].compaction);
-        pc.series.push_back({fmt::format("relax each cycle (seeds), at {}", rate_name(relax_shift)),
-                             std::vector<double>(ns, xr), yr, "rx"});
-        pc.series.push_back({"relax each cycle: mean +- s.e.", {xr, xr, xr},
-                             {me.comp[nl].mean - me.comp[nl].se, me.comp[nl].mean, me.comp[nl].mean + me.comp[nl].se}, "r_-"});
-    }
-    r.plots.push_back(std::move(pc));
-
-    // The differences against the rung pair's geometric-mean omega, +- 2 s.e.
-    Plot pd{"quasistatic_differences.png",
-            "Paired differences of successive rungs, mean +- 2 s.e.",
-            "omega of the pair (geometric mean, rad/s)", "D (phi per cycle)", true, false, {}};
-    for (std::size_t i = 0; i < measures.size(); ++i) {
-        const Measure& me = measures[i];
-        std::vector<double> x, y;
-        for (std::size_t k = 0; k < me.diff.size(); ++k) {
-            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (0.96 + 0.04 * static_cast<double>(i)));  // side by side
-            y.push_back(me.diff[k].mean);
-        }
-        const std::string style = fmt::format("C{}", i);
-        pd.series.push_back({me.name, x, y, style + "o"});
-        for (std::size_t k = 0; k < me.diff.size(); ++k)
-            pd.series.push_back(bar(x[k], y[k] - 2.0 * me.diff[k].se, y[k] + 2.0 * me.diff[k].se, style + "-"));
-    }
-    pd.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
-    r.plots.push_back(std::move(pd));
-
-    Plot pp{"quasistatic_phi.png", "Voronoi phi at the cycle ends, mean over seeds (cycle 0: after compress)", "cycle",
-            "phi (Voronoi)", false, false, {}};
-    std::vector<double> cyc;
-    for (int i = 0; i <= sz.cycles; ++i) cyc.push_back(i);
-    for (std::size_t v = 0; v < nv; ++v) {
-        std::vector<double> y(cyc.size(), 0.0);
-        double fin = 0.0;
-        for (std::size_t s = 0; s < ns; ++s) {
-            for (std::size_t i = 0; i < cyc.size(); ++i) y[i] += res[v][s].phi_by_cycle[i] / static_cast<double>(ns);
-            fin += res[v][s].phi_final / static_cast<double>(ns);
-        }
-        pp.series.push_back({variants[v].name, cyc, y, fmt::format("C{}o-", v)});
-        pp.series.push_back({v + 1 == nv ? "stars: at rest after the last cycle" : "",
-                             {static_cast<double>(sz.cycles) + 0.15}, {fin}, fmt::format("C{}*", v)});
-    }
-    r.plots.push_back(std::move(pp));
-
-    r.plots.push_back({"quasistatic_kinetic.png", "Kinetic energy per grain at the cycle ends (mean over seeds)",
-                       "omega (rad/s)", "E_kin per grain (J)", true, true,
-                       {{"continuous", wl, kel, "o-"},
-                        {"slope 2", {wl.front(), wl.back()}, {kel.front(), kel.front() * std::pow(wl.back() / wl.front(), 2.0)}, "k--"}}});
+    for (Plot& p : quasistatic_plots({sz, variants, nl, ns, nv, res, measures, wl, kel, relax_shift}))
+        r.plots.push_back(std::move(p));
 
     // ---- criteria --------------------------------------------------------------------
     for (const Measure& me : measures) {

@@ -173,7 +173,10 @@ void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g,
     // u: the velocity with s held fixed (a prescribed bottom moves with its own s_dot).
     CellState at = state_at(t, q);
     if (integrator_) at.s_dot = 0.0;
-    const Eigen::Vector3d n = integrator_ ? kin_.d_position_ds(WallId::bottom, at) : Eigen::Vector3d::Zero();
+    // e = n for the bottom's grains also when the bottom is prescribed (no
+    // dofs): Q_c along it is then the force the bottom carries, which
+    // bottom_contact_force() reports (the compress ramp starts from it).
+    const Eigen::Vector3d n = kin_.d_position_ds(WallId::bottom, at);
     for (const Eigen::Index i : driven) {
         const auto id = g.id[static_cast<std::size_t>(i)];
         const WallId w = wall_[static_cast<std::size_t>(id)];

@@ -153,3 +153,37 @@ TEST_CASE("compress with an explicit-Euler wall at the paper's dt diverges and i
                             Catch::Matchers::Contains("> 2"));
     CHECK(engine.step_index() < 20);  // |1 - dt K/b_w| ~ 20 per step: a few steps suffice
 }
+
+TEST_CASE("the force the held bottom carries is the same with velocity-Verlet and cvode-bdf",
+          "[engine][cell][wall][implicit]") {
+    // The compress ramp starts from this force (CellRun::compress). With
+    // cvode-bdf the drive reports it from the implicit system's Q_c, which
+    // once left out a bottom without degrees of freedom (reporting 0 N).
+    const Material mat;
+    const double d = mat.diameter, dt = 2.0 / 45600.0;
+    EngineSettings es{dt, 0.1 * d, 0.2, 0.5};
+    const CellGeometry geo = CellGeometry::make(6.0 * d, d);
+    const CutCell cut = poured_cell(mat, geo, es);
+    const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
+    Scene scene;
+    scene.grains = cut.grains;
+    scene.box = geo.box();
+    scene.material = mat;
+    scene.gravity = 9.81;
+    auto carried = [&](IntegratorMethod method) {
+        auto drive = std::make_shared<CellDrive>(cut, kin, ShearDrive{0.0, 3.14159265358979}, LinearSpring{mat.stiffness, d});
+        EngineSettings s = es;
+        s.method = method;
+        s.tolerances.rtol = 1e-9;
+        s.tolerances.atol = 1e-11;
+        Engine e(scene, s, drive);
+        e.step();
+        return drive->bottom_contact_force();
+    };
+    const double verlet = carried(IntegratorMethod::verlet), cvode = carried(IntegratorMethod::cvode_bdf);
+    INFO("bottom contact force: verlet " << verlet << " N, cvode-bdf " << cvode << " N");
+    CHECK(verlet < 0.0);  // the grains push the bottom down
+    // One step of dt apart from the same state: the two differ by Verlet's
+    // local error in the overlaps, far below 1e-3 of the force.
+    CHECK(std::abs(cvode - verlet) < 1e-3 * std::abs(verlet));
+}

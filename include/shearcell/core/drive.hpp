@@ -83,6 +83,8 @@ public:
     // For each index i in `driven` (g's order; g supplies ids and roles only):
     // x.col(i), the position (m) at (t, q); u.col(i), the velocity (m/s) with q
     // held fixed; e.col(i) = dx/dq0 (1). The grain's velocity is u + e dq0/dt.
+    // A drive without dofs may still give e: the direction along which it
+    // reports the grains' push, Q_c = sum_j F_j . e_j (adopt's `force`).
     virtual void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
                                    Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const;
     // dq/dt at (t, q) under the generalized contact force `force` (N).

@@ -191,12 +191,16 @@ double voronoi_phi(const CellSim& sim, const CompressedCell& c) {
     return analysis::analyze_frame(sim.engine->grains(), sim.engine->box(), o).phi_mean;
 }
 
-std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
+namespace {
+
+// Steps until at rest by the protocol's criterion with the walls at theta_c
+// (already held there). The wall's force balance along n at a tilt: the
+// load's part along n is (P L^2 - m_b g) cos theta (CellSample::load_residual
+// is the theta = 0 form).
+std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, double min_time, double max_time) {
     const CellSceneConfig& cc = c.cfg.scene.cell;
     const Material& mat = c.cfg.material;
     Engine& e = *sim.engine;
-    sim.drive->set_shear(ShearDrive{0.0, cc.omega}, e.time());
-    sim.drive->reinit_wall(e.time());
     // The protocol's tolerances (CellRun::settle): the deposit's g sets the scale.
     const double ke_tol = cc.settle * mat.mass * c.cfg.forces.gravity * mat.diameter;  // J per grain
     const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);                              // m/s
@@ -204,18 +208,41 @@ std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, doub
     const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
     const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
     const auto max_steps = static_cast<std::int64_t>(std::ceil(max_time / e.dt()));
+    const double load = c.state.load.to;
     while (true) {
         e.run(chunk);
         const CellSample q = sample(sim, c);
+        const double residual =
+            theta_c == 0.0
+                ? q.load_residual
+                : std::abs(sim.drive->bottom_contact_force() + (load - c.state.wall_weight) * std::cos(theta_c)) / load;
         const std::int64_t done = e.step_index() - start;
         if (done >= min_steps && q.kinetic < ke_tol && std::abs(sim.drive->state(e.time()).s_dot) < v_tol &&
-            q.load_residual < 1e-3)
+            residual < 1e-3)
             return done;
         if (done > max_steps)
-            throw BlowUpError(fmt::format("settle: not at rest after {} steps ({:.3g} s): kinetic energy per grain "
-                                          "{:.3g} J (tolerance {:.3g}), |Q|/(P L^2) = {:.3g}",
-                                          done, static_cast<double>(done) * e.dt(), q.kinetic, ke_tol, q.load_residual));
+            throw BlowUpError(fmt::format("settle: walls held at theta = {:.4g}, not at rest after {} steps ({:.3g} s): "
+                                          "kinetic energy per grain {:.3g} J (tolerance {:.3g}), |Q|/(P L^2) = {:.3g}",
+                                          theta_c, done, static_cast<double>(done) * e.dt(), q.kinetic, ke_tol, residual));
     }
+}
+
+}  // namespace
+
+std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
+    Engine& e = *sim.engine;
+    sim.drive->set_shear(ShearDrive{0.0, c.cfg.scene.cell.omega}, e.time());
+    sim.drive->reinit_wall(e.time());
+    return until_rest(sim, c, 0.0, min_time, max_time);
+}
+
+std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
+    Engine& e = *sim.engine;
+    const double theta_c = sim.drive->state(e.time()).theta;
+    constexpr double w = 1e-3;  // rad/s
+    sim.drive->set_shear(ShearDrive{theta_c, w}, e.time() - 0.5 * std::numbers::pi / w);
+    sim.drive->reinit_wall(e.time());
+    return until_rest(sim, c, theta_c, min_time, max_time);
 }
 
 std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir) {

@@ -86,6 +86,12 @@ struct CellSample {
 // with that energy, |Q| < 1e-3 P L^2, and at least `min_time` (s) stepped.
 // Returns the steps taken; BlowUpError when not at rest within `max_time` (s).
 std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time);
+// The same with the sidewalls held at their present tilt theta_c instead:
+// theta(t) = theta_c cos(w (t - t_now)) with w = 1e-3 rad/s, so theta stays
+// within 1e-6 theta_c of theta_c over the 1 s a relaxation may take (call it
+// at a turning point, where dtheta/dt = 0 already); the wall's balance is
+// taken along n at that tilt.
+std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_time, double max_time);
 
 // Continues the protocol of `c` from its compressed state with `cfg`: the
 // phases of cfg after deposit, cut, compress (shear:N, relax; with

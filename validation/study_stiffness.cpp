@@ -96,45 +96,6 @@ std::int64_t steps_at(const Sizes& sz, double factor) {
     return std::max<std::int64_t>(10, std::llround(static_cast<double>(sz.base_steps) * std::sqrt(factor)));
 }
 
-// Holds the sidewalls at their present tilt theta_c and steps until the
-// packing is at rest by the protocol's criterion (as `settle`, which instead
-// brings the walls to theta = 0): theta(t) = theta_c cos(w (t - t_now)) with
-// w = 1e-3 rad/s, so theta stays within 1e-6 theta_c of theta_c over the 1 s
-// a relaxation may take, and it is called at a turning point, where
-// dtheta/dt = 0 already. Returns the steps taken.
-std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
-    Engine& e = *sim.engine;
-    const double theta_c = sim.drive->state(e.time()).theta;
-    constexpr double w = 1e-3;  // rad/s
-    sim.drive->set_shear(ShearDrive{theta_c, w}, e.time() - 0.5 * std::numbers::pi / w);
-    sim.drive->reinit_wall(e.time());
-    const CellSceneConfig& cc = c.cfg.scene.cell;
-    const Material& mat = c.cfg.material;
-    const double ke_tol = cc.settle * mat.mass * c.cfg.forces.gravity * mat.diameter;  // J per grain
-    const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);                              // m/s
-    const std::int64_t start = e.step_index();
-    const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
-    const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
-    const auto max_steps = static_cast<std::int64_t>(std::ceil(max_time / e.dt()));
-    // The wall's force balance along n at a tilt: the load's part along n is (P L^2 - m_b g) cos theta
-    // (CellSample::load_residual is the theta = 0 form, off by theta^2/2 here).
-    const double load = c.state.load.to;
-    while (true) {
-        e.run(chunk);
-        const CellSample q = sample(sim, c);
-        const double residual =
-            std::abs(sim.drive->bottom_contact_force() + (load - c.state.wall_weight) * std::cos(theta_c)) / load;
-        const std::int64_t done = e.step_index() - start;
-        if (done >= min_steps && q.kinetic < ke_tol && std::abs(sim.drive->state(e.time()).s_dot) < v_tol &&
-            residual < 1e-3)
-            return done;
-        if (done > max_steps)
-            throw BlowUpError(fmt::format("stiffness: held at theta = {:.4g}, not at rest after {} steps (kinetic "
-                                          "energy per grain {:.3g} J, tolerance {:.3g}; load residual {:.3g})",
-                                          theta_c, done, q.kinetic, ke_tol, residual));
-    }
-}
-
 // `c` was deposited at k = f_dep x k_paper.
 KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep) {
     KRun r;

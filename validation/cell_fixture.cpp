@@ -178,6 +178,29 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     out.contacts = static_cast<double>(e.contacts().contacts);
     const double load = c.state.load.to;
     out.load_residual = std::abs(sim.drive->bottom_contact_force() + load - c.state.wall_weight) / load;
+    const Grains& g = e.grains();
+    const Box& box = e.box();
+    const double k = e.scene().material.stiffness;
+    double sum_free = 0.0, sum_wall = 0.0;
+    Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        for (Eigen::Index j = i + 1; j < g.cols(); ++j) {
+            const bool fi = g.role[static_cast<std::size_t>(i)] == Role::free;
+            const bool fj = g.role[static_cast<std::size_t>(j)] == Role::free;
+            if (!fi && !fj) continue;
+            const Eigen::Vector3d r = box.min_image(Eigen::Vector3d(g.x.col(i) - g.x.col(j)));
+            const double dist = r.norm(), delta = 1.0 - dist / d;
+            if (delta <= 0.0) continue;
+            (fi && fj ? sum_free : sum_wall) += delta;
+            (fi && fj ? out.contacts_free : out.contacts_wall) += 1.0;
+            const Eigen::Vector3d n = r / dist;
+            sigma += k * d * delta * dist * n.cwiseProduct(n);
+        }
+    out.mean_overlap_free = out.contacts_free > 0.0 ? sum_free / out.contacts_free : 0.0;
+    out.mean_overlap_wall = out.contacts_wall > 0.0 ? sum_wall / out.contacts_wall : 0.0;
+    const double pressure = c.cfg.scene.cell.pressure;
+    for (int a = 0; a < 3; ++a)
+        out.stress[static_cast<std::size_t>(a)] = sigma[a] / (geo.L * geo.L * out.height) / pressure;
     return out;
 }
 

@@ -13,6 +13,7 @@
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -73,6 +74,14 @@ struct CellSample {
     double max_overlap = 0.0;   // d
     double contacts = 0.0;      // pairs with delta > 0 (free-free and free-wall)
     double load_residual = 0.0; // |Q| / (P L^2): the wall's force balance
+    // Where the overlap sits (a direct pair loop over every grain pair with a
+    // free grain in it, independent of the engine's lists): the mean overlap
+    // over free-free and over free-wall contacts, and the contact stress
+    // sigma_aa = (1/V) sum_c F_c r_c n_a^2 (V = L^2 h) in units of P, so a
+    // lateral stress locked in by the walls shows apart from the loaded axis y.
+    double mean_overlap_free = 0.0, mean_overlap_wall = 0.0;  // d
+    double contacts_free = 0.0, contacts_wall = 0.0;
+    std::array<double, 3> stress{0.0, 0.0, 0.0};  // sigma_xx, sigma_yy, sigma_zz over P
 };
 [[nodiscard]] CellSample sample(const CellSim& sim, const CompressedCell& c);
 // The Voronoi phi (mean phi_local over free grains, analysis::analyze_frame

@@ -69,8 +69,8 @@ struct Measure {
     std::vector<Stats> diff;     // D_k, k = 0 .. nl-2
     std::vector<Stats> shrink;   // g_k, k = 1 .. nl-2 (index k-1)
     Stats relax;                 // continuous minus relax-each-cycle at the relax variant's rate
-    // Over two halvings each: the fast half c(4 omega) - c(omega), the slow half
-    // c(omega) - c(omega/4), and the shrink test of the slow half against the fast one.
+    // The halves above and below omega: the fast half c(fastest) - c(omega), the slow
+    // half c(omega) - c(slowest), and the shrink test of the slow half against the fast one.
     Stats fast2, slow2, shrink2;
     // The slow half without the seed whose slow-half difference is largest in size (a
     // heavy-tailed seed can carry a mean): that seed, and the mean and s.e. without it.

@@ -1,6 +1,6 @@
 // Study 5: quasistatic convergence. At a fixed amplitude A the compaction per
-// cycle is measured on a ladder of rates, 4 omega, 2 omega, omega, omega/2,
-// omega/4 (steps per cycle scaled so dt is the same), and continuous
+// cycle is measured on a ladder of rates, 8 omega down to omega/4 (quick) or
+// omega/8 (full), steps per cycle scaled so dt is the same, and continuous
 // dissipation is compared with relax-after-each-cycle
 // (scene.cell.relax_each_cycle, the paper's SM Fig. S4) at omega.
 //
@@ -14,10 +14,10 @@
 // the one-off start and end transients (set in motion, brought to rest), which
 // enter the rest-to-rest measures divided by C, are left out.
 //
-// Criteria: the fastest difference D(4 omega - 2 omega) must be resolved (> 2
+// Criteria: the fastest difference D(8 omega - 4 omega) must be resolved (> 2
 // paired s.e.), each slower difference must be smaller than it by > 2 s.e. of
-// that comparison, and so must the slow half c(omega) - c(omega/4) against the
-// fast half c(4 omega) - c(omega); continuous and relax-each-cycle must agree
+// that comparison, and so must the slow half c(omega) - c(slowest) against the
+// fast half c(8 omega) - c(omega); continuous and relax-each-cycle must agree
 // within 2 s.e.
 //
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
@@ -67,7 +67,9 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         sz.cycles = 16;
         sz.seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
     }
-    const std::vector<int> ladder{2, 1, 0, -1, -2};  // omega x 4, 2, 1, 1/2, 1/4
+    // omega x 8, 4, 2, 1, 1/2, 1/4 (and 1/8 in full mode, 1.25 times the paper's rate).
+    std::vector<int> ladder{3, 2, 1, 0, -1, -2};
+    if (!ctx.quick()) ladder.push_back(-3);
     const int relax_shift = 0;                        // relax-each-cycle at omega
     std::vector<Variant> variants;
     for (const int s : ladder) variants.push_back({"continuous, " + rate_name(s), s, false});
@@ -190,7 +192,11 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     measures[2].name = "Voronoi phi, steady (cycle 1 to cycle C, at the cycle ends)";
     measures[2].key = "steady";
     measures[2].member = &RunResult::steady;
-    const std::size_t mid = nl / 2;  // omega, the middle rung
+    std::size_t mid = 0;  // omega, the rung that splits the ladder into its fast and slow halves
+    while (variants[mid].shift != 0) ++mid;
+    // Linear convergence in omega (c = c_0 + c_1 omega) makes the slow half
+    // c(omega) - c(slowest) this fraction of the fast half c(fastest) - c(omega).
+    const double linear_ratio = (1.0 - std::ldexp(1.0, variants[nl - 1].shift)) / (std::ldexp(1.0, variants[0].shift) - 1.0);
     for (Measure& me : measures) {
         for (std::size_t v = 0; v < nv; ++v) me.comp.push_back(stats(column(v, me.member)));
         std::vector<std::vector<double>> d;
@@ -254,10 +260,10 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     for (const Variant& v : variants) header.push_back(v.name);
 
     r.markdown = fmt::format(
-        "{} mode: L = {} d ({} free grains), A = {} rad, a ladder of rates 4 omega, 2 omega, omega, omega/2, "
-        "omega/4 with omega = {:.4g} rad/s ({} steps per cycle at the paper's dt = {:.4g} s; the steps per cycle scale as "
-        "1/omega, so dt is the same on every rung, and omega/4 = 2.5 pi rad/s is 2.5 times the paper's rate), {} "
-        "cycles, seeds {}. Compaction per cycle, three measures: (1) `voronoi`: (Voronoi phi at rest after the {} cycles - "
+        "{} mode: L = {} d ({} free grains), A = {} rad, a ladder of rates {} "
+        "with omega = {:.4g} rad/s ({} steps per cycle at the paper's dt = {:.4g} s; the steps per cycle scale as "
+        "1/omega, so dt is the same on every rung, and the slowest rung, {} = {:.4g} rad/s, is {:.3g} times the "
+        "paper's rate, pi rad/s), {} cycles, seeds {}. Compaction per cycle, three measures: (1) `voronoi`: (Voronoi phi at rest after the {} cycles - "
         "phi after compress) / {}, the Voronoi phi being the paper's (mean phi_local over free grains); every run "
         "ends with a relax phase (walls at theta = 0, load on, until at rest), so both ends are packings at rest; "
         "(2) `occupied`: the same for phi_occupied (the free grains' volume over the volume between the bottom and "
@@ -274,12 +280,19 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         "omega/2, omega/4 only; the table below shows it again). A convergence study must show a difference where it is large "
         "and then show it shrink; asking that the difference between two slow rates be resolved would ask the "
         "compaction *not* to have converged there. The fast rungs (inertial number I = A omega d sqrt(rho/P) up "
-        "to {:.2g}) are also the cheap ones: a cycle costs 1/omega. A rung at 8 omega was tried while this study "
-        "was designed and dropped: at its cycle ends the bottom wall grains lie outside the box the Voronoi "
-        "analysis uses. Run time {:.1f} s.\n\n"
+        "to {:.2g}) are also the cheap ones: a cycle costs 1/omega. (At 8 omega the packing dilates so far that "
+        "the bottom wall grains pass below the scene's box at the cycle ends; the frames and their analysis use the "
+        "box widened to hold every grain.) Run time {:.1f} s.\n\n"
         "Compaction per cycle (Voronoi phi) by seed:\n\n{}\n",
-        ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude, sz.omega, sz.steps,
-        2.0 * std::numbers::pi / sz.omega / static_cast<double>(sz.steps), sz.cycles, fmt::join(sz.seeds, ", "),
+        ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude,
+        [&] {
+            std::string s;
+            for (std::size_t v = 0; v < nl; ++v) s += (v ? ", " : "") + rate_name(variants[v].shift);
+            return s;
+        }(),
+        sz.omega, sz.steps, 2.0 * std::numbers::pi / sz.omega / static_cast<double>(sz.steps),
+        rate_name(variants[nl - 1].shift), omega_of(variants[nl - 1]), omega_of(variants[nl - 1]) / std::numbers::pi,
+        sz.cycles, fmt::join(sz.seeds, ", "),
         sz.cycles, sz.cycles, inertial(omega_of(variants.front())), seconds, md_table(header, runs_rows));
     if (!stopped.empty())
         r.markdown += "\nRuns stopped by a guard (their seeds are left out of every statistic below):\n\n" +
@@ -334,12 +347,13 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                              resolved(me.fast2) ? fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean) : std::string("- (fast half not resolved)"),
                              fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", me.shrink2.mean, me.shrink2.se, me.shrink2.mean / me.shrink2.se)});
     r.markdown += fmt::format(
-        "\nThe same over two halvings each, which pools rungs and so has less noise per halving: the fast half {} "
-        "against the slow half {}, paired per seed. If the compaction approached its quasistatic limit linearly "
-        "in omega (the leading correction in the inertial number I), the slow half would be 1/4 of the fast half "
-        "(omega - omega/4 against 4 omega - omega); a change by the same amount at every halving (no convergence "
-        "on this ladder) gives 1.\n\n",
-        fast_name, slow_name);
+        "\nThe same over the halvings above and below omega, which pools rungs and so has less noise per halving: "
+        "the fast half {} against the slow half {}, paired per seed. If the compaction approached its quasistatic "
+        "limit linearly in omega (the leading correction in the inertial number I), the slow half would be {:.3g} "
+        "of the fast half; a change by the same amount at every halving (no convergence on this ladder) gives "
+        "{:.3g}.\n\n",
+        fast_name, slow_name, linear_ratio,
+        static_cast<double>(-variants[nl - 1].shift) / static_cast<double>(variants[0].shift));
     r.markdown += md_table({"measure", fast_name, slow_name, "ratio slow / fast", "shrink: abs(fast) - abs(slow)"}, half_rows);
     std::vector<std::vector<std::string>> relax_rows;
     for (const Measure& me : measures)
@@ -396,8 +410,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         r.markdown += fmt::format(
             "\n**{}**: the mean compaction per cycle down the ladder is {}{}. The fastest difference {} = {:.2e} +- "
             "{:.2e} per cycle (s.e.) is {}; the slower ones are {}. {} of the {} slower differences are smaller than "
-            "the fastest by more than 2 s.e. of that comparison. Over two halvings, {} = {:.2e} +- {:.2e} and {} = "
-            "{:.2e} +- {:.2e} ({}; ratio {}, where linear convergence in omega would give 0.25); the slow half "
+            "the fastest by more than 2 s.e. of that comparison. Over the halves above and below omega, {} = {:.2e} +- {:.2e} and {} = "
+            "{:.2e} +- {:.2e} ({}; ratio {}, where linear convergence in omega would give {:.3g}); the slow half "
             "is {} smaller than the fast half by more than 2 s.e. ",
             me.name, means,
             rising ? " (it rises at every halving of omega)" : falling ? " (it falls at every halving of omega)" : "",
@@ -410,7 +424,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                               me.slow2_without.se, resolved(me.slow2_without) ? "still resolved" : "no longer resolved")
                 : fmt::format("not resolved: bounded by {:.2e}", std::abs(me.slow2.mean) + 2.0 * me.slow2.se),
             resolved(me.fast2) ? fmt::format("{:.2f}", me.slow2.mean / me.fast2.mean) : std::string("undefined: the fast half is not resolved"),
-            me.shrink2.mean > 2.0 * me.shrink2.se ? "" : "**not**");
+            linear_ratio, me.shrink2.mean > 2.0 * me.shrink2.se ? "" : "**not**");
         const bool all_shrunk = shrunk == static_cast<int>(me.shrink.size()) && me.shrink2.mean > 2.0 * me.shrink2.se;
         if (resolved(d0) && all_shrunk)
             r.markdown += "So the compaction per cycle converges as omega falls: the differences shrink below the "
@@ -424,9 +438,9 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         else if (resolved(me.slow2))
             r.markdown += "So the fastest pair resolves no omega dependence (the bounds above), while over the slow "
                           "half the compaction per cycle rises as omega falls: on this ladder the differences do not "
-                          "shrink towards small omega. That rests on the omega/4 rung, whose seed spread is the "
-                          "largest of the ladder (a few large rearrangements), so it is a 2-s.e. indication, not a "
-                          "measured law; convergence in omega is not shown.\n";
+                          "shrink towards small omega. The slowest rungs have the largest seed spread of the ladder "
+                          "(a few large rearrangements), so read the s.e. above before the sign; convergence in "
+                          "omega is not shown.\n";
         else
             r.markdown += "Not even the fastest pair resolves an omega dependence at these sizes: the compaction is "
                           "rate-independent within the bounds given, and that the differences shrink cannot be "
@@ -495,11 +509,12 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                     "convergence as omega -> 0: each slower difference must be smaller than the fastest one by more "
                     "than twice the standard error of that comparison (per-seed, so the correlation of the two "
                     "differences is in it); with an unresolved fastest difference this compares noise and fails");
-        r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (two halvings each: the differences shrink)",
+        r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the halves above and below omega: the differences shrink)",
                             me.key, fast_name, slow_name),
                 me.shrink2.mean / me.shrink2.se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (shrunk)",
-                "the same convergence test on differences over two halvings each, which pool three rungs and so "
-                "resolve a smaller shrinking; linear convergence in omega predicts a slow half 1/4 of the fast half");
+                "the same convergence test on the differences over the halvings above and below omega, which pool "
+                "rungs and so resolve a smaller shrinking; linear convergence in omega predicts the slow half to be "
+                "(1 - omega_slowest/omega) / (omega_fastest/omega - 1) of the fast half");
         r.check(fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
                             "above 2 s.e. = {:.2e} per cycle would be detected)",
                             me.key, rate_name(relax_shift), 2.0 * me.relax.se),

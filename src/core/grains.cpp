@@ -91,4 +91,14 @@ std::size_t Grains::count(Role r) const {
     return static_cast<std::size_t>(std::count(role.begin(), role.end(), r));
 }
 
+Box enclosing_box(const Grains& g, const Box& box, double margin) {
+    Box out = box;
+    for (int a = 0; a < 3; ++a) {
+        if (box.periodic[static_cast<std::size_t>(a)] || g.cols() == 0) continue;
+        out.lo[a] = std::min(box.lo[a], g.x.row(a).minCoeff() - margin);
+        out.hi[a] = std::max(box.hi[a], g.x.row(a).maxCoeff() + margin);
+    }
+    return out;
+}
+
 }  // namespace shearcell

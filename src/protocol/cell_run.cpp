@@ -289,7 +289,7 @@ private:
     // and frames at the same cycle end share it).
     const analysis::FrameAnalysis& analyze() {
         if (analysis_step_ != engine_->step_index()) {
-            analysis_ = analysis::analyze_frame(engine_->grains(), engine_->box(), analysis_options_);
+            analysis_ = analysis::analyze_frame(engine_->grains(), frame_box(), analysis_options_);
             analysis_step_ = engine_->step_index();
         }
         return analysis_;
@@ -305,15 +305,21 @@ private:
         return n;
     }
 
+    // The box of a frame and of its analysis: the scene's, widened along the
+    // open axes to hold every grain (the bottom wall can pass below y = 0 when
+    // the packing dilates at fast shear).
+    [[nodiscard]] Box frame_box() const { return enclosing_box(engine_->grains(), engine_->box(), geo_.d); }
+
     void frame(const std::string& name) {
         Grains copy = engine_->grains();
-        wrap_positions(copy, engine_->box());
+        const Box box = frame_box();
+        wrap_positions(copy, box);
         if (!cfg_.analysis.enabled) {
-            out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time());
+            out_.write_frame(name, copy, box, engine_->step_index(), engine_->time());
             return;
         }
         const analysis::FrameAnalysis& a = analyze();
-        out_.write_frame(name, copy, engine_->box(), engine_->step_index(), engine_->time(),
+        out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(),
                          [&](const h5::Group& frame) { write_analysis(frame.create_group("analysis"), a); });
     }
 

@@ -49,4 +49,12 @@ struct Grains {
 // unwrapped positions (x + image * L) are unchanged.
 void wrap_positions(Grains& g, const Box& box);
 
+// `box` with each open (non-periodic) axis widened, where needed, to hold every
+// grain centre with `margin` to spare. The engine's box is the scene's; a
+// driven wall may carry its grains past it (the cell's bottom wall at fast
+// shear, where the packing dilates), and the engine's cell list clamps them
+// into its edge cells. A frame's analysis and its stored box need a box that
+// holds every grain: this one.
+[[nodiscard]] Box enclosing_box(const Grains& g, const Box& box, double margin);
+
 }  // namespace shearcell

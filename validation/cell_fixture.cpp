@@ -204,14 +204,19 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     return out;
 }
 
-double voronoi_phi(const CellSim& sim, const CompressedCell& c) {
+VoronoiPhi voronoi_phi(const CellSim& sim, const CompressedCell& c) {
     analysis::AnalysisOptions o;
     o.diameter = c.cfg.material.diameter;
     o.neighbors = c.cfg.analysis.neighbors;
     o.crystal.bond_threshold = c.cfg.analysis.bond_threshold;
     o.crystal.min_bonds = static_cast<std::size_t>(c.cfg.analysis.min_bonds);
     o.min_neighbors = static_cast<std::size_t>(c.cfg.analysis.min_neighbors);
-    return analysis::analyze_frame(sim.engine->grains(), sim.engine->box(), o).phi_mean;
+    const Grains& g = sim.engine->grains();
+    const analysis::FrameAnalysis a = analysis::analyze_frame(g, enclosing_box(g, sim.engine->box(), o.diameter), o);
+    const double v0 = std::numbers::pi * o.diameter * o.diameter * o.diameter / 6.0;
+    double nominal = 0.0;
+    for (const double v : a.cell_volume) nominal += v0 / v;
+    return {a.phi_mean, a.cell_volume.empty() ? 0.0 : nominal / static_cast<double>(a.cell_volume.size())};
 }
 
 namespace {

@@ -85,9 +85,14 @@ struct CellSample {
 };
 [[nodiscard]] CellSample sample(const CellSim& sim, const CompressedCell& c);
 // The Voronoi phi (mean phi_local over free grains, analysis::analyze_frame
-// with the config's analysis options). Only at theta = 0, where every wall
-// grain is inside the box the analysis uses.
-[[nodiscard]] double voronoi_phi(const CellSim& sim, const CompressedCell& c);
+// with the config's analysis options, in the box widened to hold every grain):
+// `phi` with the spec's grain volume (pi d^3/6)(1 - delta_max)^3, and
+// `nominal` with pi d^3/6, so a change of the cells alone (compaction) shows
+// apart from the overlap's correction to the grain volume.
+struct VoronoiPhi {
+    double phi = 0.0, nominal = 0.0;
+};
+[[nodiscard]] VoronoiPhi voronoi_phi(const CellSim& sim, const CompressedCell& c);
 
 // Holds the sidewalls at theta = 0 (load on) and steps until at rest by the
 // protocol's criterion (the relax and compress phases): kinetic energy per free

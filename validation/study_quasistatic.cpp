@@ -1,5 +1,5 @@
 // Study 5: quasistatic convergence. At a fixed amplitude A the compaction per
-// cycle is measured on a ladder of rates, 8 omega down to omega/4 (quick) or
+// cycle is measured on a ladder of rates, 4 omega down to omega/4 (quick) or
 // omega/8 (full), steps per cycle scaled so dt is the same, and continuous
 // dissipation is compared with relax-after-each-cycle
 // (scene.cell.relax_each_cycle, the paper's SM Fig. S4) at omega.
@@ -14,10 +14,10 @@
 // the one-off start and end transients (set in motion, brought to rest), which
 // enter the rest-to-rest measures divided by C, are left out.
 //
-// Criteria: the fastest difference D(8 omega - 4 omega) must be resolved (> 2
+// Criteria: the fastest difference D(4 omega - 2 omega) must be resolved (> 2
 // paired s.e.), each slower difference must be smaller than it by > 2 s.e. of
 // that comparison, and so must the slow half c(omega) - c(slowest) against the
-// fast half c(8 omega) - c(omega); continuous and relax-each-cycle must agree
+// fast half c(4 omega) - c(omega); continuous and relax-each-cycle must agree
 // within 2 s.e.
 //
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
@@ -67,8 +67,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         sz.cycles = 16;
         sz.seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
     }
-    // omega x 8, 4, 2, 1, 1/2, 1/4 (and 1/8 in full mode, 1.25 times the paper's rate).
-    std::vector<int> ladder{3, 2, 1, 0, -1, -2};
+    // omega x 4, 2, 1, 1/2, 1/4 (and 1/8 in full mode, 1.25 times the paper's rate).
+    std::vector<int> ladder{2, 1, 0, -1, -2};
     if (!ctx.quick()) ladder.push_back(-3);
     const int relax_shift = 0;                        // relax-each-cycle at omega
     std::vector<Variant> variants;
@@ -280,9 +280,10 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         "omega/2, omega/4 only; the table below shows it again). A convergence study must show a difference where it is large "
         "and then show it shrink; asking that the difference between two slow rates be resolved would ask the "
         "compaction *not* to have converged there. The fast rungs (inertial number I = A omega d sqrt(rho/P) up "
-        "to {:.2g}) are also the cheap ones: a cycle costs 1/omega. (At 8 omega the packing dilates so far that "
-        "the bottom wall grains pass below the scene's box at the cycle ends; the frames and their analysis use the "
-        "box widened to hold every grain.) Run time {:.1f} s.\n\n"
+        "to {:.2g}) are also the cheap ones: a cycle costs 1/omega. The ladder stops at 4 omega: at 8 omega "
+        "(L = 8 d, A = 0.1) the packing fluidizes (Voronoi phi 0.557 at the first cycle end), grains go through the "
+        "random walls and the hard-overlap guard stops the run at a backstop plane (0.21 d past the plane, bound "
+        "0.2 d) within two cycles. Run time {:.1f} s.\n\n"
         "Compaction per cycle (Voronoi phi) by seed:\n\n{}\n",
         ctx.quick() ? "Quick" : "Full", sz.edge, n_free, sz.amplitude,
         [&] {

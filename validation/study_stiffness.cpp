@@ -74,7 +74,7 @@ struct KRun {
     double dt = 0.0;                // s
     double steps_per_collision = 0.0;
     CellSample rest0, end_cycles, rest_cycles;       // after compress (at rest); at the last cycle's end; relaxed after it
-    double phi0 = 0.0, phi_end = 0.0, phi_rest = 0.0;  // Voronoi phi at those three moments
+    VoronoiPhi phi0, phi_end, phi_rest;  // Voronoi phi at those three moments
     double shear_mean_overlap = 0.0;  // d: time average of the mean overlap over the cycles (8 samples per cycle)
     double shear_max_overlap = 0.0;   // d: largest max overlap of those samples
     double shear_kinetic = 0.0;       // J per grain, time average over the samples
@@ -194,6 +194,33 @@ Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>&
 
 std::string g4(double v) { return fmt::format("{:.4g}", v); }
 
+// The rest states before and after the cycles taken apart: contacts and mean
+// overlap among free grains and against the walls, and the contact stress by
+// axis over P. The load fixes sigma_yy (with the weight above); sigma_xx and
+// sigma_zz are what the walls hold laterally, which no boundary force fixes.
+std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds) {
+    std::vector<std::vector<std::string>> rows;
+    const auto cells = [](const CellSample& c) {
+        return std::vector<std::string>{fmt::format("{:.0f} / {:.0f}", c.contacts_free, c.contacts_wall),
+                                        fmt::format("{} / {}", g4(c.mean_overlap_free), g4(c.mean_overlap_wall)),
+                                        fmt::format("{:.3f}, {:.3f}, {:.3f}", c.stress[0], c.stress[1], c.stress[2])};
+    };
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s]) {
+            std::vector<std::string> row{fmt::format("{}", seeds[s]), g4(k.factor)};
+            for (const CellSample* c : {&k.rest0, &k.rest_cycles})
+                for (std::string& v : cells(*c)) row.push_back(std::move(v));
+            rows.push_back(std::move(row));
+        }
+    return "Where the overlap sits, at rest after compress and at rest after the cycles (theta = 0 both): contacts "
+           "free-free / free-wall, their mean overlaps (d), and the contact stress sigma_xx, sigma_yy, sigma_zz over "
+           "P (sigma_aa = sum_c F_c r_c n_a^2 / (L^2 h), from a direct pair loop):\n\n" +
+           md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
+                     "overlap, after", "stress / P, after"},
+                    rows) +
+           "\n";
+}
+
 }  // namespace
 
 StudyResult study_stiffness(const StudyContext& ctx) {
@@ -236,7 +263,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             }
             const KRun& k = per.back();
             fmt::print("stiffness: seed {} k = {} k_paper: {} steps/cycle, phi {:.5f} -> {:.5f}, mean overlap {:.3g}, "
-                       "{} contacts, {:.1f} s\n", seed, f, k.steps_per_cycle, k.phi0, k.phi_rest, k.rest0.mean_overlap,
+                       "{} contacts, {:.1f} s\n", seed, f, k.steps_per_cycle, k.phi0.phi, k.phi_rest.phi, k.rest0.mean_overlap,
                        k.rest0.contacts, k.seconds);
             std::fflush(stdout);
         }
@@ -364,17 +391,21 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         bool relative;  // deviation relative to the limit (else absolute, in `unit`)
     };
     const std::vector<Observable> obs{
-        {"phi (Voronoi), after compress", "1", [](const KRun& k) { return k.phi0; }, true},
+        {"phi (Voronoi), after compress", "1", [](const KRun& k) { return k.phi0.phi; }, true},
         {"phi_occupied, after compress", "1", [](const KRun& k) { return k.rest0.phi_occupied; }, true},
         {"packing height h, after compress", "d", [d](const KRun& k) { return k.rest0.height / d; }, true},
         {"s, after compress", "d", [d](const KRun& k) { return k.rest0.s / d; }, false},
-        {"phi (Voronoi), last cycle's end", "1", [](const KRun& k) { return k.phi_end; }, true},
+        {"phi (Voronoi), last cycle's end", "1", [](const KRun& k) { return k.phi_end.phi; }, true},
         {"phi_occupied, last cycle's end", "1", [](const KRun& k) { return k.end_cycles.phi_occupied; }, true},
         {"packing height h, last cycle's end", "d", [d](const KRun& k) { return k.end_cycles.height / d; }, true},
-        {"phi (Voronoi), relaxed after the cycles", "1", [](const KRun& k) { return k.phi_rest; }, true},
+        {"phi (Voronoi), relaxed after the cycles", "1", [](const KRun& k) { return k.phi_rest.phi; }, true},
         {"phi_occupied, relaxed after the cycles", "1", [](const KRun& k) { return k.rest_cycles.phi_occupied; }, true},
         {"packing height h, relaxed after the cycles", "d", [d](const KRun& k) { return k.rest_cycles.height / d; }, true},
         {"s, relaxed after the cycles", "d", [d](const KRun& k) { return k.rest_cycles.s / d; }, false},
+        // The cells alone: the grain volume pi d^3/6 at every k, so the overlap's (1 - delta_max)^3 is out.
+        {"phi (Voronoi, grain volume pi d^3/6), after compress", "1", [](const KRun& k) { return k.phi0.nominal; }, true},
+        {"phi (Voronoi, grain volume pi d^3/6), relaxed after the cycles", "1",
+         [](const KRun& k) { return k.phi_rest.nominal; }, true},
     };
     std::vector<std::vector<std::string>> orows;
     Json jobs = Json::array();
@@ -534,6 +565,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                                   "leave a static excess at the rest geometry too, growing with k",
                                   rl_first, f_first, rl_top, f_top),
         slope_mean_sh);
+    r.markdown += where_the_overlap_sits(runs, sz.seeds);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
                   "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "
                   "through every k as a check; the deviation at k_paper is relative for phi and h (the packing "

@@ -276,6 +276,30 @@ TEST_CASE("wrapping keeps x inside the box and the unwrapped position unchanged 
     CHECK(g.x(0, 0) + g.image(0, 0) * 0.7 == Approx(std::nextafter(1.0, 0.0)).margin(1e-15));
 }
 
+// A frame's box: open axes widen to hold every grain centre with the margin,
+// periodic axes and a box that already holds them are left as they are.
+TEST_CASE("enclosing_box widens open axes to hold every grain and leaves periodic axes alone", "[neighbor]") {
+    shearcell::Grains g;
+    g.resize(3);
+    g.x.col(0) = Eigen::Vector3d(0.5, -0.2, 0.5);  // below y = 0 (open)
+    g.x.col(1) = Eigen::Vector3d(1.4, 0.5, 1.7);   // beyond x = 1 (open), z = 1.7 (periodic)
+    g.x.col(2) = Eigen::Vector3d(0.5, 0.5, 0.5);
+    const shearcell::Box box = cube(1.0, {false, false, true});
+    const shearcell::Box out = shearcell::enclosing_box(g, box, 0.1);
+    CHECK(out.lo.x() == 0.0);
+    CHECK(out.hi.x() == Approx(1.5));
+    CHECK(out.lo.y() == Approx(-0.3));
+    CHECK(out.hi.y() == 1.0);
+    CHECK(out.lo.z() == 0.0);
+    CHECK(out.hi.z() == 1.0);
+    CHECK(out.periodic == box.periodic);
+    g.resize(1);
+    g.x.col(0) = Eigen::Vector3d(0.5, 0.5, 0.5);
+    const shearcell::Box same = shearcell::enclosing_box(g, box, 0.1);
+    CHECK(same.lo == box.lo);
+    CHECK(same.hi == box.hi);
+}
+
 // A periodic axis shorter than two list radii has more than one image of a
 // partner within reach; the list refuses it instead of silently missing pairs.
 TEST_CASE("a periodic box shorter than two list radii is refused, and small packings see every image", "[neighbor]") {

@@ -181,7 +181,8 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     const Grains& g = e.grains();
     const Box& box = e.box();
     const double k = e.scene().material.stiffness;
-    double sum_free = 0.0, sum_wall = 0.0;
+    double sum_free = 0.0, sum_wall = 0.0, worst = 0.0;
+    Eigen::Index worst_free = 0;
     Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
     for (Eigen::Index i = 0; i < g.cols(); ++i)
         for (Eigen::Index j = i + 1; j < g.cols(); ++j) {
@@ -195,7 +196,15 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
             (fi && fj ? out.contacts_free : out.contacts_wall) += 1.0;
             const Eigen::Vector3d n = r / dist;
             sigma += k * d * delta * dist * n.cwiseProduct(n);
+            if (delta > worst) {
+                worst = delta;
+                worst_free = fi ? i : j;
+                out.max_partner = g.role[static_cast<std::size_t>(fi ? j : i)];
+            }
         }
+    const Eigen::Vector2d at(g.x(0, worst_free), g.x(1, worst_free));
+    out.max_hinge_distance = std::min((at - Eigen::Vector2d(geo.left_hinge_x(), geo.hinge_height())).norm(),
+                                      (at - Eigen::Vector2d(geo.right_hinge_x(), geo.hinge_height())).norm()) / d;
     out.mean_overlap_free = out.contacts_free > 0.0 ? sum_free / out.contacts_free : 0.0;
     out.mean_overlap_wall = out.contacts_wall > 0.0 ? sum_wall / out.contacts_wall : 0.0;
     const double pressure = c.cfg.scene.cell.pressure;

@@ -82,6 +82,11 @@ struct CellSample {
     double mean_overlap_free = 0.0, mean_overlap_wall = 0.0;  // d
     double contacts_free = 0.0, contacts_wall = 0.0;
     std::array<double, 3> stress{0.0, 0.0, 0.0};  // sigma_xx, sigma_yy, sigma_zz over P
+    // The contact with the largest overlap: its partner's role (free, fixed = the
+    // top, driven = a sidewall or the bottom), and the distance of its free
+    // grain from the nearer hinge line, in d.
+    Role max_partner = Role::free;
+    double max_hinge_distance = 0.0;
 };
 [[nodiscard]] CellSample sample(const CellSim& sim, const CompressedCell& c);
 // The Voronoi phi (mean phi_local over free grains, analysis::analyze_frame

@@ -77,6 +77,7 @@ struct KRun {
     VoronoiPhi phi0, phi_end, phi_rest;  // Voronoi phi at those three moments
     double shear_mean_overlap = 0.0;  // d: time average of the mean overlap over the cycles (8 samples per cycle)
     double shear_max_overlap = 0.0;   // d: largest max overlap of those samples
+    CellSample shear_max;             // the sample that holds it
     double shear_kinetic = 0.0;       // J per grain, time average over the samples
     // The samples by the phase of the cycle, averaged over the cycles: at theta = 0 (omega t = pi, 2 pi:
     // the walls in the rest geometry, moving at their fastest) and at the turning points theta = +A, -A
@@ -126,7 +127,10 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
             e.run(r.steps_per_cycle * (j + 1) / per_cycle - r.steps_per_cycle * j / per_cycle);
             const CellSample q = sample(sim, c);
             r.shear_mean_overlap += q.mean_overlap;
-            r.shear_max_overlap = std::max(r.shear_max_overlap, q.max_overlap);
+            if (q.max_overlap > r.shear_max_overlap) {
+                r.shear_max_overlap = q.max_overlap;
+                r.shear_max = q;
+            }
             r.shear_kinetic += q.kinetic;
             ++n;
             if (j == 3 || j == 7) {  // theta = 0
@@ -210,13 +214,17 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
             std::vector<std::string> row{fmt::format("{}", seeds[s]), g4(k.factor)};
             for (const CellSample* c : {&k.rest0, &k.rest_cycles})
                 for (std::string& v : cells(*c)) row.push_back(std::move(v));
+            row.push_back(fmt::format("{} against {}, {:.2f} d from a hinge", g4(k.shear_max.max_overlap),
+                                      role_name(k.shear_max.max_partner), k.shear_max.max_hinge_distance));
             rows.push_back(std::move(row));
         }
     return "Where the overlap sits, at rest after compress and at rest after the cycles (theta = 0 both): contacts "
            "free-free / free-wall, their mean overlaps (d), and the contact stress sigma_xx, sigma_yy, sigma_zz over "
-           "P (sigma_aa = sum_c F_c r_c n_a^2 / (L^2 h), from a direct pair loop):\n\n" +
+           "P (sigma_aa = sum_c F_c r_c n_a^2 / (L^2 h), from a direct pair loop); and the largest overlap over the "
+           "cycles, the role of the free grain's partner (fixed: the top wall; driven: a sidewall or the bottom) and "
+           "the free grain's distance from the nearer hinge line:\n\n" +
            md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
-                     "overlap, after", "stress / P, after"},
+                     "overlap, after", "stress / P, after", "max over the cycles"},
                     rows) +
            "\n";
 }

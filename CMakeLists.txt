@@ -136,6 +136,7 @@ add_library(shearcell_validation STATIC
   validation/cell_fixture.cpp
   validation/study_timestep.cpp
   validation/study_stiffness.cpp
+  validation/stiffness_parts.cpp
   validation/study_energy.cpp
   validation/study_overlap.cpp
   validation/study_quasistatic.cpp

@@ -32,15 +32,20 @@
 // cycle: at theta = 0 (the walls in the rest geometry and fastest) and at the
 // turning points theta = +-A (the walls at rest, the tilt largest), which it
 // also quenches (walls held, packing brought to rest), and after the cycles at
-// rest. At the turning points the excess over the rest value stays when the
-// packing is brought to rest there, so it is a static force level the tilted
-// walls hold, not collisions; it grows with k over the scan, which is why the
-// sheared overlaps fall more slowly than 1/k (the criterion on the time average fails, listed in
-// validation/known_failures.txt with the measured figures).
+// rest. Two parts show: a static one the tilted walls hold (it stays when the
+// packing is quenched at a turning point; its ratio to the rest value levels
+// off above a few k_paper, and from there it falls as 1/k), and a collisional
+// one in the moving packing at theta = 0 that falls more slowly than 1/k
+// (collisions at the walls' speed, ∝ k^-1/2, and a k-independent overlap next
+// to the hinges), which the time average over the cycles mixes in (so that
+// average falls more slowly than 1/k: the criterion on it fails, listed in
+// validation/known_failures.txt). The largest overlap over the cycles sits on a
+// grain caught next to a hinge.
 
 #include "study.hpp"
 
 #include "cell_fixture.hpp"
+#include "stiffness_parts.hpp"
 
 #include "shearcell/core/error.hpp"
 
@@ -54,43 +59,6 @@
 namespace shearcell::validation {
 
 namespace {
-
-struct Sizes {
-    double edge = 5.0;        // L in d
-    double amplitude = 0.05;  // A, rad
-    // The paper's omega and dt: at 10 pi the grains move fast enough during shear
-    // that collisions (delta ∝ k^-1/2) are a large part of the overlap.
-    double omega = std::numbers::pi;  // rad/s
-    std::int64_t base_steps = 45600;  // steps per cycle at the paper's k (the paper's dt)
-    int cycles = 1;
-    std::vector<double> factors{0.1, 0.3, 1.0, 3.0, 10.0, 30.0};  // k / k_paper
-    std::vector<std::uint64_t> seeds{1};
-};
-
-// One k, one seed.
-struct KRun {
-    double factor = 1.0;  // k / k_paper
-    std::int64_t steps_per_cycle = 0;
-    double dt = 0.0;                // s
-    double steps_per_collision = 0.0;
-    CellSample rest0, end_cycles, rest_cycles;       // after compress (at rest); at the last cycle's end; relaxed after it
-    VoronoiPhi phi0, phi_end, phi_rest;  // Voronoi phi at those three moments
-    double shear_mean_overlap = 0.0;  // d: time average of the mean overlap over the cycles (8 samples per cycle)
-    double shear_max_overlap = 0.0;   // d: largest max overlap of those samples
-    CellSample shear_max;             // the sample that holds it
-    double shear_kinetic = 0.0;       // J per grain, time average over the samples
-    // The samples by the phase of the cycle, averaged over the cycles: at theta = 0 (omega t = pi, 2 pi:
-    // the walls in the rest geometry, moving at their fastest) and at the turning points theta = +A, -A
-    // (omega t = pi/2, 3 pi/2: the walls at rest, the tilt largest).
-    double zero_mean_overlap = 0.0, zero_kinetic = 0.0;  // d; J per grain
-    double turn_mean_overlap[2] = {0.0, 0.0}, turn_kinetic[2] = {0.0, 0.0};
-    // After the relaxed state: a quarter cycle to theta = +A (`arrive[0]`), the walls held there and the
-    // packing brought to rest (`quenched[0]`), then half a cycle on to -A, held, at rest (index 1).
-    CellSample arrive[2], quenched[2];
-    std::int64_t quench_steps[2] = {0, 0};
-    std::int64_t settle0 = 0, settle1 = 0;  // steps to rest
-    double seconds = 0.0;
-};
 
 // Steps per cycle at k = factor x k_paper: ∝ sqrt(k), so dt ∝ 1/sqrt(k).
 std::int64_t steps_at(const Sizes& sz, double factor) {
@@ -196,39 +164,6 @@ Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>&
     return out;
 }
 
-std::string g4(double v) { return fmt::format("{:.4g}", v); }
-
-// The rest states before and after the cycles taken apart: contacts and mean
-// overlap among free grains and against the walls, and the contact stress by
-// axis over P. The load fixes sigma_yy (with the weight above); sigma_xx and
-// sigma_zz are what the walls hold laterally, which no boundary force fixes.
-std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds) {
-    std::vector<std::vector<std::string>> rows;
-    const auto cells = [](const CellSample& c) {
-        return std::vector<std::string>{fmt::format("{:.0f} / {:.0f}", c.contacts_free, c.contacts_wall),
-                                        fmt::format("{} / {}", g4(c.mean_overlap_free), g4(c.mean_overlap_wall)),
-                                        fmt::format("{:.3f}, {:.3f}, {:.3f}", c.stress[0], c.stress[1], c.stress[2])};
-    };
-    for (std::size_t s = 0; s < runs.size(); ++s)
-        for (const KRun& k : runs[s]) {
-            std::vector<std::string> row{fmt::format("{}", seeds[s]), g4(k.factor)};
-            for (const CellSample* c : {&k.rest0, &k.rest_cycles})
-                for (std::string& v : cells(*c)) row.push_back(std::move(v));
-            row.push_back(fmt::format("{} against {}, {:.2f} d from a hinge", g4(k.shear_max.max_overlap),
-                                      role_name(k.shear_max.max_partner), k.shear_max.max_hinge_distance));
-            rows.push_back(std::move(row));
-        }
-    return "Where the overlap sits, at rest after compress and at rest after the cycles (theta = 0 both): contacts "
-           "free-free / free-wall, their mean overlaps (d), and the contact stress sigma_xx, sigma_yy, sigma_zz over "
-           "P (sigma_aa = sum_c F_c r_c n_a^2 / (L^2 h), from a direct pair loop); and the largest overlap over the "
-           "cycles, the role of the free grain's partner (fixed: the top wall; driven: a sidewall or the bottom) and "
-           "the free grain's distance from the nearer hinge line:\n\n" +
-           md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
-                     "overlap, after", "stress / P, after", "max over the cycles"},
-                    rows) +
-           "\n";
-}
-
 }  // namespace
 
 StudyResult study_stiffness(const StudyContext& ctx) {
@@ -238,6 +173,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         sz.edge = 8.0;
         sz.cycles = 3;
         sz.seeds = {1, 2, 3};
+        // Up to 300 k_paper: the static overlaps of the sheared packing reach the -1 law only above a few
+        // k_paper (its ratio to the rest value levels off there), and the collisional part shows as k^-1/2.
+        sz.factors = {0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0};
     }
     const double d = Material{}.diameter;
     const double k_paper = Material{}.stiffness;
@@ -360,6 +298,17 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         if (kx[i] == f_next) { q_lo += std::log(turn_q[i]); ++n_lo; }
     }
     const double slope_quenched_top = (q_hi / n_hi - q_lo / n_lo) / std::log(f_top / f_next);
+    // The quenched turning points over the stiff range, k >= 3 k_paper, where their ratio to the rest value
+    // has levelled off in full mode (1.37 to 1.50 from 3 to 300 k_paper, seed 1).
+    constexpr double k_stiff = 3.0;
+    std::vector<double> kq, turn_q_stiff;
+    for (std::size_t i = 0; i < kx.size(); ++i)
+        if (kx[i] >= k_stiff) {
+            kq.push_back(kx[i]);
+            turn_q_stiff.push_back(turn_q[i]);
+        }
+    const double slope_quenched_stiff = loglog_slope(kq, turn_q_stiff);
+    const CollisionalPart coll = collisional_part(runs, sz.seeds, k_paper);
     // The relaxed state after the cycles over the rest value at the softest k that ran and at the stiffest.
     const double f_first = *std::min_element(kx.begin(), kx.end());
     double rl_first = 0.0, rl_top = 0.0;
@@ -550,17 +499,18 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "value (slope {:.4f}); held there and brought to rest, the packing keeps it: the quenched mean overlap is "
         "{:.3f} to {:.3f} times the arriving one (slope {:.4f} quenched, {:.4f} between the two stiffest k, {} and "
         "{} k_paper, mean over seeds). Brought to rest at theta = 0 after the cycles, it is {:.3f} to {:.3f} times "
-        "the rest value before them (slope {:.4f}): {}. So at the turning points the excess over the rest value "
-        "is static, not a collisional part that the grains' motion adds (that would vanish when the packing is "
-        "brought to rest): the tilted walls hold the packing at contact forces above those the load alone sets, "
-        "and their ratio to the load-set forces grows with k over this scan (table), so the sheared overlaps fall "
-        "more slowly than 1/k; the time average, k^{:.3f}, mixes the phases. A static force level that rises with k "
-        "is what a kinematic constraint gives: the sidewalls and the top are prescribed, only the bottom is held "
-        "by a force, so where the sheared packing must dilate against the fixed walls its misfit is taken up "
-        "elastically, with a force ∝ k, until rearrangements cap it at what the load can hold (∝ P, k-independent). "
-        "That reading (not measured here beyond the table) predicts that the ratio levels off and the -1 law "
-        "returns for the sheared packing in the hard-sphere limit, beyond the stiffest k of this scan; the "
-        "slope between the two stiffest k is the study's check on it.\n\n",
+        "the rest value before them (slope {:.4f}): {}.\n\n"
+        "So the overlap of the sheared packing has two parts. (1) A static part: at the turning points the "
+        "tilted walls hold the packing at contact forces above the load-set ones (it stays when the packing is "
+        "quenched there). Its ratio to the rest value grows with k at the soft end, where the tilt is taken up "
+        "elastically (a force ∝ k times the imposed strain), and levels off where rearrangements cap it at "
+        "what the load can hold (∝ P, k-independent): over k >= {} k_paper the quenched turning points fall "
+        "as k^{:.4f}. (2) A part that falls more slowly than 1/k, in the moving packing at theta = 0 (next "
+        "paragraph): collisions at the speed the walls set (∝ k^-1/2) and overlap next to the hinges that does "
+        "not depend on k. The time average over the cycles, k^{:.3f}, mixes the two. The largest overlap over the cycles sits on a free grain next to a hinge "
+        "(table below): where a sidewall turns about its hinge line next to the fixed top, the gap between "
+        "them changes by the distance from the hinge times theta, independently of k, and a grain caught in it "
+        "takes that change as overlap.\n\n",
         md_table({"seed", "k/k_paper", "mean, rest", "theta = 0", "/ rest", "E_kin, theta = 0", "+A", "-A", "+-A / rest",
                   "E_kin, +-A", "+A: arriving -> quenched", "-A: arriving -> quenched", "quenched / rest",
                   "quench steps", "relaxed after the cycles (theta = 0)", "/ rest"},
@@ -572,7 +522,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                     : fmt::format("{:.3f} at {} k_paper and {:.3f} at {} k_paper (mean over seeds), so the cycles "
                                   "leave a static excess at the rest geometry too, growing with k",
                                   rl_first, f_first, rl_top, f_top),
-        slope_mean_sh);
+        k_stiff, slope_quenched_stiff, slope_mean_sh);
+    r.markdown += coll.markdown;
     r.markdown += where_the_overlap_sits(runs, sz.seeds);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
                   "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "
@@ -594,6 +545,19 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             "there are set by the load and the geometry alone, as in the hard-sphere limit; the tolerance as at "
             "rest. The text takes the cycle apart (theta = 0, the turning points quenched, the relaxed state after "
             "it) to show what a failure is made of");
+    r.check("log-log slope of the max overlap at rest (after compress) against k", slope_max0, -1.1, -0.9,
+            "-1 +- 0.1",
+            "the largest contact force at rest is set by the load and the packing's force network, so it too is "
+            "k-independent in the hard-sphere limit and its overlap falls as 1/k; one contact out of thousands, so "
+            "the scatter about the line is larger than the mean's, and the tolerance is the mean's");
+    r.check("log-log slope of the max overlap over the cycles against k", slope_max_sh, -1.1, -0.9, "-1 +- 0.1",
+            "as at rest, if the largest force during the cycles were set by the load; the table of the largest "
+            "overlaps shows where it is not (a grain caught next to a hinge)");
+    r.check(fmt::format("log-log slope of the mean overlap at the turning points, quenched, for k >= {} k_paper", k_stiff),
+            slope_quenched_stiff, -1.1, -0.9, "-1 +- 0.1",
+            "the static state the tilted walls hold: once rearrangements cap its contact forces at what the load "
+            "can hold (its ratio to the rest value levelled off, table), they are k-independent and the overlap "
+            "falls as 1/k; the range starts where that ratio stops growing in full mode, the tolerance as at rest");
     r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
             1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
@@ -610,6 +574,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.json.set("slope_mean_theta0", slope_zero).set("slope_mean_turning", slope_turn);
     r.json.set("mean_overlap_relaxed_after_cycles", relaxed).set("slope_mean_relaxed_after_cycles", slope_relaxed);
     r.json.set("slope_mean_turning_quenched", slope_quenched).set("slope_mean_turning_quenched_two_stiffest", slope_quenched_top);
+    r.json.set("slope_mean_turning_quenched_stiff", slope_quenched_stiff).set("k_stiff", k_stiff);
+    r.json.set("slope_collisional_excess_theta0", coll.slope);
     r.json.set("observables", std::move(jobs));
     return r;
 }

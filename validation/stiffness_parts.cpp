@@ -1,0 +1,84 @@
+// The parts of the stiffness study's report that take the overlap apart
+// (stiffness_parts.hpp).
+#include "stiffness_parts.hpp"
+
+#include "study.hpp"
+
+#include <cmath>
+
+namespace shearcell::validation {
+
+// The rest states before and after the cycles taken apart: contacts and mean
+// overlap among free grains and against the walls, and the contact stress by
+// axis over P. The load fixes sigma_yy (with the weight above); sigma_xx and
+// sigma_zz are what the walls hold laterally, which no boundary force fixes.
+std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds) {
+    std::vector<std::vector<std::string>> rows;
+    const auto cells = [](const CellSample& c) {
+        return std::vector<std::string>{fmt::format("{:.0f} / {:.0f}", c.contacts_free, c.contacts_wall),
+                                        fmt::format("{} / {}", g4(c.mean_overlap_free), g4(c.mean_overlap_wall)),
+                                        fmt::format("{:.3f}, {:.3f}, {:.3f}", c.stress[0], c.stress[1], c.stress[2])};
+    };
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s]) {
+            std::vector<std::string> row{fmt::format("{}", seeds[s]), g4(k.factor)};
+            for (const CellSample* c : {&k.rest0, &k.rest_cycles})
+                for (std::string& v : cells(*c)) row.push_back(std::move(v));
+            row.push_back(fmt::format("{} against {}, {:.2f} d from a hinge", g4(k.shear_max.max_overlap),
+                                      role_name(k.shear_max.max_partner), k.shear_max.max_hinge_distance));
+            rows.push_back(std::move(row));
+        }
+    return "Where the overlap sits, at rest after compress and at rest after the cycles (theta = 0 both): contacts "
+           "free-free / free-wall, their mean overlaps (d), and the contact stress sigma_xx, sigma_yy, sigma_zz over "
+           "P (sigma_aa = sum_c F_c r_c n_a^2 / (L^2 h), from a direct pair loop); and the largest overlap over the "
+           "cycles, the role of the free grain's partner (fixed: the top wall; driven: a sidewall or the bottom) and "
+           "the free grain's distance from the nearer hinge line:\n\n" +
+           md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
+                     "overlap, after", "stress / P, after", "max over the cycles"},
+                    rows) +
+           "\n";
+}
+
+CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds,
+                                 double k_paper) {
+    CollisionalPart out;
+    const Material mat;
+    std::vector<double> kx, excess;
+    std::vector<std::vector<std::string>> rows;
+    out.ratio_lo = 1e300;
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s]) {
+            const double ex = k.zero_mean_overlap - k.rest_cycles.mean_overlap;
+            const double v = std::sqrt(2.0 * k.zero_kinetic / mat.mass);
+            const double scale = v / (mat.diameter * std::sqrt(2.0 * k.factor * k_paper / mat.mass));
+            rows.push_back({fmt::format("{}", seeds[s]), g4(k.factor), g4(k.zero_mean_overlap), g4(k.rest_cycles.mean_overlap),
+                            g4(ex), g4(k.zero_kinetic / (mat.mass * 9.81 * mat.diameter)), g4(scale),
+                            fmt::format("{:.3f}", ex / scale)});
+            if (k.factor >= 1.0 && ex > 0.0) {
+                kx.push_back(k.factor);
+                excess.push_back(ex);
+                out.ratio_lo = std::min(out.ratio_lo, ex / scale);
+                out.ratio_hi = std::max(out.ratio_hi, ex / scale);
+            }
+        }
+    out.slope = kx.size() >= 2 ? loglog_slope(kx, excess) : std::nan("");
+    out.markdown =
+        "**The moving packing at theta = 0.** There the walls are in the rest geometry and move fastest. The "
+        "excess of the mean overlap over the packing relaxed after the cycles (the same geometry, at rest) is "
+        "compared with the overlap of a binary collision at the grains' rms speed, v_rms / (d sqrt(2k/m)) with "
+        "v_rms = sqrt(2 E_kin / m) at theta = 0, which falls as k^-1/2 at the speed the walls set (A omega L, "
+        "not k). Overlaps in d, E_kin per grain in m g d:\n\n" +
+        md_table({"seed", "k/k_paper", "mean, theta = 0", "relaxed after", "excess", "E_kin, theta = 0",
+                  "collision overlap at v_rms", "excess / collision overlap"},
+                 rows) +
+        fmt::format("\nFor k >= k_paper the excess goes as k^{:.3f} (every seed; {} runs with a positive excess) and "
+                    "is {:.2g} to {:.2g} times the collision overlap at v_rms. Two sources fit that: collisions at "
+                    "the walls' speed (k^-1/2), and overlap that does not depend on k at all (a grain caught next to "
+                    "a hinge: table below), which adds a constant to the mean, of order its overlap over the number "
+                    "of contacts; the study does not separate them. Either falls more slowly than 1/k, so the time "
+                    "average over the cycles falls more slowly than the static overlaps.\n\n",
+                    out.slope, kx.size(), out.ratio_lo, out.ratio_hi);
+    return out;
+}
+
+}  // namespace shearcell::validation

@@ -1,0 +1,72 @@
+#pragma once
+// The stiffness study's data (study_stiffness.cpp) and the parts of its
+// report that take the overlap apart (stiffness_parts.cpp).
+#include "cell_fixture.hpp"
+
+#include <cstdint>
+#include <fmt/format.h>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace shearcell::validation {
+
+struct Sizes {
+    double edge = 5.0;        // L in d
+    double amplitude = 0.05;  // A, rad
+    // The paper's omega and dt: at 10 pi the grains move fast enough during shear
+    // that collisions (delta ∝ k^-1/2) are a large part of the overlap.
+    double omega = std::numbers::pi;  // rad/s
+    std::int64_t base_steps = 45600;  // steps per cycle at the paper's k (the paper's dt)
+    int cycles = 1;
+    std::vector<double> factors{0.1, 0.3, 1.0, 3.0, 10.0, 30.0};  // k / k_paper
+    std::vector<std::uint64_t> seeds{1};
+};
+
+// One k, one seed.
+struct KRun {
+    double factor = 1.0;  // k / k_paper
+    std::int64_t steps_per_cycle = 0;
+    double dt = 0.0;                // s
+    double steps_per_collision = 0.0;
+    CellSample rest0, end_cycles, rest_cycles;       // after compress (at rest); at the last cycle's end; relaxed after it
+    VoronoiPhi phi0, phi_end, phi_rest;  // Voronoi phi at those three moments
+    double shear_mean_overlap = 0.0;  // d: time average of the mean overlap over the cycles (8 samples per cycle)
+    double shear_max_overlap = 0.0;   // d: largest max overlap of those samples
+    CellSample shear_max;             // the sample that holds it
+    double shear_kinetic = 0.0;       // J per grain, time average over the samples
+    // The samples by the phase of the cycle, averaged over the cycles: at theta = 0 (omega t = pi, 2 pi:
+    // the walls in the rest geometry, moving at their fastest) and at the turning points theta = +A, -A
+    // (omega t = pi/2, 3 pi/2: the walls at rest, the tilt largest).
+    double zero_mean_overlap = 0.0, zero_kinetic = 0.0;  // d; J per grain
+    double turn_mean_overlap[2] = {0.0, 0.0}, turn_kinetic[2] = {0.0, 0.0};
+    // After the relaxed state: a quarter cycle to theta = +A (`arrive[0]`), the walls held there and the
+    // packing brought to rest (`quenched[0]`), then half a cycle on to -A, held, at rest (index 1).
+    CellSample arrive[2], quenched[2];
+    std::int64_t quench_steps[2] = {0, 0};
+    std::int64_t settle0 = 0, settle1 = 0;  // steps to rest
+    double seconds = 0.0;
+};
+
+inline std::string g4(double v) { return fmt::format("{:.4g}", v); }
+
+// Where the overlap sits at rest before and after the cycles: contacts and
+// mean overlap free-free and free-wall, the contact stress by axis, and the
+// largest overlap over the cycles with its partner and its distance from a hinge.
+[[nodiscard]] std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs,
+                                                 const std::vector<std::uint64_t>& seeds);
+
+// The moving packing at theta = 0 against the static one at the same geometry:
+// the excess of the mean overlap at theta = 0 (walls fastest) over the packing
+// relaxed after the cycles (theta = 0, at rest), against the overlap of a
+// binary collision at the grains' rms speed, v_rms / (d sqrt(2k/m)) ∝ k^-1/2.
+// (A k-independent overlap, a grain caught next to a hinge, adds to it too.)
+struct CollisionalPart {
+    std::string markdown;
+    double slope = 0.0;        // log-log slope of the excess against k, k >= k_paper, every seed
+    double ratio_lo = 0.0, ratio_hi = 0.0;  // excess / collision scale over those runs
+};
+[[nodiscard]] CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs,
+                                               const std::vector<std::uint64_t>& seeds, double k_paper);
+
+}  // namespace shearcell::validation

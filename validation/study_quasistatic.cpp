@@ -65,7 +65,10 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     if (!ctx.quick()) {
         sz.edge = 8.0;
         sz.cycles = 16;
-        sz.seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+        // 24 seeds: the slow rungs' per-seed spread (3e-4 per cycle at omega/4 and omega/8, 3 times the
+        // fast rungs') needs them for a standard error near 6e-5.
+        sz.seeds.clear();
+        for (std::uint64_t s = 1; s <= 24; ++s) sz.seeds.push_back(s);
     }
     // omega x 4, 2, 1, 1/2, 1/4 (and 1/8 in full mode, 1.25 times the paper's rate).
     std::vector<int> ladder{2, 1, 0, -1, -2};

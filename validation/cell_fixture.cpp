@@ -177,7 +177,17 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     out.max_overlap = e.contacts().max_overlap;
     out.contacts = static_cast<double>(e.contacts().contacts);
     const double load = c.state.load.to;
-    out.load_residual = std::abs(sim.drive->bottom_contact_force() + load - c.state.wall_weight) / load;
+    // The wall's force balance along n: the load's part along n is (P L^2 - m_b g) cos theta.
+    out.load_residual =
+        std::abs(sim.drive->bottom_contact_force() + (load - c.state.wall_weight) * std::cos(q.theta)) / load;
+    return out;
+}
+
+CellSample sample_contacts(const CellSim& sim, const CompressedCell& c) {
+    CellSample out = sample(sim, c);
+    const Engine& e = *sim.engine;
+    const CellGeometry& geo = sim.drive->kinematics().geometry();
+    const double d = e.scene().material.diameter;
     const Grains& g = e.grains();
     const Box& box = e.box();
     const double k = e.scene().material.stiffness;
@@ -231,9 +241,7 @@ VoronoiPhi voronoi_phi(const CellSim& sim, const CompressedCell& c) {
 namespace {
 
 // Steps until at rest by the protocol's criterion with the walls at theta_c
-// (already held there). The wall's force balance along n at a tilt: the
-// load's part along n is (P L^2 - m_b g) cos theta (CellSample::load_residual
-// is the theta = 0 form).
+// (already held there).
 std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, double min_time, double max_time) {
     const CellSceneConfig& cc = c.cfg.scene.cell;
     const Material& mat = c.cfg.material;
@@ -245,14 +253,10 @@ std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, d
     const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
     const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
     const auto max_steps = static_cast<std::int64_t>(std::ceil(max_time / e.dt()));
-    const double load = c.state.load.to;
     while (true) {
         e.run(chunk);
         const CellSample q = sample(sim, c);
-        const double residual =
-            theta_c == 0.0
-                ? q.load_residual
-                : std::abs(sim.drive->bottom_contact_force() + (load - c.state.wall_weight) * std::cos(theta_c)) / load;
+        const double residual = q.load_residual;
         const std::int64_t done = e.step_index() - start;
         if (done >= min_steps && q.kinetic < ke_tol && std::abs(sim.drive->state(e.time()).s_dot) < v_tol &&
             residual < 1e-3)

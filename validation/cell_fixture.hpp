@@ -73,9 +73,9 @@ struct CellSample {
     double mean_overlap = 0.0;  // d, over contacts
     double max_overlap = 0.0;   // d
     double contacts = 0.0;      // pairs with delta > 0 (free-free and free-wall)
-    double load_residual = 0.0; // |Q| / (P L^2): the wall's force balance
-    // Where the overlap sits (a direct pair loop over every grain pair with a
-    // free grain in it, independent of the engine's lists): the mean overlap
+    double load_residual = 0.0; // |Q| / (P L^2): the wall's force balance along n (the load's part cos theta)
+    // Filled by sample_contacts only (a direct pair loop over every grain pair
+    // with a free grain in it, independent of the engine's lists): the mean overlap
     // over free-free and over free-wall contacts, and the contact stress
     // sigma_aa = (1/V) sum_c F_c r_c n_a^2 (V = L^2 h) in units of P, so a
     // lateral stress locked in by the walls shows apart from the loaded axis y.
@@ -89,6 +89,8 @@ struct CellSample {
     double max_hinge_distance = 0.0;
 };
 [[nodiscard]] CellSample sample(const CellSim& sim, const CompressedCell& c);
+// `sample` plus the contact breakdown (O(N^2): for a few samples, not a loop).
+[[nodiscard]] CellSample sample_contacts(const CellSim& sim, const CompressedCell& c);
 // The Voronoi phi (mean phi_local over free grains, analysis::analyze_frame
 // with the config's analysis options, in the box widened to hold every grain):
 // `phi` with the spec's grain volume (pi d^3/6)(1 - delta_max)^3, and

@@ -82,7 +82,7 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
     r.settle0 = sim.engine->step_index();
     const double drag_time = mat.mass / mat.drag;             // s
     const double period = 2.0 * std::numbers::pi / sz.omega;  // s
-    r.rest0 = sample(sim, c);
+    r.rest0 = sample_contacts(sim, c);
     r.phi0 = voronoi_phi(sim, c);
 
     Engine& e = *sim.engine;
@@ -93,7 +93,7 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
     for (int cyc = 0; cyc < sz.cycles; ++cyc) {
         for (int j = 0; j < per_cycle; ++j) {
             e.run(r.steps_per_cycle * (j + 1) / per_cycle - r.steps_per_cycle * j / per_cycle);
-            const CellSample q = sample(sim, c);
+            const CellSample q = sample_contacts(sim, c);
             r.shear_mean_overlap += q.mean_overlap;
             if (q.max_overlap > r.shear_max_overlap) {
                 r.shear_max_overlap = q.max_overlap;
@@ -116,7 +116,7 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
     r.end_cycles = sample(sim, c);
     r.phi_end = voronoi_phi(sim, c);
     r.settle1 = settle(sim, c, 4.0 * drag_time, 200.0 * period);
-    r.rest_cycles = sample(sim, c);
+    r.rest_cycles = sample_contacts(sim, c);
     r.phi_rest = voronoi_phi(sim, c);
     // The turning points quenched: to +A, hold, rest; to -A, hold, rest.
     const std::int64_t quarter = r.steps_per_cycle / 4, half = r.steps_per_cycle / 2;

@@ -14,6 +14,9 @@ namespace shearcell::validation {
 // sigma_zz are what the walls hold laterally, which no boundary force fixes.
 std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds) {
     std::vector<std::vector<std::string>> rows;
+    double yy_rest_lo = 1e300, yy_rest_hi = 0.0, yy_after_lo = 1e300, yy_after_hi = 0.0;
+    double hinge_lo = 1e300, hinge_hi = 0.0;
+    int near_hinge = 0, stiff = 0;
     const auto cells = [](const CellSample& c) {
         return std::vector<std::string>{fmt::format("{:.0f} / {:.0f}", c.contacts_free, c.contacts_wall),
                                         fmt::format("{} / {}", g4(c.mean_overlap_free), g4(c.mean_overlap_wall)),
@@ -27,6 +30,16 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
             row.push_back(fmt::format("{} against {}, {:.2f} d from a hinge", g4(k.shear_max.max_overlap),
                                       role_name(k.shear_max.max_partner), k.shear_max.max_hinge_distance));
             rows.push_back(std::move(row));
+            yy_rest_lo = std::min(yy_rest_lo, k.rest0.stress[1]);
+            yy_rest_hi = std::max(yy_rest_hi, k.rest0.stress[1]);
+            yy_after_lo = std::min(yy_after_lo, k.rest_cycles.stress[1]);
+            yy_after_hi = std::max(yy_after_hi, k.rest_cycles.stress[1]);
+            if (k.factor >= 3.0) {
+                ++stiff;
+                near_hinge += k.shear_max.max_hinge_distance < 1.5 ? 1 : 0;
+                hinge_lo = std::min(hinge_lo, k.shear_max.max_hinge_distance);
+                hinge_hi = std::max(hinge_hi, k.shear_max.max_hinge_distance);
+            }
         }
     return "Where the overlap sits, at rest after compress and at rest after the cycles (theta = 0 both): contacts "
            "free-free / free-wall, their mean overlaps (d), and the contact stress sigma_xx, sigma_yy, sigma_zz over "
@@ -36,7 +49,13 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
            md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
                      "overlap, after", "stress / P, after", "max over the cycles"},
                     rows) +
-           "\n";
+           fmt::format("\nsigma_yy is {:.3f} to {:.3f} of P at rest after compress and {:.3f} to {:.3f} after the cycles: "
+                       "below P, consistent with the random sidewalls, rough on the grain scale, carrying part of the "
+                       "load even through frictionless contacts (a Janssen-like screening that depends on the "
+                       "packing's history; not measured directly here); the cycles undo part of it, and the same "
+                       "geometry at rest then holds a larger mean overlap. For k >= 3 k_paper the largest overlap over the cycles sits "
+                       "within 1.5 d of a hinge line in {} of {} runs ({:.2f} to {:.2f} d from it).\n\n",
+                       yy_rest_lo, yy_rest_hi, yy_after_lo, yy_after_hi, near_hinge, stiff, hinge_lo, hinge_hi);
 }
 
 CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds,

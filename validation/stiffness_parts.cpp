@@ -4,6 +4,7 @@
 
 #include "study.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace shearcell::validation {
@@ -81,6 +82,7 @@ CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, con
             }
         }
     out.slope = kx.size() >= 2 ? loglog_slope(kx, excess) : std::nan("");
+    if (kx.empty()) out.ratio_lo = out.ratio_hi = std::nan("");
     out.markdown =
         "**The moving packing at theta = 0.** There the walls are in the rest geometry and move fastest. The "
         "excess of the mean overlap over the packing relaxed after the cycles (the same geometry, at rest) is "

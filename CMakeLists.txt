@@ -141,6 +141,8 @@ add_library(shearcell_validation STATIC
   validation/study_overlap.cpp
   validation/study_quasistatic.cpp
   validation/quasistatic_plots.cpp
+  validation/quasistatic_runs.cpp
+  validation/quasistatic_limit.cpp
   validation/study_containment.cpp
   validation/study_extreme.cpp
 )

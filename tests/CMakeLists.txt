@@ -13,6 +13,7 @@ add_executable(shearcell_tests
   core/test_guards.cpp
   core/test_cell_drive.cpp
   core/test_loaded_wall.cpp
+  core/test_impose.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   protocol/test_deposit.cpp

@@ -242,7 +242,8 @@ namespace {
 
 // Steps until at rest by the protocol's criterion with the walls at theta_c
 // (already held there).
-std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, double min_time, double max_time) {
+std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, double min_time, double max_time,
+                        bool fire = false) {
     const CellSceneConfig& cc = c.cfg.scene.cell;
     const Material& mat = c.cfg.material;
     Engine& e = *sim.engine;
@@ -253,8 +254,12 @@ std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, d
     const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
     const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
     const auto max_steps = static_cast<std::int64_t>(std::ceil(max_time / e.dt()));
+    Engine::FireState fire_state;
     while (true) {
-        e.run(chunk);
+        for (std::int64_t k = 0; k < chunk; ++k) {
+            e.step();
+            if (fire) e.fire_update(fire_state);
+        }
         const CellSample q = sample(sim, c);
         const double residual = q.load_residual;
         const std::int64_t done = e.step_index() - start;
@@ -284,6 +289,25 @@ std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_t
     sim.drive->set_shear(ShearDrive{theta_c, w}, e.time() - 0.5 * std::numbers::pi / w);
     sim.drive->reinit_wall(e.time());
     return until_rest(sim, c, theta_c, min_time, max_time);
+}
+
+std::int64_t quasistatic_step(CellSim& sim, const CompressedCell& c, double theta_to, bool fire, double max_time) {
+    Engine& e = *sim.engine;
+    const double theta = sim.drive->state(e.time()).theta;
+    constexpr double w = 1e-3;  // rad/s: held as in hold_until_rest
+    sim.drive->set_shear(ShearDrive{theta_to, w}, e.time() - 0.5 * std::numbers::pi / w);
+    sim.drive->reinit_wall(e.time());
+    const double y_h = sim.drive->kinematics().geometry().hinge_height();
+    const double ds = std::sin(theta_to) - std::sin(theta), c_from = std::cos(theta), c_to = std::cos(theta_to);
+    e.impose([&](Grains& g) {
+        for (Eigen::Index i = 0; i < g.cols(); ++i) {
+            if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+            const double lambda = (g.x(1, i) - y_h) / c_from;
+            g.x(0, i) += lambda * ds;
+            g.x(1, i) = y_h + lambda * c_to;
+        }
+    });
+    return until_rest(sim, c, theta_to, 0.0, max_time, fire);
 }
 
 std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir) {

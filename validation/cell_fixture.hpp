@@ -114,6 +114,18 @@ std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, doub
 // taken along n at that tilt.
 std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_time, double max_time);
 
+// Quasistatic shear by steps (athermal quasistatic shear, Maloney and
+// Lemaitre, PRE 74, 016118 (2006), here under the load and gravity): the
+// sidewalls jump from their present tilt theta to theta_to, the free grains
+// move affinely with the cell (each keeps its coordinates along e_x and n(theta)
+// from the hinge line: lambda = (y - y_h) / cos theta, x += lambda (sin theta_to
+// - sin theta), y = y_h + lambda cos theta_to; the bottom wall keeps s, so it
+// moves the same way), and then the walls are held at theta_to and the grains
+// relaxed to rest by hold_until_rest's criterion: by the drag alone (the
+// dynamics' own dissipation, so a rearrangement follows the equations of the
+// finite-rate runs) or, with `fire`, by FIRE. Returns the steps taken.
+std::int64_t quasistatic_step(CellSim& sim, const CompressedCell& c, double theta_to, bool fire, double max_time);
+
 // Continues the protocol of `c` from its compressed state with `cfg`: the
 // phases of cfg after deposit, cut, compress (shear:N, relax; with
 // relax_each_cycle, omega, steps_per_cycle, amplitude as cfg has them), run by

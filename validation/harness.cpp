@@ -164,7 +164,7 @@ int run_harness(const HarnessOptions& opt) {
     const char* mode = opt.mode == Mode::quick ? "quick" : "full";
     int failed = 0;
     for (const Study* s : chosen) {
-        StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name};
+        StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name, opt.jobs};
         std::filesystem::remove_all(ctx.work);
         std::filesystem::create_directories(ctx.work);
         fmt::print("validate: {} ({})\n", s->name, s->title);

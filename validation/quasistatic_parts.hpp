@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <fmt/format.h>
 #include <numbers>
 #include <string>
@@ -26,7 +27,19 @@ struct Variant {
     std::string name;
     int shift = 0;  // omega x 2^shift, steps per cycle x 2^-shift
     bool relax = false;
+    // > 0: quasistatic shear by steps instead (quasistatic_step, cell_fixture.hpp):
+    // this many tilt steps per cycle, theta_k = A sin(2 pi k / steps), each relaxed
+    // to rest, by FIRE (`fire`) or the drag alone. No rate: shift is unused.
+    int quasistatic_steps = 0;
+    bool fire = true;
 };
+[[nodiscard]] inline double omega_of(const Sizes& sz, const Variant& v) {
+    return v.quasistatic_steps > 0 ? 0.0 : std::ldexp(sz.omega, v.shift);
+}
+[[nodiscard]] inline std::int64_t steps_of(const Sizes& sz, const Variant& v) {
+    if (v.quasistatic_steps > 0) return v.quasistatic_steps;
+    return v.shift >= 0 ? sz.steps >> v.shift : sz.steps << -v.shift;
+}
 
 struct RunResult {
     double compaction = 0.0;           // Voronoi phi per cycle, at rest to at rest
@@ -34,11 +47,34 @@ struct RunResult {
     double steady = 0.0;               // Voronoi phi per cycle from the end of cycle 1 to the end of cycle C
     double start = 0.0;                // Voronoi phi at the end of cycle 1 minus after compress
     double kinetic_end = 0.0;          // J per free grain, mean over the cycle ends
+    double steps = 0.0;                // engine steps of the shear (the relaxations of a quasistatic run included)
     double dilation_end = 0.0;         // phi at rest after the last cycle minus phi at its end
     std::vector<double> phi_by_cycle;  // cycle 0 (after compress) .. C, at the cycle ends
     double phi_final = 0.0;            // at rest after C cycles
     double seconds = 0.0;
 };
+
+// One seed's runs: deposited, cut and compressed once, then every variant
+// continued from that state (protocol variants through run_cell itself,
+// quasistatic ones through the fixture). Incomplete when a guard stopped a
+// run: `stopped` holds seed, variant and the guard's message, and the seed's
+// differences can no longer be paired.
+struct SeedRuns {
+    std::uint64_t seed = 0;
+    bool complete = false;
+    std::size_t free = 0;             // free grains
+    double deposit_seconds = 0.0;
+    std::vector<RunResult> per;       // by variant
+    std::vector<std::vector<std::string>> stopped;
+};
+[[nodiscard]] SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
+                                const std::filesystem::path& work);
+// Every seed of sz, in order: in this process with jobs = 1, else in up to
+// `jobs` child processes at a time (fork; each writes its SeedRuns to
+// work/seedN/runs.txt, which this process reads back). The runs are the same
+// either way: a seed's runs depend on nothing but the seed.
+[[nodiscard]] std::vector<SeedRuns> run_seeds(const Sizes& sz, const std::vector<Variant>& variants,
+                                              const std::filesystem::path& work, int jobs);
 
 struct Stats {
     double mean = 0.0, sd = 0.0, se = 0.0;  // sd: the seed-to-seed spread; se = sd / sqrt(n)
@@ -76,7 +112,23 @@ struct Measure {
     // heavy-tailed seed can carry a mean): that seed, and the mean and s.e. without it.
     std::uint64_t slow2_top_seed = 0;
     Stats slow2_without;
+    // Against quasistatic shear by minimization (the quasistatic variants, when
+    // any): limit[k] = c(rung k) - c(finest quasistatic), fastest rung first; the
+    // shrink test of the slowest rung's distance against the fastest's; and the
+    // step-size check c(coarsest quasistatic) - c(finest).
+    std::vector<Stats> limit;
+    Stats limit_shrink, step;
 };
+
+// The report's section on the quasistatic variants and their criteria
+// (quasistatic_limit.cpp): the limit's step-size check and the distance of each
+// rung from it, with the test that the distance shrinks down the ladder.
+[[nodiscard]] std::string quasistatic_limit_section(const Sizes& sz, const std::vector<Variant>& variants,
+                                                    std::size_t nl, std::size_t first_qs,
+                                                    const std::vector<std::vector<RunResult>>& res,
+                                                    const std::vector<Measure>& measures);
+void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::vector<Variant>& variants,
+                                std::size_t nl, std::size_t first_qs);
 
 // What the figures are drawn from (the study's own variables).
 struct QuasistaticPlotData {
@@ -88,6 +140,7 @@ struct QuasistaticPlotData {
     const std::vector<double>& wl;                    // rad/s, omega of each rung
     const std::vector<double>& kel;                   // J, kinetic energy per grain at the cycle ends, by rung
     int relax_shift;
+    std::size_t first_qs;  // the first quasistatic variant (nv: none); they run from coarse to fine
 };
 [[nodiscard]] std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d);
 

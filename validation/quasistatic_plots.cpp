@@ -61,6 +61,24 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
                              std::vector<double>(ns, xr), yr, "rx"});
         pc.series.push_back({"relax each cycle: mean +- s.e.", {xr, xr, xr},
                              {me.comp[nl].mean - me.comp[nl].se, me.comp[nl].mean, me.comp[nl].mean + me.comp[nl].se}, "r_-"});
+        // The quasistatic variants have no rate: drawn left of the slowest rung, coarse
+        // step first, and the finest as a band across the ladder (mean +- s.e.).
+        for (std::size_t v = d.first_qs; v < nv; ++v) {
+            const double xq = wl.back() / std::pow(1.5, static_cast<double>(nv - v));
+            std::vector<double> yq;
+            for (std::size_t s = 0; s < ns; ++s) yq.push_back(res[v][s].compaction);
+            pc.series.push_back({v + 1 == nv ? "quasistatic by minimization (seeds), left of the ladder" : "",
+                                 std::vector<double>(ns, xq), yq, "b+"});
+            pc.series.push_back({v + 1 == nv ? "quasistatic: mean +- s.e. (coarse step left)" : "", {xq, xq, xq},
+                                 {me.comp[v].mean - me.comp[v].se, me.comp[v].mean, me.comp[v].mean + me.comp[v].se}, "b_-"});
+        }
+        if (d.first_qs < nv) {
+            const Stats& q = me.comp[nv - 1];
+            const std::vector<double> span{wl.back() / 1.6, wl.front() * 1.1};
+            pc.series.push_back({"quasistatic limit (finer step): mean +- s.e.", span, {q.mean, q.mean}, "b--"});
+            pc.series.push_back({"", span, {q.mean - q.se, q.mean - q.se}, "b:"});
+            pc.series.push_back({"", span, {q.mean + q.se, q.mean + q.se}, "b:"});
+        }
     }
     out.push_back(std::move(pc));
 
@@ -82,6 +100,29 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
     }
     pd.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
     out.push_back(std::move(pd));
+
+    if (d.first_qs < nv) {
+        // Each rung's distance from the quasistatic limit, +- 2 s.e.
+        Plot pl{"quasistatic_limit.png",
+                fmt::format("Distance from the quasistatic limit ({} steps per cycle), mean +- 2 s.e.",
+                            variants.back().quasistatic_steps),
+                "omega (rad/s)", "c(omega) - c(quasistatic) (phi per cycle)", true, false, {}};
+        for (std::size_t i = 0; i < measures.size(); ++i) {
+            const Measure& me = measures[i];
+            if (me.limit.empty()) continue;
+            std::vector<double> x, y;
+            for (std::size_t k = 0; k < me.limit.size(); ++k) {
+                x.push_back(wl[k] * (0.96 + 0.04 * static_cast<double>(i)));
+                y.push_back(me.limit[k].mean);
+            }
+            const std::string style = fmt::format("C{}", i);
+            pl.series.push_back({me.name, x, y, style + "o-"});
+            for (std::size_t k = 0; k < me.limit.size(); ++k)
+                pl.series.push_back(bar(x[k], y[k] - 2.0 * me.limit[k].se, y[k] + 2.0 * me.limit[k].se, style + "-"));
+        }
+        pl.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
+        out.push_back(std::move(pl));
+    }
 
     Plot pp{"quasistatic_phi.png", "Voronoi phi at the cycle ends, mean over seeds (cycle 0: after compress)", "cycle",
             "phi (Voronoi)", false, false, {}};

@@ -23,6 +23,7 @@ struct StudyContext {
     Mode mode = Mode::quick;
     std::filesystem::path out;   // DIR: report.md, NAME.json, NAME_*.png
     std::filesystem::path work;  // DIR/work/NAME: scratch runs of this study
+    int jobs = 1;                // processes a study may run its independent seeds in (quasistatic)
     [[nodiscard]] bool quick() const { return mode == Mode::quick; }
 };
 
@@ -91,6 +92,7 @@ struct HarnessOptions {
     Mode mode = Mode::quick;
     std::filesystem::path out = "validation-report";
     std::filesystem::path known_failures;  // empty: every failure counts
+    int jobs = 1;                          // StudyContext::jobs
 };
 int run_harness(const HarnessOptions& opt);
 

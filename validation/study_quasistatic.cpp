@@ -45,16 +45,6 @@ namespace shearcell::validation {
 
 namespace {
 
-// One run's time series (the columns used here).
-struct TimeSeries {
-    std::vector<double> cycle, phi, phi_occupied, kinetic;
-};
-TimeSeries read_series(const std::filesystem::path& file) {
-    const h5::File f(file, h5::File::Mode::read_only);
-    const h5::Group ts = f.root().open_group("timeseries");
-    return {ts.read_doubles("cycle"), ts.read_doubles("phi"), ts.read_doubles("phi_occupied"), ts.read_doubles("kinetic")};
-}
-
 std::string e3(double v) { return fmt::format("{:.3e}", v); }
 
 }  // namespace
@@ -81,82 +71,30 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     std::size_t relax_partner = 0;  // the continuous run at the relax variant's rate
     for (std::size_t v = 0; v < nl; ++v)
         if (variants[v].shift == relax_shift) relax_partner = v;
+    // Quasistatic shear by minimization, the omega -> 0 end: tilt steps relaxed by FIRE, two step sizes
+    // (coarse, then fine), so the limit's own convergence in the step shows.
+    const std::size_t first_qs = variants.size();
+    for (const int n : {32, 64})
+        variants.push_back({fmt::format("quasistatic, {} steps per cycle (FIRE)", n), 0, false, n, true});
     const auto nv = variants.size();
-    const auto omega_of = [&](const Variant& v) { return std::ldexp(sz.omega, v.shift); };
-    const auto steps_of = [&](const Variant& v) {
-        return v.shift >= 0 ? sz.steps >> v.shift : sz.steps << -v.shift;
-    };
+    const auto omega_of = [&](const Variant& v) { return validation::omega_of(sz, v); };
+    const auto steps_of = [&](const Variant& v) { return validation::steps_of(sz, v); };
     std::vector<std::vector<RunResult>> res(nv);  // [variant][seed], the seeds whose runs all completed
     std::vector<std::uint64_t> seeds;             // those seeds
     std::vector<std::vector<std::string>> stopped;  // seed, variant, the guard's message
     std::size_t n_free = 0;
     double deposit_seconds = 0.0;
-
-    for (const std::uint64_t seed : sz.seeds) {
-        const auto t0 = std::chrono::steady_clock::now();
-        Config base = cell_config(sz.edge, sz.amplitude, sz.omega, sz.steps, seed);
-        base.analysis.enabled = true;  // the Voronoi phi after compress (row 0)
-        const std::filesystem::path seed_dir = ctx.work / fmt::format("seed{}", seed);
-        const CompressedCell c = compressed_cell(base, seed_dir / "compress");
-        deposit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const TimeSeries start = read_series(seed_dir / "compress" / "run.h5");
-        std::size_t free = 0;
-        for (const Role role : c.state.grains.role) free += role == Role::free ? 1 : 0;
-        std::vector<RunResult> per(nv);
-        bool complete = true;
-        for (std::size_t v = 0; v < nv && complete; ++v) {
-            const auto t1 = std::chrono::steady_clock::now();
-            Config cfg = c.cfg;
-            CellSceneConfig& cc = cfg.scene.cell;
-            cc.omega = omega_of(variants[v]);
-            cc.steps_per_cycle = steps_of(variants[v]);
-            cc.relax_each_cycle = variants[v].relax;
-            cc.checkpoint_every = 0;
-            cc.sample_every = 1;
-            cc.phases = {{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1},
-                         {PhaseKind::shear, sz.cycles}, {PhaseKind::relax, -1}};
-            TimeSeries run;
-            try {
-                run = read_series(continue_protocol(c, cfg, seed_dir / fmt::format("variant{}", v)));
-            } catch (const std::runtime_error& err) {
-                // A guard stopped it (containment, overlap: BlowUpError), or the analysis refused a
-                // cycle end (InputError: a wall grain outside the analysis box, as at 8 omega):
-                // reported; the seed is left out, since its differences can no longer be paired.
-                std::string msg = err.what();
-                for (char& ch : msg)
-                    if (ch == '|' || ch == '\n') ch = ' ';
-                stopped.push_back({fmt::format("{}", seed), variants[v].name, msg});
-                complete = false;
-                continue;
-            }
-            // Rows: cycles 1..C at the cycle ends, then the final relax (at rest).
-            RunResult& o = per[v];
-            o.phi_by_cycle.push_back(start.phi.front());
-            for (int i = 0; i < sz.cycles; ++i) {
-                o.phi_by_cycle.push_back(run.phi[static_cast<std::size_t>(i)]);
-                o.kinetic_end += run.kinetic[static_cast<std::size_t>(i)] / static_cast<double>(sz.cycles);
-            }
-            o.phi_final = run.phi.back();
-            o.compaction = (run.phi.back() - start.phi.front()) / sz.cycles;
-            o.compaction_occupied = (run.phi_occupied.back() - start.phi_occupied.front()) / sz.cycles;
-            o.dilation_end = run.phi.back() - run.phi[static_cast<std::size_t>(sz.cycles - 1)];
-            o.steady = (run.phi[static_cast<std::size_t>(sz.cycles - 1)] - run.phi.front()) / (sz.cycles - 1);
-            o.start = run.phi.front() - start.phi.front();
-            o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-            fmt::print("quasistatic: seed {} {}: compaction {:.3e} (occupied {:.3e}) per cycle, {:.1f} s\n", seed,
-                       variants[v].name, o.compaction, o.compaction_occupied, o.seconds);
-            std::fflush(stdout);
-        }
-        if (!complete) continue;
-        seeds.push_back(seed);
-        n_free += free;
-        for (std::size_t v = 0; v < nv; ++v) res[v].push_back(std::move(per[v]));
+    for (SeedRuns& sr : run_seeds(sz, variants, ctx.work, ctx.jobs)) {
+        deposit_seconds += sr.deposit_seconds;
+        for (auto& row : sr.stopped) stopped.push_back(std::move(row));
+        if (!sr.complete) continue;
+        seeds.push_back(sr.seed);
+        n_free += sr.free;
+        for (std::size_t v = 0; v < nv; ++v) res[v].push_back(std::move(sr.per[v]));
     }
     const std::size_t ns = seeds.size();
     if (ns < 2) throw BlowUpError("quasistatic: fewer than two seeds completed, no spread to compare with");
     n_free /= ns;
-    for (auto& row : res)
-        for (RunResult& o : row) o.kinetic_end /= static_cast<double>(n_free);
 
     // ---- statistics ------------------------------------------------------------------
     const auto column = [&](std::size_t v, double RunResult::*m) {
@@ -229,6 +167,18 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             if (s != top) rest.push_back(s2[s]);
         me.slow2_top_seed = seeds[top];
         me.slow2_without = stats(rest);
+        if (first_qs < nv) {
+            std::vector<std::vector<double>> lim;
+            for (std::size_t k = 0; k < nl; ++k) {
+                lim.push_back(paired(k, nv - 1, me.member));
+                me.limit.push_back(stats(lim.back()));
+            }
+            const double s0 = me.limit.front().mean >= 0.0 ? 1.0 : -1.0, s1 = me.limit.back().mean >= 0.0 ? 1.0 : -1.0;
+            std::vector<double> gl;
+            for (std::size_t s = 0; s < ns; ++s) gl.push_back(s0 * lim.front()[s] - s1 * lim.back()[s]);
+            me.limit_shrink = stats(gl);
+            me.step = stats(paired(first_qs, nv - 1, me.member));
+        }
     }
     const auto resolved = [](const Stats& st) { return std::abs(st.mean) > 2.0 * st.se; };
     const auto pair_name = [&](std::size_t k) {
@@ -254,7 +204,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     std::vector<std::vector<std::string>> var_rows;
     for (std::size_t v = 0; v < nv; ++v) {
         const Measure &a = measures[0], &b = measures[1];
-        var_rows.push_back({variants[v].name, fmt::format("{:.4g}", omega_of(variants[v])),
+        var_rows.push_back({variants[v].name,
+                            variants[v].quasistatic_steps > 0 ? std::string("-") : fmt::format("{:.4g}", omega_of(variants[v])),
                             fmt::format("{}", steps_of(variants[v])), fmt::format("{:.2g}", inertial(omega_of(variants[v]))),
                             e3(a.comp[v].mean), e3(a.comp[v].sd), e3(a.comp[v].se), e3(b.comp[v].mean), e3(b.comp[v].sd),
                             e3(b.comp[v].se), e3(ke[v].mean / mgd), e3(dil[v].mean)});
@@ -393,6 +344,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         "so their rearrangements differ after a fraction of a cycle).\n",
         quiet, counted, mean_step, largest, largest / mean_step);
 
+    if (first_qs < nv) r.markdown += quasistatic_limit_section(sz, variants, nl, first_qs, res, measures);
+
     // The finding, from the numbers above.
     for (const Measure& me : measures) {
         const Stats& d0 = me.diff[0];
@@ -493,7 +446,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         }(),
         ke[nl].mean / mgd);
 
-    for (Plot& p : quasistatic_plots({sz, variants, nl, ns, nv, res, measures, wl, kel, relax_shift}))
+    for (Plot& p : quasistatic_plots({sz, variants, nl, ns, nv, res, measures, wl, kel, relax_shift, first_qs}))
         r.plots.push_back(std::move(p));
 
     // ---- criteria --------------------------------------------------------------------
@@ -519,6 +472,7 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
                 "the same convergence test on the differences over the halvings above and below omega, which pool "
                 "rungs and so resolve a smaller shrinking; linear convergence in omega predicts the slow half to be "
                 "(1 - omega_slowest/omega) / (omega_fastest/omega - 1) of the fast half");
+        if (first_qs < nv) quasistatic_limit_criteria(r, me, variants, nl, first_qs);
         r.check(fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
                             "above 2 s.e. = {:.2e} per cycle would be detected)",
                             me.key, rate_name(relax_shift), 2.0 * me.relax.se),
@@ -532,6 +486,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         Json j = Json::object();
         j.set("variant", variants[v].name).set("omega", omega_of(variants[v]));
         j.set("steps_per_cycle", steps_of(variants[v])).set("relax_each_cycle", variants[v].relax);
+        j.set("quasistatic_steps", variants[v].quasistatic_steps).set("fire", variants[v].fire);
+        j.set("engine_steps", column(v, &RunResult::steps));
         j.set("inertial_number", inertial(omega_of(variants[v])));
         j.set("compaction_per_cycle", column(v, &RunResult::compaction));
         j.set("compaction_occupied_per_cycle", column(v, &RunResult::compaction_occupied));
@@ -559,6 +515,17 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         jm.set("fast_half_mean", me.fast2.mean).set("fast_half_se", me.fast2.se);
         jm.set("slow_half_mean", me.slow2.mean).set("slow_half_se", me.slow2.se);
         jm.set("half_shrink_mean", me.shrink2.mean).set("half_shrink_se", me.shrink2.se);
+        if (!me.limit.empty()) {
+            Json jl = Json::array();
+            for (std::size_t k = 0; k < me.limit.size(); ++k) {
+                Json j = Json::object();
+                j.set("rung", rate_name(variants[k].shift)).set("mean", me.limit[k].mean).set("spread", me.limit[k].sd);
+                j.set("se", me.limit[k].se);
+                jl.push(std::move(j));
+            }
+            jm.set("limit", std::move(jl)).set("limit_shrink_mean", me.limit_shrink.mean);
+            jm.set("limit_shrink_se", me.limit_shrink.se).set("step_mean", me.step.mean).set("step_se", me.step.se);
+        }
         r.json.set(me.key, std::move(jm));
     }
     r.json.set("seconds", seconds);

@@ -84,6 +84,11 @@ int main(int argc, char** argv) {
     val_cmd->add_option("--known-failures", val.known_failures,
                         "File of criteria known to fail (study | criterion | reason): reported, not counted")
         ->check(CLI::ExistingFile);
+    val_cmd->add_option("--jobs", val.jobs,
+                        "Processes for the seeds of a study that runs independent seeds (quasistatic); "
+                        "the results do not depend on it")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
 
     CLI11_PARSE(app, argc, argv);
     try {

@@ -110,6 +110,26 @@ void Engine::fire_update(FireState& st) {
     implicit_stale_ = true;  // the velocities jumped
 }
 
+void Engine::impose(const std::function<void(Grains&)>& move) {
+    if (settings_.method == IntegratorMethod::cvode_bdf)
+        throw std::logic_error("Engine::impose: not with the cvode-bdf integrator");
+    Grains& g = scene_.grains;
+    const double before = ledger_.spring + ledger_.gravity;
+    move(g);
+    if (drive_) drive_->place(time(), 0.0, g, nl_);
+    nl_.build(g, scene_.box);
+    if (drive_) drive_->place(time(), 0.0, g, nl_);  // again, so a load law finds its contacts in the new list
+    update_contacts();
+    follow_fluid();
+    last_kick_ = rates();
+    if (!last_kick_.finite) report_non_finite(g, {step_, time()});
+    ledger_.kinetic = last_kick_.kinetic;
+    ledger_.spring = contacts_.energy;
+    ledger_.gravity = gravity_energy(g, scene_.box, params_);
+    ledger_.work_driven += ledger_.spring + ledger_.gravity - before;
+    update_energy_scale();
+}
+
 void Engine::follow_fluid() {
     if (drive_ && params_.fluid.model == FluidModel::affine)
         params_.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());

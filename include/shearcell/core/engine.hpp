@@ -29,6 +29,7 @@
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -113,6 +114,16 @@ public:
     // free velocity is zeroed and alpha restarts. The kinetic energy this
     // changes is booked in the ledger (quenched), and the accelerations are
     // recomputed (the drag depends on v).
+    // An imposed deformation between steps (athermal quasistatic shear: an
+    // affine step of the free grains with the walls, then a minimization):
+    // `move` edits the free grains' positions (m; velocities are kept), the
+    // drive places its grains at time() in the state it has now (it may have
+    // been changed since the last step, e.g. a new tilt), the list is rebuilt
+    // and the forces recomputed. The change of the state energies is booked as
+    // work by the driven motion (ledger.work_driven), so the balance closes.
+    // Verlet only (std::logic_error with cvode-bdf: CVODE's history would be void).
+    void impose(const std::function<void(Grains&)>& move);
+
     struct FireState {
         double alpha = 0.1;    // alpha0
         int positive = 0;      // steps with P > 0 since the last restart

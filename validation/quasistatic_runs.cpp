@@ -1,0 +1,252 @@
+// The quasistatic study's runs (study_quasistatic.cpp has the statistics and
+// the report): one seed's variants from its compressed state, and the seeds
+// in this process or in child processes.
+#include "quasistatic_parts.hpp"
+
+#include "cell_fixture.hpp"
+
+#include "shearcell/core/error.hpp"
+#include "shearcell/io/hdf5_file.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace shearcell::validation {
+
+namespace {
+
+// One run's time series (the columns used here).
+struct TimeSeries {
+    std::vector<double> cycle, phi, phi_occupied, kinetic;
+};
+TimeSeries read_series(const std::filesystem::path& file) {
+    const h5::File f(file, h5::File::Mode::read_only);
+    const h5::Group ts = f.root().open_group("timeseries");
+    return {ts.read_doubles("cycle"), ts.read_doubles("phi"), ts.read_doubles("phi_occupied"), ts.read_doubles("kinetic")};
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A protocol variant: run_cell resumed from the compress checkpoint with the
+// variant's omega, steps per cycle and relax_each_cycle, then a relax phase.
+RunResult protocol_run(const CompressedCell& c, const Sizes& sz, const Variant& v, const TimeSeries& start,
+                       std::size_t free, const std::filesystem::path& dir) {
+    Config cfg = c.cfg;
+    CellSceneConfig& cc = cfg.scene.cell;
+    cc.omega = omega_of(sz, v);
+    cc.steps_per_cycle = steps_of(sz, v);
+    cc.relax_each_cycle = v.relax;
+    cc.checkpoint_every = 0;
+    cc.sample_every = 1;
+    cc.phases = {{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1},
+                 {PhaseKind::shear, sz.cycles}, {PhaseKind::relax, -1}};
+    const TimeSeries run = read_series(continue_protocol(c, cfg, dir));
+    // Rows: cycles 1..C at the cycle ends, then the final relax (at rest).
+    RunResult o;
+    o.phi_by_cycle.push_back(start.phi.front());
+    for (int i = 0; i < sz.cycles; ++i) {
+        o.phi_by_cycle.push_back(run.phi[static_cast<std::size_t>(i)]);
+        o.kinetic_end += run.kinetic[static_cast<std::size_t>(i)] / static_cast<double>(sz.cycles * static_cast<int>(free));
+    }
+    o.phi_final = run.phi.back();
+    o.compaction = (run.phi.back() - start.phi.front()) / sz.cycles;
+    o.compaction_occupied = (run.phi_occupied.back() - start.phi_occupied.front()) / sz.cycles;
+    o.dilation_end = run.phi.back() - run.phi[static_cast<std::size_t>(sz.cycles - 1)];
+    o.steady = (run.phi[static_cast<std::size_t>(sz.cycles - 1)] - run.phi.front()) / (sz.cycles - 1);
+    o.start = run.phi.front() - start.phi.front();
+    o.steps = static_cast<double>(sz.cycles * cc.steps_per_cycle);
+    return o;
+}
+
+// A quasistatic variant: from the compressed state, C cycles of tilt steps
+// theta_k = A sin(2 pi k / N), each relaxed to rest (quasistatic_step). Every
+// cycle end is at rest at theta = 0, so the end needs no relax phase
+// (dilation_end = 0) and the steady measure reads packings at rest.
+RunResult quasistatic_run(const CompressedCell& c, const Sizes& sz, const Variant& v, const TimeSeries& start) {
+    CellSim sim = shear_from(c, CellSimOptions{});
+    // The study's reference is the compress run's last row; the engine built from
+    // its checkpoint must read the same.
+    const double phi0 = voronoi_phi(sim, c).phi;
+    if (std::abs(phi0 - start.phi.front()) > 1e-9)
+        throw std::logic_error(fmt::format("quasistatic: Voronoi phi {:.9f} from the checkpoint, {:.9f} in the compress run's row",
+                                           phi0, start.phi.front()));
+    RunResult o;
+    o.phi_by_cycle.push_back(start.phi.front());
+    const int n = v.quasistatic_steps;
+    for (int cycle = 1; cycle <= sz.cycles; ++cycle) {
+        for (int k = 1; k <= n; ++k) {
+            const double theta = k == n ? 0.0 : sz.amplitude * std::sin(2.0 * std::numbers::pi * k / n);
+            o.steps += static_cast<double>(quasistatic_step(sim, c, theta, v.fire, 20.0));  // 20 s: 3 orders above a typical relaxation
+        }
+        o.phi_by_cycle.push_back(voronoi_phi(sim, c).phi);
+        o.kinetic_end += sample(sim, c).kinetic / sz.cycles;
+    }
+    const double occupied = sample(sim, c).phi_occupied;
+    o.phi_final = o.phi_by_cycle.back();
+    o.compaction = (o.phi_final - start.phi.front()) / sz.cycles;
+    o.compaction_occupied = (occupied - start.phi_occupied.front()) / sz.cycles;
+    o.dilation_end = 0.0;
+    o.steady = (o.phi_final - o.phi_by_cycle[1]) / (sz.cycles - 1);
+    o.start = o.phi_by_cycle[1] - start.phi.front();
+    return o;
+}
+
+// ---- a SeedRuns through a file (the child processes) ---------------------------
+
+void write_runs(const SeedRuns& s, const std::filesystem::path& file) {
+    std::ofstream f(file);
+    f.precision(17);
+    f << "seed " << s.seed << "\ncomplete " << (s.complete ? 1 : 0) << "\nfree " << s.free << "\ndeposit_seconds "
+      << s.deposit_seconds << "\n";
+    for (const auto& row : s.stopped) f << "stopped\t" << row[1] << '\t' << row[2] << '\n';
+    for (std::size_t v = 0; v < s.per.size(); ++v) {
+        const RunResult& o = s.per[v];
+        f << "variant " << v << ' ' << o.compaction << ' ' << o.compaction_occupied << ' ' << o.steady << ' ' << o.start
+          << ' ' << o.kinetic_end << ' ' << o.dilation_end << ' ' << o.phi_final << ' ' << o.seconds << ' ' << o.steps
+          << ' ' << o.phi_by_cycle.size();
+        for (const double p : o.phi_by_cycle) f << ' ' << p;
+        f << '\n';
+    }
+    f << "end\n";
+    if (!f) throw InputError(fmt::format("quasistatic: cannot write {}", file.string()));
+}
+
+SeedRuns read_runs(const std::filesystem::path& file, std::size_t variants) {
+    std::ifstream f(file);
+    SeedRuns s;
+    s.per.resize(variants);
+    std::string line;
+    bool ended = false;
+    while (std::getline(f, line)) {
+        std::istringstream in(line);
+        std::string key;
+        in >> key;
+        if (key == "seed") in >> s.seed;
+        else if (key == "complete") { int c = 0; in >> c; s.complete = c != 0; }
+        else if (key == "free") in >> s.free;
+        else if (key == "deposit_seconds") in >> s.deposit_seconds;
+        else if (key == "stopped") {
+            std::string name, msg;
+            std::getline(in >> std::ws, name, '\t');
+            std::getline(in, msg);
+            s.stopped.push_back({fmt::format("{}", s.seed), name, msg});
+        } else if (key == "variant") {
+            std::size_t v = 0, np = 0;
+            in >> v;
+            if (v >= variants) throw InputError(fmt::format("quasistatic: {}: variant {} of {}", file.string(), v, variants));
+            RunResult& o = s.per[v];
+            in >> o.compaction >> o.compaction_occupied >> o.steady >> o.start >> o.kinetic_end >> o.dilation_end >>
+                o.phi_final >> o.seconds >> o.steps >> np;
+            o.phi_by_cycle.resize(np);
+            for (double& p : o.phi_by_cycle) in >> p;
+            if (!in) throw InputError(fmt::format("quasistatic: {}: a variant line is cut short", file.string()));
+        } else if (key == "end") ended = true;
+    }
+    if (!ended) throw InputError(fmt::format("quasistatic: {} is incomplete (no end line)", file.string()));
+    return s;
+}
+
+}  // namespace
+
+SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
+                  const std::filesystem::path& work) {
+    SeedRuns out;
+    out.seed = seed;
+    const auto t0 = std::chrono::steady_clock::now();
+    Config base = cell_config(sz.edge, sz.amplitude, sz.omega, sz.steps, seed);
+    base.analysis.enabled = true;  // the Voronoi phi after compress (row 0)
+    const std::filesystem::path seed_dir = work / fmt::format("seed{}", seed);
+    const CompressedCell c = compressed_cell(base, seed_dir / "compress");
+    out.deposit_seconds = seconds_since(t0);
+    const TimeSeries start = read_series(seed_dir / "compress" / "run.h5");
+    for (const Role role : c.state.grains.role) out.free += role == Role::free ? 1 : 0;
+    out.per.resize(variants.size());
+    out.complete = true;
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+        const auto t1 = std::chrono::steady_clock::now();
+        RunResult& o = out.per[v];
+        try {
+            o = variants[v].quasistatic_steps > 0
+                    ? quasistatic_run(c, sz, variants[v], start)
+                    : protocol_run(c, sz, variants[v], start, out.free, seed_dir / fmt::format("variant{}", v));
+        } catch (const std::runtime_error& err) {
+            // A guard stopped it (containment, overlap, not at rest: BlowUpError), or the
+            // analysis refused a cycle end (InputError): reported; the seed is left out.
+            std::string msg = err.what();
+            for (char& ch : msg)
+                if (ch == '|' || ch == '\n' || ch == '\t') ch = ' ';
+            out.stopped.push_back({fmt::format("{}", seed), variants[v].name, msg});
+            out.complete = false;
+            break;
+        }
+        o.seconds = seconds_since(t1);
+        fmt::print("quasistatic: seed {} {}: compaction {:.3e} (occupied {:.3e}) per cycle, {:.1f} s\n", seed,
+                   variants[v].name, o.compaction, o.compaction_occupied, o.seconds);
+        std::fflush(stdout);
+    }
+    return out;
+}
+
+std::vector<SeedRuns> run_seeds(const Sizes& sz, const std::vector<Variant>& variants, const std::filesystem::path& work,
+                                int jobs) {
+    std::vector<SeedRuns> out;
+    if (jobs <= 1) {
+        for (const std::uint64_t seed : sz.seeds) out.push_back(run_seed(sz, variants, seed, work));
+        return out;
+    }
+    std::filesystem::create_directories(work);
+    const auto file_of = [&](std::uint64_t seed) { return work / fmt::format("seed{}", seed) / "runs.txt"; };
+    std::map<pid_t, std::uint64_t> running;
+    std::vector<std::string> failed;
+    const auto wait_one = [&] {
+        int status = 0;
+        const pid_t pid = ::wait(&status);
+        if (pid < 0) throw std::runtime_error("quasistatic: wait() failed with children running");
+        const std::uint64_t seed = running.at(pid);
+        running.erase(pid);
+        if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+            failed.push_back(fmt::format("seed {}: {}", seed,
+                                         WIFEXITED(status) ? fmt::format("exit status {}", WEXITSTATUS(status))
+                                                           : fmt::format("signal {}", WTERMSIG(status))));
+    };
+    for (const std::uint64_t seed : sz.seeds) {
+        if (static_cast<int>(running.size()) >= jobs) wait_one();
+        std::filesystem::remove(file_of(seed));
+        std::fflush(stdout);
+        std::fflush(stderr);
+        const pid_t pid = ::fork();
+        if (pid < 0) throw std::runtime_error("quasistatic: fork() failed");
+        if (pid == 0) {
+            int code = 0;
+            try {
+                const SeedRuns s = run_seed(sz, variants, seed, work);
+                write_runs(s, file_of(seed));
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "quasistatic: seed %llu: %s\n", static_cast<unsigned long long>(seed), e.what());
+                code = 1;
+            }
+            std::fflush(stdout);
+            std::fflush(stderr);
+            ::_exit(code);  // not exit(): the parent's atexit handlers (HDF5's) are the parent's
+        }
+        running[pid] = seed;
+    }
+    while (!running.empty()) wait_one();
+    if (!failed.empty())
+        throw BlowUpError(fmt::format("quasistatic: a seed's process failed ({}); its message is on stderr above",
+                                      fmt::join(failed, "; ")));
+    for (const std::uint64_t seed : sz.seeds) out.push_back(read_runs(file_of(seed), variants.size()));
+    return out;
+}
+
+}  // namespace shearcell::validation

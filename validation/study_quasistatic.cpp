@@ -20,9 +20,16 @@
 // fast half c(4 omega) - c(omega); continuous and relax-each-cycle must agree
 // within 2 s.e.
 //
+// The omega -> 0 end is also run directly: quasistatic shear by minimization
+// (affine tilt steps, each relaxed to rest by FIRE; `quasistatic_step`) at 32
+// and 64 steps per cycle. Criteria on it (quasistatic_limit.cpp): the fastest
+// rung's distance from the finer limit must be resolved, the slowest rung's
+// must be smaller by > 2 s.e., and the two step sizes must agree within 2 s.e.
+//
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
 // its variants continue from that one compressed state through the protocol's
-// own code (`continue_protocol`). So the differences between the variants of a
+// own code (`continue_protocol`; the quasistatic ones through the fixture), in
+// this process or in child processes (`--jobs`, quasistatic_runs.cpp). So the differences between the variants of a
 // seed are paired: the noise level of a difference is the standard error of
 // its mean over seeds, from the spread of the per-seed differences (not the
 // spread of the absolute values, which holds the seed-to-seed differences of

@@ -275,6 +275,20 @@ std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, d
 
 }  // namespace
 
+namespace {
+
+// From now on the sidewalls stay at tilt theta (rad): theta(t) = theta cos(w (t -
+// t_now)) with w = 1e-3 rad/s, within 1e-6 theta of it over the 1 s a relaxation may
+// take, with dtheta/dt = 0 now; the wall's integrator restarts from its state.
+void hold_at(CellSim& sim, double theta) {
+    const double t = sim.engine->time();
+    constexpr double w = 1e-3;  // rad/s
+    sim.drive->set_shear(ShearDrive{theta, w}, t - 0.5 * std::numbers::pi / w);
+    sim.drive->reinit_wall(t);
+}
+
+}  // namespace
+
 std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
     Engine& e = *sim.engine;
     sim.drive->set_shear(ShearDrive{0.0, c.cfg.scene.cell.omega}, e.time());
@@ -283,20 +297,15 @@ std::int64_t settle(CellSim& sim, const CompressedCell& c, double min_time, doub
 }
 
 std::int64_t hold_until_rest(CellSim& sim, const CompressedCell& c, double min_time, double max_time) {
-    Engine& e = *sim.engine;
-    const double theta_c = sim.drive->state(e.time()).theta;
-    constexpr double w = 1e-3;  // rad/s
-    sim.drive->set_shear(ShearDrive{theta_c, w}, e.time() - 0.5 * std::numbers::pi / w);
-    sim.drive->reinit_wall(e.time());
+    const double theta_c = sim.drive->state(sim.engine->time()).theta;
+    hold_at(sim, theta_c);
     return until_rest(sim, c, theta_c, min_time, max_time);
 }
 
 std::int64_t quasistatic_step(CellSim& sim, const CompressedCell& c, double theta_to, bool fire, double max_time) {
     Engine& e = *sim.engine;
     const double theta = sim.drive->state(e.time()).theta;
-    constexpr double w = 1e-3;  // rad/s: held as in hold_until_rest
-    sim.drive->set_shear(ShearDrive{theta_to, w}, e.time() - 0.5 * std::numbers::pi / w);
-    sim.drive->reinit_wall(e.time());
+    hold_at(sim, theta_to);
     const double y_h = sim.drive->kinematics().geometry().hinge_height();
     const double ds = std::sin(theta_to) - std::sin(theta), c_from = std::cos(theta), c_to = std::cos(theta_to);
     e.impose([&](Grains& g) {

@@ -11,9 +11,6 @@ namespace shearcell::validation {
 
 namespace {
 
-std::string e3(double v) { return fmt::format("{:.3e}", v); }
-std::string pm(const Stats& s) { return fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", s.mean, s.se, std::abs(s.mean) / s.se); }
-bool resolved(const Stats& s) { return std::abs(s.mean) > 2.0 * s.se; }
 std::string limit_name(const std::vector<Variant>& variants, std::size_t k) {
     return fmt::format("c({}) - c(quasistatic, {})", rate_name(variants[k].shift), variants.back().quasistatic_steps);
 }

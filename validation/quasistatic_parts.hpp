@@ -95,6 +95,15 @@ inline std::string rate_name(int shift) {
     return fmt::format("omega/{}", 1 << -shift);
 }
 
+// Report formatting and the resolution test shared by the study's files.
+[[nodiscard]] inline std::string e3(double v) { return fmt::format("{:.3e}", v); }
+// "mean +- s.e. (abs(mean)/s.e. s.e.)"
+[[nodiscard]] inline std::string pm(const Stats& s) {
+    return fmt::format("{:.2e} +- {:.2e} ({:.2f} s.e.)", s.mean, s.se, std::abs(s.mean) / s.se);
+}
+// A mean is resolved when it exceeds twice its standard error.
+[[nodiscard]] inline bool resolved(const Stats& s) { return std::abs(s.mean) > 2.0 * s.se; }
+
 // A measure of compaction per cycle, with its statistics over seeds: each
 // rung, the paired differences of successive rungs and the shrink tests.
 struct Measure {

@@ -24,6 +24,17 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
     const auto bar = [](double x, double lo, double hi, const std::string& style) {
         return Series{"", {x, x}, {lo, hi}, style};
     };
+    // One measure's paired statistics at x: the means (marker style `line`) and
+    // +- 2 s.e. bars, in colour C<i>.
+    const auto with_bars = [&](Plot& p, std::size_t i, const std::string& name, const std::vector<double>& x,
+                               const std::vector<Stats>& st, const std::string& line) {
+        const std::string style = fmt::format("C{}", i);
+        std::vector<double> y;
+        for (const Stats& s : st) y.push_back(s.mean);
+        p.series.push_back({name, x, y, style + line});
+        for (std::size_t k = 0; k < st.size(); ++k)
+            p.series.push_back(bar(x[k], y[k] - 2.0 * st[k].se, y[k] + 2.0 * st[k].se, style + "-"));
+    };
     Plot pc{"quasistatic_compaction.png",
             fmt::format("Compaction per cycle (Voronoi phi), A = {}; bars: +- s.e.", sz.amplitude),
             "omega (rad/s)", "Voronoi phi per cycle", true, false, {}};
@@ -88,15 +99,10 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
             "omega of the pair (geometric mean, rad/s)", "D (phi per cycle)", true, false, {}};
     for (std::size_t i = 0; i < measures.size(); ++i) {
         const Measure& me = measures[i];
-        std::vector<double> x, y;
-        for (std::size_t k = 0; k < me.diff.size(); ++k) {
-            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (0.96 + 0.04 * static_cast<double>(i)));  // side by side
-            y.push_back(me.diff[k].mean);
-        }
-        const std::string style = fmt::format("C{}", i);
-        pd.series.push_back({me.name, x, y, style + "o"});
+        std::vector<double> x;
         for (std::size_t k = 0; k < me.diff.size(); ++k)
-            pd.series.push_back(bar(x[k], y[k] - 2.0 * me.diff[k].se, y[k] + 2.0 * me.diff[k].se, style + "-"));
+            x.push_back(std::sqrt(wl[k] * wl[k + 1]) * (0.96 + 0.04 * static_cast<double>(i)));  // side by side
+        with_bars(pd, i, me.name, x, me.diff, "o");
     }
     pd.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
     out.push_back(std::move(pd));
@@ -110,15 +116,9 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
         for (std::size_t i = 0; i < measures.size(); ++i) {
             const Measure& me = measures[i];
             if (me.limit.empty()) continue;
-            std::vector<double> x, y;
-            for (std::size_t k = 0; k < me.limit.size(); ++k) {
-                x.push_back(wl[k] * (0.96 + 0.04 * static_cast<double>(i)));
-                y.push_back(me.limit[k].mean);
-            }
-            const std::string style = fmt::format("C{}", i);
-            pl.series.push_back({me.name, x, y, style + "o-"});
-            for (std::size_t k = 0; k < me.limit.size(); ++k)
-                pl.series.push_back(bar(x[k], y[k] - 2.0 * me.limit[k].se, y[k] + 2.0 * me.limit[k].se, style + "-"));
+            std::vector<double> x;
+            for (std::size_t k = 0; k < me.limit.size(); ++k) x.push_back(wl[k] * (0.96 + 0.04 * static_cast<double>(i)));
+            with_bars(pl, i, me.name, x, me.limit, "o-");
         }
         pl.series.push_back({"zero", {wl.back() / 1.2, wl.front() * 1.2}, {0.0, 0.0}, "k:"});
         out.push_back(std::move(pl));

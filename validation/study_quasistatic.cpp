@@ -40,9 +40,7 @@
 #include "quasistatic_parts.hpp"
 
 #include "shearcell/core/error.hpp"
-#include "shearcell/io/hdf5_file.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -52,7 +50,6 @@ namespace shearcell::validation {
 
 namespace {
 
-std::string e3(double v) { return fmt::format("{:.3e}", v); }
 
 }  // namespace
 
@@ -187,7 +184,6 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
             me.step = stats(paired(first_qs, nv - 1, me.member));
         }
     }
-    const auto resolved = [](const Stats& st) { return std::abs(st.mean) > 2.0 * st.se; };
     const auto pair_name = [&](std::size_t k) {
         return fmt::format("D({} - {})", rate_name(variants[k].shift), rate_name(variants[k + 1].shift));
     };

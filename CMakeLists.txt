@@ -138,6 +138,7 @@ add_library(shearcell_validation STATIC
   validation/study_stiffness.cpp
   validation/stiffness_parts.cpp
   validation/study_energy.cpp
+  validation/contact_events.cpp
   validation/study_overlap.cpp
   validation/study_quasistatic.cpp
   validation/quasistatic_plots.cpp

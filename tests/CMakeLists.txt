@@ -14,6 +14,7 @@ add_executable(shearcell_tests
   core/test_cell_drive.cpp
   core/test_loaded_wall.cpp
   core/test_impose.cpp
+  core/test_collision_energy.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   protocol/test_deposit.cpp
@@ -34,7 +35,7 @@ add_executable(shearcell_tests
   analysis/test_distribution.cpp
 )
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(shearcell_tests PRIVATE shearcell_lib shearcell_options Catch2::Catch2)
+target_link_libraries(shearcell_tests PRIVATE shearcell_validation shearcell_lib shearcell_options Catch2::Catch2)
 target_compile_definitions(shearcell_tests PRIVATE
   SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   SHEARCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

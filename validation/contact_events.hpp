@@ -15,10 +15,13 @@
 // normal kinetic energy (1/2) mu v_n^2 each brings in (mu = m/2 for two free
 // grains, m against a wall grain, which does not recoil), so that the measured
 // residual can be set against the model's mean error times that energy.
+#include "json.hpp"
 #include "shearcell/core/engine.hpp"
 
 #include <cstdint>
+#include <string>
 #include <unordered_set>
+#include <vector>
 
 namespace shearcell::validation {
 
@@ -61,5 +64,25 @@ private:
     std::unordered_set<std::uint64_t> previous_, current_;  // pairs in contact, by grain ids
     OnsetCount count_;
 };
+
+// One seed's b = 0 sweep as the analysis below needs it.
+struct EventSeed {
+    std::uint64_t seed = 0;
+    std::vector<double> end_residual;  // J, signed, at the cycle's end, at dt0 2^-k, k = 0, 1, ...
+    OnsetCount at_dt0, at_dt0_half;    // counted in the runs k = 0 and 1
+};
+
+struct EventAnalysis {
+    std::string markdown;     // the energy report's paragraphs on it
+    double ratio_mean = 0.0;  // residual / the model's coherent part at dt0, mean over the seeds
+    Json json;
+};
+
+// The b = 0 residual at the cycle's end against the contact-event model: the
+// model's mean and rms at each dt (dt0 first), its coherent and random parts
+// from each seed's counted onsets, and the negative dt^2 part the model does
+// not contain, fixed at dt0/2.
+[[nodiscard]] EventAnalysis contact_event_analysis(const std::vector<EventSeed>& seeds, const std::vector<double>& dt,
+                                                   const Material& mat);
 
 }  // namespace shearcell::validation

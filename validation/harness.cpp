@@ -40,6 +40,14 @@ const std::vector<Study>& studies() {
     return list;
 }
 
+std::string pairwise_ratios(const std::vector<double>& y) {
+    std::string out;
+    for (std::size_t i = 0; i + 1 < y.size(); ++i) out += fmt::format("{}{:.2f}", i ? ", " : "", y[i] / y[i + 1]);
+    return out;
+}
+
+std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
+
 std::string md_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
     std::string out = "|";
     for (const auto& h : header) out += " " + h + " |";

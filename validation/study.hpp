@@ -99,6 +99,11 @@ int run_harness(const HarnessOptions& opt);
 // Markdown helpers for the report sections.
 [[nodiscard]] std::string md_table(const std::vector<std::string>& header,
                                    const std::vector<std::vector<std::string>>& rows);
+// y[i] / y[i + 1] for each neighbouring pair, "a, b, ..." to two decimals (the
+// ratios of a series at halved dt).
+[[nodiscard]] std::string pairwise_ratios(const std::vector<double>& y);
+// Three significant digits; "-" for a value that is not finite.
+[[nodiscard]] std::string g3(double v);
 // Least-squares slope of log2(y) against log2(x): the observed order.
 [[nodiscard]] double loglog_slope(const std::vector<double>& x, const std::vector<double>& y);
 

@@ -45,7 +45,6 @@ struct CycleRun {
     double max_residual = 0.0;    // J: max |residual| over every step of the cycle
     double rms_residual = 0.0;    // J: RMS of the residual over every step of the cycle
     double seconds = 0.0;         // s of stepping
-    bool counted = false;         // contact onsets counted (the b = 0 runs at the two largest dt)
     OnsetCount onsets;
 };
 
@@ -76,7 +75,6 @@ CycleRun cycle_run(const CompressedCell& c, CellSimOptions opt, double dt0, std:
     }
     run.rms_residual = std::sqrt(sum2 / static_cast<double>(steps));
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    run.counted = count_onsets;
     run.onsets = counter.count();
     return run;
 }
@@ -154,11 +152,6 @@ Ensemble ensemble(std::vector<std::uint64_t> seeds, std::vector<Sweep> sweeps) {
     return e;
 }
 
-std::string ratios(const std::vector<double>& y) {
-    std::string out;
-    for (std::size_t i = 0; i + 1 < y.size(); ++i) out += fmt::format("{}{:.2f}", i ? ", " : "", y[i] / y[i + 1]);
-    return out;
-}
 
 double rmin(const std::vector<double>& y) {
     double m = std::numeric_limits<double>::infinity();
@@ -171,7 +164,6 @@ double rmax(const std::vector<double>& y) {
     return m;
 }
 
-std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
 
 }  // namespace
 
@@ -249,7 +241,7 @@ StudyResult study_energy(const StudyContext& ctx) {
                  {{b.label, g3(b.order_max), g3(b.order_end)},
                   {b0.label, g3(b0.order_max), g3(b0.order_end)},
                   {pl.label, g3(pl.order_max), g3(pl.order_end)}}),
-        b.label, ratios(b.max_res), b0.label, ratios(b0.max_res), pl.label, ratios(pl.max_res));
+        b.label, pairwise_ratios(b.max_res), b0.label, pairwise_ratios(b0.max_res), pl.label, pairwise_ratios(pl.max_res));
     r.markdown += fmt::format(
         "At the paper's dt the residual after one cycle is {:.2g} of the walls' work and {:.2g} of the dissipated "
         "energy with the paper's drag. Over a full cycle the runs at different dt have diverged (the packing is "
@@ -274,7 +266,7 @@ StudyResult study_energy(const StudyContext& ctx) {
             "\n**The order for {} is {:.3g}, outside 2 +- 0.3, and the criterion fails.** The pairwise ratios are {}; "
             "the residual at the cycle's end is positive in {} of {} runs and negative in the others. This study "
             "does not explain the departure from dt^2; it is reported, not corrected.\n",
-            b.label, b.order_max, ratios(b.max_res), pos, b.runs.size());
+            b.label, b.order_max, pairwise_ratios(b.max_res), pos, b.runs.size());
     }
 
     // ---- b = 0: the ensemble over seeds -------------------------------------------------
@@ -291,7 +283,7 @@ StudyResult study_energy(const StudyContext& ctx) {
     for (std::size_t i = 0; i < ens.seeds.size(); ++i) {
         const Sweep& sw = ens.sweeps[i];
         srows.push_back({fmt::format("{}", ens.seeds[i]), fmt::format("{:.3g}", sw.order_max), fmt::format("{:.3g}", sw.order_end),
-                         fmt::format("{:.3g}", loglog_slope(sw.dt, sw.rms_res)), ratios(sw.max_res)});
+                         fmt::format("{:.3g}", loglog_slope(sw.dt, sw.rms_res)), pairwise_ratios(sw.max_res)});
     }
     int ens_positive = 0, ens_runs = 0;
     for (const Sweep& sw : ens.sweeps)
@@ -344,7 +336,7 @@ StudyResult study_energy(const StudyContext& ctx) {
                   "pairwise ratios of max |residual|"},
                  srows),
         *omin, *omax, mean_order, sd_order, b0.order_max, ens.seeds.size(), ens.seeds.size(),
-        1.0 / std::sqrt(2.0 * static_cast<double>(ens.seeds.size())), ratios(ens.rms_max), first_lo, first_hi,
+        1.0 / std::sqrt(2.0 * static_cast<double>(ens.seeds.size())), pairwise_ratios(ens.rms_max), first_lo, first_hi,
         kmax, order_tail,
         ens.rms_max[0] / ens.rms_max[1] > 6.0
             ? fmt::format("So at the paper's dt the b = 0 residual carries a part that falls faster than dt^2 ({} "
@@ -356,128 +348,14 @@ StudyResult study_energy(const StudyContext& ctx) {
                                   ens.order_rms_max);
 
     // ---- b = 0 at the paper's dt: the mean energy error of contact events -------------------
-    const Material& mat = cell.cfg.material;
-    const double t_c = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);  // s, two free grains
-    std::vector<CollisionError> model_free, model_wall, band_free;
-    std::vector<std::vector<std::string>> mrows;
-    for (std::size_t k = 0; k < b0.dt.size(); ++k) {
-        const double n = t_c / b0.dt[k];
-        model_free.push_back(vv_collision_error(n));
-        model_wall.push_back(vv_collision_error(std::sqrt(2.0) * n));  // against a wall grain, mu = m
-        band_free.push_back(vv_collision_error_band(n, 0.25));
-        mrows.push_back({fmt::format("{}", k), fmt::format("{:.4g}", n), fmt::format("{:+.3g}", model_free[k].mean),
-                         g3(model_free[k].rms), fmt::format("{:+.3g}", model_wall[k].mean), g3(model_wall[k].rms),
-                         fmt::format("{:+.3g}", band_free[k].mean), g3(band_free[k].rms)});
-    }
-    std::vector<double> band_means, band_rms;
-    for (const CollisionError& c : band_free) band_means.push_back(c.mean), band_rms.push_back(c.rms);
-    // Model: each onset an isolated binary collision, its energy error mean x E_n
-    // (coherent) with a spread rms x E_n (random, adds in quadrature).
-    const auto coherent = [&](const OnsetCount& o, std::size_t k) {
-        return model_free[k].mean * o.energy_free + model_wall[k].mean * (o.energy - o.energy_free);
-    };
-    const auto random = [&](const OnsetCount& o, std::size_t k) {
-        const CollisionError& f = model_free[k];
-        const CollisionError& w = model_wall[k];
-        return std::sqrt(f.rms * f.rms * o.energy2_free + w.rms * w.rms * (o.energy2 - o.energy2_free));
-    };
-    std::vector<std::vector<std::string>> orows;
-    double ratio_sum = 0.0, ratio_lo = 1e300, ratio_hi = -1e300, band_ratio_sum = 0.0, sig_sum = 0.0;
-    int positive0 = 0, positive1 = 0;
+    std::vector<EventSeed> event_seeds;
     for (std::size_t i = 0; i < ens.seeds.size(); ++i) {
-        const CycleRun& r0 = ens.sweeps[i].runs[0];
-        const CycleRun& r1 = ens.sweeps[i].runs[1];
-        const double res0 = r0.at.back().residual, res1 = r1.at.back().residual;
-        const double pred0 = coherent(r0.onsets, 0), pred1 = coherent(r1.onsets, 1);
-        const double ratio = res0 / pred0;
-        ratio_sum += ratio;
-        ratio_lo = std::min(ratio_lo, ratio);
-        ratio_hi = std::max(ratio_hi, ratio);
-        band_ratio_sum += res0 / (band_free[0].mean * r0.onsets.energy);
-        sig_sum += pred0 / random(r0.onsets, 0);
-        positive0 += res0 > 0.0 ? 1 : 0;
-        positive1 += res1 > 0.0 ? 1 : 0;
-        orows.push_back({fmt::format("{}", ens.seeds[i]), fmt::format("{}", r0.onsets.onsets),
-                         fmt::format("{:.2f}", static_cast<double>(r0.onsets.onsets_free) / static_cast<double>(r0.onsets.onsets)),
-                         g3(r0.onsets.energy), fmt::format("{:+.3g}", res0), fmt::format("{:+.3g}", pred0),
-                         g3(random(r0.onsets, 0)), fmt::format("{:.3g}", ratio), fmt::format("{:+.3g}", res1),
-                         fmt::format("{:+.3g}", pred1), g3(random(r1.onsets, 1))});
+        EventSeed es{ens.seeds[i], {}, ens.sweeps[i].runs[0].onsets, ens.sweeps[i].runs[1].onsets};
+        for (const CycleRun& run : ens.sweeps[i].runs) es.end_residual.push_back(run.at.back().residual);
+        event_seeds.push_back(std::move(es));
     }
-    const double n_ens = static_cast<double>(ens.seeds.size());
-    const double ratio_mean = ratio_sum / n_ens;
-    r.markdown += fmt::format(
-        "\n**Where the part at the paper's dt comes from: the mean error of a contact event.** One binary "
-        "collision of two grains with the linear spring, integrated as the engine does (drift, force, "
-        "trapezoidal kick) in the pair's normal coordinate and averaged over the phase at which contact "
-        "begins within a step, changes the pair's normal kinetic energy E_n by a relative amount whose spread "
-        "over phases (rms) goes as dt^2 and whose mean is positive and falls much faster. The table gives both "
-        "at each dt, for n = t_c / dt steps per collision of two free grains (t_c = pi / sqrt(2k/m) = {:.4g} s) "
-        "and sqrt(2) n against a wall grain (mu = m); and averaged over contact times spread by +-25 % (a "
-        "contact in a packing is stiffened or softened by the grain's other contacts). The mean of one exact n "
-        "oscillates with the fraction of a step the collision lasts (it nearly vanishes where n is close to 25); "
-        "spread over contact times it falls by {} per halving of dt (16 for dt^4), the rms by {} (4 for "
-        "dt^2):\n\n{}\n",
-        t_c, ratios(band_means), ratios(band_rms),
-        md_table({"k", "n (free-free)", "mean, free-free", "rms, free-free", "mean, free-wall", "rms, free-wall",
-                  "mean, n +-25 %", "rms, n +-25 %"},
-                 mrows));
-    r.markdown += fmt::format(
-        "\nSo over N events of energy E_n the model's coherent part is mean x sum E_n, against a random part "
-        "rms x sqrt(sum E_n^2) that grows only as sqrt(N). The coherent part falls by about 16 per halving of dt "
-        "and the random part by 4, so when N is large the coherent part wins at the largest dt and loses within "
-        "a halving or two ({:.3g} times from dt0 to dt0/2 for one exact n, free-free). The b = 0 runs at k = 0 "
-        "and 1 count every contact onset (a pair within d that was not at the step before) and the "
-        "E_n = (1/2) mu v_n^2 it brings in (mu = m/2 between free grains, m against a wall grain), and the "
-        "model's coherent and random parts follow from those sums; the residual is the signed value at the "
-        "cycle's end:\n\n{}\n"
-        "At the paper's dt the residual is positive in {} of {} seeds, and the measured residual over the "
-        "model's coherent part is {:.3g} on average over the seeds ({:.3g} to {:.3g}; {:.3g} against the "
-        "contact-time-spread model), where the model's coherent part is {:.3g} times its random part on average.\n",
-        model_free[0].mean / model_free[1].mean,
-        md_table({"seed", "onsets per cycle, k = 0", "free-free share", "sum E_n (J)", "residual, k = 0 (J)",
-                  "model coherent, k = 0 (J)", "model random, k = 0 (J)", "residual / coherent, k = 0", "residual, k = 1 (J)",
-                  "model coherent, k = 1 (J)", "model random, k = 1 (J)"},
-                 orows),
-        positive0, ens.seeds.size(), ratio_mean, ratio_lo, ratio_hi, band_ratio_sum / n_ens, sig_sum / n_ens);
-    // The rest of the residual: its seed mean at each dt, its sign below dt0, and
-    // the event part at dt0 once a negative dt^2 term fixed at dt0/2 is added back.
-    std::vector<double> mean_signed(b0.dt.size(), 0.0);
-    int negative_below = 0, runs_below = 0;
-    double coh0_mean = 0.0, coh1_mean = 0.0, coh2_mean = 0.0, band0_mean = 0.0, rnd1_mean = 0.0;
-    for (const Sweep& sw : ens.sweeps) {
-        for (std::size_t k = 0; k < sw.runs.size(); ++k) {
-            const double res = sw.runs[k].at.back().residual;
-            mean_signed[k] += res / n_ens;
-            if (k == 0) continue;
-            ++runs_below;
-            negative_below += res < 0.0 ? 1 : 0;
-        }
-        coh0_mean += coherent(sw.runs[0].onsets, 0) / n_ens;
-        coh1_mean += coherent(sw.runs[1].onsets, 1) / n_ens;
-        band0_mean += band_free[0].mean * sw.runs[0].onsets.energy / n_ens;
-        rnd1_mean += random(sw.runs[1].onsets, 1) / n_ens;
-        if (sw.runs.size() > 2) coh2_mean += coherent(sw.runs[1].onsets, 2) / n_ens;  // onsets as counted at dt0/2
-    }
-    const double q1 = coh1_mean - mean_signed[1];  // J: the negative dt^2 term at dt0/2, if the event part is the model's
-    const double event0 = mean_signed[0] + 4.0 * q1;
-    std::string means;
-    for (const double m : mean_signed) means += fmt::format("{}{:+.3g}", means.empty() ? "" : ", ", m);
-    r.markdown += fmt::format(
-        "\nAt dt0/2 the model's coherent part is {:.3g} times its random part (means over the seeds), the "
-        "residual there is positive in {} of {} seeds, and below the paper's dt it is negative in {} of {} runs; "
-        "its mean over the seeds is {} J at k = 0..{}. So a negative part is there as well, which the event "
-        "model does not contain (with the paper's b the end residual is negative at every dt, a coherent dt^2 "
-        "term of the ledger's path integrals and the integrator). Read as such a term plus the event model, the "
-        "mean at dt0/2 fixes it: C1 - M1 = {:.3g} J there (C the model's coherent part, M the measured mean), "
-        "{:.3g} J at dt0 if it goes as dt^2, and the event part at dt0 is then M0 + 4 (C1 - M1) = {:.3g} J, "
-        "{:.3g} times the model's coherent part ({:.3g} against the contact-time-spread model). A check at "
-        "dt0/4: the same reading predicts C2 - (C1 - M1)/4 = {:+.3g} J there (C2 from the onsets counted at "
-        "dt0/2), and the measured mean is {:+.3g} J. That is the "
-        "first ratio: at the paper's dt the events' mean error, positive and falling about as dt^4, outweighs "
-        "the negative dt^2 terms; from dt0/2 down the dt^2 terms (the ledger's and the events' scatter) take "
-        "over, which the ensemble order measures.\n",
-        coh1_mean / rnd1_mean, positive1, ens.seeds.size(), negative_below, runs_below, means, kmax, q1, 4.0 * q1, event0,
-        event0 / coh0_mean, event0 / band0_mean, coh2_mean - q1 / 4.0, mean_signed.size() > 2 ? mean_signed[2] : 0.0);
+    EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, cell.cfg.material);
+    r.markdown += events.markdown;
 
     const std::string why = "the state energies are exact at the step ends, the path integrals (drag, the walls' "
                             "work as the trapezoid in space of the wall grains' forces) are trapezoidal, O(dt^2), and "
@@ -492,7 +370,7 @@ StudyResult study_energy(const StudyContext& ctx) {
             "scale goes as dt^2, and the order is fitted to that scale estimated over independently deposited "
             "packings; 0.3 covers the ensemble's remaining sampling error (table)");
     r.check("b = 0 at the paper's dt: residual at the cycle's end over the contact-event model's coherent part, mean over seeds",
-            ratio_mean, 0.5, 2.0, "[0.5, 2]",
+            events.ratio_mean, 0.5, 2.0, "[0.5, 2]",
             "the model treats every onset as an isolated binary collision at the binary contact time; in the packing "
             "the other contacts shift a contact's frequency, and spreading the contact time by +-25 % changes the "
             "model's mean by the factor the table shows (about 1.8 at the paper's dt), so a factor 2 either way is "
@@ -564,19 +442,6 @@ StudyResult study_energy(const StudyContext& ctx) {
             Json x = Json::object();
             x.set("max_residual", sw.max_res).set("end_residual", sw.end_res).set("rms_residual", sw.rms_res);
             x.set("order_max", sw.order_max);
-            std::vector<double> signed_end, onsets, onsets_free, energy, coh, rnd;
-            for (std::size_t k = 0; k < sw.runs.size(); ++k) {
-                const CycleRun& run = sw.runs[k];
-                signed_end.push_back(run.at.back().residual);
-                if (!run.counted) continue;
-                onsets.push_back(static_cast<double>(run.onsets.onsets));
-                onsets_free.push_back(static_cast<double>(run.onsets.onsets_free));
-                energy.push_back(run.onsets.energy);
-                coh.push_back(coherent(run.onsets, k));
-                rnd.push_back(random(run.onsets, k));
-            }
-            x.set("signed_end_residual", signed_end).set("onsets", onsets).set("onsets_free", onsets_free);
-            x.set("onset_energy", energy).set("model_coherent", coh).set("model_random", rnd);
             per.push(std::move(x));
         }
         o.set("seeds", sd).set("rms_over_seeds_of_max", ens.rms_max).set("median_over_seeds_of_max", ens.median_max);
@@ -584,19 +449,9 @@ StudyResult study_energy(const StudyContext& ctx) {
         o.set("order_rms_max", ens.order_rms_max).set("order_median_max", ens.order_median_max);
         o.set("order_rms_max_without_dt0", order_tail);
         o.set("order_rms_time_rms", ens.order_rms_rms).set("seed_orders_max", ens.seed_orders).set("per_seed", std::move(per));
-        std::vector<double> mf, rf, mw, rw, mb, rb;
-        for (std::size_t k = 0; k < model_free.size(); ++k) {
-            mf.push_back(model_free[k].mean), rf.push_back(model_free[k].rms);
-            mw.push_back(model_wall[k].mean), rw.push_back(model_wall[k].rms);
-            mb.push_back(band_free[k].mean), rb.push_back(band_free[k].rms);
-        }
-        o.set("collision_model_mean_free", mf).set("collision_model_rms_free", rf);
-        o.set("collision_model_mean_wall", mw).set("collision_model_rms_wall", rw);
-        o.set("collision_model_mean_band25", mb).set("collision_model_rms_band25", rb);
-        o.set("residual_over_coherent_k0_mean", ratio_mean).set("mean_signed_end_residual", mean_signed);
-        o.set("negative_dt2_term_at_dt0_half", q1).set("event_part_at_dt0", event0);
         j.set("b0_ensemble", std::move(o));
     }
+    j.set("contact_events", std::move(events.json));
     r.json = std::move(j);
     return r;
 }

@@ -117,11 +117,6 @@ Errors errors(const Run& run, const Run& ref, int j, const std::vector<std::int6
     return e;
 }
 
-std::string ratios(const std::vector<double>& y) {
-    std::string out;
-    for (std::size_t i = 0; i + 1 < y.size(); ++i) out += fmt::format("{}{:.2f}", i ? ", " : "", y[i] / y[i + 1]);
-    return out;
-}
 
 // A dt series: one run per k and its errors at the horizon.
 struct DtSeries {
@@ -157,7 +152,6 @@ std::size_t count_above(const std::vector<double>& y, double floor) {
     return static_cast<std::size_t>(std::count_if(y.begin(), y.end(), [&](double v) { return v > floor; }));
 }
 
-std::string g3(double v) { return fmt::format("{:.3g}", v); }
 
 }  // namespace
 
@@ -390,7 +384,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
                   {"positions, rms over grains", g3(p_rms), g3(x_rms)},
                   {"wall coordinate s", g3(p_s), g3(x_s)},
                   {"ledger residual", g3(p_res), g3(x_res)}}),
-        ratios(mod.max), ratios(mod.s), ratios(mod.residual), ratios(pla.max), ratios(pla.s), ratios(pla.residual));
+        pairwise_ratios(mod.max), pairwise_ratios(mod.s), pairwise_ratios(mod.residual), pairwise_ratios(pla.max), pairwise_ratios(pla.s), pairwise_ratios(pla.residual));
     r.markdown += fmt::format(
         "The plain scheme lags the drag by half a step, an error b/m dt/2 per unit time (b/m = {:.3g} 1/s) that is "
         "first order; at the largest dt the second-order contact error still dominates its positions, so their slope "

@@ -2,6 +2,8 @@
 
 #include "study.hpp"
 
+#include "shearcell/core/packing.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -75,6 +77,43 @@ void OnsetCounter::after_step(const Engine& e) {
         }
     std::swap(previous_, current_);
     first_ = false;
+}
+
+GasCheck gas_check(double steps_per_collision, double phi, double time, std::size_t grains, std::uint64_t seed) {
+    Material mat;
+    mat.drag = 0.0;
+    const double d = mat.diameter;
+    Scene scene;
+    scene.grains.resize(grains);
+    scene.box = cubic_box(grains, d, phi);
+    scene.material = mat;
+    scene.gravity = 0.0;
+    (void)random_packing(scene.grains, scene.box, mat, 1e-6, seed);
+    random_velocities(scene.grains, 0.05, seed);
+    const double t_c = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);
+    const double dt = t_c / steps_per_collision;
+    // No drag and no walls: nothing to guard against but a blow-up, which the
+    // hard-overlap bound still catches; the energy-growth guard is off (the
+    // drift is what is measured).
+    Engine e(std::move(scene), EngineSettings{dt, 0.2 * d, 0.5, 1e300});
+    OnsetCounter counter(mat.mass, d);
+    counter.after_step(e);
+    const double e0 = e.ledger().mechanical();
+    const auto steps = static_cast<std::int64_t>(std::llround(time / dt));
+    for (std::int64_t i = 0; i < steps; ++i) {
+        e.step();
+        counter.after_step(e);
+    }
+    GasCheck g;
+    g.steps_per_collision = steps_per_collision;
+    g.phi = phi;
+    g.time = time;
+    g.onsets = counter.count();
+    g.energy_change = e.ledger().mechanical() - e0;
+    g.model = vv_collision_error(steps_per_collision);
+    g.coherent = g.model.mean * g.onsets.energy;
+    g.random = g.model.rms * std::sqrt(g.onsets.energy2);
+    return g;
 }
 
 EventAnalysis contact_event_analysis(const std::vector<EventSeed>& seeds, const std::vector<double>& dt, const Material& mat) {

@@ -65,6 +65,22 @@ private:
     OnsetCount count_;
 };
 
+// The model's exact case: a periodic gas of free grains at volume fraction
+// `phi` (b = g = 0, Gaussian velocities of rms 0.05 m/s), where almost every
+// contact is a binary free-free collision at n = t_c / dt steps. Over `time`
+// seconds the energy change should be the model's coherent part, within its
+// random part.
+struct GasCheck {
+    double steps_per_collision = 0.0, phi = 0.0, time = 0.0;  // s
+    OnsetCount onsets;
+    double energy_change = 0.0;        // J, mechanical energy at the end minus the start
+    CollisionError model;              // at n
+    double coherent = 0.0, random = 0.0;  // J
+    [[nodiscard]] double z() const { return (energy_change - coherent) / random; }
+};
+[[nodiscard]] GasCheck gas_check(double steps_per_collision, double phi, double time, std::size_t grains,
+                                 std::uint64_t seed);
+
 // One seed's b = 0 sweep as the analysis below needs it.
 struct EventSeed {
     std::uint64_t seed = 0;

@@ -357,6 +357,39 @@ StudyResult study_energy(const StudyContext& ctx) {
     EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, cell.cfg.material);
     r.markdown += events.markdown;
 
+    // The model's exact case: a gas, where nearly every contact is one binary free-free collision.
+    const Material& mat = cell.cfg.material;
+    const double n0 = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass) / dt0;  // steps per collision at dt0
+    const std::vector<double> gas_n = q ? std::vector<double>{n0} : std::vector<double>{n0, std::sqrt(2.0) * n0, 2.0 * n0, 25.0};
+    const double gas_time = q ? 20.0 : 50.0, gas_phi = 0.2;  // s
+    const std::size_t gas_grains = 1000;
+    std::vector<std::vector<std::string>> grows;
+    double z_max = 0.0;
+    Json gas_json = Json::array();
+    for (const double n : gas_n) {
+        const GasCheck g = gas_check(n, gas_phi, gas_time, gas_grains, 7);
+        z_max = std::max(z_max, std::abs(g.z()));
+        grows.push_back({fmt::format("{:.4g}", n), fmt::format("{}", g.onsets.onsets), g3(g.onsets.energy),
+                         fmt::format("{:+.3g}", g.energy_change), fmt::format("{:+.3g}", g.model.mean),
+                         fmt::format("{:+.3g}", g.coherent), g3(g.random), fmt::format("{:.3g}", g.energy_change / g.coherent),
+                         fmt::format("{:+.2f}", g.z())});
+        Json x = Json::object();
+        x.set("steps_per_collision", n).set("onsets", static_cast<double>(g.onsets.onsets)).set("onset_energy", g.onsets.energy);
+        x.set("energy_change", g.energy_change).set("model_mean", g.model.mean).set("model_rms", g.model.rms);
+        x.set("coherent", g.coherent).set("random", g.random).set("z", g.z());
+        gas_json.push(std::move(x));
+    }
+    events.json.set("gas", std::move(gas_json));
+    r.markdown += fmt::format(
+        "\n**The model's exact case: a gas.** {} free grains in a periodic box at phi = {} (b = g = 0, Gaussian "
+        "velocities of rms 0.05 m/s), {} s at each n, the onsets counted as above. There nearly every contact is "
+        "one binary free-free collision at n steps, so the energy change should be the model's coherent part "
+        "within its random part (z = (change - coherent) / random):\n\n{}\n",
+        gas_grains, gas_phi, gas_time,
+        md_table({"n = t_c / dt", "onsets", "sum E_n (J)", "energy change (J)", "model mean", "model coherent (J)",
+                  "model random (J)", "change / coherent", "z"},
+                 grows));
+
     const std::string why = "the state energies are exact at the step ends, the path integrals (drag, the walls' "
                             "work as the trapezoid in space of the wall grains' forces) are trapezoidal, O(dt^2), and "
                             "the integrator's energy error is O(dt^2); 0.3 allows the run-to-run scatter of the "
@@ -375,6 +408,14 @@ StudyResult study_energy(const StudyContext& ctx) {
             "the other contacts shift a contact's frequency, and spreading the contact time by +-25 % changes the "
             "model's mean by the factor the table shows (about 1.8 at the paper's dt), so a factor 2 either way is "
             "the model's own uncertainty; a wrong mechanism (a sign or an order of magnitude) falls outside it");
+    r.check("gas (the model's exact case): largest |energy change - model coherent part| over the n, in units of the model's random part",
+            z_max, 0.0, 3.0, "<= 3",
+            "in a gas nearly every contact is one binary free-free collision at n = t_c / dt steps, which the model "
+            "integrates exactly as the engine does (the unit test checks that collision by collision), so the "
+            "change differs from the coherent part only by the random phases of the collisions, whose spread is "
+            "the random part; 3 of those standard deviations. Oblique collisions turn the normal during contact "
+            "and a few contacts are not binary, which the model ignores; a systematic effect of that size would "
+            "show as |z| > 3");
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
         r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",

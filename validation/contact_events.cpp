@@ -2,6 +2,7 @@
 
 #include "study.hpp"
 
+#include "shearcell/core/derived.hpp"
 #include "shearcell/core/packing.hpp"
 
 #include <algorithm>
@@ -90,8 +91,7 @@ GasCheck gas_check(double steps_per_collision, double phi, double time, std::siz
     scene.gravity = 0.0;
     (void)random_packing(scene.grains, scene.box, mat, 1e-6, seed);
     random_velocities(scene.grains, 0.05, seed);
-    const double t_c = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);
-    const double dt = t_c / steps_per_collision;
+    const double dt = derive(mat, 0.0, 1.0, {}).collision_time / steps_per_collision;
     // No drag and no walls: nothing to guard against but a blow-up, which the
     // hard-overlap bound still catches; the energy-growth guard is off (the
     // drift is what is measured).
@@ -118,7 +118,7 @@ GasCheck gas_check(double steps_per_collision, double phi, double time, std::siz
 
 EventAnalysis contact_event_analysis(const std::vector<EventSeed>& seeds, const std::vector<double>& dt, const Material& mat) {
     EventAnalysis out;
-    const double t_c = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);  // s, two free grains
+    const double t_c = derive(mat, 0.0, 1.0, {}).collision_time;  // s, two free grains
     std::vector<CollisionError> model_free, model_wall, band_free;
     std::vector<std::vector<std::string>> mrows;
     for (std::size_t k = 0; k < dt.size(); ++k) {

@@ -23,6 +23,8 @@
 #include "contact_events.hpp"
 #include "study.hpp"
 
+#include "shearcell/core/derived.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -152,7 +154,6 @@ Ensemble ensemble(std::vector<std::uint64_t> seeds, std::vector<Sweep> sweeps) {
     return e;
 }
 
-
 double rmin(const std::vector<double>& y) {
     double m = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i + 1 < y.size(); ++i) m = std::min(m, y[i] / y[i + 1]);
@@ -163,7 +164,6 @@ double rmax(const std::vector<double>& y) {
     for (std::size_t i = 0; i + 1 < y.size(); ++i) m = std::max(m, y[i] / y[i + 1]);
     return m;
 }
-
 
 }  // namespace
 
@@ -359,7 +359,7 @@ StudyResult study_energy(const StudyContext& ctx) {
 
     // The model's exact case: a gas, where nearly every contact is one binary free-free collision.
     const Material& mat = cell.cfg.material;
-    const double n0 = std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass) / dt0;  // steps per collision at dt0
+    const double n0 = derive(mat, 0.0, dt0, {}).steps_per_collision;  // at dt0
     const std::vector<double> gas_n = q ? std::vector<double>{n0} : std::vector<double>{n0, std::sqrt(2.0) * n0, 2.0 * n0, 25.0};
     const double gas_time = q ? 20.0 : 50.0, gas_phi = 0.2;  // s
     const std::size_t gas_grains = 1000;

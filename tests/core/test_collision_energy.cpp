@@ -22,13 +22,7 @@ double engine_collision(double steps_per_collision, double phase) {
     mat.drag = 0.0;
     const double d = mat.diameter, v0 = 0.05;  // m/s: peak overlap v0 / (omega d) = 2e-3 d
     const double dt = collision_time(mat) / steps_per_collision;
-    const double gap = d + 2.0 * v0 * dt * phase;
-    Scene s = empty_scene(2, cube(10 * d, {true, true, true}), mat);
-    s.grains.x.col(0) = Eigen::Vector3d(5 * d - 0.5 * gap, 5 * d, 5 * d);
-    s.grains.x.col(1) = Eigen::Vector3d(5 * d + 0.5 * gap, 5 * d, 5 * d);
-    s.grains.v.col(0) = Eigen::Vector3d(v0, 0.0, 0.0);
-    s.grains.v.col(1) = Eigen::Vector3d(-v0, 0.0, 0.0);
-    Engine e(s, settings(dt, 0.2 * d));
+    Engine e(pair_scene(mat, d + 2.0 * v0 * dt * phase, v0), settings(dt, 0.2 * d));
     e.run(static_cast<std::int64_t>(3.0 * steps_per_collision) + 4);  // the collision takes about n + 1 steps
     const Eigen::Matrix3Xd& v = e.grains().v;
     REQUIRE(v(0, 0) * v0 < 0.0);  // rebounded, and apart: no force left

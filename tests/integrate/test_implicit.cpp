@@ -31,18 +31,6 @@ EngineSettings implicit_settings(double dt, double skin, double rtol, double ato
     return s;
 }
 
-// Two free grains on the x axis, centres `gap` apart (m), approaching at
-// relative speed 2 v0 (m/s), in a periodic cube 10 d wide.
-Scene pair_scene(const Material& mat, double gap, double v0) {
-    const double d = mat.diameter;
-    Scene s = empty_scene(2, cube(10 * d, {true, true, true}), mat);
-    s.grains.x.col(0) = Eigen::Vector3d(5 * d - 0.5 * gap, 5 * d, 5 * d);
-    s.grains.x.col(1) = Eigen::Vector3d(5 * d + 0.5 * gap, 5 * d, 5 * d);
-    s.grains.v.col(0) = Eigen::Vector3d(v0, 0.0, 0.0);
-    s.grains.v.col(1) = Eigen::Vector3d(-v0, 0.0, 0.0);
-    return s;
-}
-
 // Separation x_1 - x_0 of the two grains (unwrapped), m.
 double separation(const Engine& e) {
     const Eigen::Matrix3Xd u = unwrapped_by_id(e.grains(), e.box());

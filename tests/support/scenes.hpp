@@ -53,6 +53,18 @@ inline Scene empty_scene(std::size_t n, const Box& box, const Material& mat, dou
     return s;
 }
 
+// Two free grains on the x axis, centres `gap` apart (m), approaching at
+// relative speed 2 v0 (m/s), in a periodic cube 10 d wide.
+inline Scene pair_scene(const Material& mat, double gap, double v0) {
+    const double d = mat.diameter;
+    Scene s = empty_scene(2, cube(10 * d, {true, true, true}), mat);
+    s.grains.x.col(0) = Eigen::Vector3d(5 * d - 0.5 * gap, 5 * d, 5 * d);
+    s.grains.x.col(1) = Eigen::Vector3d(5 * d + 0.5 * gap, 5 * d, 5 * d);
+    s.grains.v.col(0) = Eigen::Vector3d(v0, 0.0, 0.0);
+    s.grains.v.col(1) = Eigen::Vector3d(-v0, 0.0, 0.0);
+    return s;
+}
+
 // n free grains relaxed (FIRE) into a random packing at volume fraction phi in a
 // periodic cube, max overlap below max_overlap (in d); b = g = 0.
 inline Scene dense_packing(std::size_t n, double phi, double max_overlap, std::uint64_t seed,

@@ -48,15 +48,24 @@ std::string pairwise_ratios(const std::vector<double>& y) {
 
 std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
 
+std::string md_cell(std::string_view text) {
+    std::string out;
+    for (const char c : text) {
+        if (c == '|') out += '\\';  // |x| in a cell would end it
+        out += c == '\n' ? ' ' : c;
+    }
+    return out;
+}
+
 std::string md_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
     std::string out = "|";
-    for (const auto& h : header) out += " " + h + " |";
+    for (const auto& h : header) out += " " + md_cell(h) + " |";
     out += "\n|";
     for (std::size_t i = 0; i < header.size(); ++i) out += "---|";
     out += "\n";
     for (const auto& r : rows) {
         out += "|";
-        for (const auto& c : r) out += " " + c + " |";
+        for (const auto& c : r) out += " " + md_cell(c) + " |";
         out += "\n";
     }
     return out;

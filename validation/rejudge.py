@@ -42,7 +42,9 @@ def table(criteria, study, known):
             result = f"**FAIL** (known: {k})" if k is not None else "**FAIL**"
             unknown += k is None
             known_count += k is not None
-        rows.append(f"| {c['what']} | {c['value']:.4g} | {c['bound']} | {result} | {c['reason']} |")
+        cells = [c["what"], f"{c['value']:.4g}", c["bound"], result, c["reason"]]
+        # as md_cell in harness.cpp: a bare | would end the cell
+        rows.append("| " + " | ".join(x.replace("|", "\\|").replace("\n", " ") for x in cells) + " |")
     head = "| criterion | measured | bound | result | why this bound |\n|---|---|---|---|---|\n"
     return head + "\n".join(rows) + "\n", unknown, known_count
 

@@ -4,6 +4,7 @@
 
 #include "study.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 
@@ -17,7 +18,7 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
     std::vector<std::vector<std::string>> rows;
     double yy_rest_lo = 1e300, yy_rest_hi = 0.0, yy_after_lo = 1e300, yy_after_hi = 0.0;
     double hinge_lo = 1e300, hinge_hi = 0.0;
-    int near_hinge = 0, stiff = 0;
+    int near_hinge = 0, stiff = 0, n_runs = 0, rest_below = 0, after_below = 0;  // below: sigma_yy < P
     const auto cells = [](const CellSample& c) {
         return std::vector<std::string>{fmt::format("{:.0f} / {:.0f}", c.contacts_free, c.contacts_wall),
                                         fmt::format("{} / {}", g4(c.mean_overlap_free), g4(c.mean_overlap_wall)),
@@ -35,6 +36,9 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
             yy_rest_hi = std::max(yy_rest_hi, k.rest0.stress[1]);
             yy_after_lo = std::min(yy_after_lo, k.rest_cycles.stress[1]);
             yy_after_hi = std::max(yy_after_hi, k.rest_cycles.stress[1]);
+            ++n_runs;
+            rest_below += k.rest0.stress[1] < 1.0 ? 1 : 0;
+            after_below += k.rest_cycles.stress[1] < 1.0 ? 1 : 0;
             if (k.factor >= 3.0) {
                 ++stiff;
                 near_hinge += k.shear_max.max_hinge_distance < 1.5 ? 1 : 0;
@@ -50,13 +54,15 @@ std::string where_the_overlap_sits(const std::vector<std::vector<KRun>>& runs, c
            md_table({"seed", "k/k_paper", "contacts, rest", "overlap, rest", "stress / P, rest", "contacts, after",
                      "overlap, after", "stress / P, after", "max over the cycles"},
                     rows) +
-           fmt::format("\nsigma_yy is {:.3f} to {:.3f} of P at rest after compress and {:.3f} to {:.3f} after the cycles: "
-                       "below P, consistent with the random sidewalls, rough on the grain scale, carrying part of the "
-                       "load even through frictionless contacts (a Janssen-like screening that depends on the "
-                       "packing's history; not measured directly here); the cycles undo part of it, and the same "
-                       "geometry at rest then holds a larger mean overlap. For k >= 3 k_paper the largest overlap over the cycles sits "
+           fmt::format("\nsigma_yy is {:.3f} to {:.3f} of P at rest after compress (below P in {} of {} runs) and "
+                       "{:.3f} to {:.3f} after the cycles (below P in {} of {}). Below P is consistent with the random "
+                       "sidewalls, rough on the grain scale, carrying part of the load even through frictionless "
+                       "contacts (a Janssen-like screening that depends on the packing's history; not measured "
+                       "directly here); the cycles undo part of it, and the same geometry at rest then holds a larger "
+                       "mean overlap. For k >= 3 k_paper the largest overlap over the cycles sits "
                        "within 1.5 d of a hinge line in {} of {} runs ({:.2f} to {:.2f} d from it).\n\n",
-                       yy_rest_lo, yy_rest_hi, yy_after_lo, yy_after_hi, near_hinge, stiff, hinge_lo, hinge_hi);
+                       yy_rest_lo, yy_rest_hi, rest_below, n_runs, yy_after_lo, yy_after_hi, after_below, n_runs,
+                       near_hinge, stiff, hinge_lo, hinge_hi);
 }
 
 CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds,
@@ -99,6 +105,29 @@ CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, con
                     "of contacts; the study does not separate them. Either falls more slowly than 1/k, so the time "
                     "average over the cycles falls more slowly than the static overlaps.\n\n",
                     out.slope, kx.size(), out.ratio_lo, out.ratio_hi);
+    return out;
+}
+
+Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>& y, int degree) {
+    const auto n = static_cast<Eigen::Index>(x.size());
+    Eigen::MatrixXd a(n, degree + 1);
+    Eigen::VectorXd b(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+        for (int j = 0; j <= degree; ++j) a(i, j) = std::pow(x[static_cast<std::size_t>(i)], j);
+        b(i) = y[static_cast<std::size_t>(i)];
+    }
+    const Eigen::VectorXd coef = a.colPivHouseholderQr().solve(b);
+    Intercept out;
+    out.value = coef(0);
+    for (Eigen::Index j = 0; j <= degree; ++j) out.coeffs.push_back(coef(j));
+    const Eigen::Index dof = n - degree - 1;
+    if (dof > 0) {
+        const double s2 = (a * coef - b).squaredNorm() / static_cast<double>(dof);
+        const Eigen::MatrixXd cov = s2 * (a.transpose() * a).inverse();
+        out.error = std::sqrt(cov(0, 0));
+    } else {
+        out.error = std::nan("");
+    }
     return out;
 }
 

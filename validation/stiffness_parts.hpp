@@ -69,4 +69,12 @@ struct CollisionalPart {
 [[nodiscard]] CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs,
                                                const std::vector<std::uint64_t>& seeds, double k_paper);
 
+// Least squares y = sum_j c_j x^j (j <= degree); returns c_0 and its standard
+// error from the residuals (NaN without a degree of freedom left).
+struct Intercept {
+    double value = 0.0, error = 0.0;
+    std::vector<double> coeffs;
+};
+[[nodiscard]] Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>& y, int degree);
+
 }  // namespace shearcell::validation

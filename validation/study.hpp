@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace shearcell::validation {
@@ -97,6 +98,9 @@ struct HarnessOptions {
 int run_harness(const HarnessOptions& opt);
 
 // Markdown helpers for the report sections.
+// A markdown table cell: '|' escaped (GitHub's tables end a cell at a bare
+// one), newlines folded. md_table applies it to every cell.
+[[nodiscard]] std::string md_cell(std::string_view text);
 [[nodiscard]] std::string md_table(const std::vector<std::string>& header,
                                    const std::vector<std::vector<std::string>>& rows);
 // y[i] / y[i + 1] for each neighbouring pair, "a, b, ..." to two decimals (the

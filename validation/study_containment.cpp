@@ -22,7 +22,7 @@ StudyResult study_containment(const StudyContext& ctx) {
     const std::vector<std::uint64_t> seeds = q ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3};
     std::vector<std::vector<std::string>> rows;
     Json runs = Json::array();
-    int silent_losses = 0, escapes_with_backstops = 0;
+    int silent_losses = 0, escapes_with_backstops = 0, backstop_runs = 0, backstop_reached = 0;
     for (const double t : {1.0, 1.25, 1.5})
         for (const bool backstops : {true, false})
             for (const std::uint64_t seed : seeds) {
@@ -61,6 +61,8 @@ StudyResult study_containment(const StudyContext& ctx) {
                 const bool named = outcome == "stopped" && message.find("has left the shear cell") != std::string::npos;
                 if (!contained && !named) ++silent_losses;
                 if (backstops && !contained) ++escapes_with_backstops;
+                backstop_runs += backstops ? 1 : 0;
+                backstop_reached += backstops && touched > 0.0 ? 1 : 0;
                 rows.push_back({fmt::format("{} d", t), backstops ? "on" : "off", fmt::format("{}", seed), outcome,
                                 fmt::format("{:.0f} -> {:.0f}", first, last), fmt::format("{:.0f}", touched),
                                 message.empty() ? "-" : message.substr(0, 160)});
@@ -75,13 +77,23 @@ StudyResult study_containment(const StudyContext& ctx) {
         "of spec section 3, with and without the backstop planes, seeds {}. \"free grains\" is the time series' "
         "`free_inside` at the first and last row; \"touched\" counts the free grains that ever touched a backstop "
         "(with backstops off, nothing counts). A run without backstops either keeps every grain or stops with the "
-        "containment error naming the grain.\n\n{}\n",
+        "containment error naming the grain.\n\n{}\n"
+        "A free grain reached a backstop in {} of the {} runs with backstops{}. The planes themselves are tested on "
+        "a wall with a hole in it (tests/core/test_cell_drive.cpp, \"backstop planes move with their walls, stop "
+        "grains that pass a hole, and keep the ledger closed\": without them the grains run out and the "
+        "containment guard stops the run; with them every grain stays in and is pushed back).\n",
         edge, cycles, fmt::join(seeds, ", "),
-        md_table({"wall", "backstops", "seed", "outcome", "free grains", "touched a backstop", "message"}, rows));
+        md_table({"wall", "backstops", "seed", "outcome", "free grains", "touched a backstop", "message"}, rows),
+        backstop_reached, backstop_runs,
+        backstop_reached == 0 ? ": the random walls alone held every grain, so the second criterion below is not "
+                                "exercised by these runs"
+                              : "");
     r.check("runs that lost a grain without the containment error", silent_losses, 0.0, 0.0, "0",
             "a free grain outside the cell is an error, never a silent loss");
     r.check("runs with backstops in which a grain left", escapes_with_backstops, 0.0, 0.0, "0",
-            "the backstop planes guarantee containment");
+            fmt::format("a grain that reaches a backstop plane is held by it (reached in {} of {} runs here; the "
+                        "planes' own test is named in the text)", backstop_reached, backstop_runs));
+    r.json.set("backstop_runs", backstop_runs).set("backstop_reached", backstop_reached);
     r.json.set("runs", std::move(runs));
     return r;
 }

@@ -107,7 +107,9 @@ double omega_max(const Grains& g, const Box& box, const Material& mat) {
 struct StabilityRun {
     bool stopped = false;
     std::string message;
-    double growth = 0.0;  // max energy / initial energy
+    double growth = 0.0;      // max energy / initial energy
+    int steps = 0;            // steps taken (fewer than asked where a guard stopped it)
+    double omega_end = 0.0;   // rad/s: omega_max of the network at the end (completed runs)
 };
 
 StabilityRun run_at(const Scene& scene, double dt, int steps) {
@@ -116,10 +118,11 @@ StabilityRun run_at(const Scene& scene, double dt, int steps) {
     const double e0 = e.ledger().mechanical();
     double emax = e0;
     try {
-        for (int s = 0; s < steps; ++s) {
+        for (; out.steps < steps; ++out.steps) {
             e.step();
             emax = std::max(emax, e.ledger().mechanical());
         }
+        out.omega_end = omega_max(e.grains(), scene.box, scene.material);
     } catch (const BlowUpError& err) {
         out.stopped = true;
         out.message = err.what();
@@ -131,9 +134,7 @@ StabilityRun run_at(const Scene& scene, double dt, int steps) {
 std::string short_message(const Outcome& o) {
     std::string m = o.ran ? "completed" : o.message;
     if (m.size() > 220) m = m.substr(0, 217) + "...";
-    for (char& c : m)
-        if (c == '|' || c == '\n') c = ' ';
-    return m;
+    return m;  // md_table escapes its '|' (dt |dQ/ds| / b_w)
 }
 
 }  // namespace
@@ -157,7 +158,7 @@ StudyResult study_extreme(const StudyContext& ctx) {
         {"k x 1e4 at the paper's dt (cell)", cell + "[material]\nstiffness = 6.54e6\n", "stop", "stability limit"},
         {"k x 1e4 at the paper's dt (box)", box + "[material]\nstiffness = 6.54e6\n", "stop", "stability limit"},
         {"b = 0 (box)", box + "[material]\ndrag = 0.0\n", "run", ""},
-        {"b = 0 (cell: nothing settles the pour)", cell + "[material]\ndrag = 0.0\n", "stop", ""},
+        {"b = 0 (cell: nothing brings the pour to rest)", cell + "[material]\ndrag = 0.0\n", "stop", "material.drag"},
         {"g = 0 from the start (cell: nothing pours)", cell + "[forces]\ngravity = 0.0\n", "stop", "gravity"},
         {"g = 0 after the deposit (cell)", cell + "gravity_after_deposit = false\n", "run", ""},
         {"P x 100 (cell)", cell + "pressure = 95400.0\n", "either", "overlap"},
@@ -200,17 +201,28 @@ StudyResult study_extreme(const StudyContext& ctx) {
     // stop being bounded? The contact network changes as grains move (contacts
     // open and close), so its omega_max wanders; the transition is expected
     // near, not exactly at, the initial estimate.
+    // Bounded: the largest mechanical energy below 10 times the initial. A
+    // stable step amplifies a mode's energy by at most 1/(1 - (omega dt/2)^2)
+    // (5.3 at 0.9 of the limit); past the limit a mode grows geometrically.
+    constexpr double bounded_growth = 10.0;
     std::vector<double> factors{0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25}, growth;
     double first_unstable = 0.0, last_stable = 0.0;
+    double wander_lo = 1e300, wander_hi = 0.0;  // omega_max at the end of the completed runs / the initial
     for (const double f : factors) {
         const StabilityRun run = run_at(scene, f * limit, 4000);
-        const bool bounded = !run.stopped && run.growth < 10.0;
+        const bool bounded = !run.stopped && run.growth < bounded_growth;
         growth.push_back(run.stopped ? 1e12 : run.growth);
         if (bounded && first_unstable == 0.0) last_stable = f;
         if (!bounded && first_unstable == 0.0) first_unstable = f;
+        if (!run.stopped) {
+            wander_lo = std::min(wander_lo, run.omega_end / w);
+            wander_hi = std::max(wander_hi, run.omega_end / w);
+        }
         rows.push_back({fmt::format("dt = {} x 2/omega_max (packing, b = g = 0)", f), run.stopped ? "stopped (BlowUpError)" : "ran",
-                        run.stopped ? run.message.substr(0, 200)
-                                    : fmt::format("energy max/initial {:.4g} over 4000 steps{}", run.growth, bounded ? "" : ": unbounded"),
+                        run.stopped ? fmt::format("after {} steps, the energy up to {:.3g} times the initial: {}", run.steps,
+                                                  run.growth, run.message.substr(0, 200))
+                                    : fmt::format("energy max/initial {:.4g} over 4000 steps{}; omega_max at the end {:.3f} "
+                                                  "of the initial", run.growth, bounded ? "" : ": unbounded", run.omega_end / w),
                         "-", "-"});
     }
     r.plots.push_back({"extreme_stability.png", "Velocity-Verlet near the stability limit of the contact network",
@@ -228,11 +240,13 @@ StudyResult study_extreme(const StudyContext& ctx) {
         q ? "quick:" : "full:", q ? 5 : 8, scene.grains.size(), w, limit, binary,
         md_table({"case", "outcome", "message", "non-finite numbers in the output", "expected"}, rows));
     r.markdown += fmt::format(
-        "\nThe largest stable step of the ladder is {} x 2/omega_max and the first unbounded one {} x the "
-        "estimate from the initial contact network: the limit moves as the network changes (the packing is "
-        "compressed, overlaps up to 0.05 d, and rearranges as it expands), and a run past it is stopped by a "
-        "guard, with no NaN written.\n",
-        last_stable, first_unstable);
+        "\nBounded means the largest mechanical energy stays below {} times the initial over the run (a stable step "
+        "amplifies a mode's energy by at most 1/(1 - (omega dt/2)^2), 5.3 at 0.9 of the limit). The largest "
+        "bounded step of the ladder is {} x 2/omega_max and the first unbounded one {} x the estimate from the "
+        "initial contact network. The limit moves as the network changes (the packing is compressed, overlaps up "
+        "to 0.05 d, and rearranges as it expands): at the end of the completed runs omega_max is {:.3f} to {:.3f} "
+        "times the initial. A run past the limit is stopped by a guard, with no NaN written.\n",
+        bounded_growth, last_stable, first_unstable, wander_lo, wander_hi);
     r.check("cases with the expected outcome (of " + std::to_string(cases.size()) + ")",
             static_cast<double>(cases.size() - wrong), static_cast<double>(cases.size()), static_cast<double>(cases.size()),
             "all", "each case either runs or stops naming its cause");
@@ -241,9 +255,12 @@ StudyResult study_extreme(const StudyContext& ctx) {
     r.json.set("cases", std::move(table)).set("omega_max", w).set("stability_limit_dt", limit).set("binary_limit_dt", binary);
     r.check("largest stable dt of the ladder, in units of 2/omega_max", last_stable, 0.7, 1.1, "[0.7, 1.1]",
             "velocity-Verlet is stable below 2/omega_max for a fixed network; the network changes as contacts "
-            "open and close, which moves the limit by some tens of percent");
+            "open and close, which moves the limit (the ladder's steps are 0.1 to 0.2 apart; omega_max at the "
+            "end of the completed runs is in the text)");
     r.check("first unbounded dt of the ladder, in units of 2/omega_max", first_unstable, 0.8, 1.25, "[0.8, 1.25]",
-            "as above: above the limit the energy grows geometrically");
+            "as above: past the limit a mode's energy grows geometrically until a guard stops the run (the table "
+            "gives the energy it reached and the step)");
+    r.json.set("omega_end_over_initial", std::vector<double>{wander_lo, wander_hi});
     r.json.set("ladder_factors", factors).set("ladder_growth", growth);
     return r;
 }

@@ -51,6 +51,8 @@ StudyResult study_overlap(const StudyContext& ctx) {
     double max_seen = 0.0;
     std::vector<double> t_series, max_series, mean_series;
     collect_overlaps(*sim.engine, overlaps);
+    const double max_start = overlaps.empty() ? 0.0 : *std::max_element(overlaps.begin(), overlaps.end());
+    const std::int64_t shear_start = sim.engine->step_index();
     for (int s = 1; s <= samples; ++s) {
         sim.engine->run(spc / samples);
         const std::size_t before = overlaps.size();
@@ -94,7 +96,29 @@ StudyResult study_overlap(const StudyContext& ctx) {
     r.plots.push_back({"overlap_time.png", "Largest and mean overlap during the cycle", "cycle", "overlap (d)", false,
                        true, {{"max", t_series, max_series, "o-"}, {"mean", t_series, mean_series, "s-"}}});
 
-    // The hard bound: the same cell, the guard set below the overlaps it has.
+    // The hard bound in the sheared packing: the same compressed cell sheared
+    // again with guard.hard_overlap between the largest overlap at the start
+    // of the cycle and the largest during it, so the guard must fire during
+    // the shear, on a pair of grains.
+    const double bound_shear = 0.5 * (max_start + max_seen);
+    std::string stop_shear;
+    std::int64_t stop_step = -1;
+    {
+        CompressedCell guarded = cell;
+        guarded.cfg.guard.hard_overlap = bound_shear;
+        CellSim g = shear_from(guarded, {});
+        try {
+            g.engine->run(spc);
+        } catch (const BlowUpError& e) {
+            stop_shear = e.what();
+            stop_step = g.engine->step_index() - shear_start;
+        }
+    }
+    const bool shear_stopped = stop_shear.find("between grains") != std::string::npos &&
+                               stop_shear.find("hard bound") != std::string::npos && stop_step > 0 && stop_step <= spc;
+
+    // The same through `shearcell run` from a config: the guard set to half the largest overlap of the cycle.
+    // It fires at the first overlap past it, which comes before the cycle (the compressed packing holds more).
     std::string stop;
     {
         const std::filesystem::path dir = ctx.work / "hard";
@@ -117,22 +141,39 @@ StudyResult study_overlap(const StudyContext& ctx) {
         "A cell of L = {} d at the paper's material, P, g and dt, A = 0.1, compressed and sheared for one cycle "
         "(omega = {:.4g} rad/s); every contact's overlap sampled at {} instants: {} overlaps. P d / k = {:.3g}.\n\n"
         "{}\n"
-        "The stated bound is 0.05 d: a contact carries a force of order P d^2 (the load over one grain's area), "
-        "so overlaps are of order P d / k = {:.2g} d; gravity adds m g / (k d) = 1e-4 d per grain of depth above; "
-        "and the contact forces of a jammed packing are distributed exponentially, so the tail stays within about "
-        "ten times the mean. The default hard bound (guard.hard_overlap = 0.2 d) is four times the stated one. A run with the hard bound "
-        "set to half the largest overlap seen ({:.3g} d) stopped with: \"{}\"\n",
+        "The stated bound is 0.05 d = {:.1f} P d / k: a contact carries a force of order P d^2 (the load over one "
+        "grain's area), so overlaps are of order P d / k = {:.2g} d; gravity adds m g / (k d) = 1e-4 d per grain of "
+        "depth above. The overlaps' tail falls off exponentially (figure), so the largest of the {} samples is only "
+        "{:.1f} times their mean; an overlap past 0.05 d means a force more than ten times the load's share of one "
+        "grain, a sign of a wrong dt or k. The default hard bound (guard.hard_overlap = 0.2 d) is four times the "
+        "stated one.\n\n"
+        "The hard bound, in the sheared packing: the same compressed cell sheared again with guard.hard_overlap = "
+        "{:.4g} d, between the largest overlap at the start of the cycle ({:.4g} d) and the largest during it, "
+        "stopped {} with: \"{}\"\n\n"
+        "The same through `shearcell run`, from a config with guard.hard_overlap = {:.3g} d (half the largest overlap "
+        "of the cycle): the guard fires at the first overlap past it, before the cycle begins (the compressed "
+        "packing already holds {:.3g} d): \"{}\"\n",
         edge, omega, samples + 1, overlaps.size(), pd_k,
         md_table({"mean", "99 %", "99.9 %", "max"},
                  {{fmt::format("{:.3g} d", mean), fmt::format("{:.3g} d", p99), fmt::format("{:.3g} d", p999),
                    fmt::format("{:.3g} d", max_seen)}}),
-        pd_k, 0.5 * max_seen, stop.empty() ? "(it did not stop)" : stop.substr(0, 300));
+        bound / pd_k, pd_k, overlaps.size(), max_seen / mean, bound_shear, max_start,
+        stop_step > 0 ? fmt::format("{} steps into the cycle ({:.3f} of it)", stop_step,
+                                    static_cast<double>(stop_step) / static_cast<double>(spc))
+                      : std::string("(it did not stop)"),
+        stop_shear.substr(0, 300), 0.5 * max_seen, max_start, stop.empty() ? "(it did not stop)" : stop.substr(0, 300));
     r.check("largest overlap during the cycle (d)", max_seen, 0.0, bound, "< 0.05 d",
-            "the stated bound: ten times the mean overlap scale P d/k at the paper's load");
-    r.check("run with the hard bound below its overlaps stopped naming the bound", stop.find("hard bound") != std::string::npos ? 1.0 : 0.0,
-            1.0, 1.0, "1", "crossing guard.hard_overlap must stop the run with an error naming it");
+            fmt::format("the stated bound, {:.1f} times the overlap scale P d/k at the paper's load: a force past "
+                        "ten times the load's share of one grain", bound / pd_k));
+    r.check("sheared packing with the hard bound below its overlaps: stopped during the cycle, naming the pair and "
+            "the bound", shear_stopped ? 1.0 : 0.0, 1.0, 1.0, "1",
+            "crossing guard.hard_overlap between two grains must stop the run with an error naming it, at the step "
+            "it happens");
+    r.check("run command with the hard bound below its overlaps stopped naming the bound", stop.find("hard bound") != std::string::npos ? 1.0 : 0.0,
+            1.0, 1.0, "1", "the config key guard.hard_overlap reaches the guard of a user's run");
     r.json.set("mean", mean).set("p99", p99).set("p999", p999).set("max", max_seen).set("count", static_cast<std::int64_t>(overlaps.size()));
-    r.json.set("hard_bound_message", stop);
+    r.json.set("hard_bound_message", stop).set("shear_hard_bound", bound_shear).set("shear_hard_bound_message", stop_shear);
+    r.json.set("shear_hard_bound_step", stop_step).set("max_at_start", max_start);
     return r;
 }
 

@@ -49,7 +49,6 @@
 
 #include "shearcell/core/error.hpp"
 
-#include <Eigen/Dense>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -133,35 +132,6 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
-}
-
-// Least squares y = sum_j c_j x^j (j <= degree); returns c_0 and its standard
-// error from the residuals (NaN without a degree of freedom left).
-struct Intercept {
-    double value = 0.0, error = 0.0;
-    std::vector<double> coeffs;
-};
-Intercept fit_intercept(const std::vector<double>& x, const std::vector<double>& y, int degree) {
-    const auto n = static_cast<Eigen::Index>(x.size());
-    Eigen::MatrixXd a(n, degree + 1);
-    Eigen::VectorXd b(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-        for (int j = 0; j <= degree; ++j) a(i, j) = std::pow(x[static_cast<std::size_t>(i)], j);
-        b(i) = y[static_cast<std::size_t>(i)];
-    }
-    const Eigen::VectorXd coef = a.colPivHouseholderQr().solve(b);
-    Intercept out;
-    out.value = coef(0);
-    for (Eigen::Index j = 0; j <= degree; ++j) out.coeffs.push_back(coef(j));
-    const Eigen::Index dof = n - degree - 1;
-    if (dof > 0) {
-        const double s2 = (a * coef - b).squaredNorm() / static_cast<double>(dof);
-        const Eigen::MatrixXd cov = s2 * (a.transpose() * a).inverse();
-        out.error = std::sqrt(cov(0, 0));
-    } else {
-        out.error = std::nan("");
-    }
-    return out;
 }
 
 }  // namespace
@@ -273,10 +243,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             keep_hi = std::max(keep_hi, quenched / arrive);
             ke0_lo = std::min(ke0_lo, k.zero_kinetic / mgd);
             ke0_hi = std::max(ke0_hi, k.zero_kinetic / mgd);
-            for (const double ke : k.turn_kinetic) {
-                ket_lo = std::min(ket_lo, ke / mgd);
-                ket_hi = std::max(ket_hi, ke / mgd);
-            }
+            const double ket = 0.5 * (k.turn_kinetic[0] + k.turn_kinetic[1]) / mgd;  // as the table has it
+            ket_lo = std::min(ket_lo, ket);
+            ket_hi = std::max(ket_hi, ket);
             prows.push_back({fmt::format("{}", sz.seeds[s]), g4(k.factor), g4(rest), g4(k.zero_mean_overlap),
                              fmt::format("{:.3f}", k.zero_mean_overlap / rest), g4(k.zero_kinetic / mgd),
                              g4(k.turn_mean_overlap[0]), g4(k.turn_mean_overlap[1]), fmt::format("{:.3f}", turn / rest),
@@ -298,8 +267,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         if (kx[i] == f_next) { q_lo += std::log(turn_q[i]); ++n_lo; }
     }
     const double slope_quenched_top = (q_hi / n_hi - q_lo / n_lo) / std::log(f_top / f_next);
-    // The quenched turning points over the stiff range, k >= 3 k_paper, where their ratio to the rest value
-    // has levelled off in full mode (1.37 to 1.50 from 3 to 300 k_paper, seed 1).
+    // The quenched turning points over the stiff range, k >= 3 k_paper. The window was chosen from seed 1's
+    // full run, where their ratio to the rest value is flat from 3 k_paper on (1.37 to 1.50); in seeds 2 and 3
+    // it still grows there, and the text says so per seed.
     constexpr double k_stiff = 3.0;
     std::vector<double> kq, turn_q_stiff;
     for (std::size_t i = 0; i < kx.size(); ++i)
@@ -308,6 +278,21 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             turn_q_stiff.push_back(turn_q[i]);
         }
     const double slope_quenched_stiff = loglog_slope(kq, turn_q_stiff);
+    // Per seed: quenched / rest at k_stiff and at the stiffest k. Levelled off: within 10 %.
+    std::string q_ratio_text;
+    int levelled = 0, with_both = 0;
+    for (std::size_t s = 0; s < runs.size(); ++s) {
+        double a = 0.0, b = 0.0;
+        for (const KRun& k : runs[s]) {
+            const double ratio = 0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap) / k.rest0.mean_overlap;
+            if (k.factor == k_stiff) a = ratio;
+            if (k.factor == f_top) b = ratio;
+        }
+        if (!(a > 0.0 && b > 0.0)) continue;
+        ++with_both;
+        levelled += std::abs(b / a - 1.0) < 0.1 ? 1 : 0;
+        q_ratio_text += fmt::format("{}{:.3f} -> {:.3f} in seed {}", q_ratio_text.empty() ? "" : ", ", a, b, sz.seeds[s]);
+    }
     const CollisionalPart coll = collisional_part(runs, sz.seeds, k_paper);
     // The relaxed state after the cycles over the rest value at the softest k that ran and at the stiffest.
     const double f_first = *std::min_element(kx.begin(), kx.end());
@@ -503,9 +488,11 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "So the overlap of the sheared packing has two parts. (1) A static part: at the turning points the "
         "tilted walls hold the packing at contact forces above the load-set ones (it stays when the packing is "
         "quenched there). Its ratio to the rest value grows with k at the soft end, where the tilt is taken up "
-        "elastically (a force ∝ k times the imposed strain), and levels off where rearrangements cap it at "
-        "what the load can hold (∝ P, k-independent): over k >= {} k_paper the quenched turning points fall "
-        "as k^{:.4f}. (2) A part that falls more slowly than 1/k, in the moving packing at theta = 0 (next "
+        "elastically (a force ∝ k times the imposed strain), and should level off where rearrangements cap it at "
+        "what the load can hold (∝ P, k-independent). From {} to {} k_paper the quenched/rest ratio goes {}: "
+        "within 10 % (levelled off) in {} of {} seeds. Over k >= {} k_paper (a window "
+        "chosen from seed 1's full run, where the ratio is flat from there on) the quenched turning points fall "
+        "as k^{:.4f}, pooled over seeds. (2) A part that falls more slowly than 1/k, in the moving packing at theta = 0 (next "
         "paragraph): collisions at the speed the walls set (∝ k^-1/2) and overlap next to the hinges that does "
         "not depend on k. The time average over the cycles, k^{:.3f}, mixes the two. The largest overlap over the cycles sits on a free grain next to a hinge "
         "(table below): where a sidewall turns about its hinge line next to the fixed top, the gap between "
@@ -522,6 +509,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                     : fmt::format("{:.3f} at {} k_paper and {:.3f} at {} k_paper (mean over seeds), so the cycles "
                                   "leave a static excess at the rest geometry too, growing with k",
                                   rl_first, f_first, rl_top, f_top),
+        k_stiff, f_top, q_ratio_text.empty() ? std::string("(not measured)") : q_ratio_text, levelled, with_both,
         k_stiff, slope_quenched_stiff, slope_mean_sh);
     r.markdown += coll.markdown;
     r.markdown += where_the_overlap_sits(runs, sz.seeds);
@@ -556,8 +544,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.check(fmt::format("log-log slope of the mean overlap at the turning points, quenched, for k >= {} k_paper", k_stiff),
             slope_quenched_stiff, -1.1, -0.9, "-1 +- 0.1",
             "the static state the tilted walls hold: once rearrangements cap its contact forces at what the load "
-            "can hold (its ratio to the rest value levelled off, table), they are k-independent and the overlap "
-            "falls as 1/k; the range starts where that ratio stops growing in full mode, the tolerance as at rest");
+            "can hold (where its ratio to the rest value levels off: see the text, per seed), they are k-independent and the overlap "
+            "falls as 1/k; the range starts where that ratio stops growing in seed 1's full run, the tolerance as "
+            "at rest");
     r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
             1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "

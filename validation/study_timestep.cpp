@@ -408,6 +408,11 @@ StudyResult study_timestep(const StudyContext& ctx) {
         eps, lam, 1e3 / lam, overlap_scale, t_div > 0.0 ? fmt::format("{:.3g}", t_div) : "(never)",
         mod.contacts_differ[0], c0.back(), href.contacts.size(), t_order > 0.0 ? fmt::format("{:.3g}", t_order) : "the end",
         o_max.back(), t_ms.back(), o_res.back(), o_s.back());
+    double time_ratio_lo = 1e300, time_ratio_hi = 0.0;  // plain / modified seconds
+    for (std::size_t i = 0; i < mod.seconds.size(); ++i) {
+        time_ratio_lo = std::min(time_ratio_lo, pla.seconds[i] / mod.seconds[i]);
+        time_ratio_hi = std::max(time_ratio_hi, pla.seconds[i] / mod.seconds[i]);
+    }
     r.markdown += fmt::format(
         "**CVODE tolerance sweep** of the wall law at dt0, against rtol 1e-12 at dt0 (the same grain step, so only "
         "the wall's tolerance error remains), at t_h; CVODE's counters over the {} advances (one per grain step):\n\n{}\n"
@@ -417,21 +422,35 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "resolves the wall's own relaxation (rate k N_c / b_w), so its work grows far less than the number of grain "
         "steps. At rtol 1e-12 the wall takes {:.0f}% of the stepping time at dt0 (the time at rtol 1e-3 is the grains' "
         "share), so the dt sweeps' timings, all at rtol 1e-12, include that cost. At k = {} the plain scheme's position error is {:.3g} times the "
-        "modified one's, in {:.2g} times its time (the two schemes do the same work per step).\n\n",
+        "modified one's, in {:.2g} times its time; the two schemes evaluate the same forces per step, so that ratio "
+        "is the noise of a shared machine ({:.2f} to {:.2f} over k = 0..{}).\n\n",
         r0.wall.advances, md_table({"rtol", "max ds (m)", "max dx (d)", "CVODE steps", "rhs evaluations", "Jacobians", "seconds"}, w_rows),
         mod.s[0], cell.cfg.scene.cell.wall_rtol, s_default / mod.s[0], r0.wall.steps, mod.runs.back().wall.steps, kmax,
         std::ldexp(1.0, kmax), 100.0 * (1.0 - w_sec.front() / mod.seconds[0]), kmax, pla.max.back() / mod.max.back(),
-        pla.seconds.back() / mod.seconds.back());
+        pla.seconds.back() / mod.seconds.back(), time_ratio_lo, time_ratio_hi, kmax);
     std::vector<std::vector<std::string>> d_rows;
     for (std::size_t i = 0; i < dfl.dt.size(); ++i)
         d_rows.push_back({fmt::format("{}", i), g3(dfl.max[i]), g3(dfl.s[i]), fmt::format("{:.4f}", dfl.seconds[i]),
                           fmt::format("{:.4f}", mod.seconds[i])});
+    // Where the default tolerance shows: the first k at which an error exceeds twice the rtol 1e-12 one.
+    double x_ratio_hi = 0.0;
+    int s_floor_k = -1;
+    for (std::size_t i = 0; i < dfl.dt.size(); ++i) {
+        x_ratio_hi = std::max(x_ratio_hi, dfl.max[i] / mod.max[i]);
+        if (s_floor_k < 0 && dfl.s[i] > 2.0 * mod.s[i]) s_floor_k = static_cast<int>(i);
+    }
     r.markdown += fmt::format(
         "The modified scheme at the default rtol {:.0e}, as a user runs it (work-precision panels). At k = 0 it "
         "takes {:.2g} of the time at rtol 1e-12; at k = {} its position error is {:.3g} times and its error of s "
-        "{:.3g} times the ones at rtol 1e-12, so in this range the default tolerance sets no visible floor. "
+        "{:.3g} times the ones at rtol 1e-12. So the default tolerance sets no visible floor on the positions in "
+        "this range (at most {:.3g} times the rtol 1e-12 error at any k), and {}. "
         "Timings are the least of 3 runs on a shared machine.\n\n{}\n",
         rtol_default, dfl.seconds[0] / mod.seconds[0], kmax, dfl.max.back() / mod.max.back(), dfl.s.back() / mod.s.back(),
+        x_ratio_hi,
+        s_floor_k < 0 ? std::string("none on s either (within a factor 2 at every k)")
+                      : fmt::format("it does set one on s from k = {} on (more than twice the rtol 1e-12 error "
+                                    "there; {:.2g} m at k = {}), {:.2g} times the dt0 error of s",
+                                    s_floor_k, dfl.s.back(), kmax, dfl.s.back() / mod.s[0]),
         md_table({"k", "max dx (d)", "max ds (m)", "seconds", "seconds at rtol 1e-12"}, d_rows));
     // How the tightest implicit run compares with the reference's own error.
     const double ref_err = mod.max.back() / 16.0;
@@ -446,8 +465,10 @@ StudyResult study_timestep(const StudyContext& ctx) {
         "against the same velocity-Verlet reference, atol = rtol / 100 d. Counters are CVODE's over the horizon; "
         "seconds of that one run:\n\n{}\n"
         "The position error falls with the tolerance as rtol^{:.2g} (least squares over the sweep); the "
-        "smallest, {:.3g} d at rtol {:.0e}, is {:.2g} times the reference's own error estimate ({:.2g} d), so "
-        "the two integrators, built independently, agree to within their error estimates. At equal position error "
+        "smallest, {:.3g} d at rtol {:.0e}, is {:.2g} times the reference's own error estimate ({:.2g} d) and "
+        "{:.2g} times that plus the implicit run's tolerance scale rtol L ({:.2g} d), the ratio the criterion "
+        "below bounds: the two integrators, built independently, agree to within their error estimates combined. "
+        "At equal position error "
         "the implicit integrator costs more than velocity-Verlet at this stiffness (work-precision panels): a "
         "contact is about 180 times underdamped, so BDF has to resolve the ringing with steps shorter than a "
         "collision, and each step costs Newton iterations with a sparse factorization (notes/performance.md). It is "
@@ -456,7 +477,8 @@ StudyResult study_timestep(const StudyContext& ctx) {
         md_table({"rtol", "max dx (d)", "rms dx (d)", "max ds (m)", "|residual| (J)", "CVODE steps", "rhs evaluations",
                   "Jacobians", "factorizations", "error-test failures", "seconds"},
                  i_rows),
-        p_imp, i_max[best], imp_rtols[best], i_max[best] / ref_err, ref_err);
+        p_imp, i_max[best], imp_rtols[best], i_max[best] / ref_err, ref_err,
+        i_max[best] / (ref_err + imp_rtols[best] * edge), imp_rtols[best] * edge);
 
     const std::string why = "velocity-Verlet is second order for forces that are Lipschitz in x (the linear spring "
                             "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
@@ -472,9 +494,10 @@ StudyResult study_timestep(const StudyContext& ctx) {
     r.check("implicit (cvode-bdf) at its tightest rtol: max position error against the Verlet reference, over the "
             "reference's own error estimate plus the implicit run's tolerance scale",
             i_max[best] / (ref_err + imp_rtols[best] * edge), 0.0, 10.0, "< 10",
-            "independent integrators of one ODE system agree to within their error estimates: the reference's "
-            "(the k = kmax error / 16, order 2) and CVODE's (rtol |x|, |x| ~ L = edge d, in d); 10 allows the "
-            "growth of local errors over the horizon");
+            fmt::format("independent integrators of one ODE system agree to within their error estimates: the "
+                        "reference's (the k = kmax error / 16, order 2) and CVODE's (rtol |x|, |x| ~ L = edge d, in "
+                        "d, a local error per step); 10 allows the growth of local errors over the horizon, e^(lambda "
+                        "t_h) = {:.2g} at the measured divergence rate lambda", std::exp(lam * t_h)));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
         r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",

@@ -454,6 +454,12 @@ EngineSettings check_cell_config(const Config& cfg) {
     if (!(cfg.forces.gravity > 0.0))
         throw InputError(fmt::format("{}: scene.kind = \"cell\" needs forces.gravity > 0 to pour the packing",
                                      cfg.source.string()));
+    if (!(cfg.material.drag > 0.0))
+        throw InputError(fmt::format(
+            "{}: scene.kind = \"cell\" needs material.drag > 0 (it is {:g} kg/s): contacts have no damping, so drag "
+            "alone brings the pour and the compress to rest, the load ramps over drag times m/b, and the "
+            "overdamped bottom wall's friction is N_b b; b = 0 runs in a periodic box (scene.kind = \"box\")",
+            cfg.source.string(), cfg.material.drag));
     if (cfg.forces.fluid.model == FluidModel::affine && (cfg.forces.fluid.shear_rate != 0.0 || cfg.forces.fluid.y_ref != 0.0))
         throw InputError(fmt::format("{}: forces.fluid.shear_rate and forces.fluid.y_ref are set by the shear cell "
                                      "(theta_dot / cos^2 theta, at rest at the hinge height); leave them at 0",

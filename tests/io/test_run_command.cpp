@@ -214,6 +214,22 @@ TEST_CASE("a time step above the binary-contact stability limit is refused befor
     CHECK_FALSE(fs::exists(dir / "out"));
 }
 
+TEST_CASE("a shear cell without gravity or without drag is refused before anything is written", "[app][run][cell]") {
+    // Nothing pours without gravity, and nothing comes to rest without drag
+    // (frictionless, undamped contacts): both are refused by name at once,
+    // not after a pour that never settles.
+    const fs::path dir = test::scratch_dir("run_command_cell_refused");
+    const fs::path cfg = write_file(dir / "cell.toml", "[scene]\nkind = \"cell\"\n");
+    const std::string no_drag = shearcell::test::message_of<InputError>(
+        [&] { (void)run_command(options(cfg, dir / "out", {"material.drag=0"})); });
+    CHECK_THAT(no_drag, Contains("material.drag > 0"));
+    CHECK_THAT(no_drag, Contains("cell.toml"));
+    const std::string no_gravity = shearcell::test::message_of<InputError>(
+        [&] { (void)run_command(options(cfg, dir / "out", {"forces.gravity=0"})); });
+    CHECK_THAT(no_gravity, Contains("forces.gravity > 0"));
+    CHECK_FALSE(fs::exists(dir / "out"));
+}
+
 TEST_CASE("convert exports the final frame to extended XYZ and LAMMPS data losslessly", "[app][convert]") {
     const fs::path dir = test::scratch_dir("run_command_convert");
     const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);

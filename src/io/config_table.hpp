@@ -168,7 +168,7 @@ void describe(Config& c, V& v) {
     v(m.mass, "material.mass", "kg", gt(0), "grain mass m");
     v(m.diameter, "material.diameter", "m", gt(0), "grain diameter d (the unit of every key given in d)");
     v(m.stiffness, "material.stiffness", "N/m", gt(0), "contact spring constant k of eq. 1");
-    v(m.drag, "material.drag", "kg/s", ge(0), "Stokes drag constant b; 0 removes the drag term");
+    v(m.drag, "material.drag", "kg/s", ge(0), "Stokes drag constant b; 0 removes the drag term (box and imported scenes; a shear cell needs b > 0 to come to rest)");
 
     SceneConfig& s = c.scene;
     v(s.kind, "scene.kind", "", any,

@@ -243,10 +243,13 @@ StudyResult study_extreme(const StudyContext& ctx) {
         "\nBounded means the largest mechanical energy stays below {} times the initial over the run (a stable step "
         "amplifies a mode's energy by at most 1/(1 - (omega dt/2)^2), 5.3 at 0.9 of the limit). The largest "
         "bounded step of the ladder is {} x 2/omega_max and the first unbounded one {} x the estimate from the "
-        "initial contact network. The limit moves as the network changes (the packing is compressed, overlaps up "
-        "to 0.05 d, and rearranges as it expands): at the end of the completed runs omega_max is {:.3f} to {:.3f} "
-        "times the initial. A run past the limit is stopped by a guard, with no NaN written.\n",
-        bounded_growth, last_stable, first_unstable, wander_lo, wander_hi);
+        "initial contact network. At the end of the completed runs omega_max is {:.3f} to {:.3f} times the "
+        "initial: {}. A run past the limit is stopped by a guard, with no NaN written.\n",
+        bounded_growth, last_stable, first_unstable, wander_lo, wander_hi,
+        wander_hi - wander_lo < 0.01 && std::abs(wander_lo - 1.0) < 0.01
+            ? "the network hardly changes over the runs, so the transition is where the fixed-network estimate puts it"
+            : "the network changes as contacts open and close (the packing is compressed, overlaps up to 0.05 d, and "
+              "rearranges as it expands), which moves the limit");
     r.check("cases with the expected outcome (of " + std::to_string(cases.size()) + ")",
             static_cast<double>(cases.size() - wrong), static_cast<double>(cases.size()), static_cast<double>(cases.size()),
             "all", "each case either runs or stops naming its cause");
@@ -254,9 +257,9 @@ StudyResult study_extreme(const StudyContext& ctx) {
             "no NaN ever reaches an output file");
     r.json.set("cases", std::move(table)).set("omega_max", w).set("stability_limit_dt", limit).set("binary_limit_dt", binary);
     r.check("largest stable dt of the ladder, in units of 2/omega_max", last_stable, 0.7, 1.1, "[0.7, 1.1]",
-            "velocity-Verlet is stable below 2/omega_max for a fixed network; the network changes as contacts "
-            "open and close, which moves the limit (the ladder's steps are 0.1 to 0.2 apart; omega_max at the "
-            "end of the completed runs is in the text)");
+            "velocity-Verlet is stable below 2/omega_max for a fixed network; the network can change as contacts "
+            "open and close, which would move the limit (the ladder's steps are 0.1 to 0.2 apart; omega_max at "
+            "the end of the completed runs is in the text)");
     r.check("first unbounded dt of the ladder, in units of 2/omega_max", first_unstable, 0.8, 1.25, "[0.8, 1.25]",
             "as above: past the limit a mode's energy grows geometrically until a guard stops the run (the table "
             "gives the energy it reached and the step)");

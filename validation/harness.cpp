@@ -48,6 +48,8 @@ std::string pairwise_ratios(const std::vector<double>& y) {
 
 std::string g3(double v) { return std::isfinite(v) ? fmt::format("{:.3g}", v) : "-"; }
 
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
 std::string md_cell(std::string_view text) {
     std::string out;
     for (const char c : text) {

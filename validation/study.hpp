@@ -101,6 +101,9 @@ int run_harness(const HarnessOptions& opt);
 // A markdown table cell: '|' escaped (GitHub's tables end a cell at a bare
 // one), newlines folded. md_table applies it to every cell.
 [[nodiscard]] std::string md_cell(std::string_view text);
+// CPU seconds of this process (all threads), for the quick mode's run-time
+// criteria: unlike wall-clock time it does not grow on a loaded machine.
+[[nodiscard]] double cpu_seconds();
 [[nodiscard]] std::string md_table(const std::vector<std::string>& header,
                                    const std::vector<std::vector<std::string>>& rows);
 // y[i] / y[i + 1] for each neighbouring pair, "a, b, ..." to two decimals (the

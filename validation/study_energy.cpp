@@ -169,7 +169,7 @@ double rmax(const std::vector<double>& y) {
 
 StudyResult study_energy(const StudyContext& ctx) {
     StudyResult r;
-    const auto started = std::chrono::steady_clock::now();
+    const double cpu_started = cpu_seconds();
     const bool q = ctx.quick();
     const double omega = 10.0 * std::numbers::pi;  // rad/s: one cycle is 0.2 s
     const std::int64_t per_cycle = 4560;            // the paper's dt, 4.386e-5 s
@@ -416,10 +416,10 @@ StudyResult study_energy(const StudyContext& ctx) {
             "the random part; 3 of those standard deviations. Oblique collisions turn the normal during contact "
             "and a few contacts are not binary, which the model ignores; a systematic effect of that size would "
             "show as |z| > 3");
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
-        r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",
-                "the whole quick harness must run in under 5 minutes on one core");
+        r.check("quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
+                "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "
+                "machine does not fail it");
 
     std::vector<double> dt2;
     for (const double h : b.dt) dt2.push_back(b.max_res[0] * (h / b.dt[0]) * (h / b.dt[0]));

@@ -157,7 +157,7 @@ std::size_t count_above(const std::vector<double>& y, double floor) {
 
 StudyResult study_timestep(const StudyContext& ctx) {
     StudyResult r;
-    const auto started = std::chrono::steady_clock::now();
+    const double cpu_started = cpu_seconds();
     const bool q = ctx.quick();
     const double omega = 10.0 * std::numbers::pi;  // rad/s: a period of 0.2 s
     const std::int64_t per_cycle = 4560;            // the paper's dt, 4.386e-5 s
@@ -498,10 +498,10 @@ StudyResult study_timestep(const StudyContext& ctx) {
                         "reference's (the k = kmax error / 16, order 2) and CVODE's (rtol |x|, |x| ~ L = edge d, in "
                         "d, a local error per step); 10 allows the growth of local errors over the horizon, e^(lambda "
                         "t_h) = {:.2g} at the measured divergence rate lambda", std::exp(lam * t_h)));
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (q)
-        r.check("quick-mode run time of this study (s)", secs, 0.0, 120.0, "< 120",
-                "the whole quick harness must run in under 5 minutes on one core");
+        r.check("quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
+                "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "
+                "machine does not fail it");
 
     // Plots.
     auto both = [&](const std::vector<double>& a, const std::vector<double>& b, const std::string& la, const std::string& lb) {

@@ -184,7 +184,7 @@ SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::ui
             // analysis refused a cycle end (InputError): reported; the seed is left out.
             std::string msg = err.what();
             for (char& ch : msg)
-                if (ch == '|' || ch == '\n' || ch == '\t') ch = ' ';
+                if (ch == '\n' || ch == '\t') ch = ' ';  // the per-seed file is tab- and line-separated
             out.stopped.push_back({fmt::format("{}", seed), variants[v].name, msg});
             out.complete = false;
             break;

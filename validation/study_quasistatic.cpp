@@ -65,8 +65,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
         for (std::uint64_t s = 1; s <= 24; ++s) sz.seeds.push_back(s);
     }
     // omega x 4, 2, 1, 1/2, 1/4, and in full mode 1/8 and 1/16 (1.25 and 0.625 times the paper's rate: the
-    // paper's lies between them). At 1/16 the compaction per cycle reached the quasistatic limit in a
-    // 24-seed run outside the report: -1.0e-5 +- 6.2e-5 per cycle from it, against -9.9e-5 at 1/8.
+    // paper's lies between them). At 1/16 the compaction per cycle reaches the quasistatic limit (published
+    // report: -1.0e-5 +- 6.2e-5 per cycle from it, against -9.9e-5 at 1/8).
     std::vector<int> ladder{2, 1, 0, -1, -2};
     if (!ctx.quick()) ladder.insert(ladder.end(), {-3, -4});
     const int relax_shift = 0;                        // relax-each-cycle at omega

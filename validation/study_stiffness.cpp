@@ -170,10 +170,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             } catch (const BlowUpError& err) {
                 // A guard stopped it (at the softest k the overlaps come near the hard bound): it is
                 // reported, and left out of the slopes and fits.
-                std::string msg = err.what();
-                for (char& ch : msg)
-                    if (ch == '|' || ch == '\n') ch = ' ';
-                stopped.push_back({fmt::format("{}", seed), g4(f), msg});
+                stopped.push_back({fmt::format("{}", seed), g4(f), err.what()});  // md_table escapes it
                 fmt::print("stiffness: seed {} k = {} k_paper: stopped: {}\n", seed, f, err.what());
                 continue;
             }

@@ -63,10 +63,12 @@ add_library(shearcell_lib STATIC
   src/core/guards.cpp
   src/core/observables.cpp
   src/core/cell_drive.cpp
+  src/core/overlap_monitor.cpp
   src/core/planes.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp
+  src/cell/roughness.cpp
   src/wall/wall_integrator.cpp
   src/wall/cvode_wall.cpp
   src/wall/euler_wall.cpp
@@ -99,6 +101,7 @@ add_library(shearcell_lib STATIC
   src/io/run_output.cpp
   src/io/checkpoint.cpp
   src/io/implicit_stats_io.cpp
+  src/io/wall_roughness_io.cpp
   src/io/progress.cpp
   src/io/analysis_io.cpp
   src/app/run.cpp
@@ -162,3 +165,9 @@ endif()
 # notes/performance.md): `implicit_study [--grains N] [--target ERR] [--quick]`.
 add_executable(implicit_study validation/implicit_study.cpp)
 target_link_libraries(implicit_study PRIVATE shearcell_lib shearcell_options)
+
+# Rerun the cycles after a cell checkpoint at another k or dt, with where the
+# overlaps are (notes/cell-geometry.md): `corner_branch CHECKPOINT.h5 [--cycles N]
+# [--stiffness-factor F] [--dt-factor G] [--samples M] [--out FILE]`.
+add_executable(corner_branch validation/corner_branch.cpp)
+target_link_libraries(corner_branch PRIVATE shearcell_validation shearcell_lib shearcell_options)

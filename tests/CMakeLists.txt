@@ -17,8 +17,10 @@ add_executable(shearcell_tests
   core/test_collision_energy.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
+  cell/test_roughness.cpp
   protocol/test_deposit.cpp
   protocol/test_checkpoint.cpp
+  protocol/test_cell_failure.cpp
   integrate/test_implicit.cpp
   integrate/test_implicit_run.cpp
   integrate/test_implicit_drive.cpp
@@ -71,10 +73,10 @@ set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\
 add_test(NAME cli.kill_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/kill_resume)
 set_tests_properties(cli.kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "kill_resume: identical after resume: cycle [0-9]+")
-# The cost estimate of a paper cell (L = 13 d: 5783 grains poured, 1000 cycles of 45600 steps).
+# The cost estimate of a paper cell (L = 13 d: 12124 grains poured into a container 4 d wider on each side, 1000 cycles of 45600 steps).
 add_test(NAME cli.info_estimate COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/paper/L13_A0p05.toml)
 set_tests_properties(cli.info_estimate PROPERTIES PASS_REGULAR_EXPRESSION
-  "~5783 poured, ~5089 in the cell.*4\\.56e\\+07 of shear \\(1000 cycles\\).*run file.*shear time at [0-9.e+]+ grain-steps/s +~[0-9.]+ h")
+  "~12124 poured, ~5190 in the cell.*4\\.56e\\+07 of shear \\(1000 cycles\\).*run file.*shear time at [0-9.e+]+ grain-steps/s +~[0-9.]+ h")
 # shearcell analyze: the last line is one JSON object; no free grain exits 2.
 add_test(NAME cli.analyze_json
          COMMAND shearcell analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --json)

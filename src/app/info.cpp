@@ -5,28 +5,37 @@
 
 #include "shearcell/core/derived.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/cell/geometry.hpp"
+#include "shearcell/cell/roughness.hpp"
+#include "shearcell/core/error.hpp"
 #include "shearcell/io/config.hpp"
+#include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/wall_roughness_io.hpp"
+#include "shearcell/protocol/cell_run.hpp"
 
 #include <cmath>
 #include <numbers>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace shearcell {
 
 namespace {
 
 // What a cell run will cost: grains, steps, memory, file sizes and run time.
-// Grain counts follow the deposit's sizing (protocol/cell_run.cpp: 1.15 x 0.62
-// of the box's volume in grains); the cut keeps about 0.88 of them (measured:
-// 342 of 400 at L = 5 d, 5123 of 5783 at L = 13 d; more at larger L). The run time scales this machine's
-// measured engine throughput by 0.75, the ratio of a paper L = 13 cycle (5123
-// grains x 45600 steps in 13.1 s, walls and CVODE included) to `bench` on the
-// same machine (notes/performance.md).
+// Grain counts follow the deposit's sizing (protocol/cell_run.hpp:
+// deposit_grains); the cut keeps the grains of the cell's box at phi = 0.64
+// (measured: 5207 grains at L = 13 d, phi 0.642, with the default margin; 5123
+// without). The run time scales this machine's measured engine throughput by
+// 0.75, the ratio of a paper L = 13 cycle (5123 grains x 45600 steps in 13.1 s,
+// walls and CVODE included) to `bench` on the same machine (notes/performance.md).
 void print_cell_estimate(const Config& cfg) {
     const CellSceneConfig& c = cfg.scene.cell;
     const double d = cfg.material.diameter, L = c.edge * d;
-    const double box = (L + 2.0 * d) * 1.675 * L * L, grain = std::numbers::pi * d * d * d / 6.0;
-    const double poured = std::ceil(1.15 * 0.62 * box / grain), cell_grains = 0.88 * poured;
+    const CellGeometry geo = CellGeometry::make(L, d, c.wall_thickness * d);
+    const double box = geo.lx() * geo.ly() * geo.lz(), grain = std::numbers::pi * d * d * d / 6.0;
+    const double poured = static_cast<double>(deposit_grains(geo, c.deposit_margin * d));
+    const double cell_grains = std::round(0.64 * box / grain);
     std::int64_t cycles = 0, relaxes = 0;
     for (const CellPhase& p : c.phases) {
         if (p.kind == PhaseKind::shear) cycles += p.cycles < 0 ? c.cycles : p.cycles;
@@ -44,6 +53,16 @@ void print_cell_estimate(const Config& cfg) {
     const double frame_bytes = cell_grains * (3 * 8 + 3 * 8 + 3 * 8 + 8 + 8 + 1);
     const double file = rows * 20.0 * 8.0 + frames * frame_bytes;
     const double rate = 0.75 * quick_throughput(cfg.material, dt);
+    fmt::print("walls (scene.cell.deposit_margin = {} d):\n", c.deposit_margin);
+    if (c.deposit_margin > 0.0)
+        fmt::print("  poured into a container {:.4g} d wide, the cell cut {} d above its floor and inside its sides, "
+                   "so no wall grain touched the container: random walls (the run file's /cell/walls and "
+                   "`shearcell info RUN.h5` give the measured roughness)\n",
+                   geo.lx() / d + 2.0 * c.deposit_margin, c.deposit_margin);
+    else
+        fmt::print("  warning: the container is the cell: the sidewalls and the bottom are the monolayers that "
+                   "settled flat against it, which nucleate crystals; the run {} them (scene.cell.wall_check)\n",
+                   c.wall_check == WallCheck::refuse ? "refuses" : "warns about");
     fmt::print("estimate (cell run):\n");
     fmt::print("  grains                                 ~{:.0f} poured, ~{:.0f} in the cell\n", poured, cell_grains);
     fmt::print("  steps                                  {:.4g} of shear ({} cycles), >= {:.3g} of compress; "
@@ -60,7 +79,35 @@ void print_cell_estimate(const Config& cfg) {
 
 }  // namespace
 
+// `shearcell info RUN.h5`: what a run file says about its cell's walls.
+int info_run_file(const std::filesystem::path& file) {
+    const h5::File f(file, h5::File::Mode::read_only);
+    fmt::print("run file: {} ({})\n", file.string(), f.root().attr_string("status"));
+    const StoredRoughness s = read_wall_roughness(f.root());
+    const WallRoughness& r = s.roughness;
+    fmt::print("walls (scene.cell.deposit_margin = {} d, thickness {} d): distances of the wall grains from their "
+               "faces, in d\n",
+               s.deposit_margin, r.thickness);
+    fmt::print("  {:<12} {:>6} {:>7} {:>7} {:>7} {:>12} {:>10}  {}\n", "", "grains", "mean", "sd", "median",
+               "near median", "roughness", "histogram (10 bins over [0, t))");
+    auto line = [&](const char* name, const DistanceSpread& d, double rough, const char* verdict) {
+        fmt::print("  {:<12} {:>6} {:>7.3f} {:>7.3f} {:>7.3f} {:>11.0f}% {:>10}  {} {}\n", name, d.count, d.mean, d.sd,
+                   d.median, 100.0 * d.near_median, rough > 0.0 ? fmt::format("{:.2f}", rough) : std::string("-"),
+                   fmt::join(d.histogram, " "), verdict);
+    };
+    for (const WallId w : cell_walls) line(wall_name(w), r.wall(w), r.roughness(w), r.flat(w) ? "FLAT" : "random");
+    line("interior x", r.interior_x, 0.0, "");
+    line("interior y", r.interior_y, 0.0, "");
+    fmt::print("  (random: sd t/sqrt(12) = {:.3f} d, 4 % within 0.02 d of the median; flat: {:.0f} % or more)\n",
+               r.thickness / std::sqrt(12.0), 100.0 * WallRoughness::flat_share);
+    return 0;
+}
+
 int info_command(const std::filesystem::path& config, const std::vector<std::string>& overrides) {
+    if (config.extension() == ".h5") {
+        if (!overrides.empty()) throw InputError("info: --set is for a config file, not a run file");
+        return info_run_file(config);
+    }
     Config cfg = load_config(config, overrides);
     const Material& m = cfg.material;
     const bool cell = cfg.scene.kind == SceneKind::cell;

@@ -10,6 +10,9 @@
 
 int main(int argc, char** argv) {
     using namespace shearcell;
+    // A batch log (stdout redirected to a file) gets each line as it is
+    // printed, not a block minutes later.
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
     CLI::App app{"shearcell: discrete-element simulation of cyclically sheared frictionless grains"};
     app.set_version_flag("--version", std::string("shearcell ") + SHEARCELL_VERSION);
     app.require_subcommand(1);
@@ -31,8 +34,11 @@ int main(int argc, char** argv) {
 
     std::filesystem::path info_config;
     std::vector<std::string> info_overrides;
-    auto* info_cmd = app.add_subcommand("info", "Print the derived numbers of a config (t_c, steps per collision, ...)");
-    info_cmd->add_option("config", info_config, "TOML config file")->required()->check(CLI::ExistingFile);
+    auto* info_cmd = app.add_subcommand(
+        "info", "Print the derived numbers of a config (t_c, steps per collision, ...), or a cell run file's walls");
+    info_cmd->add_option("config", info_config, "TOML config file, or a cell run's run.h5 (its walls' roughness)")
+        ->required()
+        ->check(CLI::ExistingFile);
     info_cmd->add_option("--set", info_overrides, "Override a config key (repeatable)");
 
     BenchOptions bench;

@@ -46,7 +46,8 @@ Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, co
         case WallId::right: {
             const Eigen::Vector3d h = hinge(w);
             const double dx = r0.x() - h.x(), dy = r0.y() - h.y();
-            return {h.x() + c * dx + sn * dy, h.y() - sn * dx + c * dy, r0.z()};
+            const double along = dy / s0_ * q.stretch;  // xi e
+            return {h.x() + c * dx + sn * dy + along * sn, h.y() - sn * dx + c * dy + along * c, r0.z()};
         }
         case WallId::bottom:
             return {r0.x() + q.s * sn, r0.y() + q.s * c - s0_, r0.z()};
@@ -62,8 +63,9 @@ Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, co
         case WallId::left:
         case WallId::right: {
             const Eigen::Vector3d h = hinge(w);
-            const double dx = r0.x() - h.x(), dy = r0.y() - h.y();
-            return {q.theta_dot * (-sn * dx + c * dy), q.theta_dot * (-c * dx - sn * dy), 0.0};
+            const double dx = r0.x() - h.x(), dy = r0.y() - h.y(), xi = dy / s0_;
+            return {q.theta_dot * (-sn * dx + c * dy) + xi * (q.stretch_dot * sn + q.stretch * q.theta_dot * c),
+                    q.theta_dot * (-c * dx - sn * dy) + xi * (q.stretch_dot * c - q.stretch * q.theta_dot * sn), 0.0};
         }
         case WallId::bottom:
             return {q.s_dot * sn + q.s * q.theta_dot * c, q.s_dot * c - q.s * q.theta_dot * sn, 0.0};

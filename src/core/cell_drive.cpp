@@ -22,6 +22,49 @@ CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearD
     set_bottom({});
 }
 
+std::string CellDrive::grain_label(std::int64_t id, Role role) const {
+    if (id < 0 || static_cast<std::size_t>(id) >= wall_.size()) return role_name(role);
+    switch (wall_[static_cast<std::size_t>(id)]) {
+        case WallId::left: return "left sidewall";
+        case WallId::right: return "right sidewall";
+        case WallId::bottom: return "bottom wall";
+        case WallId::top: return "top wall";
+        case WallId::none: break;
+    }
+    return role_name(role);
+}
+
+void CellDrive::set_fixed_corners(bool on, double tau) {
+    if (on && !(tau > 0.0)) throw InputError("cell drive: fixed corners need a lag tau > 0");
+    fixed_corners_ = on;
+    corner_tau_ = tau;
+    track_ = {};
+}
+
+void CellDrive::set_corner_lag(double tau) {
+    if (!(tau > 0.0)) throw InputError("cell drive: the corners' lag must be > 0");
+    corner_tau_ = tau;
+}
+
+double CellDrive::corner_lag(double t) const {
+    if (!fixed_corners_) return 0.0;
+    const CellState q = state(t);
+    return q.s - kin_.s0() - q.stretch;
+}
+
+void CellDrive::corner_offset(double t, CellState& q) const {
+    if (!fixed_corners_) return;
+    q.stretch = track_.stretch + (t - track_.time) * track_.rate;
+    q.stretch_dot = track_.rate;
+}
+
+void CellDrive::advance_corners(double t, double s) {
+    if (!fixed_corners_) return;
+    track_.stretch += (t - track_.time) * track_.rate;
+    track_.time = t;
+    track_.rate = (s - kin_.s0() - track_.stretch) / corner_tau_;
+}
+
 std::vector<std::int64_t> CellDrive::backstop_touched() const {
     std::vector<std::int64_t> ids;
     for (std::size_t id = 0; id < touched_.size(); ++id)
@@ -136,12 +179,16 @@ double CellDrive::theta(double t) const { return t < shear_start_ ? 0.0 : shear_
 double CellDrive::theta_dot(double t) const { return t < shear_start_ ? 0.0 : shear_.theta_dot(t - shear_start_); }
 
 CellState CellDrive::state(double t) const {
+    CellState q;
     if (integrator_) {
         const WallState& w = integrator_->state();
-        return {theta(t), theta_dot(t), w.s, w.v};
+        q = {theta(t), theta_dot(t), w.s, w.v};
+    } else {
+        const auto [s, s_dot] = s_of_t_(t);
+        q = {theta(t), theta_dot(t), s, s_dot};
     }
-    const auto [s, s_dot] = s_of_t_(t);
-    return {theta(t), theta_dot(t), s, s_dot};
+    corner_offset(t, q);
+    return q;
 }
 
 // ---- the whole-system implicit integrator ----
@@ -162,7 +209,9 @@ DriveDofs CellDrive::dof_state() const {
 
 CellState CellDrive::state_at(double t, const DriveDofs& q) const {
     if (!integrator_) return state(t);
-    return {theta(t), theta_dot(t), q.q[0], q.rate[0]};
+    CellState at{theta(t), theta_dot(t), q.q[0], q.rate[0]};
+    corner_offset(t, at);
+    return at;
 }
 
 void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
@@ -216,6 +265,7 @@ void CellDrive::adopt(double t, const DriveDofs& q, double force, const Grains& 
         integrator_->adopt(t, WallState{q.q[0], inertial ? q.q[1] : q.rate[0]});
     }
     bottom_force_ = force;
+    advance_corners(t, integrator_ ? q.q[0] : s_of_t_(t).first);
     check_containment(g, state(t), t);
 }
 
@@ -316,6 +366,7 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
         g.x.col(i) = kin_.position(w, reference_.col(id), q);
         g.v.col(i) = kin_.velocity(w, reference_.col(id), q);
     }
+    if (dt > 0.0) advance_corners(t, q.s);
 }
 
 }  // namespace shearcell

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <fmt/format.h>
 #include <cmath>
+#include <string_view>
 
 namespace shearcell {
 
@@ -53,7 +54,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
 void Engine::start() {
     if (drive_) drive_->place(time(), 0.0, scene_.grains, nl_);
     follow_fluid();
-    validate_scene(scene_, nl_.radius());
+    validate_scene(scene_, nl_.radius(), drive_ != nullptr);
     nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
     update_contacts();
@@ -180,17 +181,30 @@ void Engine::update_contacts() {
         const DriveForces df = drive_->add_forces(time(), scene_.grains, scene_.grains.f);
         contacts_.energy += df.energy;
         drive_power_ = df.power;
+        peak_overlap_ = std::max(peak_overlap_, df.max_overlap);
         if (df.max_overlap > settings_.hard_overlap)
             throw BlowUpError(fmt::format(
                 "step {} (t = {:.6g} s): grain {} overlaps a backstop plane by {:.4g} d, past the hard bound {:.4g} d "
                 "(guard.hard_overlap): it went through the random wall grains",
                 step_, time(), df.grain, df.max_overlap, settings_.hard_overlap));
     }
+    peak_overlap_ = std::max(peak_overlap_, contacts_.max_overlap);
     if (contacts_.max_overlap > settings_.hard_overlap) {
         const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
         report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,
-                       {step_, time()});
+                       {step_, time()},
+                       fmt::format("grain {} is {}, grain {} is {}", scene_.grains.id[i], describe_grain(i),
+                                   scene_.grains.id[j], describe_grain(j)));
     }
+}
+
+std::string Engine::describe_grain(Eigen::Index i) const {
+    const Grains& g = scene_.grains;
+    const auto k = static_cast<std::size_t>(i);
+    const std::string what = drive_ ? drive_->grain_label(g.id[k], g.role[k]) : std::string(role_name(g.role[k]));
+    const Eigen::Vector3d x = g.x.col(i) / scene_.material.diameter;
+    const char* article = std::string_view("aeiou").find(what.front()) != std::string_view::npos ? "an" : "a";
+    return fmt::format("{} {} grain at ({:.3f}, {:.3f}, {:.3f}) d", article, what, x.x(), x.y(), x.z());
 }
 
 void Engine::reject_coincident_grains() const {

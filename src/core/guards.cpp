@@ -26,11 +26,13 @@ void report_non_finite(const Grains& g, StepClock when) {
     throw BlowUpError(fmt::format("step {} (t = {:.6g} s): a non-finite value was detected", when.step, when.time));
 }
 
-void report_overlap(double overlap, std::int64_t id_i, std::int64_t id_j, double hard_bound, StepClock when) {
+void report_overlap(double overlap, std::int64_t id_i, std::int64_t id_j, double hard_bound, StepClock when,
+                    const std::string& who) {
     throw BlowUpError(fmt::format(
         "step {} (t = {:.6g} s): overlap {:.4g} d between grains {} and {} exceeds the hard bound {:.4g} d "
-        "(guard.hard_overlap); the time step is too large for this stiffness, or the load is too high",
-        when.step, when.time, overlap, id_i, id_j, hard_bound));
+        "(guard.hard_overlap){}; the time step is too large for this stiffness, the load is too high, or the "
+        "walls squeeze the grain",
+        when.step, when.time, overlap, id_i, id_j, hard_bound, who.empty() ? "" : ": " + who));
 }
 
 void check_energy(const EnergyLedger& ledger, const Grains& g, double energy_scale, double growth, StepClock when) {

@@ -7,7 +7,7 @@
 
 namespace shearcell {
 
-void validate_scene(const Scene& scene, double list_radius) {
+void validate_scene(const Scene& scene, double list_radius, bool drive_places_driven) {
     const Grains& g = scene.grains;
     const Box& box = scene.box;
     for (int a = 0; a < 3; ++a) {
@@ -25,6 +25,7 @@ void validate_scene(const Scene& scene, double list_radius) {
         if (!g.x.col(i).allFinite() || !g.v.col(i).allFinite())
             throw InputError(fmt::format("scene: grain {} has a non-finite position or velocity",
                                          g.id[static_cast<std::size_t>(i)]));
+        if (drive_places_driven && g.role[static_cast<std::size_t>(i)] == Role::driven) continue;
         for (int a = 0; a < 3; ++a) {
             const double xa = g.x(a, i);
             if (!box.periodic[static_cast<std::size_t>(a)] && (xa < box.lo[a] || xa > box.hi[a]))

@@ -10,7 +10,7 @@ namespace shearcell {
 
 namespace {
 
-constexpr std::int64_t checkpoint_version = 1;
+constexpr std::int64_t checkpoint_version = 2;  // 2: the overlap monitor's window, the corners' offset
 
 // Eigen's 3xN column-major storage is the row-major N x 3 array of the file.
 std::vector<double> flat(const Eigen::Matrix3Xd& m) { return {m.data(), m.data() + m.size()}; }
@@ -120,6 +120,40 @@ void each_double(C& c, F&& f) {
     f("load_t0", c.load.t0);
     f("load_duration", c.load.duration);
     f("wall_weight", c.wall_weight);
+    f("corner_stretch", c.corners.stretch);
+    f("corner_rate", c.corners.rate);
+    f("corner_time", c.corners.time);
+    f("overlap_peak", c.overlaps.peak);
+    f("overlap_warned", c.overlaps.warned);
+}
+
+// The overlap monitor's sampled contacts, one row per kind: overlap, ids,
+// step, contact point and both centres (d).
+constexpr std::size_t event_fields = 13;
+std::vector<double> event_rows(const OverlapMonitor::Window& w) {
+    std::vector<double> v;
+    for (const OverlapEvent& e : w.by_kind) {
+        v.insert(v.end(), {e.overlap, static_cast<double>(e.id_i), static_cast<double>(e.id_j),
+                           static_cast<double>(e.step)});
+        for (const Eigen::Vector3d* p : {&e.place, &e.x_i, &e.x_j}) v.insert(v.end(), p->data(), p->data() + 3);
+    }
+    return v;
+}
+void read_event_rows(const std::vector<double>& v, OverlapMonitor::Window& w, const std::string& file) {
+    if (v.size() != contact_kinds * event_fields)
+        throw InputError(fmt::format("{}: /checkpoint/overlap_events holds {} values, expected {} x {}", file,
+                                     v.size(), contact_kinds, event_fields));
+    for (std::size_t k = 0; k < contact_kinds; ++k) {
+        const double* r = v.data() + k * event_fields;
+        OverlapEvent& e = w.by_kind[k];
+        e.overlap = r[0];
+        e.id_i = static_cast<std::int64_t>(r[1]);
+        e.id_j = static_cast<std::int64_t>(r[2]);
+        e.step = static_cast<std::int64_t>(r[3]);
+        e.place = Eigen::Vector3d(r + 4);
+        e.x_i = Eigen::Vector3d(r + 7);
+        e.x_j = Eigen::Vector3d(r + 10);
+    }
 }
 
 }  // namespace
@@ -147,6 +181,8 @@ void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
     cut.write("wall", wall);
     cut.write("source_id", c.cut.source_id, c.cut.source_id.size(), 1);
     g.write("backstop_touched", c.backstop_touched, c.backstop_touched.size(), 1);
+    g.set_attr("overlap_warnings", c.overlaps.warnings);
+    g.write("overlap_events", event_rows(c.overlaps), contact_kinds, event_fields);
     g.set_attr("complete", std::int64_t{1});
 }
 
@@ -169,6 +205,8 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
     c.wall_stats = get_stats(g);
     c.grains = read_grains(g.open_group("grains"));
     c.backstop_touched = g.read_ints("backstop_touched");
+    c.overlaps.warnings = g.attr_int("overlap_warnings");
+    read_event_rows(g.read_doubles("overlap_events"), c.overlaps, file);
     const h5::Group cut = g.open_group("cut");
     c.cut.grains = read_grains(cut);
     const std::vector<std::int64_t> wall = cut.read_ints("wall");

@@ -72,6 +72,16 @@ struct Names<RelaxMethod> {
         {{"damped", RelaxMethod::damped}, {"fire", RelaxMethod::fire}}};
 };
 template <>
+struct Names<WallCheck> {
+    static constexpr std::array<std::pair<std::string_view, WallCheck>, 2> list{
+        {{"refuse", WallCheck::refuse}, {"warn", WallCheck::warn}}};
+};
+template <>
+struct Names<CornerMode> {
+    static constexpr std::array<std::pair<std::string_view, CornerMode>, 2> list{
+        {{"fixed", CornerMode::fixed}, {"sliding", CornerMode::sliding}}};
+};
+template <>
 struct Names<FileFormat> {
     static constexpr std::array<std::pair<std::string_view, FileFormat>, 3> list{
         {{"auto", FileFormat::automatic}, {"xyz", FileFormat::xyz}, {"lammps", FileFormat::lammps}}};
@@ -193,6 +203,18 @@ void describe(Config& c, V& v) {
     CellSceneConfig& cl = s.cell;
     v(cl.edge, "scene.cell.edge", "d", ge(3), "cell edge L; the box is (L + 2d) x 1.675 L x L, periodic in z");
     v(cl.wall_thickness, "scene.cell.wall_thickness", "d", gt(0).le(3), "grains within this of a face are wall grains");
+    v(cl.deposit_margin, "scene.cell.deposit_margin", "d", ge(0).le(20),
+      "the deposit's container is this much wider than the cell on both sides and deeper below it, and the "
+      "packing reaches this far above it, so the cut walls come from the packing's interior (random); 0: the "
+      "container is the cell, and its walls are the flat monolayers that settled against the container");
+    v(cl.wall_check, "scene.cell.wall_check", "", any,
+      "refuse: stop after the cut when a wall's grains lie in a plane (40 % or more of them within 0.02 d of one "
+      "distance from the face; 4 % when random); warn: print a warning and run on");
+    v(cl.corners, "scene.cell.corners", "", any,
+      "fixed: the sidewalls stretch along themselves so that their lowest grains follow the bottom wall's travel "
+      "(with a lag of one period), and the bottom does not slide past them as the packing compacts; sliding: "
+      "rigid sidewalls, the bottom slides between them (before issue 15; a grain in a bottom corner is then "
+      "squeezed under a sidewall grain as the packing compacts, notes/cell-geometry.md)");
     v(cl.backstops, "scene.cell.backstops", "", any,
       "a flat repulsive plane at each wall's outer face, moving with it, acting on free grains that came within "
       "d/2 of it (through a hole in the random wall); the run counts the grains that ever touched one");
@@ -249,6 +271,9 @@ void describe(Config& c, V& v) {
 
     GuardConfig& g = c.guard;
     v(g.hard_overlap, "guard.hard_overlap", "d", gt(0).lt(1), "an overlap beyond this stops the run");
+    v(g.warn_fraction, "guard.warn_fraction", "", gt(0).le(1),
+      "cell runs: a warning line (with both grains and where) when the largest overlap passes this fraction of "
+      "guard.hard_overlap; the rows count them (overlap_warnings)");
     v(g.energy_growth, "guard.energy_growth", "", gt(0),
       "energy created without a source (ledger residual), as a fraction of the run's energy scale, "
       "that stops the run");

@@ -4,12 +4,15 @@
 #include "shearcell/cell/cut.hpp"
 #include "shearcell/cell/geometry.hpp"
 #include "shearcell/cell/kinematics.hpp"
+#include "shearcell/cell/roughness.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/overlap_monitor.hpp"
 #include "shearcell/io/analysis_io.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/scene_setup.hpp"
+#include "shearcell/io/wall_roughness_io.hpp"
 #include "shearcell/protocol/deposit.hpp"
 
 #include <algorithm>
@@ -43,7 +46,11 @@ std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg)
         {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
         {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"}, {"quenched", "J"},
         {"ledger_residual", "J"},
-        {"max_overlap", "d"},    {"mean_overlap", "d"},   {"rebuilds", "1"},
+        {"max_overlap", "d"},    {"mean_overlap", "d"},
+        {"peak_overlap", "d"},   {"peak_free_free", "d"}, {"peak_free_top", "d"}, {"peak_free_side", "d"},
+        {"peak_free_bottom", "d"}, {"peak_x", "d"},       {"peak_y", "d"},      {"overlap_warnings", "1"},
+        {"corner_offset", "d"},
+        {"rebuilds", "1"},
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
         {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
         {"backstop_touched", "1"},
@@ -91,9 +98,21 @@ public:
         : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
           geo_(CellGeometry::make(cc_.edge * cfg.material.diameter, cfg.material.diameter,
                                   cc_.wall_thickness * cfg.material.diameter)),
-          analysis_options_(analysis_options(cfg)) {}
+          analysis_options_(analysis_options(cfg)),
+          monitor_(cfg.guard.warn_fraction * cfg.guard.hard_overlap, cc_.steps_per_cycle),
+          sample_steps_(std::max<std::int64_t>(1, cc_.steps_per_cycle / 456)) {}
 
     CellRunEnd run() {
+        try {
+            return run_timeline();
+        } catch (const BlowUpError& e) {
+            record_failure(e.what());
+            throw;
+        }
+    }
+
+private:
+    CellRunEnd run_timeline() {
         const auto t0 = Clock::now();
         std::size_t phase = 3;        // the phases after deposit, cut, compress
         std::int64_t phase_done = 0;  // cycles of `phase` already run
@@ -126,20 +145,46 @@ public:
         return CellRunEnd::completed;
     }
 
-private:
+    // A guard stopped the run: the state it stopped in, when it is finite, as a
+    // last row (its cycle is fractional) and the frame "failed" with its
+    // analysis, so the failure can be looked at. What cannot be written is
+    // said and skipped; the guard's error goes on.
+    void record_failure(const std::string& why) {
+        if (!engine_ || !drive_) return;
+        const Grains& g = engine_->grains();
+        if (!g.x.allFinite() || !g.v.allFinite()) {
+            fmt::print(stderr, "shearcell run: the failed state holds non-finite values; no frame \"failed\"\n");
+            return;
+        }
+        try {
+            monitor_.sample(*engine_, *drive_, where("failed"));
+            const double at = static_cast<double>(cycle_) +
+                              (shearing_ ? static_cast<double>(engine_->step_index() - cycle_start_step_) /
+                                               static_cast<double>(cc_.steps_per_cycle)
+                                         : 0.0);
+            row(0.0, at);
+            frame("failed", why);
+            fmt::print(stderr, "shearcell run: the state at the failure is the frame \"failed\" (step {})\n",
+                       engine_->step_index());
+        } catch (const std::exception& ex) {
+            fmt::print(stderr, "shearcell run: could not write the failed state: {}\n", ex.what());
+        }
+    }
     // ---- phases ------------------------------------------------------------
 
     void deposit_and_cut() {
         const Material& mat = cfg_.material;
         const double d = mat.diameter;
-        // Enough grains that the settled packing (phi ~ 0.6) overfills the cell.
+        // The container is `margin` wider than the cell on each side and the
+        // cell's bottom `margin` above its floor; enough grains that the settled
+        // packing (phi ~ 0.6) overfills the cell and a margin above it.
+        const double margin = cc_.deposit_margin * d;
         DepositSettings ds;
-        ds.width = geo_.lx();
+        ds.width = geo_.lx() + 2.0 * margin;
         ds.depth = geo_.lz();
         ds.seed = cc_.seed;
         ds.settle_fraction = cc_.settle;
-        ds.grains = static_cast<std::size_t>(
-            std::ceil(1.15 * 0.62 * geo_.lx() * geo_.ly() * geo_.lz() / (std::numbers::pi * d * d * d / 6.0)));
+        ds.grains = deposit_grains(geo_, margin);
         // The pour is preparation: velocity-Verlet always (cvode-bdf does not
         // include the container's flat walls, and a pour is not stiff), at the
         // cell's dt or at most t_c / 8 (t_c the binary collision time).
@@ -147,15 +192,20 @@ private:
         pour.method = IntegratorMethod::verlet;
         pour.dt = std::min(es_.dt, std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass) / 8.0);
         const DepositResult dep = deposit(mat, cfg_.forces.gravity, pour, ds);
-        fmt::print("deposit: {} grains settled in {} steps, top at {:.3f} d\n", ds.grains, dep.steps, dep.top / d);
-        if (dep.top < geo_.ly())
-            throw BlowUpError(fmt::format("deposit: the packing's top ({:.3f} d) is below the cell's height ({:.3f} d)",
-                                          dep.top / d, geo_.ly() / d));
+        fmt::print("deposit: {} grains in a container {:.4g} d wide settled in {} steps, top at {:.3f} d\n", ds.grains,
+                   ds.width / d, dep.steps, dep.top / d);
+        if (dep.top < geo_.ly() + 2.0 * margin)
+            throw BlowUpError(fmt::format("deposit: the packing's top ({:.3f} d) is below the cell's top and the margin "
+                                          "above it ({:.3f} d)",
+                                          dep.top / d, (geo_.ly() + 2.0 * margin) / d));
 
-        cut_ = cut_cell(dep.grains, geo_, Eigen::Vector3d::Zero());
+        cut_ = cut_cell(dep.grains, geo_, Eigen::Vector3d(margin, margin, 0.0));
         const auto counts = count_walls(cut_.wall);
-        fmt::print("cut: L = {} d, {} grains: {} free, walls left {} right {} bottom {} top {}\n", cc_.edge,
-                   cut_.grains.size(), counts[0], counts[1], counts[2], counts[3], counts[4]);
+        fmt::print("cut: L = {} d, {} d inside the container, {} grains: {} free, walls left {} right {} bottom {} "
+                   "top {}\n",
+                   cc_.edge, cc_.deposit_margin, cut_.grains.size(), counts[0], counts[1], counts[2], counts[3],
+                   counts[4]);
+        check_walls();
         make_drive();
         build_engine(cut_.grains, nullptr);
         if (!cc_.gravity_after_deposit) engine_->set_gravity(0.0);
@@ -169,7 +219,12 @@ private:
         weight_ = n_bottom * mat.mass * (cc_.gravity_after_deposit ? cfg_.forces.gravity : 0.0);
         ramp_ = {-drive_->bottom_contact_force() + weight_, load(), engine_->time(), cc_.ramp * mat.mass / mat.drag};
         drive_->set_load(make_wall(engine_->time(), {kin_->s0(), 0.0}), BottomLoad{ramp_, weight_});
+        shearing_ = false;
+        // The fixed corners follow the compress's travel within drag times
+        // (settle waits for them), and the shear's with a lag of one period.
+        drive_->set_corner_lag(mat.mass / mat.drag);
         settle("compress", ramp_.t0 + ramp_.duration);
+        drive_->set_corner_lag(2.0 * std::numbers::pi / cc_.omega);
         fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
                    engine_->step_index(), -drive_->bottom_contact_force(), load() - weight_);
         row(0.0);
@@ -182,8 +237,11 @@ private:
         if (done == 0) start_shear();
         for (std::int64_t c = done + 1; c <= cycles; ++c) {
             const auto tc = Clock::now();
-            engine_->run(cc_.steps_per_cycle);
+            shearing_ = true;
+            cycle_start_step_ = engine_->step_index();
+            advance(cc_.steps_per_cycle, where("shear"));
             ++cycle_;
+            shearing_ = false;
             drive_->reinit_wall(engine_->time());
             if (cc_.relax_each_cycle) {
                 // theta(T) = 0: hold the walls there (load on) until at rest, then
@@ -199,8 +257,11 @@ private:
             if (cycle_ % cc_.sample_every == 0 || last) row(rate);
             if (cc_.frame_every > 0 && cycle_ % cc_.frame_every == 0) frame(fmt::format("cycle_{}", cycle_));
             const CellState q = drive_->state(engine_->time());
-            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m\n", cycle_, secs,
-                       occupied_fraction(*engine_, geo_, *kin_, q), q.s);
+            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d ({} at ({:.2f}, {:.2f}) "
+                       "d)\n",
+                       cycle_, secs, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
+                       contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
+                       last_row_.largest().place.y());
             if (last) return end_of_phase(phase + 1);
             if (cc_.checkpoint_every > 0 && cycle_ % cc_.checkpoint_every == 0 && checkpoint(phase, c)) return true;
         }
@@ -215,6 +276,49 @@ private:
         fmt::print("relax: at rest at step {}\n", engine_->step_index());
         row(0.0);
         return end_of_phase(phase + 1);
+    }
+
+    // Steps n times, the overlap monitor sampling every sample_steps_ steps and at the end.
+    void advance(std::int64_t n, const OverlapMonitor::Where& at) {
+        for (std::int64_t done = 0; done < n;) {
+            const std::int64_t k = std::min(sample_steps_, n - done);
+            engine_->run(k);
+            done += k;
+            monitor_.sample(*engine_, *drive_, at);
+            last_sample_step_ = engine_->step_index();
+        }
+    }
+
+    [[nodiscard]] OverlapMonitor::Where where(const char* phase) const { return {phase, cycle_ + 1, cycle_start_step_}; }
+
+    // The cut walls' roughness: printed, written to /cell/walls, and a wall
+    // whose grains lie in a plane refused (scene.cell.wall_check).
+    void check_walls() {
+        roughness_ = wall_roughness(geo_, cut_.wall, cut_.grains.x);
+        write_wall_roughness(out_.root(), roughness_, cc_.deposit_margin);
+        const WallRoughness& r = roughness_;
+        fmt::print("walls: distances of the wall grains from their faces, sd: left {:.3f} d, right {:.3f} d, bottom "
+                   "{:.3f} d, top {:.3f} d; interior slices {:.3f} d (x), {:.3f} d (y) (random: t/sqrt(12) = {:.3f} "
+                   "d); within 0.02 d of the median: {:.0f} %, {:.0f} %, {:.0f} %, {:.0f} % (random: 4 %)\n",
+                   r.wall(WallId::left).sd, r.wall(WallId::right).sd, r.wall(WallId::bottom).sd, r.wall(WallId::top).sd,
+                   r.interior_x.sd, r.interior_y.sd, r.thickness / std::sqrt(12.0),
+                   100.0 * r.wall(WallId::left).near_median, 100.0 * r.wall(WallId::right).near_median,
+                   100.0 * r.wall(WallId::bottom).near_median, 100.0 * r.wall(WallId::top).near_median);
+        for (const WallId w : cell_walls) {
+            if (!r.flat(w)) continue;
+            const std::string msg = fmt::format(
+                "{}: the {} wall's grains lie in a plane: {:.0f} % of them are within 0.02 d of {:.3f} d from its "
+                "face ({:.0f} % or more is flat; 4 % if spread evenly), and their distances have sd {:.3f} d "
+                "against {:.3f} d in the interior (roughness {:.2f}). They are the monolayer that settled against "
+                "the deposit's container (scene.cell.deposit_margin = {} d), a flat wall that nucleates crystals",
+                cfg_.source.string(), wall_name(w), 100.0 * r.wall(w).near_median, r.wall(w).median,
+                100.0 * WallRoughness::flat_share, r.wall(w).sd, r.interior(w).sd, r.roughness(w),
+                cc_.deposit_margin);
+            if (cc_.wall_check == WallCheck::refuse)
+                throw InputError(msg + "; give scene.cell.deposit_margin a few d, or scene.cell.wall_check = \"warn\" "
+                                       "to run with it");
+            fmt::print(stderr, "WARNING: {} (scene.cell.wall_check = \"warn\": running with it)\n", msg);
+        }
     }
 
     // ---- events --------------------------------------------------------------
@@ -249,23 +353,35 @@ private:
         c.load = ramp_;
         c.wall_weight = weight_;
         c.backstop_touched = drive_->backstop_touched();
+        c.overlaps = monitor_.window();
+        c.corners = drive_->corner_track();
         out_.checkpoint([&](const h5::Group& root) { write_checkpoint(root, c); });
         const bool halt = control_.halt_after_cycle >= 0 && cycle_ >= control_.halt_after_cycle;
         if (halt) fmt::print("halted at cycle {} (step {}), checkpoint written\n", cycle_, engine_->step_index());
         return halt;
     }
 
-    void row(double rate) {
+    // A time-series row; `cycle` overrides the cycle column (a failed run's
+    // last row, within a cycle).
+    void row(double rate, double cycle = -1.0) {
+        if (engine_->step_index() != last_sample_step_) monitor_.sample(*engine_, *drive_, where("row"));
+        last_sample_step_ = engine_->step_index();
+        last_row_ = monitor_.take_row();
+        const OverlapMonitor::Window& w = last_row_;
         const CellState q = drive_->state(engine_->time());
         const EnergyLedger& L = engine_->ledger();
         const WallStats ws = drive_->wall()->stats();
         const std::size_t inside = free_inside(q);
         fewest_inside_ = std::min(fewest_inside_, inside);
-        std::vector<double> values{static_cast<double>(cycle_), engine_->time(),
+        std::vector<double> values{cycle >= 0.0 ? cycle : static_cast<double>(cycle_), engine_->time(),
                                    occupied_fraction(*engine_, geo_, *kin_, q), q.s, q.s_dot,
                                    drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
                                    L.drag_dissipated, L.fluid_work, L.quenched, L.residual(), engine_->contacts().max_overlap,
-                                   engine_->contacts().mean_overlap(), static_cast<double>(engine_->neighbors().builds()),
+                                   engine_->contacts().mean_overlap(), w.peak,
+                                   w.by_kind[0].overlap, w.by_kind[1].overlap, w.by_kind[2].overlap,
+                                   w.by_kind[3].overlap, w.largest().place.x(), w.largest().place.y(),
+                                   static_cast<double>(w.warnings), q.stretch / geo_.d,
+                                   static_cast<double>(engine_->neighbors().builds()),
                                    static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
                                    static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
                                    static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside),
@@ -310,17 +426,16 @@ private:
     // the packing dilates at fast shear).
     [[nodiscard]] Box frame_box() const { return enclosing_box(engine_->grains(), engine_->box(), geo_.d); }
 
-    void frame(const std::string& name) {
+    // A frame; `why`, if given, is stored as its attribute `stopped_by` (the failed frame).
+    void frame(const std::string& name, const std::string& why = {}) {
         Grains copy = engine_->grains();
         const Box box = frame_box();
         wrap_positions(copy, box);
-        if (!cfg_.analysis.enabled) {
-            out_.write_frame(name, copy, box, engine_->step_index(), engine_->time());
-            return;
-        }
-        const analysis::FrameAnalysis& a = analyze();
-        out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(),
-                         [&](const h5::Group& frame) { write_analysis(frame.create_group("analysis"), a); });
+        const analysis::FrameAnalysis* a = cfg_.analysis.enabled ? &analyze() : nullptr;
+        out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(), [&](const h5::Group& frame) {
+            if (!why.empty()) frame.set_attr("stopped_by", why);
+            if (a) write_analysis(frame.create_group("analysis"), *a);
+        });
     }
 
     // Steps until at rest, after `not_before` (s): kinetic energy per grain
@@ -341,11 +456,19 @@ private:
             for (std::int64_t k = 0; k < chunk; ++k) {
                 engine_->step();
                 if (fire) engine_->fire_update(fire_state);
+                if ((k + 1) % sample_steps_ == 0 || k + 1 == chunk) {
+                    monitor_.sample(*engine_, *drive_, where(phase));
+                    last_sample_step_ = engine_->step_index();
+                }
             }
             const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
-            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3) return;
+            // Fixed corners have followed the bottom (compress only: in relax the
+            // lag is a period, and the offset follows in the next cycles).
+            const bool corners = std::string_view(phase) != "compress" ||
+                                 std::abs(drive_->corner_lag(engine_->time())) < 1e-4 * mat.diameter;
+            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3 && corners) return;
             if (engine_->step_index() > limit)
                 throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J "
                                               "(tolerance {:.3g}), |ds/dt| = {:.3g} m/s (tolerance {:.3g}), "
@@ -361,6 +484,7 @@ private:
         drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
                                              LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
         drive_->set_backstops(cc_.backstops);
+        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed, 2.0 * std::numbers::pi / cc_.omega);
         drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);
     }
 
@@ -385,11 +509,14 @@ private:
         make_drive();
         drive_->set_shear(c.shear, c.shear_start);
         drive_->set_backstop_touched(c.backstop_touched);
+        drive_->set_corner_track(c.corners);
         ramp_ = c.load;
         weight_ = c.wall_weight;
         drive_->set_load(make_wall(c.wall_time, c.wall), BottomLoad{ramp_, weight_});
         drive_->wall()->restore_stats(c.wall_stats);
         build_engine(c.grains, &c.engine);
+        monitor_.restore(c.overlaps);
+        last_sample_step_ = c.engine.step;
         cycle_ = c.cycle;
         fmt::print("resume: cycle {}, step {} (t = {:.6g} s), phase {} of {}\n", cycle_, engine_->step_index(),
                    engine_->time(), c.phase + 1, cc_.phases.size());
@@ -445,10 +572,23 @@ private:
     std::size_t fewest_inside_ = SIZE_MAX;
     analysis::AnalysisOptions analysis_options_;
     analysis::FrameAnalysis analysis_;
-    std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to  // fewest free grains inside at a row (this process's rows)
+    std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to
+    OverlapMonitor monitor_;
+    std::int64_t sample_steps_;            // steps between the monitor's samples
+    std::int64_t last_sample_step_ = -1;   // the step of its last sample
+    OverlapMonitor::Window last_row_;      // the figures of the last row
+    bool shearing_ = false;                // within a shear cycle (for a failure's cycle)
+    std::int64_t cycle_start_step_ = 0;    // the step that cycle began at
+    WallRoughness roughness_;
 };
 
 }  // namespace
+
+std::size_t deposit_grains(const CellGeometry& geo, double margin) {
+    const double d = geo.d;
+    return static_cast<std::size_t>(std::ceil(1.15 * 0.62 * (geo.lx() + 2.0 * margin) * (geo.ly() + 2.0 * margin) *
+                                              geo.lz() / (std::numbers::pi * d * d * d / 6.0)));
+}
 
 EngineSettings check_cell_config(const Config& cfg) {
     if (!(cfg.forces.gravity > 0.0))

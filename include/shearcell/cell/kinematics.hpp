@@ -9,10 +9,15 @@
 //
 // top     : fixed,  r = r0,  v = 0.
 // left/right sidewall, hinge point H (x_h, y_h) with y_h = Ly - t, x_h = t or Lx - t:
-//     r = H + R(theta) (r0 - H),          v = theta_dot R'(theta) (r0 - H),
+//     r = H + R(theta) (r0 - H) + xi e n,    xi = (y0 - y_h) / s0  (0 at the hinge, ~1 at the bottom)
+//     v = theta_dot R'(theta) (r0 - H) + xi (e_dot n + e theta_dot m),
 //     R' = dR/dtheta = [[-s, c], [-c, -s]]
-//     (every grain keeps its distance to its hinge line; the inner face x = x_h
-//     becomes the line H + l n).
+//     (a rigid rotation about the hinge line: the inner face x = x_h becomes the
+//     line H + l n; plus a stretch along n by the corner offset e = CellState::stretch:
+//     with e following s - s0, the grains at the bottom's reference height move
+//     along the wall with the bottom, those at the hinge stay, so the bottom does
+//     not slide past the sidewalls as the packing compacts; e = 0 is the plain
+//     rigid rotation, with the bottom sliding between the sidewalls.)
 // bottom  : rigid translation of its reference point r_b = H_mid + s n(theta),
 //     H_mid = (Lx/2, y_h), s the signed distance from the hinge axis along n
 //     (s < 0: the bottom lies below the hinge); at the cut r_b0 = H_mid + s0 y-hat:
@@ -50,6 +55,11 @@ struct CellState {
     double theta_dot = 0.0;  // rad/s
     double s = 0.0;          // bottom reference point along n from the hinge axis, m (< 0)
     double s_dot = 0.0;      // m/s
+    // The sidewalls' stretch along n at the bottom's reference height, m, and
+    // its rate, m/s: 0 for rigid sidewalls; with fixed corners it follows
+    // s - s0 (core/cell_drive.hpp).
+    double stretch = 0.0;
+    double stretch_dot = 0.0;
 };
 
 [[nodiscard]] Eigen::Vector3d sidewall_direction(double theta);  // n(theta), unitless

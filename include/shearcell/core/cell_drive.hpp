@@ -27,6 +27,21 @@
 // power F . u they deliver (u: the wall's velocity at the grain) is booked in
 // work_driven. The drive remembers every grain that ever touched one.
 //
+// Fixed corners (set_fixed_corners, scene.cell.corners = "fixed"): the sidewalls
+// stretch along n by xi e (cell/kinematics.hpp), where the corner offset e
+// follows the bottom's travel s - s0 with a lag of tau (one shear period):
+//     de/dt = (s - s0 - e) / tau,
+// integrated once per grain step (explicit Euler from the step start; within
+// a step e is linear in time, so the implicit integrator sees the sidewalls as
+// known functions of time). So the sidewalls' lowest grains follow the bottom
+// as the packing compacts, and the bottom does not slide past them: a free
+// grain in the corner under a sidewall grain is not pushed into it by the
+// rising bottom (the pinch of issue 15, notes/cell-geometry.md). Within a
+// cycle the walls move as rigid ones (the lag filters s's oscillation by
+// about 1/6.4). The sidewalls' motion is prescribed: the forces on them do
+// not enter the load law (the paper's eq. 4 sums over the bottom's grains),
+// and their work is booked in work_driven like every wall's.
+//
 // Containment: at every neighbour-list build the drive checks that every free
 // grain lies within the walls' outer faces (CellKinematics::contains); one that
 // does not stops the run (BlowUpError naming its id, position and the time).
@@ -79,6 +94,25 @@ public:
     void reinit_wall(double t);
 
     void place(double t, double dt, Grains& g, const VerletList& nl) override;
+    // "free", "left sidewall", "right sidewall", "bottom wall", "top wall".
+    [[nodiscard]] std::string grain_label(std::int64_t id, Role role) const override;
+
+    // Fixed corners (above): on with the lag tau (s); off (the default) keeps
+    // the sidewalls rigid, the corner offset at 0. set_corner_lag changes tau
+    // between steps (the cell run: the drag time m/b in compress, one period
+    // in the shear); corner_lag(), what s - s0 - e is now (m).
+    void set_fixed_corners(bool on, double tau);
+    void set_corner_lag(double tau);
+    [[nodiscard]] double corner_lag(double t) const;
+    // The corner offset's state: e (m) at time t (s) and its rate (m/s) until
+    // the next step end; for checkpoints.
+    struct CornerTrack {
+        double stretch = 0.0;  // m
+        double rate = 0.0;     // m/s
+        double time = 0.0;     // s
+    };
+    [[nodiscard]] const CornerTrack& corner_track() const { return track_; }
+    void set_corner_track(const CornerTrack& c) { track_ = c; }
     DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) override;
     // The affine fluid follows the sidewalls: gamma_dot = theta_dot / cos^2 theta
     // (CellKinematics::affine_shear_rate), at rest at the hinge height.
@@ -136,6 +170,10 @@ private:
     [[nodiscard]] CellState state_at(double t, const DriveDofs& q) const;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);
     void check_containment(const Grains& g, const CellState& q, double t) const;
+    // The corner offset at t (s) within the current step, and its update at a
+    // step end t where the bottom is at s (m).
+    void corner_offset(double t, CellState& q) const;
+    void advance_corners(double t, double s);
 
     [[nodiscard]] double theta(double t) const;
     [[nodiscard]] double theta_dot(double t) const;
@@ -156,6 +194,9 @@ private:
     bool affine_fluid_ = false;
     std::vector<std::uint8_t> touched_;  // by id: 1 if the grain ever touched a backstop
     std::uint64_t epoch_ = 0;            // bumped by every change of the law (Drive::epoch)
+    bool fixed_corners_ = false;
+    double corner_tau_ = 1.0;            // s
+    CornerTrack track_;
 };
 
 }  // namespace shearcell

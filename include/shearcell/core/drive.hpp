@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <span>
 #include <stdexcept>
+#include <string>
 
 namespace shearcell {
 
@@ -59,6 +60,12 @@ public:
     // The affine fluid's shear rate (1/s) at time t (s), for a scene whose fluid
     // follows the drive's walls (the shear cell: theta_dot / cos^2 theta). The
     // engine asks only when the scene's fluid model is affine.
+    // What the grain with this id is, for messages ("left sidewall", ...).
+    // The default names its role.
+    [[nodiscard]] virtual std::string grain_label(std::int64_t id, Role role) const {
+        (void)id;
+        return role_name(role);
+    }
     [[nodiscard]] virtual double fluid_shear_rate(double t) const {
         (void)t;
         return 0.0;

@@ -32,6 +32,8 @@
 #include <functional>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace shearcell {
@@ -143,6 +145,14 @@ public:
     // computed on first use after each step: the force loop does not count).
     [[nodiscard]] const ContactStats& contacts() const;
     [[nodiscard]] const VerletList& neighbors() const { return nl_; }
+    // The largest overlap (in d) at any step end since the last take_peak_overlap()
+    // (grain pairs, and the scene's and the drive's flat walls): exact, from
+    // every step's force loop. Returns it and starts over from 0.
+    double take_peak_overlap() { return std::exchange(peak_overlap_, 0.0); }
+    [[nodiscard]] double peak_overlap() const { return peak_overlap_; }
+    // "a free grain 12 at (1.02, 3.5, 0.7) d": what the grain at index i is
+    // (Drive::grain_label) and where, in units of d, for messages.
+    [[nodiscard]] std::string describe_grain(Eigen::Index i) const;
     [[nodiscard]] std::int64_t step_index() const { return step_; }
     [[nodiscard]] double time() const { return static_cast<double>(step_) * params_.dt; }
     [[nodiscard]] double dt() const { return params_.dt; }
@@ -200,6 +210,7 @@ private:
     double gravity0_ = 0.0;      // J, gravitational energy at the start
     double energy_scale_ = 0.0;  // J
     double energy_floor_ = 0.0;  // J
+    double peak_overlap_ = 0.0;  // d, since the last take_peak_overlap()
 };
 
 }  // namespace shearcell

@@ -6,6 +6,7 @@
 #include "shearcell/integrate/ledger.hpp"
 
 #include <cstdint>
+#include <string>
 
 namespace shearcell {
 
@@ -18,9 +19,10 @@ struct StepClock {
 // in position, velocity, acceleration or force and reports it.
 [[noreturn]] void report_non_finite(const Grains& g, StepClock when);
 
-// Overlap past the hard bound (in units of d) between grains with ids id_i, id_j.
+// Overlap past the hard bound (in units of d) between grains with ids id_i, id_j;
+// `who` says what each is and where (Engine::describe_grain), appended.
 [[noreturn]] void report_overlap(double overlap, std::int64_t id_i, std::int64_t id_j, double hard_bound,
-                                 StepClock when);
+                                 StepClock when, const std::string& who = {});
 
 // Energy created without a source: the ledger residual (positive: energy appeared)
 // exceeds `growth` times the run's energy scale (J). The message names the

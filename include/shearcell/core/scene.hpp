@@ -29,6 +29,10 @@ struct Scene {
 // list radii long (minimum image is unique), at least one free grain, finite
 // values, grains inside the box on open axes. Throws InputError naming the cause.
 // (Coincident grains are refused by the Engine once its neighbour list exists.)
-void validate_scene(const Scene& scene, double list_radius);
+// With `drive_places_driven` (the engine has a Drive, which sets its driven
+// grains' positions: a shear cell's bottom wall and the sidewalls' lowest grains
+// can sit below y = 0 when the packing dilates), driven grains are not held to
+// the box; the cell list bins a grain outside it into the nearest cell.
+void validate_scene(const Scene& scene, double list_radius, bool drive_places_driven = false);
 
 }  // namespace shearcell

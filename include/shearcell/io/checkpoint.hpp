@@ -18,6 +18,7 @@
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
+#include "shearcell/core/overlap_monitor.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
@@ -48,6 +49,8 @@ struct CellCheckpoint {
     LoadRamp load;
     double wall_weight = 0.0;  // N, m_b g
     std::vector<std::int64_t> backstop_touched;  // ids of grains that touched a backstop so far
+    OverlapMonitor::Window overlaps;             // the overlap monitor's window since the last row
+    CellDrive::CornerTrack corners;              // the fixed corners' offset (zero for sliding corners)
 };
 
 // Writes `c` as the group /checkpoint of `root` (which must not have one).

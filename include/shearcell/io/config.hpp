@@ -47,6 +47,15 @@ enum class PhaseKind { deposit, cut, compress, shear, relax };
 // How relax (the phase, and relax_each_cycle) brings the grains to rest with
 // the walls held: the run's own damped dynamics, or FIRE on top of it.
 enum class RelaxMethod { damped, fire };
+// What a cell run does with a cut wall whose grains lie in a plane
+// (cell/roughness.hpp: roughness below WallRoughness::flat_ratio).
+enum class WallCheck { refuse, warn };
+// The bottom corners (core/cell_drive.hpp, notes/cell-geometry.md): fixed, the
+// sidewalls' lowest grains follow the bottom's travel (a stretch along the
+// wall), so the bottom does not slide past them as the packing compacts;
+// sliding, rigid sidewalls with the bottom sliding between them (the reading
+// before issue 15).
+enum class CornerMode { fixed, sliding };
 struct CellPhase {
     PhaseKind kind = PhaseKind::shear;
     std::int64_t cycles = -1;             // shear: cycles; -1: scene.cell.cycles
@@ -60,6 +69,13 @@ using PhaseList = std::vector<CellPhase>;
 struct CellSceneConfig {
     double edge = 6.0;                    // L, in d (the paper: 13, 15, 17, 20)
     double wall_thickness = 1.0;          // t, in d (the paper's)
+    // The deposit container is this much wider than the cell on each side,
+    // deeper below it, and the packing must reach this far above it, so that
+    // no wall grain touched the container (0: the container is the cell: its
+    // walls are the monolayers that settled flat against the container).
+    double deposit_margin = 4.0;          // in d
+    WallCheck wall_check = WallCheck::refuse;
+    CornerMode corners = CornerMode::fixed;
     std::uint64_t seed = 1;               // of the deposition
     double pressure = 954.0;              // P on the bottom wall, Pa
     double ramp = 4.0;                    // load ramp time, in drag times m/b
@@ -107,6 +123,7 @@ struct NeighborConfig {
 
 struct GuardConfig {
     double hard_overlap = 0.2;            // in d: overlap that stops the run
+    double warn_fraction = 0.25;          // cell runs warn when the largest overlap passes this * hard_overlap
     double energy_growth = 0.5;           // ledger residual (energy created without a source), as a fraction of the run's energy scale, that stops the run
     double safe_dt_fraction = 0.2;        // `info` warns when dt > this * t_c
 };

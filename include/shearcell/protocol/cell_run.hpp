@@ -15,6 +15,7 @@
 // checkpoint. Condition events end compress and relax (at rest: kinetic energy
 // per grain and the wall's force residual below tolerance) and stop the run
 // (blow-up, containment: BlowUpError).
+#include "shearcell/cell/geometry.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
@@ -28,6 +29,12 @@ namespace shearcell {
 // Time-series columns of a cell run, and their units (the analysis columns
 // only with analysis.enabled).
 [[nodiscard]] std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg);
+
+// Grains poured for a cell: 1.15 x 0.62 of the container's volume up to the
+// cell's top plus `margin` (m) above, with the container `margin` wider on
+// each side and the cell `margin` above its floor, so the settled packing
+// (phi ~ 0.6) overfills the cell and the margin above it.
+[[nodiscard]] std::size_t deposit_grains(const CellGeometry& geo, double margin);
 
 // Checks what a cell run needs beyond the key ranges (InputError naming the
 // key); returns the engine settings with the cell's dt.

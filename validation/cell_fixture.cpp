@@ -93,14 +93,14 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     Material mat = cfg.material;
     mat.stiffness *= opt.stiffness_factor;
     const double d = mat.diameter;
-    const CellGeometry geo = CellGeometry::make(cc.edge * d, d, cc.wall_thickness * d);
+    const CellGeometry geo = cell_geometry(cfg);
     const CellKinematics kin = CellKinematics::from_cut(geo, c.state.cut.wall, c.state.cut.grains.x);
     CellSim sim;
     sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
     sim.drive->set_backstops(cc.backstops);
     // Fixed corners: the offset as the protocol left it (held: the compressed
     // state; not held: the cut, none yet), on the sim's clock that starts at 0.
-    sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed, 2.0 * std::numbers::pi / cc.omega);
+    sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed, corner_lag(cfg));
     if (held && cc.corners == CornerMode::fixed)
         sim.drive->set_corner_track({c.state.corners.stretch, c.state.corners.rate, 0.0});
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
@@ -175,7 +175,7 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     out.theta = q.theta;
     out.s = q.s;
     // As cell_run's phi_occupied: the bottom's inner face at y = t + s cos(theta) - s0.
-    out.height = geo.hinge_height() - (geo.t + q.s * std::cos(q.theta) - kin.s0());
+    out.height = geo.top_inner() - (geo.t + q.s * std::cos(q.theta) - kin.s0());
     out.phi_occupied = n_free * std::numbers::pi * d * d * d / 6.0 / (geo.L * geo.L * out.height);
     out.kinetic = e.ledger().kinetic / n_free;
     out.mean_overlap = e.contacts().mean_overlap();

@@ -31,8 +31,8 @@ namespace {
 // walls and CVODE included) to `bench` on the same machine (notes/performance.md).
 void print_cell_estimate(const Config& cfg) {
     const CellSceneConfig& c = cfg.scene.cell;
-    const double d = cfg.material.diameter, L = c.edge * d;
-    const CellGeometry geo = CellGeometry::make(L, d, c.wall_thickness * d);
+    const double d = cfg.material.diameter;
+    const CellGeometry geo = cell_geometry(cfg);
     const double box = geo.lx() * geo.ly() * geo.lz(), grain = std::numbers::pi * d * d * d / 6.0;
     const double poured = static_cast<double>(deposit_grains(geo, c.deposit_margin * d));
     const double cell_grains = std::round(0.64 * box / grain);

@@ -33,8 +33,13 @@ bool in_cell_box(const CellGeometry& geo, const Eigen::Vector3d& r) {
 
 WallId classify(const CellGeometry& geo, const Eigen::Vector3d& r) {
     if (geo.ly() - r.y() < geo.t) return WallId::top;
-    if (r.x() < geo.t) return WallId::left;
-    if (geo.lx() - r.x() < geo.t) return WallId::right;
+    const bool left = r.x() < geo.t, right = geo.lx() - r.x() < geo.t;
+    if ((left || right) && geo.c > 0.0) {
+        if (geo.ly() - r.y() < geo.t + geo.c) return WallId::top;  // the head
+        if (r.y() < geo.t + geo.c) return WallId::bottom;         // the foot
+    }
+    if (left) return WallId::left;
+    if (right) return WallId::right;
     if (r.y() < geo.t) return WallId::bottom;
     return WallId::none;
 }

@@ -11,8 +11,8 @@ CellGeometry CellGeometry::make(double edge, double diameter) {
     return make(edge, diameter, diameter);
 }
 
-CellGeometry CellGeometry::make(double edge, double diameter, double thickness) {
-    const CellGeometry g{edge, diameter, thickness};
+CellGeometry CellGeometry::make(double edge, double diameter, double thickness, double corner) {
+    const CellGeometry g{edge, diameter, thickness, corner};
     const auto bad = [](const std::string& what) {
         throw InputError("cell geometry: " + what);
     };
@@ -22,6 +22,11 @@ CellGeometry CellGeometry::make(double edge, double diameter, double thickness) 
         bad("wall thickness t = " + std::to_string(thickness) + " m must be positive");
     if (!(std::isfinite(edge) && edge > 0.0))
         bad("cell edge L = " + std::to_string(edge) + " m must be positive");
+    if (!(std::isfinite(corner) && corner >= 0.0))
+        bad("corner blocks' height c = " + std::to_string(corner) + " m must be >= 0");
+    if (g.ly() - 2.0 * (thickness + corner) < diameter)
+        bad("corner blocks of c = " + std::to_string(corner) + " m leave no sidewall between them in a cell of L = " +
+            std::to_string(edge) + " m (need Ly - 2(t + c) >= d)");
     if (g.lx() - 2.0 * thickness < diameter || g.ly() - 2.0 * thickness < diameter)
         bad("walls of thickness t = " + std::to_string(thickness) + " m leave no interior in a cell of L = " +
             std::to_string(edge) + " m (need Lx - 2t >= d and Ly - 2t >= d)");

@@ -27,6 +27,9 @@ CellKinematics CellKinematics::from_cut(const CellGeometry& geo, std::span<const
         ++n;
     }
     if (n == 0) throw InputError("cell: the cut has no bottom-wall grain, so the bottom wall cannot move");
+    // With corner blocks the bottom's reference point is the seam, where its
+    // feet meet the sidewalls: the point of the sidewall line it keeps.
+    if (geo.c > 0.0) return {geo, geo.seam_height() - geo.hinge_height()};
     return {geo, sum_y / static_cast<double>(n) - geo.hinge_height()};
 }
 

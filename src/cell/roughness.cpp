@@ -65,8 +65,14 @@ WallRoughness wall_roughness(const CellGeometry& geo, std::span<const WallId> wa
         switch (wall[k]) {
             case WallId::left: h[0].push_back(px); break;
             case WallId::right: h[1].push_back(geo.lx() - px); break;
-            case WallId::bottom: h[2].push_back(py); break;
-            case WallId::top: h[3].push_back(geo.ly() - py); break;
+            // The plates only: the corner blocks' grains (cell/geometry.hpp)
+            // lie beyond t from the bottom's and the top's faces.
+            case WallId::bottom:
+                if (py < geo.t) h[2].push_back(py);
+                break;
+            case WallId::top:
+                if (geo.ly() - py < geo.t) h[3].push_back(geo.ly() - py);
+                break;
             case WallId::none:
                 if (px >= xm && px < xm + geo.t) hx.push_back(px - xm);
                 if (py >= ym && py < ym + geo.t) hy.push_back(py - ym);

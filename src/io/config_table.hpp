@@ -215,6 +215,10 @@ void describe(Config& c, V& v) {
       "(with a lag of one period), and the bottom does not slide past them as the packing compacts; sliding: "
       "rigid sidewalls, the bottom slides between them (before issue 15; a grain in a bottom corner is then "
       "squeezed under a sidewall grain as the packing compacts, notes/cell-geometry.md)");
+    v(cl.corner_height, "scene.cell.corner_height", "d", ge(0).le(5),
+      "corner blocks: the sidewall grains within this of the bottom's inner face belong to the bottom wall, "
+      "those within this of the top's to the top, so each corner is a rigid pocket and the sidewalls turn about "
+      "straight joints at the blocks' ends (the hinge at Ly - t - this); 0: the sidewalls reach the corners");
     v(cl.backstops, "scene.cell.backstops", "", any,
       "a flat repulsive plane at each wall's outer face, moving with it, acting on free grains that came within "
       "d/2 of it (through a hole in the random wall); the run counts the grains that ever touched one");

@@ -72,7 +72,7 @@ double cell_dt(const CellSceneConfig& c) { return 2.0 * std::numbers::pi / c.ome
 double occupied_fraction(const Engine& e, const CellGeometry& geo, const CellKinematics& kin, const CellState& q) {
     const double d = e.scene().material.diameter;
     const double bottom_inner = geo.t + q.s * std::cos(q.theta) - kin.s0();
-    const double height = geo.hinge_height() - bottom_inner;
+    const double height = geo.top_inner() - bottom_inner;
     const double grains = static_cast<double>(e.grains().count(Role::free)) * std::numbers::pi * d * d * d / 6.0;
     return grains / (geo.L * geo.L * height);
 }
@@ -96,8 +96,7 @@ class CellRun {
 public:
     CellRun(const Config& cfg, RunOutput& out, const CellRunControl& control)
         : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
-          geo_(CellGeometry::make(cc_.edge * cfg.material.diameter, cfg.material.diameter,
-                                  cc_.wall_thickness * cfg.material.diameter)),
+          geo_(cell_geometry(cfg)),
           analysis_options_(analysis_options(cfg)),
           monitor_(cfg.guard.warn_fraction * cfg.guard.hard_overlap, cc_.steps_per_cycle),
           sample_steps_(std::max<std::int64_t>(1, cc_.steps_per_cycle / 456)) {}
@@ -220,11 +219,7 @@ private:
         ramp_ = {-drive_->bottom_contact_force() + weight_, load(), engine_->time(), cc_.ramp * mat.mass / mat.drag};
         drive_->set_load(make_wall(engine_->time(), {kin_->s0(), 0.0}), BottomLoad{ramp_, weight_});
         shearing_ = false;
-        // The fixed corners follow the compress's travel within drag times
-        // (settle waits for them), and the shear's with a lag of one period.
-        drive_->set_corner_lag(mat.mass / mat.drag);
         settle("compress", ramp_.t0 + ramp_.duration);
-        drive_->set_corner_lag(2.0 * std::numbers::pi / cc_.omega);
         fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
                    engine_->step_index(), -drive_->bottom_contact_force(), load() - weight_);
         row(0.0);
@@ -464,8 +459,9 @@ private:
             const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
-            // Fixed corners have followed the bottom (compress only: in relax the
-            // lag is a period, and the offset follows in the next cycles).
+            // After compress, the fixed corners have followed the bottom's travel
+            // (a large one, from the cut). In a relax the bottom moves little; the
+            // corners catch up within a few drag times of the next cycle.
             const bool corners = std::string_view(phase) != "compress" ||
                                  std::abs(drive_->corner_lag(engine_->time())) < 1e-4 * mat.diameter;
             if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3 && corners) return;
@@ -484,7 +480,7 @@ private:
         drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
                                              LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
         drive_->set_backstops(cc_.backstops);
-        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed, 2.0 * std::numbers::pi / cc_.omega);
+        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed, corner_lag(cfg_));
         drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);
     }
 
@@ -584,6 +580,14 @@ private:
 
 }  // namespace
 
+double corner_lag(const Config& cfg) { return cfg.material.mass / cfg.material.drag; }
+
+CellGeometry cell_geometry(const Config& cfg) {
+    const CellSceneConfig& c = cfg.scene.cell;
+    const double d = cfg.material.diameter;
+    return CellGeometry::make(c.edge * d, d, c.wall_thickness * d, c.corner_height * d);
+}
+
 std::size_t deposit_grains(const CellGeometry& geo, double margin) {
     const double d = geo.d;
     return static_cast<std::size_t>(std::ceil(1.15 * 0.62 * (geo.lx() + 2.0 * margin) * (geo.ly() + 2.0 * margin) *
@@ -611,8 +615,7 @@ EngineSettings check_cell_config(const Config& cfg) {
                                      cfg.source.string(), to_string(cfg.scene.cell.wall_method)));
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
-    (void)CellGeometry::make(cfg.scene.cell.edge * cfg.material.diameter, cfg.material.diameter,
-                             cfg.scene.cell.wall_thickness * cfg.material.diameter);
+    (void)cell_geometry(cfg);
     return engine_settings(with_dt);  // refuses an impossible dt
 }
 

@@ -132,6 +132,44 @@ TEST_CASE("cut keeps the grains inside the cell and classifies walls by the corn
     CHECK(classify(geo, {11.5, 0.5, 1.0}) == WallId::right);
 }
 
+// Corner blocks of c = 1 d (cell/geometry.hpp) on the same lattice: the sidewall
+// columns' rows within t + c of the top or the bottom face go to those walls.
+// Rows at y = 0.15 + 0.5 j: within 2 of y = 0, j = 0..3 (4 rows); of y = 16.75,
+// y > 14.75: 14.65 is out, 15.15 ... 16.65 in (4 rows). So the top gains
+// 2 columns x 2 sides x (4 - 2) rows x 20 = 160 (1120), the bottom 2 x 2 x 4 x 20
+// = 320 (1120), each sidewall keeps 2 x (34 - 8) x 20 = 1040; and the hinge
+// moves down by c, the bottom's reference point is the seam at t + c.
+TEST_CASE("corner blocks give the sidewalls' ends to the top and the bottom", "[cell][corners]") {
+    const CellGeometry geo = CellGeometry::make(10.0, 1.0, 1.0, 1.0);
+    CHECK(geo.hinge_height() == Approx(16.75 - 2.0));
+    CHECK(geo.seam_height() == 2.0);
+    CHECK(geo.top_inner() == Approx(15.75));
+    const Eigen::Vector3d origin(5.0, -2.0, 3.0);
+    const CutCell cut = cut_cell(lattice(geo, origin, 4), geo, origin);
+    const auto n = count_walls(cut.wall);
+    CHECK(n[static_cast<std::size_t>(WallId::top)] == 1120u);
+    CHECK(n[static_cast<std::size_t>(WallId::bottom)] == 1120u);
+    CHECK(n[static_cast<std::size_t>(WallId::left)] == 1040u);
+    CHECK(n[static_cast<std::size_t>(WallId::right)] == 1040u);
+    CHECK(n[static_cast<std::size_t>(WallId::none)] == 12000u);  // the interior is the same
+    CHECK(classify(geo, {0.5, 1.5, 1.0}) == WallId::bottom);  // a foot
+    CHECK(classify(geo, {11.5, 15.5, 1.0}) == WallId::top);   // a head
+    CHECK(classify(geo, {0.5, 2.5, 1.0}) == WallId::left);
+    const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
+    CHECK(kin.s0() == Approx(2.0 - 14.75));
+    // The seam point of the left sidewall line is a material point of both the
+    // sidewall and the bottom body at any theta and s (the joint).
+    for (const double theta : {-0.1, 0.05, 0.1})
+        for (const double ds : {-0.3, 0.0, 0.4}) {
+            const CellState q{theta, 0.0, kin.s0() + ds, 0.0, ds, 0.0};  // corner offset e = s - s0 (caught up)
+            const Eigen::Vector3d seam(geo.t, geo.seam_height(), 1.0);
+            const Eigen::Vector3d on_side = kin.position(WallId::left, seam, q);
+            const Eigen::Vector3d on_bottom = kin.position(WallId::bottom, seam, q);
+            CHECK((on_side - on_bottom).norm() < 1e-12);
+        }
+    CHECK_THROWS_AS(CellGeometry::make(3.0, 1.0, 1.0, 2.0), InputError);  // no sidewall left between the blocks
+}
+
 TEST_CASE("sidewall grains keep their distance to the hinge line at every theta", "[cell]") {
     const CellGeometry geo = small_cell();
     const CutCell cut = random_cell(geo, 3000, 1);

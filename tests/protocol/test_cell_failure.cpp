@@ -25,10 +25,13 @@ using Catch::Matchers::StartsWith;
 TEST_CASE("a guard stop writes the failed frame, a last row, and names both grains", "[protocol][cell][guards]") {
     const fs::path dir = test::scratch_dir("cell_failure");
     // A hard bound the sheared packing passes in its first cycle at this fast
-    // rate (omega = 10 pi: peaks of 0.035-0.039 d per cycle), above the pour's
-    // overlaps (0.016 d at the container's walls) and the compressed
-    // packing's (0.009 d).
-    const std::string text = test::small_cell + "amplitude = 0.1\ncycles = 6\n[guard]\nhard_overlap = 0.03\n";
+    // rate, above the pour's overlaps (0.016 d at the container's walls) and
+    // the compressed packing's (0.009 d): the cell of before issue 15 (sliding
+    // corners, no corner blocks), whose bottom corners squeeze a grain by
+    // 0.035-0.039 d every cycle at omega = 10 pi.
+    const std::string text = test::small_cell +
+                             "amplitude = 0.1\ncycles = 6\ncorners = \"sliding\"\ncorner_height = 0.0\n"
+                             "[guard]\nhard_overlap = 0.03\n";
     RunOptions o;
     o.config = test::write_file(dir / "cell.toml", text);
     o.out = dir / "out";

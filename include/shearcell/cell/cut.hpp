@@ -12,6 +12,9 @@
 //     bottom : y < t       and not left or right  (spans the inner width Lx - 2t)
 // so the fixed top spans the full width, each sidewall lies wholly below its hinge
 // (y_h = Ly - t) and covers the bottom wall's ends over its whole travel along n-hat.
+// With corner blocks of height c > 0 (cell/geometry.hpp), first: a sidewall grain
+// (x < t or Lx - x < t) with Ly - y < t + c is the top's (the head), one with
+// y < t + c the bottom's (the foot); the hinge is then at y_h = Ly - t - c.
 //
 // z is not wrapped: the packing is expected to be periodic in z with period Lz
 // (or to extend past both z faces), so every kept grain has a full set of neighbours.

@@ -69,8 +69,10 @@ public:
     // s0: the bottom wall's s at the cut (theta = 0), m; negative.
     CellKinematics(const CellGeometry& geo, double s0);
 
-    // s0 from the bottom wall grains' mean height y_b0: s0 = y_b0 - y_h. Throws
-    // InputError when there is no bottom grain. `x`: cell-frame positions (m).
+    // s0 from the bottom wall grains' mean height y_b0: s0 = y_b0 - y_h; with
+    // corner blocks (geo.c > 0), s0 = (t + c) - y_h, the seam where the feet
+    // meet the sidewalls. Throws InputError when there is no bottom grain.
+    // `x`: cell-frame positions (m).
     [[nodiscard]] static CellKinematics from_cut(const CellGeometry& geo, std::span<const WallId> wall,
                                                  const Eigen::Matrix3Xd& x);
 

@@ -11,7 +11,9 @@
 // against a flat container plane has them all at d/2 (a flat, ordered wall:
 // it nucleates crystals, spec.md section 1). The interior references are the
 // free grains in the slab [Lx/2, Lx/2 + t) along x (for the sidewalls) and
-// [Ly/2, Ly/2 + t) along y (for the bottom and the top).
+// [Ly/2, Ly/2 + t) along y (for the bottom and the top). The corner blocks'
+// grains (cell/geometry.hpp), which belong to the bottom and the top but lie
+// beside the sidewalls, beyond t from their faces, are left out.
 //
 // roughness(w) = sd(wall w) / sd(its interior slice): about 1 for a random wall,
 // 0.2-0.3 for a monolayer (L = 13 d), but with a few tens of grains (small

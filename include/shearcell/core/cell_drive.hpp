@@ -29,18 +29,18 @@
 //
 // Fixed corners (set_fixed_corners, scene.cell.corners = "fixed"): the sidewalls
 // stretch along n by xi e (cell/kinematics.hpp), where the corner offset e
-// follows the bottom's travel s - s0 with a lag of tau (one shear period):
+// follows the bottom's travel s - s0 with a lag of tau (the cell run: the drag
+// time m/b, 15.6 ms, some 360 steps):
 //     de/dt = (s - s0 - e) / tau,
 // integrated once per grain step (explicit Euler from the step start; within
 // a step e is linear in time, so the implicit integrator sees the sidewalls as
 // known functions of time). So the sidewalls' lowest grains follow the bottom
-// as the packing compacts, and the bottom does not slide past them: a free
-// grain in the corner under a sidewall grain is not pushed into it by the
-// rising bottom (the pinch of issue 15, notes/cell-geometry.md). Within a
-// cycle the walls move as rigid ones (the lag filters s's oscillation by
-// about 1/6.4). The sidewalls' motion is prescribed: the forces on them do
-// not enter the load law (the paper's eq. 4 sums over the bottom's grains),
-// and their work is booked in work_driven like every wall's.
+// as the packing compacts and as it dilates and compacts within a cycle, and
+// the bottom does not slide past them: a free grain in the corner under a
+// sidewall grain is not pushed into it by the rising bottom (the pinch of
+// issue 15, notes/cell-geometry.md). The sidewalls' motion is prescribed: the
+// forces on them do not enter the load law (the paper's eq. 4 sums over the
+// bottom's grains), and their work is booked in work_driven like every wall's.
 //
 // Containment: at every neighbour-list build the drive checks that every free
 // grain lies within the walls' outer faces (CellKinematics::contains); one that
@@ -99,8 +99,7 @@ public:
 
     // Fixed corners (above): on with the lag tau (s); off (the default) keeps
     // the sidewalls rigid, the corner offset at 0. set_corner_lag changes tau
-    // between steps (the cell run: the drag time m/b in compress, one period
-    // in the shear); corner_lag(), what s - s0 - e is now (m).
+    // between steps; corner_lag(), what s - s0 - e is now (m).
     void set_fixed_corners(bool on, double tau);
     void set_corner_lag(double tau);
     [[nodiscard]] double corner_lag(double t) const;

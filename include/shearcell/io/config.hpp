@@ -76,6 +76,7 @@ struct CellSceneConfig {
     double deposit_margin = 4.0;          // in d
     WallCheck wall_check = WallCheck::refuse;
     CornerMode corners = CornerMode::fixed;
+    double corner_height = 1.0;           // in d: the corner blocks (cell/geometry.hpp); 0: none
     std::uint64_t seed = 1;               // of the deposition
     double pressure = 954.0;              // P on the bottom wall, Pa
     double ramp = 4.0;                    // load ramp time, in drag times m/b

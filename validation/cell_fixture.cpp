@@ -98,11 +98,7 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     CellSim sim;
     sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
     sim.drive->set_backstops(cc.backstops);
-    // Fixed corners: the offset as the protocol left it (held: the compressed
-    // state; not held: the cut, none yet), on the sim's clock that starts at 0.
-    sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed, corner_lag(cfg));
-    if (held && cc.corners == CornerMode::fixed)
-        sim.drive->set_corner_track({c.state.corners.stretch, c.state.corners.rate, 0.0});
+    sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed);
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
     if (held) {
         const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};

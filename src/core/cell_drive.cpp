@@ -34,35 +34,14 @@ std::string CellDrive::grain_label(std::int64_t id, Role role) const {
     return role_name(role);
 }
 
-void CellDrive::set_fixed_corners(bool on, double tau) {
-    if (on && !(tau > 0.0)) throw InputError("cell drive: fixed corners need a lag tau > 0");
-    fixed_corners_ = on;
-    corner_tau_ = tau;
-    track_ = {};
+bool CellDrive::loads(std::int64_t id) const {
+    return id >= 0 && static_cast<std::size_t>(id) < wall_.size() && wall_[static_cast<std::size_t>(id)] == WallId::bottom;
 }
 
-void CellDrive::set_corner_lag(double tau) {
-    if (!(tau > 0.0)) throw InputError("cell drive: the corners' lag must be > 0");
-    corner_tau_ = tau;
-}
-
-double CellDrive::corner_lag(double t) const {
-    if (!fixed_corners_) return 0.0;
-    const CellState q = state(t);
-    return q.s - kin_.s0() - q.stretch;
-}
-
-void CellDrive::corner_offset(double t, CellState& q) const {
+void CellDrive::corner_offset(CellState& q) const {
     if (!fixed_corners_) return;
-    q.stretch = track_.stretch + (t - track_.time) * track_.rate;
-    q.stretch_dot = track_.rate;
-}
-
-void CellDrive::advance_corners(double t, double s) {
-    if (!fixed_corners_) return;
-    track_.stretch += (t - track_.time) * track_.rate;
-    track_.time = t;
-    track_.rate = (s - kin_.s0() - track_.stretch) / corner_tau_;
+    q.stretch = q.s - kin_.s0();
+    q.stretch_dot = q.s_dot;
 }
 
 std::vector<std::int64_t> CellDrive::backstop_touched() const {
@@ -187,7 +166,7 @@ CellState CellDrive::state(double t) const {
         const auto [s, s_dot] = s_of_t_(t);
         q = {theta(t), theta_dot(t), s, s_dot};
     }
-    corner_offset(t, q);
+    corner_offset(q);
     return q;
 }
 
@@ -210,7 +189,7 @@ DriveDofs CellDrive::dof_state() const {
 CellState CellDrive::state_at(double t, const DriveDofs& q) const {
     if (!integrator_) return state(t);
     CellState at{theta(t), theta_dot(t), q.q[0], q.rate[0]};
-    corner_offset(t, at);
+    corner_offset(at);
     return at;
 }
 
@@ -221,17 +200,24 @@ void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g,
                                "run needs a wall coupled to the grains (make_coupled_wall)");
     // u: the velocity with s held fixed (a prescribed bottom moves with its own s_dot).
     CellState at = state_at(t, q);
-    if (integrator_) at.s_dot = 0.0;
-    // e = n for the bottom's grains also when the bottom is prescribed (no
-    // dofs): Q_c along it is then the force the bottom carries, which
-    // bottom_contact_force() reports (the compress ramp starts from it).
+    if (integrator_) {
+        at.s_dot = 0.0;
+        at.stretch_dot = 0.0;  // the fixed corners' e = s - s0 moves with s: through e below
+    }
+    // e = dx/ds: n for the bottom's grains also when the bottom is prescribed
+    // (no dofs: Q_c along it is then the force the bottom carries, which
+    // bottom_contact_force() reports; the compress ramp starts from it); xi n
+    // for the fixed corners' sidewall grains, which are not in Q_c (loads()).
     const Eigen::Vector3d n = kin_.d_position_ds(WallId::bottom, at);
     for (const Eigen::Index i : driven) {
         const auto id = g.id[static_cast<std::size_t>(i)];
         const WallId w = wall_[static_cast<std::size_t>(id)];
         x.col(i) = kin_.position(w, reference_.col(id), at);
         u.col(i) = kin_.velocity(w, reference_.col(id), at);
-        e.col(i) = w == WallId::bottom ? n : Eigen::Vector3d::Zero();
+        const bool side = w == WallId::left || w == WallId::right;
+        e.col(i) = w == WallId::bottom         ? n
+                   : side && fixed_corners_ ? Eigen::Vector3d(kin_.depth_share(reference_.col(id)) * n)
+                                            : Eigen::Vector3d::Zero();
     }
 }
 
@@ -265,7 +251,6 @@ void CellDrive::adopt(double t, const DriveDofs& q, double force, const Grains& 
         integrator_->adopt(t, WallState{q.q[0], inertial ? q.q[1] : q.rate[0]});
     }
     bottom_force_ = force;
-    advance_corners(t, integrator_ ? q.q[0] : s_of_t_(t).first);
     check_containment(g, state(t), t);
 }
 
@@ -366,7 +351,6 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
         g.x.col(i) = kin_.position(w, reference_.col(id), q);
         g.v.col(i) = kin_.velocity(w, reference_.col(id), q);
     }
-    if (dt > 0.0) advance_corners(t, q.s);
 }
 
 }  // namespace shearcell

@@ -78,12 +78,17 @@ GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const Line
     du_.setZero(3, g.cols());
     de_.setZero(3, g.cols());
     moves_.assign(g.size(), 0);
+    loads_.assign(g.size(), 0);
     if (drive_) {
         std::vector<double> y(static_cast<std::size_t>(size_), 0.0);
         const DriveDofs q = drive_->dof_state();
         for (int m = 0; m < dofs_; ++m) y[static_cast<std::size_t>(dof_offset_ + m)] = q.q[static_cast<std::size_t>(m)];
         place_driven(t0, y.data());
-        for (const Eigen::Index i : driven_) moves_[static_cast<std::size_t>(i)] = de_.col(i).squaredNorm() > 0.0 ? 1 : 0;
+        for (const Eigen::Index i : driven_) {
+            const auto k = static_cast<std::size_t>(i);
+            moves_[k] = de_.col(i).squaredNorm() > 0.0 ? 1 : 0;
+            loads_[k] = moves_[k] && drive_->loads(g.id[k]) ? 1 : 0;
+        }
         for (const Eigen::Index i : driven_) u0_.col(i) = dx_.col(i);
     }
     ref_ = u0_;
@@ -163,7 +168,7 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
     if (drive_) {
         double qc = 0.0;
         for (const Eigen::Index i : driven_)
-            if (moves_[static_cast<std::size_t>(i)]) qc += f_.col(i).dot(de_.col(i));
+            if (loads_[static_cast<std::size_t>(i)]) qc += f_.col(i).dot(de_.col(i));
         drive_force_ = qc;
         DriveDofs q = drive_state(y, nullptr);
         if (dofs_ > 0) {
@@ -372,6 +377,7 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
         double ke[3];  // K e_w (N/m)
         for (int a = 0; a < 3; ++a) ke[a] = kraw[a][0] * ew[0] + kraw[a][1] * ew[1] + kraw[a][2] * ew[2];
         for (int a = 0; a < 3; ++a) entry(k, a, dof_col_[static_cast<std::size_t>(k)]) += c * ke[a];
+        if (!loads_[w]) return;  // it moves with q0, but its force is not in Q_c
         dqc_dq0 -= ew[0] * ke[0] + ew[1] * ke[1] + ew[2] * ke[2];
         const std::int64_t place = coupled_[static_cast<std::size_t>(k)];
         for (int m = 0; m < dofs_; ++m) {

@@ -10,7 +10,7 @@ namespace shearcell {
 
 namespace {
 
-constexpr std::int64_t checkpoint_version = 2;  // 2: the overlap monitor's window, the corners' offset
+constexpr std::int64_t checkpoint_version = 2;  // 2: the overlap monitor's window
 
 // Eigen's 3xN column-major storage is the row-major N x 3 array of the file.
 std::vector<double> flat(const Eigen::Matrix3Xd& m) { return {m.data(), m.data() + m.size()}; }
@@ -120,9 +120,6 @@ void each_double(C& c, F&& f) {
     f("load_t0", c.load.t0);
     f("load_duration", c.load.duration);
     f("wall_weight", c.wall_weight);
-    f("corner_stretch", c.corners.stretch);
-    f("corner_rate", c.corners.rate);
-    f("corner_time", c.corners.time);
     f("overlap_peak", c.overlaps.peak);
     f("overlap_warned", c.overlaps.warned);
 }

@@ -49,7 +49,6 @@ std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg)
         {"max_overlap", "d"},    {"mean_overlap", "d"},
         {"peak_overlap", "d"},   {"peak_free_free", "d"}, {"peak_free_top", "d"}, {"peak_free_side", "d"},
         {"peak_free_bottom", "d"}, {"peak_x", "d"},       {"peak_y", "d"},      {"overlap_warnings", "1"},
-        {"corner_offset", "d"},
         {"rebuilds", "1"},
         {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
         {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
@@ -349,7 +348,6 @@ private:
         c.wall_weight = weight_;
         c.backstop_touched = drive_->backstop_touched();
         c.overlaps = monitor_.window();
-        c.corners = drive_->corner_track();
         out_.checkpoint([&](const h5::Group& root) { write_checkpoint(root, c); });
         const bool halt = control_.halt_after_cycle >= 0 && cycle_ >= control_.halt_after_cycle;
         if (halt) fmt::print("halted at cycle {} (step {}), checkpoint written\n", cycle_, engine_->step_index());
@@ -375,7 +373,7 @@ private:
                                    engine_->contacts().mean_overlap(), w.peak,
                                    w.by_kind[0].overlap, w.by_kind[1].overlap, w.by_kind[2].overlap,
                                    w.by_kind[3].overlap, w.largest().place.x(), w.largest().place.y(),
-                                   static_cast<double>(w.warnings), q.stretch / geo_.d,
+                                   static_cast<double>(w.warnings),
                                    static_cast<double>(engine_->neighbors().builds()),
                                    static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
                                    static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
@@ -459,12 +457,7 @@ private:
             const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
-            // After compress, the fixed corners have followed the bottom's travel
-            // (a large one, from the cut). In a relax the bottom moves little; the
-            // corners catch up within a few drag times of the next cycle.
-            const bool corners = std::string_view(phase) != "compress" ||
-                                 std::abs(drive_->corner_lag(engine_->time())) < 1e-4 * mat.diameter;
-            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3 && corners) return;
+            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3) return;
             if (engine_->step_index() > limit)
                 throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J "
                                               "(tolerance {:.3g}), |ds/dt| = {:.3g} m/s (tolerance {:.3g}), "
@@ -480,7 +473,7 @@ private:
         drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
                                              LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
         drive_->set_backstops(cc_.backstops);
-        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed, corner_lag(cfg_));
+        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed);
         drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);
     }
 
@@ -505,7 +498,6 @@ private:
         make_drive();
         drive_->set_shear(c.shear, c.shear_start);
         drive_->set_backstop_touched(c.backstop_touched);
-        drive_->set_corner_track(c.corners);
         ramp_ = c.load;
         weight_ = c.wall_weight;
         drive_->set_load(make_wall(c.wall_time, c.wall), BottomLoad{ramp_, weight_});
@@ -579,8 +571,6 @@ private:
 };
 
 }  // namespace
-
-double corner_lag(const Config& cfg) { return cfg.material.mass / cfg.material.drag; }
 
 CellGeometry cell_geometry(const Config& cfg) {
     const CellSceneConfig& c = cfg.scene.cell;

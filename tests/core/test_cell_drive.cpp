@@ -379,19 +379,19 @@ TEST_CASE("with an affine fluid a lone grain in strong drag moves with the cell'
 }
 
 // Fixed corners (CellDrive::set_fixed_corners): as the bottom travels along n,
-// the sidewall grains follow it by the share xi = (y0 - y_h)/s0 of their depth
-// below the hinge, once the lag tau has passed; so a sidewall grain at the
-// bottom's reference height keeps its place next to the bottom's grains, and
-// one at the hinge stays. With sliding corners (off) the bottom slides past
-// the sidewall grains by the whole travel. The travel is prescribed (s(t) a
-// ramp of 0.5 d over 0.1 s, then held), the tilt held at 0: the offset then
-// obeys de/dt = (s - s0 - e)/tau exactly, which integrates in closed form.
+// every sidewall grain follows it by the share xi = (y0 - y_h)/s0 of its depth
+// below the hinge, at every step: a sidewall grain at the bottom's reference
+// height keeps its place next to the bottom's grains, one at the hinge stays.
+// With sliding corners (off) the bottom slides past the sidewall grains by the
+// whole travel. The travel is prescribed (s(t) a ramp of 0.5 d over 0.1 s, then
+// held), the tilt held at 0, so the stretch is along y; the sidewall grains'
+// velocities are the derivative of their positions.
 TEST_CASE("fixed corners: the sidewalls' lowest grains follow the bottom's travel, the top ones stay",
           "[engine][cell][corners]") {
     const Material mat;
     const CellScene c = lattice_cell(mat);
     const CellKinematics kin = CellKinematics::from_cut(c.geo, c.cut.wall, c.cut.grains.x);
-    const double d = mat.diameter, dt = 2.0 / 45600.0, tau = mat.mass / mat.drag;
+    const double d = mat.diameter, dt = 2.0 / 45600.0;
     const double travel = 0.5 * d, ramp = 0.1;  // m, s
     const double s0 = kin.s0();
     auto s_of_t = [=](double t) {
@@ -407,33 +407,32 @@ TEST_CASE("fixed corners: the sidewalls' lowest grains follow the bottom's trave
         INFO((fixed ? "fixed" : "sliding") << " corners");
         auto drive = std::make_shared<CellDrive>(c.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
         drive->set_bottom(s_of_t);
-        drive->set_fixed_corners(fixed, tau);
+        drive->set_fixed_corners(fixed);
         Engine engine(scene, EngineSettings{dt, 0.1 * d, 0.5, 0.5}, drive);
-        const auto steps = static_cast<std::int64_t>(std::llround((ramp + 12.0 * tau) / dt));
-        engine.run(steps);
-        const double t = engine.time();
-        // e(t) for the ramp then the hold: the lagged ramp, then its exponential catch-up.
-        const double v = travel / ramp, lag_at_ramp_end = v * tau * (1.0 - std::exp(-ramp / tau));
-        const double e_expected = fixed ? travel - lag_at_ramp_end * std::exp(-(t - ramp) / tau) : 0.0;
-        const CellState q = drive->state(t);
-        // Explicit Euler of the lag over 360 steps a tau: within 0.2 % of the exact offset.
-        CHECK(std::abs(q.stretch - e_expected) < 2e-3 * travel + 1e-15);
-        CHECK(std::abs(q.s - (s0 + travel)) < 1e-15);
-        double worst_low = 0.0, worst_top = 0.0;
-        const Grains& g = engine.grains();
-        for (Eigen::Index i = 0; i < g.cols(); ++i) {
-            const auto id = g.id[static_cast<std::size_t>(i)];
-            const WallId w = drive->wall_of(id);
-            if (w != WallId::left && w != WallId::right) continue;
-            const Eigen::Vector3d r0 = c.cut.grains.x.col(id);
-            const double moved = g.x(1, i) - r0.y();  // theta = 0: the stretch is along y
-            const double xi = (r0.y() - c.geo.hinge_height()) / s0;
-            CHECK(std::abs(moved - xi * q.stretch) < 1e-12 * d);
-            if (xi > 0.9) worst_low = std::max(worst_low, std::abs(moved - (fixed ? travel : 0.0)));
-            if (xi < 0.1) worst_top = std::max(worst_top, std::abs(moved));
+        for (const double until : {0.5 * ramp, 1.5 * ramp}) {
+            engine.run(static_cast<std::int64_t>(std::llround(until / dt)) - engine.step_index());
+            const double t = engine.time();
+            const auto [s, s_dot] = s_of_t(t);
+            const CellState q = drive->state(t);
+            CHECK(q.stretch == (fixed ? s - s0 : 0.0));
+            CHECK(q.stretch_dot == (fixed ? s_dot : 0.0));
+            double worst_low = 0.0, worst_top = 0.0;
+            const Grains& g = engine.grains();
+            for (Eigen::Index i = 0; i < g.cols(); ++i) {
+                const auto id = g.id[static_cast<std::size_t>(i)];
+                const WallId w = drive->wall_of(id);
+                if (w != WallId::left && w != WallId::right) continue;
+                const Eigen::Vector3d r0 = c.cut.grains.x.col(id);
+                const double xi = kin.depth_share(r0), moved = g.x(1, i) - r0.y();
+                CHECK(std::abs(moved - xi * q.stretch) < 1e-12 * d);
+                CHECK(std::abs(g.v(1, i) - xi * q.stretch_dot) < 1e-12);
+                if (xi > 0.9) worst_low = std::max(worst_low, std::abs(moved - (s - s0)));
+                if (xi < 0.1) worst_top = std::max(worst_top, std::abs(moved));
+            }
+            // The lowest rows move with the bottom (to within their xi's spread), the top ones hardly.
+            CHECK(worst_low < (fixed ? 0.1 * travel : 1.0));
+            if (!fixed) CHECK(worst_low == Approx(s - s0).epsilon(1e-12));  // the bottom slides past them by its whole travel
+            CHECK(worst_top < 0.1 * travel + 1e-15);
         }
-        // The lowest rows move with the bottom (to the lag and their xi's spread), the top ones hardly.
-        CHECK(worst_low < (fixed ? 0.15 * travel : 1e-15));
-        CHECK(worst_top < 0.1 * travel + 1e-15);
     }
 }

@@ -14,10 +14,10 @@
 //     R' = dR/dtheta = [[-s, c], [-c, -s]]
 //     (a rigid rotation about the hinge line: the inner face x = x_h becomes the
 //     line H + l n; plus a stretch along n by the corner offset e = CellState::stretch:
-//     with e following s - s0, the grains at the bottom's reference height move
-//     along the wall with the bottom, those at the hinge stay, so the bottom does
-//     not slide past the sidewalls as the packing compacts; e = 0 is the plain
-//     rigid rotation, with the bottom sliding between the sidewalls.)
+//     with e = s - s0, the grains at the bottom's reference height move along
+//     the wall with the bottom, those at the hinge stay, so the bottom does not
+//     slide past the sidewalls as the packing compacts; e = 0 is the plain rigid
+//     rotation, with the bottom sliding between the sidewalls.)
 // bottom  : rigid translation of its reference point r_b = H_mid + s n(theta),
 //     H_mid = (Lx/2, y_h), s the signed distance from the hinge axis along n
 //     (s < 0: the bottom lies below the hinge); at the cut r_b0 = H_mid + s0 y-hat:
@@ -55,9 +55,9 @@ struct CellState {
     double theta_dot = 0.0;  // rad/s
     double s = 0.0;          // bottom reference point along n from the hinge axis, m (< 0)
     double s_dot = 0.0;      // m/s
-    // The sidewalls' stretch along n at the bottom's reference height, m, and
-    // its rate, m/s: 0 for rigid sidewalls; with fixed corners it follows
-    // s - s0 (core/cell_drive.hpp).
+    // The sidewalls' stretch along n at the bottom's reference height (the
+    // corner offset e), m, and its rate, m/s: 0 for rigid sidewalls; s - s0 and
+    // ds/dt with fixed corners (core/cell_drive.hpp).
     double stretch = 0.0;
     double stretch_dot = 0.0;
 };
@@ -88,6 +88,10 @@ public:
     // (theta = 0, s = s0) position is r0 (m). w = none returns r0 and zero.
     [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
     [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
+    // xi = (y0 - y_h) / s0 of a sidewall grain with reference position r0: its
+    // depth below the hinge over the bottom reference's (the share of the corner
+    // offset it moves by).
+    [[nodiscard]] double depth_share(const Eigen::Vector3d& r0) const { return (r0.y() - geo_.hinge_height()) / s0_; }
     // dr/ds, unitless: n(theta) for the bottom, zero for every other wall.
     [[nodiscard]] Eigen::Vector3d d_position_ds(WallId w, const CellState& q) const;
 

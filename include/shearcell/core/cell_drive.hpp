@@ -28,19 +28,16 @@
 // work_driven. The drive remembers every grain that ever touched one.
 //
 // Fixed corners (set_fixed_corners, scene.cell.corners = "fixed"): the sidewalls
-// stretch along n by xi e (cell/kinematics.hpp), where the corner offset e
-// follows the bottom's travel s - s0 with a lag of tau (the cell run: the drag
-// time m/b, 15.6 ms, some 360 steps):
-//     de/dt = (s - s0 - e) / tau,
-// integrated once per grain step (explicit Euler from the step start; within
-// a step e is linear in time, so the implicit integrator sees the sidewalls as
-// known functions of time). So the sidewalls' lowest grains follow the bottom
-// as the packing compacts and as it dilates and compacts within a cycle, and
-// the bottom does not slide past them: a free grain in the corner under a
-// sidewall grain is not pushed into it by the rising bottom (the pinch of
-// issue 15, notes/cell-geometry.md). The sidewalls' motion is prescribed: the
-// forces on them do not enter the load law (the paper's eq. 4 sums over the
-// bottom's grains), and their work is booked in work_driven like every wall's.
+// stretch along n by xi e (cell/kinematics.hpp) with the corner offset
+// e = s - s0, the bottom's travel: the sidewall grains at the bottom's
+// reference height move with the bottom, those at the hinge stay, and the
+// bottom does not slide past the sidewalls as the packing compacts or dilates
+// (a free grain in a corner under a sidewall grain was pushed into it by the
+// rising bottom: the pinch of issue 15, notes/cell-geometry.md). The sidewalls
+// are placed from s like the bottom's grains, at every step end. Their forces
+// do not enter the load law (loads(): the paper's eq. 4 sums over the bottom's
+// grains; with them it cost 40 % more per cycle at L = 13 d), and their work is
+// booked in work_driven like every wall's.
 //
 // Containment: at every neighbour-list build the drive checks that every free
 // grain lies within the walls' outer faces (CellKinematics::contains); one that
@@ -97,21 +94,12 @@ public:
     // "free", "left sidewall", "right sidewall", "bottom wall", "top wall".
     [[nodiscard]] std::string grain_label(std::int64_t id, Role role) const override;
 
-    // Fixed corners (above): on with the lag tau (s); off (the default) keeps
-    // the sidewalls rigid, the corner offset at 0. set_corner_lag changes tau
-    // between steps; corner_lag(), what s - s0 - e is now (m).
-    void set_fixed_corners(bool on, double tau);
-    void set_corner_lag(double tau);
-    [[nodiscard]] double corner_lag(double t) const;
-    // The corner offset's state: e (m) at time t (s) and its rate (m/s) until
-    // the next step end; for checkpoints.
-    struct CornerTrack {
-        double stretch = 0.0;  // m
-        double rate = 0.0;     // m/s
-        double time = 0.0;     // s
-    };
-    [[nodiscard]] const CornerTrack& corner_track() const { return track_; }
-    void set_corner_track(const CornerTrack& c) { track_ = c; }
+    // Fixed corners (above): on, or off (the default: the sidewalls rigid, the
+    // corner offset 0, the bottom sliding between them).
+    void set_fixed_corners(bool on) { fixed_corners_ = on; }
+    // The bottom's grains carry the load law's Q; the fixed corners' sidewall
+    // grains move with s but do not (Drive::loads).
+    [[nodiscard]] bool loads(std::int64_t id) const override;
     DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) override;
     // The affine fluid follows the sidewalls: gamma_dot = theta_dot / cos^2 theta
     // (CellKinematics::affine_shear_rate), at rest at the hinge height.
@@ -169,10 +157,8 @@ private:
     [[nodiscard]] CellState state_at(double t, const DriveDofs& q) const;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);
     void check_containment(const Grains& g, const CellState& q, double t) const;
-    // The corner offset at t (s) within the current step, and its update at a
-    // step end t where the bottom is at s (m).
-    void corner_offset(double t, CellState& q) const;
-    void advance_corners(double t, double s);
+    // The corner offset of q (e = s - s0 with fixed corners, else 0).
+    void corner_offset(CellState& q) const;
 
     [[nodiscard]] double theta(double t) const;
     [[nodiscard]] double theta_dot(double t) const;
@@ -194,8 +180,6 @@ private:
     std::vector<std::uint8_t> touched_;  // by id: 1 if the grain ever touched a backstop
     std::uint64_t epoch_ = 0;            // bumped by every change of the law (Drive::epoch)
     bool fixed_corners_ = false;
-    double corner_tau_ = 1.0;            // s
-    CornerTrack track_;
 };
 
 }  // namespace shearcell

@@ -94,6 +94,14 @@ public:
     // reports the grains' push, Q_c = sum_j F_j . e_j (adopt's `force`).
     virtual void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
                                    Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const;
+    // Whether the force on driven grain `id` enters Q_c (default: every grain
+    // that moves with q0). A drive may move grains with q0 (e != 0) whose
+    // forces its law leaves out: they are then part of the kinematics and the
+    // Jacobian's coupling, not of Q_c.
+    [[nodiscard]] virtual bool loads(std::int64_t id) const {
+        (void)id;
+        return true;
+    }
     // dq/dt at (t, q) under the generalized contact force `force` (N).
     [[nodiscard]] virtual DofRates dof_rates(double t, const DriveDofs& q, double force) const {
         (void)t, (void)q, (void)force;

@@ -170,6 +170,7 @@ private:
     Grains work_;                            // scratch: g's ids and roles, positions in the list frame (m)
     Eigen::Matrix3Xd dx_, du_, de_;          // the drive's driven grains: unwrapped x (m), u (m/s), e (1)
     std::vector<std::uint8_t> moves_;        // per grain: 1 if it moves with q0 (e != 0)
+    std::vector<std::uint8_t> loads_;        // per grain: 1 if it moves with q0 and its force is in Q_c (Drive::loads)
     Eigen::Matrix3Xd ref_;                   // m: unwrapped positions (free, driven) at the reference
     // Pattern bookkeeping (from the last pattern()).
     std::vector<std::int64_t> block_ij_, block_ji_;  // per list entry: partner position in each row

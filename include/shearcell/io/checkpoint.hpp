@@ -50,7 +50,6 @@ struct CellCheckpoint {
     double wall_weight = 0.0;  // N, m_b g
     std::vector<std::int64_t> backstop_touched;  // ids of grains that touched a backstop so far
     OverlapMonitor::Window overlaps;             // the overlap monitor's window since the last row
-    CellDrive::CornerTrack corners;              // the fixed corners' offset (zero for sliding corners)
 };
 
 // Writes `c` as the group /checkpoint of `root` (which must not have one).

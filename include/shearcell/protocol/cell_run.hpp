@@ -39,12 +39,6 @@ namespace shearcell {
 // The cell's geometry from the config (edge, wall thickness, corner blocks).
 [[nodiscard]] CellGeometry cell_geometry(const Config& cfg);
 
-// The fixed corners' lag tau (core/cell_drive.hpp), s: the drag time m/b, so the
-// sidewalls' lowest grains follow the bottom's travel within a cycle (it
-// oscillates by about 0.1 d at A = 0.1 as the packing dilates and compacts),
-// smoothed over some 360 steps at the paper's dt.
-[[nodiscard]] double corner_lag(const Config& cfg);
-
 // Checks what a cell run needs beyond the key ranges (InputError naming the
 // key); returns the engine settings with the cell's dt.
 [[nodiscard]] EngineSettings check_cell_config(const Config& cfg);

@@ -99,6 +99,7 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
     sim.drive->set_backstops(cc.backstops);
     sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed);
+    sim.drive->set_affine_fluid(cfg.forces.fluid.model == FluidModel::affine);  // as cell_run's drive
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
     if (held) {
         const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};

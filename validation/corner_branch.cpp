@@ -4,10 +4,13 @@
 //
 // The checkpoint must be at a cycle boundary of a shear phase (theta = 0, the
 // load at P L^2): the branch continues with theta = A sin(omega t) from there
-// (validation/cell_fixture.hpp: shear_from), at k x F and dt x G. With F = G = 1
-// it is the run itself (up to the rounding of the clock's offset). An overlap
-// set by the kinematics of the walls does not change with k or dt; one set by
-// the load shrinks as 1/k; a time-step artifact changes with dt.
+// (validation/cell_fixture.hpp: shear_from), at k x F and dt x G, with the run's
+// wall integrator, fluid and corners (velocity-Verlet runs only). With F = G = 1
+// it is the run itself up to the rounding of the restarted clock; the dynamics
+// are chaotic, so the branch and the run part within a cycle or two (compare
+// the first cycle, or the branches' statistics). An overlap set by the
+// kinematics of the walls does not change with k or dt; one set by the load
+// shrinks as 1/k; a time-step artifact changes with dt.
 //
 // Every 1/M of a cycle (M = --samples, default 100) one tab-separated line:
 //   cycle phase, theta (rad), (s - s0) (d), peak overlap since the last line
@@ -123,8 +126,11 @@ int main(int argc, char** argv) {
             c.state = read_checkpoint(f.root());
         }
         const CellSceneConfig& cc = c.cfg.scene.cell;
+        if (c.cfg.integrator.method != IntegratorMethod::verlet)
+            throw InputError(path + ": corner_branch reruns velocity-Verlet runs only (integrator.method = \"verlet\")");
         CellSimOptions opt;
         opt.stiffness_factor = k_factor;
+        opt.wall_method = cc.wall_method;  // the run's; the drag scheme is the engine's default, as a run's
         const double dt0 = 2.0 * std::numbers::pi / cc.omega / static_cast<double>(cc.steps_per_cycle);
         const auto steps = static_cast<std::int64_t>(std::llround(static_cast<double>(cc.steps_per_cycle) / dt_factor));
         opt.dt = 2.0 * std::numbers::pi / cc.omega / static_cast<double>(steps);

@@ -24,12 +24,12 @@ CellGeometry CellGeometry::make(double edge, double diameter, double thickness, 
         bad("cell edge L = " + std::to_string(edge) + " m must be positive");
     if (!(std::isfinite(corner) && corner >= 0.0))
         bad("corner blocks' height c = " + std::to_string(corner) + " m must be >= 0");
-    if (g.ly() - 2.0 * (thickness + corner) < diameter)
-        bad("corner blocks of c = " + std::to_string(corner) + " m leave no sidewall between them in a cell of L = " +
-            std::to_string(edge) + " m (need Ly - 2(t + c) >= d)");
     if (g.lx() - 2.0 * thickness < diameter || g.ly() - 2.0 * thickness < diameter)
         bad("walls of thickness t = " + std::to_string(thickness) + " m leave no interior in a cell of L = " +
             std::to_string(edge) + " m (need Lx - 2t >= d and Ly - 2t >= d)");
+    if (corner > 0.0 && g.ly() - 2.0 * (thickness + corner) < diameter)
+        bad("corner blocks of c = " + std::to_string(corner) + " m leave no sidewall between them in a cell of L = " +
+            std::to_string(edge) + " m (need Ly - 2(t + c) >= d)");
     return g;
 }
 

@@ -115,13 +115,19 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
         // fixed, so the outer surface has a step at the hinge height. The
         // sidewall planes' potential fades out over the last d below the hinges
         // (w = 1 - S((y - y_h + d)/d), S the smoothstep), so the force stays
-        // conservative and continuous there; the top plane covers the rest.
+        // conservative and continuous there, and fixed planes at the top wall's
+        // outer faces x = 0 and x = Lx (behind the corner blocks' heads, which
+        // are the top's) fade in as 1 - w; the top plane covers the rest.
         const double xi = (x.y() - (y_hinge - law_.d)) / law_.d;
-        if (xi < 1.0) {
-            const double z = std::clamp(xi, 0.0, 1.0);
-            const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 ? -6.0 * z * (1.0 - z) / law_.d : 0.0;
+        const double z = std::clamp(xi, 0.0, 1.0);
+        const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / law_.d : 0.0;
+        if (w > 0.0) {
             push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
             push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
+        }
+        if (w < 1.0) {
+            push(x.x(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
+            push(geo.lx() - x.x(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
         }
         if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
     }

@@ -87,16 +87,19 @@ std::string describe_contact(const CellDrive& drive, const OverlapEvent& ev) {
     return one(ev.id_i, ev.x_i) + " and " + one(ev.id_j, ev.x_j);
 }
 
-void OverlapMonitor::sample(Engine& e, const CellDrive& drive, const Where& where) {
-    w_.peak = std::max(w_.peak, e.take_peak_overlap());
+void OverlapMonitor::sample(Engine& e, const CellDrive& drive, const Where& where, bool warn) {
+    const double exact = e.take_peak_overlap();  // the largest at any step since the last sample
+    w_.peak = std::max(w_.peak, exact);
     const std::array<OverlapEvent, contact_kinds> now = largest_overlaps(e, drive);
     std::size_t top = 0;
     for (std::size_t k = 0; k < contact_kinds; ++k) {
         if (now[k].overlap > w_.by_kind[k].overlap) w_.by_kind[k] = now[k];
         if (now[k].overlap > now[top].overlap) top = k;
     }
-    const double largest = now[top].overlap;
-    if (!(largest > warn_at_) || !(largest > 1.2 * w_.warned)) return;
+    // The exact peak since the last sample may lie between samples; the pair
+    // named is the largest one now.
+    const double largest = std::max(exact, now[top].overlap);
+    if (!warn || !(largest > warn_at_) || !(largest > 1.2 * w_.warned)) return;
     w_.warned = largest;
     ++w_.warnings;
     const std::string when =
@@ -105,10 +108,16 @@ void OverlapMonitor::sample(Engine& e, const CellDrive& drive, const Where& wher
                           static_cast<double>(e.step_index() - where.cycle_start_step) /
                               static_cast<double>(steps_per_cycle_))
             : std::string(where.phase);
+    const std::string peak = largest > now[top].overlap
+                                 ? fmt::format("{:.4g} d at a step since the last sample (now {:.4g} d", largest,
+                                               now[top].overlap)
+                                 : fmt::format("{:.4g} d (", largest);
     fmt::print(stderr,
-               "warning: step {} (t = {:.6g} s, {}): overlap {:.4g} d ({}) between {}; past {:.4g} d, the warning "
-               "level (guard.warn_fraction of guard.hard_overlap)\n",
-               e.step_index(), e.time(), when, largest, contact_kind_name(static_cast<ContactKind>(top)),
+               "warning: step {} (t = {:.6g} s, {}): overlap {}{}) between {}; past {:.4g} d, the warning level "
+               "(guard.warn_fraction of guard.hard_overlap)\n",
+               e.step_index(), e.time(), when, peak,
+               largest > now[top].overlap ? std::string(", ") + contact_kind_name(static_cast<ContactKind>(top))
+                                          : std::string(contact_kind_name(static_cast<ContactKind>(top))),
                describe_contact(drive, now[top]), warn_at_);
     std::fflush(stderr);
 }

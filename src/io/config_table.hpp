@@ -211,8 +211,8 @@ void describe(Config& c, V& v) {
       "refuse: stop after the cut when a wall's grains lie in a plane (40 % or more of them within 0.02 d of one "
       "distance from the face; 4 % when random); warn: print a warning and run on");
     v(cl.corners, "scene.cell.corners", "", any,
-      "fixed: the sidewalls stretch along themselves so that their lowest grains follow the bottom wall's travel "
-      "(with a lag of one period), and the bottom does not slide past them as the packing compacts; sliding: "
+      "fixed: the sidewalls stretch along themselves so that their lowest grains follow the bottom wall's travel, "
+      "and the bottom does not slide past them as the packing compacts or dilates; sliding: "
       "rigid sidewalls, the bottom slides between them (before issue 15; a grain in a bottom corner is then "
       "squeezed under a sidewall grain as the packing compacts, notes/cell-geometry.md)");
     v(cl.corner_height, "scene.cell.corner_height", "d", ge(0).le(5),

@@ -155,7 +155,8 @@ private:
             return;
         }
         try {
-            monitor_.sample(*engine_, *drive_, where("failed"));
+            monitor_.sample(*engine_, *drive_, where("failed"), false);  // the guard reports it
+            last_sample_step_ = engine_->step_index();
             const double at = static_cast<double>(cycle_) +
                               (shearing_ ? static_cast<double>(engine_->step_index() - cycle_start_step_) /
                                                static_cast<double>(cc_.steps_per_cycle)
@@ -251,8 +252,8 @@ private:
             if (cycle_ % cc_.sample_every == 0 || last) row(rate);
             if (cc_.frame_every > 0 && cycle_ % cc_.frame_every == 0) frame(fmt::format("cycle_{}", cycle_));
             const CellState q = drive_->state(engine_->time());
-            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d ({} at ({:.2f}, {:.2f}) "
-                       "d)\n",
+            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest sampled: {} at "
+                       "({:.2f}, {:.2f}) d)\n",
                        cycle_, secs, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
                        contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
                        last_row_.largest().place.y());
@@ -288,9 +289,8 @@ private:
     // The cut walls' roughness: printed, written to /cell/walls, and a wall
     // whose grains lie in a plane refused (scene.cell.wall_check).
     void check_walls() {
-        roughness_ = wall_roughness(geo_, cut_.wall, cut_.grains.x);
-        write_wall_roughness(out_.root(), roughness_, cc_.deposit_margin);
-        const WallRoughness& r = roughness_;
+        const WallRoughness r = wall_roughness(geo_, cut_.wall, cut_.grains.x);
+        write_wall_roughness(out_.root(), r, cc_.deposit_margin);
         fmt::print("walls: distances of the wall grains from their faces, sd: left {:.3f} d, right {:.3f} d, bottom "
                    "{:.3f} d, top {:.3f} d; interior slices {:.3f} d (x), {:.3f} d (y) (random: t/sqrt(12) = {:.3f} "
                    "d); within 0.02 d of the median: {:.0f} %, {:.0f} %, {:.0f} %, {:.0f} % (random: 4 %)\n",
@@ -363,7 +363,7 @@ private:
         const OverlapMonitor::Window& w = last_row_;
         const CellState q = drive_->state(engine_->time());
         const EnergyLedger& L = engine_->ledger();
-        const WallStats ws = drive_->wall()->stats();
+        const WallStats ws = drive_->wall() ? drive_->wall()->stats() : WallStats{};  // none before compress's load
         const std::size_t inside = free_inside(q);
         fewest_inside_ = std::min(fewest_inside_, inside);
         std::vector<double> values{cycle >= 0.0 ? cycle : static_cast<double>(cycle_), engine_->time(),
@@ -503,6 +503,9 @@ private:
         drive_->set_load(make_wall(c.wall_time, c.wall), BottomLoad{ramp_, weight_});
         drive_->wall()->restore_stats(c.wall_stats);
         build_engine(c.grains, &c.engine);
+        // The restored engine's first contacts are the checkpoint step's, whose
+        // overlap the window had already taken before it was saved.
+        (void)engine_->take_peak_overlap();
         monitor_.restore(c.overlaps);
         last_sample_step_ = c.engine.step;
         cycle_ = c.cycle;
@@ -567,7 +570,6 @@ private:
     OverlapMonitor::Window last_row_;      // the figures of the last row
     bool shearing_ = false;                // within a shear cycle (for a failure's cycle)
     std::int64_t cycle_start_step_ = 0;    // the step that cycle began at
-    WallRoughness roughness_;
 };
 
 }  // namespace

@@ -290,9 +290,12 @@ TEST_CASE("wall velocities are the time derivatives of the positions (O(h^2))", 
     const CellKinematics kin = CellKinematics::from_cut(geo, cut.wall, cut.grains.x);
     const ShearDrive drive{0.1, pi};
     const double w2 = 2.3 * drive.omega, ds = 0.3 * geo.d;
+    // With fixed corners (core/cell_drive.hpp) the sidewalls' stretch is the
+    // bottom's travel e = s - s0, and its rate ds/dt.
+    bool fixed = false;
     const auto state = [&](double t) {
-        return CellState{drive.theta(t), drive.theta_dot(t), kin.s0() + ds * std::sin(w2 * t + 0.4),
-                         ds * w2 * std::cos(w2 * t + 0.4)};
+        const double s = ds * std::sin(w2 * t + 0.4), s_dot = ds * w2 * std::cos(w2 * t + 0.4);
+        return CellState{drive.theta(t), drive.theta_dot(t), kin.s0() + s, s_dot, fixed ? s : 0.0, fixed ? s_dot : 0.0};
     };
     const double t0 = 0.37 * drive.period();
     const auto worst_error = [&](double h) {
@@ -306,11 +309,16 @@ TEST_CASE("wall velocities are the time derivatives of the positions (O(h^2))", 
         return worst;
     };
     const double v_scale = drive.amplitude * drive.omega * geo.ly();  // m/s
-    const double e1 = worst_error(1e-3), e2 = worst_error(5e-4);
-    INFO("errors " << e1 << ", " << e2 << " m/s at velocity scale " << v_scale);
-    CHECK(e1 < 1e-5 * v_scale);
-    CHECK(e1 / e2 > 3.8);  // second order: halving h divides the error by 4
-    CHECK(e1 / e2 < 4.2);
+    for (const bool f : {false, true}) {
+        fixed = f;
+        const double e1 = worst_error(1e-3), e2 = worst_error(5e-4);
+        INFO((f ? "fixed" : "sliding") << " corners: errors " << e1 << ", " << e2 << " m/s at velocity scale "
+                                       << v_scale);
+        CHECK(e1 < 1e-5 * v_scale);
+        CHECK(e1 / e2 > 3.8);  // second order: halving h divides the error by 4
+        CHECK(e1 / e2 < 4.2);
+    }
+    fixed = false;
 
     // dr/ds = n for the bottom (exact: positions are linear in s), zero elsewhere.
     const CellState q = state(t0);

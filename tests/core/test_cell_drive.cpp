@@ -237,8 +237,11 @@ CutCell without_wall(const CutCell& cut, WallId gone) {
 // they run out and the containment guard stops the run. The drive counts the
 // grains that touched a plane (only free ones). The energy ledger books the
 // planes' spring energy and power: with b = 0 its largest residual over the run
-// shrinks as dt^2 (order 2 +- 0.3, measured at dt and dt/2), so it is the
-// integration error of the collisions, not a missing term.
+// shrinks as dt^2 (order 2 +- 0.3, measured at dt0/4 and dt0/8: 2.04), so it is
+// the integration error of the collisions, not a missing term. (At dt0 the
+// grains' collisions with the fixed planes of the top wall's sides, cross-faded
+// with the sidewalls' below the hinge, are not yet in the asymptotic range:
+// 2.64 from dt0 to dt0/2, 2.26 from dt0/2 to dt0/4.)
 TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, and keep the ledger closed",
           "[engine][cell][backstop]") {
     Material mat;
@@ -274,7 +277,7 @@ TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, 
         CHECK_THROWS_AS(open.run(600), BlowUpError);
     }
     std::vector<double> worst;
-    for (const int refine : {1, 2}) {
+    for (const int refine : {4, 8}) {
         Engine engine = engine_for(true, refine, drive);
         double w = 0.0;
         for (int s = 0; s < 600 * refine; ++s) {
@@ -296,7 +299,7 @@ TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, 
         CHECK(touched.size() >= 8);  // the column next to the gap, at least
         for (const std::int64_t id : touched) CHECK(holed.wall[static_cast<std::size_t>(id)] == WallId::none);
     }
-    INFO("max |residual| at dt and dt/2: " << worst[0] << ", " << worst[1] << " J");
+    INFO("max |residual| at dt0/4 and dt0/8: " << worst[0] << ", " << worst[1] << " J");
     const double order = std::log2(worst[0] / worst[1]);
     CHECK(order > 1.7);
     CHECK(order < 2.3);

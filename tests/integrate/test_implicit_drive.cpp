@@ -20,14 +20,19 @@ namespace {
 
 // A piston: the driven grains listed in `piston` translate along y with the
 // piston's coordinate s (x = r0 + (s - s0) y-hat, e = y-hat), the other driven
-// grains slide along x at speed w (x = r0 + w t x-hat, e = 0). The piston is
-// pushed down by a load W against the grains' push Q_c:
+// grains slide along x at speed w (x = r0 + w t x-hat, e = 0). Those of the
+// piston's grains listed in `passengers` ride on it without loading it
+// (Drive::loads false, as the shear cell's fixed-corner sidewalls: they move
+// with s, their forces stay out of Q_c). The piston is pushed down by a load W
+// against the grains' push Q_c:
 //   overdamped (1 dof):  b_w s' = Q_c - W
 //   inertial  (2 dofs):  s' = v,  m_w v' = Q_c - W - b_w v
 class Piston final : public Drive {
 public:
-    Piston(const Grains& g, std::vector<std::uint8_t> piston, int dofs, double load, double b_w, double m_w, double w)
-        : reference_(3, g.cols()), piston_(std::move(piston)), dofs_(dofs), load_(load), b_w_(b_w), m_w_(m_w), w_(w) {
+    Piston(const Grains& g, std::vector<std::uint8_t> piston, int dofs, double load, double b_w, double m_w, double w,
+           std::vector<std::uint8_t> passengers = {})
+        : reference_(3, g.cols()), piston_(std::move(piston)), passengers_(std::move(passengers)), dofs_(dofs),
+          load_(load), b_w_(b_w), m_w_(m_w), w_(w) {
         for (Eigen::Index i = 0; i < g.cols(); ++i) reference_.col(g.id[static_cast<std::size_t>(i)]) = g.x.col(i);
     }
 
@@ -43,6 +48,9 @@ public:
         }
     }
     [[nodiscard]] int dofs() const override { return dofs_; }
+    [[nodiscard]] bool loads(std::int64_t id) const override {
+        return passengers_.empty() || !passengers_[static_cast<std::size_t>(id)];
+    }
     [[nodiscard]] DriveDofs dof_state() const override { return q_; }
     void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
                            Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const override {
@@ -80,7 +88,7 @@ public:
 
 private:
     Eigen::Matrix3Xd reference_;  // m, by id (ids are 0..N-1 in the scenes here)
-    std::vector<std::uint8_t> piston_;
+    std::vector<std::uint8_t> piston_, passengers_;
     int dofs_;
     double load_, b_w_, m_w_, w_;
     DriveDofs q_;  // s - s0 starts at 0
@@ -93,16 +101,23 @@ TEST_CASE("implicit drive: the Jacobian with a piston's degrees of freedom equal
           "[integrate][implicit]") {
     const Dynamics dyn = GENERATE(Dynamics::inertial, Dynamics::overdamped);
     const int dofs = GENERATE(1, 2);
+    const bool with_passengers = GENERATE(false, true);  // grains 3-5 ride on the piston without loading it
+    INFO("passengers: " << with_passengers);
     Material mat = paper_material();
     Scene s = dense_packing(40, 0.62, 5e-2, 7, mat);
     // Grains 0-5 ride on the piston, 6-8 slide, 9-10 are fixed.
     std::vector<std::uint8_t> piston(s.grains.size(), 0);
     for (std::size_t i = 0; i < 9; ++i) s.grains.role[i] = Role::driven;
     for (std::size_t i = 0; i < 6; ++i) piston[static_cast<std::size_t>(s.grains.id[i])] = 1;  // flags by id
+    std::vector<std::uint8_t> passengers;
+    if (with_passengers) {
+        passengers.assign(s.grains.size(), 0);
+        for (std::size_t i = 3; i < 6; ++i) passengers[static_cast<std::size_t>(s.grains.id[i])] = 1;
+    }
     s.grains.role[9] = s.grains.role[10] = Role::fixed;
     random_velocities(s.grains, 1e-2, 3);
     const double b_w = 6.0 * mat.drag, m_w = 6.0 * mat.mass;
-    Piston drive(s.grains, piston, dofs, 0.05, b_w, m_w, 0.01);
+    Piston drive(s.grains, piston, dofs, 0.05, b_w, m_w, 0.01, passengers);
     DriveDofs q;
     q.q = {1e-3 * mat.diameter, 2e-3};  // a state off the reference
     drive.adopt(0.0, q, 0.0, s.grains);
@@ -131,6 +146,26 @@ TEST_CASE("implicit drive: the Jacobian with a piston's degrees of freedom equal
     CHECK((am.col(qcol).head(sys.dof_offset()).array() != 0.0).count() > 0);
     CHECK((am.row(qcol + dofs - 1).head(sys.dof_offset()).array() != 0.0).count() > 0);
     CHECK(((am.array() == 0.0) && (bm.array().abs() > 1e-9 * scale)).count() == 0);
+    // Q_c is the loading piston grains' push along y, passengers left out: a
+    // direct sum over the list's pairs at the placed positions.
+    std::vector<double> ydot(y.size());
+    REQUIRE(sys.rhs(0.0, y.data(), ydot.data(), nl));
+    Grains placed = s.grains;
+    drive.place(0.0, 0.0, placed, nl);
+    double qc = 0.0;
+    for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::size_t j = nl.neighbors()[k];
+            for (const auto [w, o] : {std::pair{i, j}, std::pair{j, i}}) {
+                const auto id = static_cast<std::size_t>(placed.id[w]);
+                if (!piston[id] || (with_passengers && passengers[id])) continue;
+                const Eigen::Vector3d r = s.box.min_image(Eigen::Vector3d(placed.x.col(static_cast<Eigen::Index>(w)) -
+                                                                          placed.x.col(static_cast<Eigen::Index>(o))));
+                if (r.norm() < mat.diameter) qc += law(r.squaredNorm()).f_over_r * r.y();
+            }
+        }
+    SHEARCELL_CHECK_CLOSE(sys.drive_force(), qc, 1e-9, std::abs(qc) + 1e-12);
+    if (with_passengers) CHECK(qc != 0.0);
 }
 
 TEST_CASE("implicit drive: a loaded piston on a grain column comes to rest in force balance",

@@ -31,7 +31,7 @@ TEST_CASE("a guard stop writes the failed frame, a last row, and names both grai
     // 0.035-0.039 d every cycle at omega = 10 pi.
     const std::string text = test::small_cell +
                              "amplitude = 0.1\ncycles = 6\ncorners = \"sliding\"\ncorner_height = 0.0\n"
-                             "[guard]\nhard_overlap = 0.03\n";
+                             "[guard]\nhard_overlap = 0.03\nwarn_fraction = 0.5\n";
     RunOptions o;
     o.config = test::write_file(dir / "cell.toml", text);
     o.out = dir / "out";
@@ -77,14 +77,17 @@ TEST_CASE("a guard stop writes the failed frame, a last row, and names both grai
     SHEARCELL_CHECK_CLOSE(std::stod(m[6]), at(id_j).y() / 3e-3, 1e-3, 1.0);
 
     // The last row is at the failure: within a cycle, its peak past the bound,
-    // every value finite, and the monitor warned before (0.25 of the bound).
+    // every value finite; the monitor warned in the shear before the guard
+    // (at 0.5 of the bound, 0.015 d: none after compress, whose largest overlap
+    // is 0.009 d; the failed state itself is the guard's to report), and its
+    // largest sampled contact is the guard's pair.
     const test::Series s = test::read_series(dir / "out" / "run.h5");
     CHECK(test::first_non_finite(s).empty());
     const std::size_t last = s.rows() - 1;
     CHECK(s["peak_overlap"][last] > 0.03);
     CHECK(s["cycle"][last] != std::floor(s["cycle"][last]));
+    CHECK(s["overlap_warnings"][0] == 0.0);
     CHECK(s["overlap_warnings"][last] >= 1.0);
-    const double by_kind = std::max({s["peak_free_free"][last], s["peak_free_top"][last], s["peak_free_side"][last],
-                                     s["peak_free_bottom"][last]});
-    CHECK(by_kind > 0.025);  // sampled every 1/456 cycle: near the exact peak, not at it
+    const double mid_y = 0.5 * (at(id_i).y() + at(id_j).y()) / 3e-3;  // the shear's undoing keeps y
+    CHECK(std::abs(s["peak_y"][last] - mid_y) < 1e-6);
 }

@@ -31,8 +31,8 @@ namespace shearcell {
 
 enum class WallId : std::uint8_t {
     none = 0,    // interior (free) grain
-    left = 1,    // sidewall at x = 0, hinged at (t, Ly - t)
-    right = 2,   // sidewall at x = Lx, hinged at (Lx - t, Ly - t)
+    left = 1,    // sidewall at x = 0, hinged at (t, Ly - t - c)
+    right = 2,   // sidewall at x = Lx, hinged at (Lx - t, Ly - t - c)
     bottom = 3,  // rigid, moves along n-hat with the one degree of freedom s
     top = 4,     // fixed
 };

@@ -8,7 +8,8 @@
 // R(theta) is the rotation in x-y that maps y-hat to n:  R = [[c, s], [-s, c]].
 //
 // top     : fixed,  r = r0,  v = 0.
-// left/right sidewall, hinge point H (x_h, y_h) with y_h = Ly - t, x_h = t or Lx - t:
+// left/right sidewall, hinge point H (x_h, y_h) with y_h = Ly - t - c (c the corner blocks' height,
+// cell/geometry.hpp), x_h = t or Lx - t:
 //     r = H + R(theta) (r0 - H) + xi e n,    xi = (y0 - y_h) / s0  (0 at the hinge, ~1 at the bottom)
 //     v = theta_dot R'(theta) (r0 - H) + xi (e_dot n + e theta_dot m),
 //     R' = dR/dtheta = [[-s, c], [-c, -s]]

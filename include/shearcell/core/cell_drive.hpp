@@ -22,8 +22,10 @@
 // the plane law of core/planes.hpp (the force of a mirror grain): it acts only
 // on a grain whose centre comes within d/2 of the outer face, that is one that
 // has gone deep into the wall layer through a hole, never on grains at the
-// random inner surface. The sidewalls' planes act below the hinges, the top's
-// and the bottom's across the cell. Their energy is spring energy, and the
+// random inner surface. The sidewalls' planes act below the hinges, fixed ones
+// at x = 0 and x = Lx above them (the top wall's sides, with the corner
+// blocks' heads), faded into each other over the last d below the hinges, the
+// top's and the bottom's across the cell. Their energy is spring energy, and the
 // power F . u they deliver (u: the wall's velocity at the grain) is booked in
 // work_driven. The drive remembers every grain that ever touched one.
 //
@@ -96,7 +98,10 @@ public:
 
     // Fixed corners (above): on, or off (the default: the sidewalls rigid, the
     // corner offset 0, the bottom sliding between them).
-    void set_fixed_corners(bool on) { fixed_corners_ = on; }
+    void set_fixed_corners(bool on) {
+        fixed_corners_ = on;
+        ++epoch_;  // the implicit integrator's e and loads change
+    }
     // The bottom's grains carry the load law's Q; the fixed corners' sidewall
     // grains move with s but do not (Drive::loads).
     [[nodiscard]] bool loads(std::int64_t id) const override;

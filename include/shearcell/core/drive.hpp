@@ -54,23 +54,24 @@ public:
     // current Verlet list: a drive with a load law finds the wall's contacts in it.
     virtual void place(double t, double dt, Grains& g, const VerletList& nl) = 0;
 
-    // Adds to f (N) the forces that walls of the drive other than its grains
-    // (the shear cell's backstop planes) exert on the free grains at the step
-    // end t (s), after the pair loop. The default has none.
-    // The affine fluid's shear rate (1/s) at time t (s), for a scene whose fluid
-    // follows the drive's walls (the shear cell: theta_dot / cos^2 theta). The
-    // engine asks only when the scene's fluid model is affine.
     // What the grain with this id is, for messages ("left sidewall", ...).
     // The default names its role.
     [[nodiscard]] virtual std::string grain_label(std::int64_t id, Role role) const {
         (void)id;
         return role_name(role);
     }
+
+    // The affine fluid's shear rate (1/s) at time t (s), for a scene whose fluid
+    // follows the drive's walls (the shear cell: theta_dot / cos^2 theta). The
+    // engine asks only when the scene's fluid model is affine.
     [[nodiscard]] virtual double fluid_shear_rate(double t) const {
         (void)t;
         return 0.0;
     }
 
+    // Adds to f (N) the forces that walls of the drive other than its grains
+    // (the shear cell's backstop planes) exert on the free grains at the step
+    // end t (s), after the pair loop. The default has none.
     virtual DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
         (void)t, (void)g, (void)f;
         return {};

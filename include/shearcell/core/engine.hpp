@@ -150,7 +150,7 @@ public:
     // every step's force loop. Returns it and starts over from 0.
     double take_peak_overlap() { return std::exchange(peak_overlap_, 0.0); }
     [[nodiscard]] double peak_overlap() const { return peak_overlap_; }
-    // "a free grain 12 at (1.02, 3.5, 0.7) d": what the grain at index i is
+    // "a free grain at (1.020, 3.500, 0.700) d": what the grain at index i is
     // (Drive::grain_label) and where, in units of d, for messages.
     [[nodiscard]] std::string describe_grain(Eigen::Index i) const;
     [[nodiscard]] std::int64_t step_index() const { return step_; }

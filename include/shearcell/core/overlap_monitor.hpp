@@ -11,10 +11,11 @@
 //     now: free-free, free-top (the fixed top wall), free-side (the driven
 //     sidewalls), free-bottom (the loaded bottom wall), with its two grains and
 //     its contact point;
-//   - warns (one line on stderr, and a count) when the largest overlap passes
+//   - warns (one line on stderr, and a count) when the largest overlap (the
+//     exact peak since the last sample, or the largest sampled one) passes
 //     `warn_at` (guard.warn_fraction of guard.hard_overlap): the first time
-//     between two rows, then each time it grows by a further 20 %, naming both
-//     grains, what they are and where.
+//     between two rows, then each time it grows by a further 20 %, naming the
+//     largest pair at the sample, what its grains are and where.
 // take_row() hands a row its figures and starts the next window. The window's
 // state is part of a checkpoint, so a resumed run writes the same rows.
 #include "shearcell/core/cell_drive.hpp"
@@ -70,13 +71,13 @@ public:
         std::int64_t cycle = 0;
         std::int64_t cycle_start_step = 0;
     };
-    void sample(Engine& e, const CellDrive& drive, const Where& where);
+    // `warn` false: no warning (the state a guard stopped in, which the guard reports).
+    void sample(Engine& e, const CellDrive& drive, const Where& where, bool warn = true);
     [[nodiscard]] const Window& window() const { return w_; }
     // The window so far, then a new one (the warning count carries on).
     Window take_row();
     // For checkpoints.
     void restore(const Window& w) { w_ = w; }
-    [[nodiscard]] double warn_at() const { return warn_at_; }
 
 private:
     double warn_at_;

@@ -48,7 +48,8 @@ enum class PhaseKind { deposit, cut, compress, shear, relax };
 // the walls held: the run's own damped dynamics, or FIRE on top of it.
 enum class RelaxMethod { damped, fire };
 // What a cell run does with a cut wall whose grains lie in a plane
-// (cell/roughness.hpp: roughness below WallRoughness::flat_ratio).
+// (cell/roughness.hpp: WallRoughness::flat, a share of at least flat_share of
+// its grains within 0.02 d of one distance from the face).
 enum class WallCheck { refuse, warn };
 // The bottom corners (core/cell_drive.hpp, notes/cell-geometry.md): fixed, the
 // sidewalls' lowest grains follow the bottom's travel (a stretch along the

@@ -8,7 +8,7 @@
 // the shear at this rate adds collisions at the walls' speed. The bound lies
 // below the squeeze of a grain wedged in an open bottom corner, whose angle
 // closes from 90 degrees to 90 - A: (d/2)(1/sin(pi/4 - A/2) - sqrt 2) = 0.039 d
-// at A = 0.1 (cell/geometry.hpp). Measured in this cell: 0.027 d with the
+// at A = 0.1 (cell/geometry.hpp). Measured in this cell: 0.028 d with the
 // defaults; 0.038-0.040 d with fixed corners but no corner blocks, and 0.031-
 // 0.039 d with the sliding corners of before issue 15 (both fail this test).
 //

@@ -21,7 +21,7 @@ std::string step_name(const std::vector<Variant>& variants, std::size_t first_qs
 
 }  // namespace
 
-std::string quasistatic_limit_section(const Sizes& sz, const std::vector<Variant>& variants, std::size_t nl,
+std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vector<Variant>& variants, std::size_t nl,
                                       std::size_t first_qs, const std::vector<std::vector<RunResult>>& res,
                                       const std::vector<Measure>& measures) {
     const std::size_t nv = variants.size(), ns = res.front().size();

@@ -14,7 +14,7 @@
 
 namespace shearcell::validation {
 
-struct Sizes {
+struct QuasistaticSizes {
     double edge = 5.0;        // L in d
     double amplitude = 0.1;   // A, rad
     double omega = 10.0 * std::numbers::pi;  // rad/s, the ladder's middle rung
@@ -33,10 +33,10 @@ struct Variant {
     int quasistatic_steps = 0;
     bool fire = true;
 };
-[[nodiscard]] inline double omega_of(const Sizes& sz, const Variant& v) {
+[[nodiscard]] inline double omega_of(const QuasistaticSizes& sz, const Variant& v) {
     return v.quasistatic_steps > 0 ? 0.0 : std::ldexp(sz.omega, v.shift);
 }
-[[nodiscard]] inline std::int64_t steps_of(const Sizes& sz, const Variant& v) {
+[[nodiscard]] inline std::int64_t steps_of(const QuasistaticSizes& sz, const Variant& v) {
     if (v.quasistatic_steps > 0) return v.quasistatic_steps;
     return v.shift >= 0 ? sz.steps >> v.shift : sz.steps << -v.shift;
 }
@@ -67,13 +67,13 @@ struct SeedRuns {
     std::vector<RunResult> per;       // by variant
     std::vector<std::vector<std::string>> stopped;
 };
-[[nodiscard]] SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
+[[nodiscard]] SeedRuns run_seed(const QuasistaticSizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
                                 const std::filesystem::path& work);
 // Every seed of sz, in order: in this process with jobs = 1, else in up to
 // `jobs` child processes at a time (fork; each writes its SeedRuns to
 // work/seedN/runs.txt, which this process reads back). The runs are the same
 // either way: a seed's runs depend on nothing but the seed.
-[[nodiscard]] std::vector<SeedRuns> run_seeds(const Sizes& sz, const std::vector<Variant>& variants,
+[[nodiscard]] std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Variant>& variants,
                                               const std::filesystem::path& work, int jobs);
 
 struct Stats {
@@ -132,7 +132,7 @@ struct Measure {
 // The report's section on the quasistatic variants and their criteria
 // (quasistatic_limit.cpp): the limit's step-size check and the distance of each
 // rung from it, with the test that the distance shrinks down the ladder.
-[[nodiscard]] std::string quasistatic_limit_section(const Sizes& sz, const std::vector<Variant>& variants,
+[[nodiscard]] std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vector<Variant>& variants,
                                                     std::size_t nl, std::size_t first_qs,
                                                     const std::vector<std::vector<RunResult>>& res,
                                                     const std::vector<Measure>& measures);
@@ -141,7 +141,7 @@ void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::ve
 
 // What the figures are drawn from (the study's own variables).
 struct QuasistaticPlotData {
-    const Sizes& sz;
+    const QuasistaticSizes& sz;
     const std::vector<Variant>& variants;
     std::size_t nl, ns, nv;                           // rungs, seeds, variants
     const std::vector<std::vector<RunResult>>& res;   // [variant][seed]

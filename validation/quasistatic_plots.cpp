@@ -9,7 +9,7 @@
 namespace shearcell::validation {
 
 std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
-    const Sizes& sz = d.sz;
+    const QuasistaticSizes& sz = d.sz;
     const std::vector<Variant>& variants = d.variants;
     const std::size_t nl = d.nl, ns = d.ns, nv = d.nv;
     const auto& res = d.res;

@@ -39,7 +39,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 // A protocol variant: run_cell resumed from the compress checkpoint with the
 // variant's omega, steps per cycle and relax_each_cycle, then a relax phase.
-RunResult protocol_run(const CompressedCell& c, const Sizes& sz, const Variant& v, const TimeSeries& start,
+RunResult protocol_run(const CompressedCell& c, const QuasistaticSizes& sz, const Variant& v, const TimeSeries& start,
                        std::size_t free, const std::filesystem::path& dir) {
     Config cfg = c.cfg;
     CellSceneConfig& cc = cfg.scene.cell;
@@ -72,7 +72,7 @@ RunResult protocol_run(const CompressedCell& c, const Sizes& sz, const Variant& 
 // theta_k = A sin(2 pi k / N), each relaxed to rest (quasistatic_step). Every
 // cycle end is at rest at theta = 0, so the end needs no relax phase
 // (dilation_end = 0) and the steady measure reads packings at rest.
-RunResult quasistatic_run(const CompressedCell& c, const Sizes& sz, const Variant& v, const TimeSeries& start) {
+RunResult quasistatic_run(const CompressedCell& c, const QuasistaticSizes& sz, const Variant& v, const TimeSeries& start) {
     CellSim sim = shear_from(c, CellSimOptions{});
     // The study's reference is the compress run's last row; the engine built from
     // its checkpoint must read the same.
@@ -158,7 +158,7 @@ SeedRuns read_runs(const std::filesystem::path& file, std::size_t variants) {
 
 }  // namespace
 
-SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
+SeedRuns run_seed(const QuasistaticSizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
                   const std::filesystem::path& work) {
     SeedRuns out;
     out.seed = seed;
@@ -197,7 +197,7 @@ SeedRuns run_seed(const Sizes& sz, const std::vector<Variant>& variants, std::ui
     return out;
 }
 
-std::vector<SeedRuns> run_seeds(const Sizes& sz, const std::vector<Variant>& variants, const std::filesystem::path& work,
+std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Variant>& variants, const std::filesystem::path& work,
                                 int jobs) {
     std::vector<SeedRuns> out;
     if (jobs <= 1) {

@@ -11,7 +11,7 @@
 
 namespace shearcell::validation {
 
-struct Sizes {
+struct StiffnessSizes {
     double edge = 5.0;        // L in d
     double amplitude = 0.05;  // A, rad
     // The paper's omega and dt: at 10 pi the grains move fast enough during shear

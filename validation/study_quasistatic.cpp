@@ -55,7 +55,7 @@ namespace {
 
 StudyResult study_quasistatic(const StudyContext& ctx) {
     StudyResult r;
-    Sizes sz;
+    QuasistaticSizes sz;
     if (!ctx.quick()) {
         sz.edge = 8.0;
         sz.cycles = 16;

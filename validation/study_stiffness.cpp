@@ -60,12 +60,12 @@ namespace shearcell::validation {
 namespace {
 
 // Steps per cycle at k = factor x k_paper: ∝ sqrt(k), so dt ∝ 1/sqrt(k).
-std::int64_t steps_at(const Sizes& sz, double factor) {
+std::int64_t steps_at(const StiffnessSizes& sz, double factor) {
     return std::max<std::int64_t>(10, std::llround(static_cast<double>(sz.base_steps) * std::sqrt(factor)));
 }
 
 // `c` was deposited at k = f_dep x k_paper.
-KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep) {
+KRun run_k(const CompressedCell& c, const StiffnessSizes& sz, double factor, double f_dep) {
     KRun r;
     r.factor = factor;
     r.steps_per_cycle = steps_at(sz, factor);
@@ -138,7 +138,7 @@ KRun run_k(const CompressedCell& c, const Sizes& sz, double factor, double f_dep
 
 StudyResult study_stiffness(const StudyContext& ctx) {
     StudyResult r;
-    Sizes sz;
+    StiffnessSizes sz;
     if (!ctx.quick()) {
         sz.edge = 8.0;
         sz.cycles = 3;

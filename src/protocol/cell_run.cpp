@@ -124,11 +124,7 @@ private:
             if (end_of_phase(phase)) return CellRunEnd::halted;
         }
         for (; phase < cc_.phases.size(); ++phase, phase_done = 0) {
-            const CellPhase& p = cc_.phases[phase];
-            const bool halted = p.kind == PhaseKind::shear
-                                    ? shear(phase, p.cycles < 0 ? cc_.cycles : p.cycles, phase_done)
-                                    : relax(phase);
-            if (halted) return CellRunEnd::halted;
+            if (run_phase(phase, phase_done)) return CellRunEnd::halted;
         }
         frame("final");
         write_integrator_stats(out_, *engine_);  // this process's part of the run
@@ -141,6 +137,23 @@ private:
                                     : fmt::format("{} free grains ever touched one", drive_->backstop_touched().size()));
         fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
         return CellRunEnd::completed;
+    }
+
+    // One phase after the set-up; true when the run halted in it. Exhaustive
+    // over PhaseKind (-Wswitch names a new kind left out here): the set-up
+    // kinds stand only in the first three places (the config's check), so
+    // meeting one later is a bug, not a config error.
+    bool run_phase(std::size_t phase, std::int64_t done) {
+        const CellPhase& p = cc_.phases[phase];
+        switch (p.kind) {
+            case PhaseKind::shear: return shear(phase, p.cycles < 0 ? cc_.cycles : p.cycles, done);
+            case PhaseKind::relax: return relax(phase);
+            case PhaseKind::deposit:
+            case PhaseKind::cut:
+            case PhaseKind::compress: break;
+        }
+        throw std::logic_error(fmt::format("cell run: phase {} ({}) cannot run after the set-up", phase + 1,
+                                           static_cast<int>(p.kind)));
     }
 
     // A guard stopped the run: the state it stopped in, when it is finite, as a

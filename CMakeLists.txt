@@ -90,6 +90,7 @@ add_library(shearcell_lib STATIC
   src/integrate/contact_newton.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
+  src/protocol/cell_config.cpp
   src/io/config.cpp
   src/io/xyz.cpp
   src/io/lammps_data.cpp

@@ -65,6 +65,7 @@ add_library(shearcell_lib STATIC
   src/core/cell_drive.cpp
   src/core/overlap_monitor.cpp
   src/core/planes.cpp
+  src/core/contact_model.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp

@@ -96,7 +96,7 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     const CellGeometry geo = cell_geometry(cfg);
     const CellKinematics kin = CellKinematics::from_cut(geo, c.state.cut.wall, c.state.cut.grains.x);
     CellSim sim;
-    sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, LinearSpring{mat.stiffness, d});
+    sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, make_contact_model(mat));
     sim.drive->set_backstops(cc.backstops);
     sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed);
     sim.drive->set_affine_fluid(cfg.forces.fluid.model == FluidModel::affine);  // as cell_run's drive
@@ -323,7 +323,7 @@ std::int64_t quasistatic_step(CellSim& sim, const CompressedCell& c, double thet
 
 std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir) {
     const Material &a = c.cfg.material, &b = cfg.material;
-    if (a.mass != b.mass || a.diameter != b.diameter || a.stiffness != b.stiffness || a.drag != b.drag)
+    if (a != b)
         throw InputError("continue_protocol: the material differs from the compressed cell's");
     const auto cell_dt = [](const CellSceneConfig& s) { return 2.0 * std::numbers::pi / s.omega / static_cast<double>(s.steps_per_cycle); };
     const double dt0 = cell_dt(c.cfg.scene.cell), dt1 = cell_dt(cfg.scene.cell);

@@ -3,6 +3,7 @@
 // a warning when dt is too large a fraction of the collision time.
 #include "shearcell/app/commands.hpp"
 
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/derived.hpp"
 #include "shearcell/core/material.hpp"
 #include "shearcell/cell/geometry.hpp"
@@ -121,8 +122,14 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
     }
     const DerivedNumbers dn = derive(m, cfg.forces.gravity, cfg.time.dt, shear);
     fmt::print("config: {}\n", config.string());
-    fmt::print("  grains: m = {:.4g} kg, d = {:.4g} m, k = {:.4g} N/m, b = {:.4g} kg/s; g = {:.4g} m/s^2\n", m.mass,
-               m.diameter, m.stiffness, m.drag, cfg.forces.gravity);
+    if (m.contact == HertzContact::name)
+        fmt::print("  grains: m = {:.4g} kg, d = {:.4g} m, Hertz contact k_h = {:.4g} N/m^1.5 (as k = {:.4g} N/m at "
+                   "{:.3g} d, which the derived numbers use), b = {:.4g} kg/s; g = {:.4g} m/s^2\n",
+                   m.mass, m.diameter, m.hertz_stiffness, scale_stiffness(m), m.hertz_overlap, m.drag,
+                   cfg.forces.gravity);
+    else
+        fmt::print("  grains: m = {:.4g} kg, d = {:.4g} m, k = {:.4g} N/m, b = {:.4g} kg/s; g = {:.4g} m/s^2\n",
+                   m.mass, m.diameter, m.stiffness, m.drag, cfg.forces.gravity);
     fmt::print("  time step dt = {:.4g} s, {} steps ({:.4g} s simulated)\n", cfg.time.dt, cfg.time.steps,
                cfg.time.dt * static_cast<double>(cfg.time.steps));
     fmt::print("derived numbers:\n");

@@ -10,7 +10,7 @@
 
 namespace shearcell {
 
-CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const LinearSpring& law)
+CellDrive::CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const ContactModel& law)
     : kin_(kin), shear_(shear), law_(law), wall_(cut.grains.size(), WallId::none), reference_(3, cut.grains.cols()) {
     for (std::size_t i = 0; i < cut.grains.size(); ++i) {
         const std::int64_t id = cut.grains.id[i];
@@ -82,12 +82,13 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
     const Eigen::Vector3d hl = kin_.hinge(WallId::left), hr = kin_.hinge(WallId::right);
     const Eigen::Vector3d u_bottom = kin_.velocity(WallId::bottom, Eigen::Vector3d::Zero(), q);
     const double y_bottom = q.s * c - kin_.s0(), y_top = geo.ly(), y_hinge = geo.hinge_height();
-    const double half_d = 0.5 * law_.d, kd = law_.k * law_.d;
+    const double d = diameter(law_), half_d = 0.5 * d;
     // A sidewall rotates rigidly about its hinge: at x its velocity is
     // theta_dot ((x - h).y, -(x - h).x, 0) (the derivative of CellKinematics::position).
     auto rotating = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& h) {
         return Eigen::Vector3d(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
     };
+    with_law(law_, [&](const auto& law) {
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
         if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
         const Eigen::Vector3d x = g.x.col(i);
@@ -97,8 +98,9 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
         auto push = [&](double h, const Eigen::Vector3d& n, const Eigen::Vector3d& u, double w = 1.0,
                         double dw_dy = 0.0) {
             if (h >= half_d || w <= 0.0) return;
-            const double delta = 1.0 - h / half_d, energy = 0.5 * law_.half_kd2 * delta * delta;  // core/planes.hpp
-            const Eigen::Vector3d normal = w * kd * delta * n;
+            const PlaneForce pf = law.plane(h);  // core/planes.hpp
+            const double delta = pf.overlap, energy = pf.energy;
+            const Eigen::Vector3d normal = w * pf.force * n;
             // F = -grad(w U): the plane's push, and the taper's pull along y.
             f.col(i) += normal - dw_dy * energy * Eigen::Vector3d::UnitY();
             out.energy += w * energy;
@@ -118,9 +120,9 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
         // conservative and continuous there, and fixed planes at the top wall's
         // outer faces x = 0 and x = Lx (behind the corner blocks' heads, which
         // are the top's) fade in as 1 - w; the top plane covers the rest.
-        const double xi = (x.y() - (y_hinge - law_.d)) / law_.d;
+        const double xi = (x.y() - (y_hinge - d)) / d;
         const double z = std::clamp(xi, 0.0, 1.0);
-        const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / law_.d : 0.0;
+        const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / d : 0.0;
         if (w > 0.0) {
             push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
             push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
@@ -131,6 +133,7 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
         }
         if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
     }
+    });
     return out;
 }
 
@@ -281,9 +284,10 @@ void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
 }
 
 // Q(s, tau) and dQ/ds over one grain step [t0, t0 + dt]. The force on bottom grain j
-// from free grain i is F = k (d/r - 1) (r_j - x_i); its derivative with respect to
-// r_j is -K, K = k [r r^T + (1 - d/r)(I - r r^T)] (r the unit separation), and
-// dr_j/ds = n, so dQ/ds = -sum n^T K n.
+// from free grain i is F = (F/r) (r_j - x_i) (for eq. 1, F/r = k (d/r - 1)); its
+// derivative with respect to r_j is -K, the law's pair stiffness block
+// (contact/contact_law.hpp; for eq. 1, K = k [r r^T + (1 - d/r)(I - r r^T)], r
+// the unit separation), and dr_j/ds = n, so dQ/ds = -sum n^T K n.
 class CellDrive::Load final : public LoadModel {
 public:
     Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), g_(g), t0_(t0), dt_(dt) {}
@@ -298,8 +302,9 @@ private:
         const double theta = c_.theta(tau);
         const CellState q{theta, c_.theta_dot(tau), s, 0.0};
         const Eigen::Vector3d n = sidewall_direction(theta);
-        const double k = c_.law_.k, d = c_.law_.d;
         double force = 0.0, stiffness = 0.0;
+        with_law(c_.law_, [&](const auto& law) {
+        const double d2 = law.cutoff2();
         for (const BottomPair& p : c_.pairs_) {
             const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
             const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
@@ -307,13 +312,15 @@ private:
             const Eigen::Vector3d move = g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free);
             const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * move) - p.shift;
             const double r2 = sep.squaredNorm();
-            if (r2 >= d * d) continue;
+            if (r2 >= d2) continue;
             const double r = std::sqrt(r2);
             const Eigen::Vector3d rhat = sep / r;
             const double rn = rhat.dot(n);
-            force += k * (d / r - 1.0) * sep.dot(n);
-            stiffness += k * (rn * rn + (1.0 - d / r) * (1.0 - rn * rn));
+            const PairStiffness ks = law.stiffness(r);  // F/r = -normal ratio
+            force += -(ks.normal * ks.ratio) * sep.dot(n);
+            stiffness += ks.normal * (rn * rn + ks.ratio * (1.0 - rn * rn));
         }
+        });
         const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
         // The fluid at the bottom's reference point r_b = H_mid + s n, along n:
         // gamma_dot (y_b - y_h) n_x = gamma_dot s cos(theta) sin(theta).

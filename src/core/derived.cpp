@@ -1,5 +1,7 @@
 #include "shearcell/core/derived.hpp"
 
+#include "shearcell/core/contact_model.hpp"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -7,7 +9,7 @@
 namespace shearcell {
 
 DerivedNumbers derive(const Material& mat, double gravity, double dt, const ShearParameters& shear) {
-    const double m = mat.mass, k = mat.stiffness, d = mat.diameter, b = mat.drag;
+    const double m = mat.mass, k = scale_stiffness(mat), d = mat.diameter, b = mat.drag;
     // Relative coordinate of a binary contact: m r'' = -2k (r - d) - b r', so
     // omega0^2 = 2k/m and the damping rate of the amplitude is b / (2m).
     const double omega0 = std::sqrt(2.0 * k / m);

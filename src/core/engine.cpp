@@ -15,7 +15,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       settings_(settings),
       params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr,
               settings.drag_scheme},
-      law_{scene_.material.stiffness, scene_.material.diameter},
+      law_(make_contact_model(scene_.material)),
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
     start();
@@ -26,7 +26,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       settings_(settings),
       params_{settings.dt, scene_.material.mass, scene_.material.drag, state.gravity, scene_.fluid, drive == nullptr,
               settings.drag_scheme},
-      law_{scene_.material.stiffness, scene_.material.diameter},
+      law_(make_contact_model(scene_.material)),
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
     scene_.gravity = state.gravity;
@@ -77,7 +77,7 @@ void Engine::start() {
     // Below this energy scale the residual is rounding: the energy of a 1e-3 d
     // overlap per free grain.
     const double d = scene_.material.diameter;
-    energy_floor_ = static_cast<double>(scene_.grains.count(Role::free)) * 0.5 * law_.k * (1e-3 * d) * (1e-3 * d);
+    energy_floor_ = static_cast<double>(scene_.grains.count(Role::free)) * 0.5 * scale_stiffness(law_) * (1e-3 * d) * (1e-3 * d);
     update_energy_scale();
 }
 
@@ -165,7 +165,7 @@ EngineState Engine::state() const {
 }
 
 void Engine::update_contacts() {
-    contacts_ = compute_contacts(law_, nl_, scene_.grains.x, scene_.grains.f);
+    contacts_ = with_law(law_, [&](const auto& law) { return compute_contacts(law, nl_, scene_.grains.x, scene_.grains.f); });
     if (!scene_.planes.empty()) {
         const PlaneStats ps = add_plane_forces(scene_.planes, law_, scene_.grains, scene_.grains.f);
         contacts_.energy += ps.energy;
@@ -190,7 +190,7 @@ void Engine::update_contacts() {
     }
     peak_overlap_ = std::max(peak_overlap_, contacts_.max_overlap);
     if (contacts_.max_overlap > settings_.hard_overlap) {
-        const auto [i, j] = largest_overlap_pair(law_, scene_.box, nl_, scene_.grains.x);
+        const auto [i, j] = with_law(law_, [&](const auto& law) { return largest_overlap_pair(law, scene_.box, nl_, scene_.grains.x); });
         report_overlap(contacts_.max_overlap, scene_.grains.id[i], scene_.grains.id[j], settings_.hard_overlap,
                        {step_, time()},
                        fmt::format("grain {} is {}, grain {} is {}", scene_.grains.id[i], describe_grain(i),
@@ -225,7 +225,7 @@ void Engine::reject_coincident_grains() const {
 
 const ContactStats& Engine::contacts() const {
     if (full_stats_step_ != step_) {
-        full_stats_ = contact_statistics(law_, scene_.box, nl_, scene_.grains.x);
+        full_stats_ = with_law(law_, [&](const auto& law) { return contact_statistics(law, scene_.box, nl_, scene_.grains.x); });
         full_stats_step_ = step_;
     }
     return full_stats_;

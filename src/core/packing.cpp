@@ -1,6 +1,6 @@
 #include "shearcell/core/packing.hpp"
 
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/integrate/fire.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
@@ -37,7 +37,8 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
         for (int a = 0; a < 3; ++a) g.x(a, i) = box.lo[a] + rng.uniform() * box.length()[a];
     }
     const double d = mat.diameter;
-    const LinearSpring law{mat.stiffness, d};
+    const ContactModel law = make_contact_model(mat);
+    const double k = scale_stiffness(law);
     // A generous skin for the large moves of the relaxation, but small enough
     // that a small periodic box still holds two list radii.
     const double skin = std::min(0.2 * d, 0.9 * (0.5 * box.length().minCoeff() - d));
@@ -45,14 +46,14 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
         throw InputError(fmt::format("random packing: the box ({:.4g} m) is too small for grains of {:.4g} m",
                                      box.length().minCoeff(), d));
     VerletList nl(d, skin);
-    const double period = 2.0 * std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass);
+    const double period = 2.0 * std::numbers::pi / std::sqrt(2.0 * k / mat.mass);
     FireSettings fs{};
     fs.mass = mat.mass;
     fs.dt_start = 0.02 * period;
     fs.dt_max = 0.1 * period;
     fs.max_step = 0.05 * d;
     fs.overlap_tolerance = max_overlap;
-    fs.force_tolerance = force_tolerance * mat.stiffness * d;
+    fs.force_tolerance = force_tolerance * k * d;
     const FireResult r = fire_minimize(g, box, law, nl, fs);
     return {r.iterations, r.max_overlap};
 }

@@ -7,7 +7,7 @@
 
 namespace shearcell {
 
-FireResult fire_minimize(Grains& g, const Box& box, const LinearSpring& law, VerletList& nl,
+FireResult fire_minimize(Grains& g, const Box& box, const ContactModel& law, VerletList& nl,
                          const FireSettings& s) {
     constexpr double alpha0 = 0.1, f_inc = 1.1, f_dec = 0.5, f_alpha = 0.99;
     constexpr int n_min = 5;
@@ -19,7 +19,7 @@ FireResult fire_minimize(Grains& g, const Box& box, const LinearSpring& law, Ver
 
     FireResult res{0, 0.0, 0.0, false};
     for (res.iterations = 0; res.iterations < s.max_iterations; ++res.iterations) {
-        const ContactStats st = compute_contacts(law, nl, g.x, g.f);
+        const ContactStats st = with_law(law, [&](const auto& l) { return compute_contacts(l, nl, g.x, g.f); });
         double power = 0.0, vnorm2 = 0.0, fnorm2 = 0.0, fmax2 = 0.0;
         for (Eigen::Index i = 0; i < n; ++i) {
             if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;

@@ -46,7 +46,7 @@ void for_each_listed(const VerletList& nl, const Eigen::Matrix3Xd& x, Fn&& fn) {
 
 }  // namespace
 
-GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const Grains& g,
+GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const Grains& g,
                          const Box& box, double t0, Drive* drive)
     : dynamics_(dynamics), terms_(terms), law_(law), drive_(drive), t0_(t0) {
     if (dynamics_ == Dynamics::overdamped && !(terms_.drag > 0.0))
@@ -161,7 +161,7 @@ void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains&
 
 bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList& nl) {
     positions(t, y);
-    (void)compute_contacts(law_, nl, work_.x, f_);
+    with_law(law_, [&](const auto& law) { (void)compute_contacts(law, nl, work_.x, f_); });
     // The drive's rates first: the backstops' power needs the wall's speed.
     double driven = 0.0, check = 0.0;
     double q0_rate = 0.0;
@@ -346,13 +346,15 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
     DofRates r;
     if (dofs_ > 0) r = drive_->dof_rates(t, drive_state(y, nullptr), 0.0);
     double dqc_dq0 = 0.0;
-    const double d = law_.d, kk = law_.k, d2 = d * d;
+    with_law(law_, [&](const auto& law) {
+    const double d2 = law.cutoff2();
     for_each_listed(nl, work_.x, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
         const double r2 = dx * dx + dy * dy + dz * dz;
         if (!(r2 < d2)) return;  // not touching: the block stays zero
         const double rr = std::sqrt(r2);
         const double nh[3] = {dx / rr, dy / rr, dz / rr};
-        const double normal = kk, transverse = kk * (1.0 - d / rr);
+        const PairStiffness ks = law.stiffness(rr);
+        const double normal = ks.normal, transverse = ks.normal * ks.ratio;
         double kraw[3][3], kb[3][3];  // K (N/m) and c K
         for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) {
@@ -384,6 +386,7 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
             const double df = r.d_force[static_cast<std::size_t>(m)];
             for (int b = 0; b < 3; ++b) values[dof_row_start_ + m * dof_row_len + 3 * place + b] += df * ke[b];
         }
+    });
     });
     for (int m = 0; m < dofs_; ++m)
         for (int l = 0; l < dofs_; ++l)

@@ -55,7 +55,7 @@ struct ImplicitIntegrator::Impl {
     long pattern_rebuilds = 0, list_rebuilds = 0, restarts = 0, nnz = 0;
     bool fresh = true;                  // no step since the last (re)initialization
 
-    Impl(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const ImplicitTolerances& t,
+    Impl(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const ImplicitTolerances& t,
          const Grains& g, const Box& box, const VerletList& list, double t0, Drive* drive)
         : sys(dynamics, terms, law, g, box, t0, drive), tol(t), skin(list.skin()), t_out(t0), t_cur(t0) {
         if (!(tol.rtol > 0.0) || !(tol.atol > 0.0))
@@ -101,16 +101,17 @@ struct ImplicitIntegrator::Impl {
         out_integrals = {};
     }
 
-    void fill_atol(const LinearSpring& law, const SystemTerms& terms) {
+    void fill_atol(const ContactModel& law, const SystemTerms& terms) {
+        const double d = diameter(law), k = scale_stiffness(law);
         double* w = N_VGetArrayPointer(atol.get());
         const std::int64_t nf = sys.free_grains();
-        const double ax = tol.atol * law.d;
+        const double ax = tol.atol * d;
         for (std::int64_t i = 0; i < 3 * nf; ++i) w[i] = ax;
-        const double tau = std::numbers::pi * std::sqrt(terms.mass / (2.0 * law.k));
+        const double tau = std::numbers::pi * std::sqrt(terms.mass / (2.0 * k));
         if (sys.dynamics() == Dynamics::inertial)
             for (std::int64_t i = 3 * nf; i < 6 * nf; ++i) w[i] = ax / tau;
         for (int m = 0; m < sys.drive_dofs(); ++m) w[sys.dof_offset() + m] = m == 0 ? ax : ax / tau;
-        for (std::int64_t i = sys.ledger_offset(); i < sys.size(); ++i) w[i] = tol.atol * law.k * law.d * law.d;
+        for (std::int64_t i = sys.ledger_offset(); i < sys.size(); ++i) w[i] = tol.atol * k * d * d;
     }
 
     void write_identity_pattern() {
@@ -296,7 +297,7 @@ struct ImplicitIntegrator::Impl {
 
 };
 
-ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law,
+ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law,
                                        const ImplicitTolerances& tol, const Grains& g, const Box& box,
                                        const VerletList& nl, double t0, Drive* drive)
     : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0, drive)) {}

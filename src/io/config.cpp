@@ -3,6 +3,7 @@
 // that table, so a key cannot be parsed without also being dumped and documented.
 #include "shearcell/io/config.hpp"
 
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/error.hpp"
 #include "config_table.hpp"
 
@@ -47,6 +48,7 @@ toml::value<std::string> to_node(E e) {
     return toml::value<std::string>{std::string(name_of(e))};
 }
 toml::value<std::string> to_node(const Path& p) { return toml::value<std::string>{p.string()}; }
+toml::value<std::string> to_node(const std::string& s) { return toml::value<std::string>{s}; }
 toml::table to_node(const RoleMap& roles) {
     toml::table t;
     for (const auto& [label, role] : roles) t.insert_or_assign(label, std::string(name_of(role)));
@@ -235,6 +237,12 @@ private:
         if (!e) fail(key, n, (s != nullptr ? "must be one of " : "expected a string, one of ") + choices<E>());
         out = *e;
     }
+    // A name checked where its meaning lives (material.contact: check_consistency).
+    void read(const toml::node& n, std::string& out, std::string_view key, Range) const {
+        const auto* s = n.as_string();
+        if (s == nullptr) fail(key, n, "expected a string");
+        out = s->get();
+    }
     void read(const toml::node& n, Path& out, std::string_view key, Range) const {
         const auto* s = n.as_string();
         if (s == nullptr) fail(key, n, "expected a string (a file path)");
@@ -342,6 +350,7 @@ private:
     template <Named E>
     static Pair kind(E, Range) { return {"string", choices<E>()}; }
     static Pair kind(const Path&, Range) { return {"string", "a file path"}; }
+    static Pair kind(const std::string&, Range) { return {"string", "a name (see meaning)"}; }
     static Pair kind(const RoleMap&, Range) { return {"table", "label = " + choices<Role>()}; }
     static Pair kind(const Periodic&, Range) { return {"array", "3 booleans"}; }
     static Pair kind(const Neighbors&, Range) { return {"string", "voronoi-weighted, voronoi, cutoff:R, nearest:K"}; }
@@ -393,6 +402,11 @@ void merge(toml::table& dst, toml::table& src) {
 }
 
 void check_consistency(const Config& c, std::string_view file) {
+    try {
+        (void)make_contact_model(c.material);
+    } catch (const InputError& e) {
+        throw InputError(std::string(file) + ": " + e.what());
+    }
     if (c.scene.kind == SceneKind::import && c.scene.import.file.empty())
         throw InputError(std::string(file) + ": scene.import.file = \"\": required when scene.kind = \"import\"");
 }

@@ -177,8 +177,15 @@ void describe(Config& c, V& v) {
     Material& m = c.material;
     v(m.mass, "material.mass", "kg", gt(0), "grain mass m");
     v(m.diameter, "material.diameter", "m", gt(0), "grain diameter d (the unit of every key given in d)");
-    v(m.stiffness, "material.stiffness", "N/m", gt(0), "contact spring constant k of eq. 1");
+    v(m.stiffness, "material.stiffness", "N/m", gt(0), "contact spring constant k of eq. 1 (material.contact = \"linear\")");
     v(m.drag, "material.drag", "kg/s", ge(0), "Stokes drag constant b; 0 removes the drag term (box and imported scenes; a shear cell needs b > 0 to come to rest)");
+    v(m.contact, "material.contact", "", any,
+      "contact law: \"linear\" (eq. 1, F = k d delta) or \"hertz\" (F = k_h (d delta)^{3/2}, material.hertz_stiffness)");
+    v(m.hertz_stiffness, "material.hertz_stiffness", "N/m^1.5", gt(0),
+      "k_h of the Hertz law (material.contact = \"hertz\"); the default is about k = 654 N/m at an overlap of 0.01 d");
+    v(m.hertz_overlap, "material.hertz_overlap", "d", gt(0).lt(1),
+      "Hertz law: the overlap whose tangent stiffness 3/2 k_h (delta d)^{1/2} stands for k in the time-step checks, "
+      "the collision time and the overlap scales");
 
     SceneConfig& s = c.scene;
     v(s.kind, "scene.kind", "", any,

@@ -1,5 +1,6 @@
 #include "shearcell/io/scene_setup.hpp"
 
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/packing.hpp"
 #include "shearcell/io/import.hpp"
 
@@ -54,9 +55,12 @@ EngineSettings engine_settings(const Config& cfg) {
     s.tolerances = {cfg.integrator.rtol, cfg.integrator.atol, static_cast<long>(cfg.integrator.max_steps)};
     // cvode-bdf chooses its own steps; time.dt is only the sampling interval.
     if (s.method == IntegratorMethod::cvode_bdf) return s;
+    // The law's stiffness scale: k for eq. 1, the tangent stiffness at
+    // material.hertz_overlap for Hertz (whose limit is then that overlap's).
+    const double k = scale_stiffness(cfg.material);
     if (overdamped) {
         // Forward Euler on a binary contact: delta_{n+1} = (1 - 2 k dt / b) delta_n.
-        const double limit = cfg.material.drag / cfg.material.stiffness;
+        const double limit = cfg.material.drag / k;
         if (cfg.time.dt >= limit)
             throw InputError(fmt::format(
                 "{}: time.dt = {:.4g} s is above forward Euler's stability limit for overdamped grains, b/k = {:.4g} s "
@@ -68,12 +72,12 @@ EngineSettings engine_settings(const Config& cfg) {
     // omega0 = sqrt(2k/m); a packing's limit is lower still (2/omega_max of the
     // contact network), which the run-time energy guard catches. A dt above the
     // pair limit cannot work at all, so it is refused before anything runs.
-    const double limit = 2.0 / std::sqrt(2.0 * cfg.material.stiffness / cfg.material.mass);
+    const double limit = 2.0 / std::sqrt(2.0 * k / cfg.material.mass);
     if (cfg.time.dt >= limit)
         throw InputError(fmt::format(
             "{}: time.dt = {:.4g} s is above the stability limit of a binary contact, 2/sqrt(2k/m) = {:.4g} s "
             "(k = {:.4g} N/m, m = {:.4g} kg); a dense packing needs dt well below it (the paper: {:.4g} s)",
-            cfg.source.string(), cfg.time.dt, limit, cfg.material.stiffness, cfg.material.mass, 2.0 / 45600.0));
+            cfg.source.string(), cfg.time.dt, limit, k, cfg.material.mass, 2.0 / 45600.0));
     return s;
 }
 

@@ -198,7 +198,7 @@ private:
         // cell's dt or at most t_c / 8 (t_c the binary collision time).
         EngineSettings pour = es_;
         pour.method = IntegratorMethod::verlet;
-        pour.dt = std::min(es_.dt, std::numbers::pi / std::sqrt(2.0 * mat.stiffness / mat.mass) / 8.0);
+        pour.dt = std::min(es_.dt, std::numbers::pi / std::sqrt(2.0 * scale_stiffness(mat) / mat.mass) / 8.0);
         const DepositResult dep = deposit(mat, cfg_.forces.gravity, pour, ds);
         fmt::print("deposit: {} grains in a container {:.4g} d wide settled in {} steps, top at {:.3f} d\n", ds.grains,
                    ds.width / d, dep.steps, dep.top / d);
@@ -479,8 +479,7 @@ private:
 
     void make_drive() {
         kin_ = CellKinematics::from_cut(geo_, cut_.wall, cut_.grains.x);
-        drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{},
-                                             LinearSpring{cfg_.material.stiffness, cfg_.material.diameter});
+        drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{}, make_contact_model(cfg_.material));
         drive_->set_backstops(cc_.backstops);
         drive_->set_fixed_corners(cc_.corners == CornerMode::fixed);
         drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);

@@ -1,31 +1,16 @@
 #pragma once
-// Contact laws as small value types (after HOOMD-blue's EvaluatorPair*): parameters
-// in, force and energy out, one call per pair. The pair loop (pair_loop.hpp) is a
-// template over any type that satisfies ContactLaw, so there is no virtual call
-// inside it.
-#include <algorithm>
+// Eq. 1 of the paper, the linear spring: F_ij = k d delta_ij Theta(delta_ij) r̂_ij,
+// delta_ij = 1 - r_ij/d. Energy U = (1/2) k d^2 delta^2. k in N/m, d in m.
+// material.contact = "linear" (the default), k = material.stiffness.
+#include "shearcell/contact/contact_law.hpp"
+
 #include <cmath>
-#include <concepts>
 
 namespace shearcell {
 
-// What a contact law reports for one pair at squared distance r2.
-struct PairForce {
-    double f_over_r;  // |F| / r, N/m: the force on i is f_over_r * (x_i - x_j)
-    double energy;    // J
-    double overlap;   // dimensionless, delta = 1 - r/d (0 when apart)
-};
-
-template <class L>
-concept ContactLaw = requires(const L law, double r2) {
-    { law.cutoff2() } -> std::convertible_to<double>;   // m^2: no force beyond
-    { law(r2) } -> std::same_as<PairForce>;             // any r2 > 0: zero force beyond the cutoff
-};
-
-// Eq. 1 of the paper: F_ij = k d delta_ij Theta(delta_ij) r̂_ij, delta_ij = 1 - r_ij/d,
-// r̂_ij pointing from j to i. Purely repulsive, frictionless, undamped.
-// Energy U = (1/2) k d^2 delta^2. k in N/m, d in m.
 struct LinearSpring {
+    static constexpr std::string_view name = "linear";
+
     double k;        // N/m
     double d;        // m
     double inv_d;    // 1/m  } derived, kept so the hot loop multiplies
@@ -37,7 +22,9 @@ struct LinearSpring {
         : k(stiffness), d(diameter), inv_d(1.0 / diameter), half_k(0.5 * stiffness),
           half_kd(0.5 * stiffness * diameter), half_kd2(0.5 * stiffness * diameter * diameter) {}
 
+    [[nodiscard]] double diameter() const { return d; }
     [[nodiscard]] double cutoff2() const { return d * d; }
+    [[nodiscard]] double scale_stiffness() const { return k; }
 
     // Written without branches (the pair loop calls it for every listed pair):
     // beyond contact the overlap clamps to 0 and so do force and energy.
@@ -52,6 +39,15 @@ struct LinearSpring {
         const double raw = 1.0 - r2 * inv_r * inv_d;  // 1 - r/d
         const double delta = 0.5 * (raw + std::abs(raw));
         return {t + std::abs(t), half_kd2 * delta * delta, delta};
+    }
+
+    // K = k [r̂ r̂^T + (1 - d/r)(I - r̂ r̂^T)].
+    [[nodiscard]] PairStiffness stiffness(double r) const { return {k, 1.0 - d / r}; }
+
+    // F = k d delta, U = (1/4) k d^2 delta^2, delta = 1 - 2h/d.
+    [[nodiscard]] PlaneForce plane(double h) const {
+        const double delta = 1.0 - h / (0.5 * d);
+        return {k * d * delta, 0.5 * half_kd2 * delta * delta, delta};
     }
 };
 

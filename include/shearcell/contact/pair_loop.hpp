@@ -2,7 +2,7 @@
 // The one pair loop: any ContactLaw over the Verlet half list. Newton's third law
 // is applied pair by pair (f_i += F, f_j -= F), so the total internal force is
 // zero to rounding. Wall-wall pairs are not in the list, so they cost nothing here.
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/contact/contact_law.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 

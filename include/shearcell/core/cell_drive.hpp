@@ -48,7 +48,7 @@
 // within skin/2 of the outer face.
 #include "shearcell/cell/cut.hpp"
 #include "shearcell/cell/kinematics.hpp"
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/drive.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
@@ -81,7 +81,7 @@ struct LoadRamp {
 
 class CellDrive final : public Drive {
 public:
-    CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const LinearSpring& law);
+    CellDrive(const CutCell& cut, const CellKinematics& kin, const ShearDrive& shear, const ContactModel& law);
 
     // Prescribed bottom: s (m) and ds/dt (m/s) at time t (s). Default: s0 held.
     void set_bottom(std::function<std::pair<double, double>(double)> s_of_t);
@@ -171,7 +171,7 @@ private:
     CellKinematics kin_;
     ShearDrive shear_;
     double shear_start_ = 0.0;  // s
-    LinearSpring law_;
+    ContactModel law_;
     std::vector<WallId> wall_;        // by id
     Eigen::Matrix3Xd reference_;      // by id, m
     std::function<std::pair<double, double>(double)> s_of_t_;

@@ -17,8 +17,8 @@
 // after each advance the drive adopts the integrator's state (Drive::adopt). With dynamics = overdamped and
 // method = verlet, steps 1 and 4 are a forward-Euler step (integrate/overdamped.hpp).
 // See notes/ARCHITECTURE.md for how to add a force term or an observable.
-#include "shearcell/contact/linear_spring.hpp"
 #include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/drive.hpp"
 #include "shearcell/core/guards.hpp"
 #include "shearcell/core/scene.hpp"
@@ -187,7 +187,7 @@ private:
     Scene scene_;
     EngineSettings settings_;
     StepParams params_;
-    LinearSpring law_;
+    ContactModel law_;
     VerletList nl_;
     EnergyLedger ledger_;
     ContactStats contacts_;              // from the force loop: energy, max overlap

@@ -3,7 +3,7 @@
 // energy over the free grains, with the standard parameters (alpha0 = 0.1,
 // f_inc = 1.1, f_dec = 0.5, f_alpha = 0.99, N_min = 5). Used to relax random
 // packings and (issue 3) to bring grains to rest between shear cycles.
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
@@ -28,7 +28,7 @@ struct FireResult {
 };
 
 // Velocities of the free grains are used as the FIRE velocities and zeroed at the end.
-FireResult fire_minimize(Grains& g, const Box& box, const LinearSpring& law, VerletList& nl,
+FireResult fire_minimize(Grains& g, const Box& box, const ContactModel& law, VerletList& nl,
                          const FireSettings& s);
 
 }  // namespace shearcell

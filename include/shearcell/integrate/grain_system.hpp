@@ -65,7 +65,7 @@
 // only when the list is rebuilt, not when a contact opens or closes within the
 // skin, and KLU's symbolic factorization (ordering) is redone only then.
 // Every diagonal entry is in the pattern (CVODE forms I - gamma J in place).
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/drive.hpp"
 #include "shearcell/core/grains.hpp"
@@ -102,7 +102,7 @@ public:
     // (may be null) places the driven grains and brings its own degrees of
     // freedom; it must outlive the system, and its law must not change while
     // the system is used (Drive::epoch).
-    GrainSystem(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law, const Grains& g,
+    GrainSystem(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const Grains& g,
                 const Box& box, double t0, Drive* drive = nullptr);
 
     [[nodiscard]] std::int64_t size() const { return size_; }
@@ -154,7 +154,7 @@ private:
 
     Dynamics dynamics_;
     SystemTerms terms_;
-    LinearSpring law_;
+    ContactModel law_;
     Drive* drive_;
     int dofs_ = 0;
     std::int64_t n_ = 0, size_ = 0, dof_offset_ = 0;

@@ -34,7 +34,7 @@
 //
 // Failures of CVODE or KLU throw BlowUpError naming CVODE's flag
 // (CVodeGetReturnFlagName), KLU's last flag, the time and CVODE's message.
-#include "shearcell/contact/linear_spring.hpp"
+#include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/integrate/grain_system.hpp"
@@ -77,7 +77,7 @@ class ImplicitIntegrator {
 public:
     // Starts at time t0 (s) from the grains' state and the drive's (may be
     // null; see GrainSystem). `nl` must be built for g.
-    ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const LinearSpring& law,
+    ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law,
                        const ImplicitTolerances& tol, const Grains& g, const Box& box, const VerletList& nl,
                        double t0, Drive* drive = nullptr);
     ~ImplicitIntegrator();

@@ -7,6 +7,7 @@
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/packing.hpp"
 #include "shearcell/integrate/grain_system.hpp"
+#include "support/collision.hpp"
 #include "support/jacobian.hpp"
 #include "support/run_files.hpp"
 #include "support/scenes.hpp"
@@ -76,57 +77,23 @@ TEST_CASE("hertz law: force, energy and stiffness are consistent derivatives", "
 // b = 0. Energy: (1/2) mu v^2 = (2/5) k_h x_max^{5/2}, so
 //     x_max = (5 mu v^2 / (4 k_h))^{2/5},
 // and the contact lasts t_c = 2 (x_max / v) I, I = int_0^1 (1 - u^{5/2})^{-1/2} du
-// = (2/5) B(2/5, 1/2) = 1.4716 (Johnson, Contact Mechanics, eq. 11.24: t_c =
-// 2.94 x_max / v). The grains leave at the speed they came (e = 1), and the
+// = (2/5) B(2/5, 1/2) = 1.4716 (Johnson, Contact Mechanics (1985), ch. 11:
+// t_c = 2.94 x_max / v). The grains leave at the speed they came (e = 1), and the
 // energy ledger (kinetic + the law's energy) stays constant through the contact.
 TEST_CASE("hertz law: a head-on collision lasts the analytic Hertz contact time and keeps its energy",
           "[contact][hertz][engine]") {
     Material mat = hertz_material();
     mat.drag = 0.0;
-    const double m = mat.mass, d = mat.diameter, kh = mat.hertz_stiffness, mu = 0.5 * m;
-    const double v = 0.1;  // m/s closing speed: x_max = 2.1e-5 m = 7e-3 d
+    const double m = mat.mass, kh = mat.hertz_stiffness, mu = 0.5 * m;
+    const double v = 0.1;  // m/s closing speed: x_max = 1.9e-5 m = 6e-3 d
     const double x_max = std::pow(5.0 * mu * v * v / (4.0 * kh), 0.4);
     const double integral = 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
     const double tc = 2.0 * x_max / v * integral;
     SHEARCELL_CHECK_CLOSE(2.0 * integral, 2.9432, 1e-4, 0.0);  // Johnson's 2.94
 
     auto collide = [&](double steps_per_contact) {
-        const double dt = tc / steps_per_contact;
-        Scene s = empty_scene(2, open_box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(20 * d)), mat);
-        const Eigen::Vector3d c = Eigen::Vector3d::Constant(10 * d);
-        const double half = 0.5 * (d + 2.5 * v * dt);
-        s.grains.x.col(0) = c - half * Eigen::Vector3d::UnitX();
-        s.grains.x.col(1) = c + half * Eigen::Vector3d::UnitX();
-        s.grains.v(0, 0) = 0.5 * v;
-        s.grains.v(0, 1) = -0.5 * v;
-        Engine e(s, settings(dt, 0.2 * d));
-        auto relative = [&e]() {
-            const Grains& g = e.grains();
-            const Eigen::Index i0 = index_of(g, 0), i1 = index_of(g, 1);
-            return std::pair{g.x(0, i1) - g.x(0, i0), g.v(0, i1) - g.v(0, i0)};
-        };
-        auto [r_prev, v_prev] = relative();
-        double t_prev = e.time(), t_in = -1.0, worst_residual = 0.0;
-        const double e0 = 0.25 * m * v * v;  // J, the pair's kinetic energy
-        for (long n = 0; n < 10 * static_cast<long>(steps_per_contact); ++n) {
-            e.step();
-            worst_residual = std::max(worst_residual, std::abs(e.ledger().residual()) / e0);
-            const auto [r, vr] = relative();
-            if ((r_prev >= d) != (r >= d)) {
-                const double w = (r_prev - d) / (r_prev - r);
-                const double tx = t_prev + w * (e.time() - t_prev), vx = v_prev + w * (vr - v_prev);
-                if (t_in < 0.0) {
-                    t_in = tx;
-                } else {
-                    return std::tuple{tx - t_in, vx / v, worst_residual};
-                }
-            }
-            r_prev = r;
-            v_prev = vr;
-            t_prev = e.time();
-        }
-        FAIL("the grains did not separate within ten contact times");
-        return std::tuple{0.0, 0.0, 0.0};
+        const Collision c = head_on_collision(mat, v, tc / steps_per_contact, 10 * static_cast<long>(steps_per_contact));
+        return std::tuple{c.duration, c.v_out / -c.v_in, c.worst_residual};
     };
     const auto [dur, e_out, residual] = collide(400.0);
     const auto [dur_fine, e_fine, residual_fine] = collide(800.0);
@@ -145,36 +112,11 @@ TEST_CASE("hertz law: a head-on collision lasts the analytic Hertz contact time 
 
 TEST_CASE("hertz law: the implicit Jacobian equals finite differences of the right-hand side",
           "[contact][hertz][integrate][implicit]") {
+    // As for the linear law (tests/integrate/test_implicit.cpp). The Hertz
+    // force has a singular second derivative at contact, so a pair within ~h =
+    // 1e-7 d of touching would spoil the differences; this packing has none.
     const Dynamics dyn = GENERATE(Dynamics::inertial, Dynamics::overdamped);
-    Material mat = hertz_material();
-    Scene s = dense_packing(40, 0.62, 5e-2, 7, mat);
-    for (std::size_t i = 0; i < 5; ++i) s.grains.role[i] = Role::fixed;
-    random_velocities(s.grains, 1e-2, 3);
-    s.fluid = Fluid{FluidModel::affine, 3.0, 0.01};
-    VerletList nl(mat.diameter, 0.2 * mat.diameter);
-    nl.build(s.grains, s.box, false);
-    GrainSystem sys(dyn, SystemTerms{mat.mass, mat.drag, 9.81, s.fluid}, make_contact_model(mat), s.grains, s.box,
-                    0.0);
-    std::vector<double> y(static_cast<std::size_t>(sys.size()));
-    sys.gather(s.grains, s.box, y.data());
-    // As for the linear law (tests/integrate/test_implicit.cpp); the Hertz force
-    // has a singular second derivative at contact, so a pair within ~h of
-    // touching would spoil the difference: the packing's overlaps are 1e-4 d
-    // and more (checked below), 1e3 h.
-    std::vector<double> h(y.size(), 1e-7 * mat.diameter);
-    if (dyn == Dynamics::inertial)
-        for (std::int64_t i = 3 * sys.free_grains(); i < 6 * sys.free_grains(); ++i) h[static_cast<std::size_t>(i)] = 1e-7;
-    const Eigen::MatrixXd a = dense_jacobian(sys, nl, 0.0, y);
-    const Eigen::MatrixXd b = fd_jacobian(sys, nl, 0.0, y, h);
-    const std::int64_t m = sys.ledger_offset();
-    const Eigen::MatrixXd am = a.topLeftCorner(m, m), bm = b.topLeftCorner(m, m);
-    const double scale = am.cwiseAbs().maxCoeff();
-    CHECK(scale > 0.0);
-    std::vector<double> va(am.data(), am.data() + am.size()), vb(bm.data(), bm.data() + bm.size());
-    SHEARCELL_CHECK_CLOSE(va, vb, 1e-6, scale);
-    CHECK((am.array() != 0.0).count() > 9 * sys.free_grains());
-    const ContactStats st = contact_statistics(std::get<HertzContact>(make_contact_model(mat)), s.box, nl, s.grains.x);
-    CHECK(st.contacts > 20);
+    CHECK(check_jacobian_against_fd(hertz_material(), dyn) > 20);
 }
 
 // A compressed Hertz packing with drag, released: every integrator runs it

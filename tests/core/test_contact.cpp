@@ -3,6 +3,7 @@
 #include "shearcell/contact/pair_loop.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/packing.hpp"
+#include "support/collision.hpp"
 #include "support/scenes.hpp"
 #include "support/tolerance.hpp"
 
@@ -18,68 +19,15 @@ using namespace shearcell::test;
 
 namespace {
 
-// A head-on collision of two free grains along x, measured by interpolating
-// between steps to the instants where the centre distance r crosses d.
-struct Collision {
-    double duration;     // s, time with r < d
-    double v_in, v_out;  // m/s, relative normal velocity r' at contact start and end
-    double restitution;  // |v_out| / |v_in|
-    long steps;          // engine steps taken
-};
-
+// The paper's grains with drag b, closing at 0.1 m/s (peak overlap
+// v0 / (omega0 d) ~ 4e-3), at steps_per_contact steps of the damped contact time.
 Collision head_on(double drag, double steps_per_contact) {
     Material mat = paper_material();
     mat.drag = drag;
-    const double m = mat.mass, d = mat.diameter, k = mat.stiffness;
+    const double m = mat.mass, k = mat.stiffness;
     const double gamma = drag / (2.0 * m);
     const double tc = std::numbers::pi / std::sqrt(2.0 * k / m - gamma * gamma);
-    const double dt = tc / steps_per_contact;
-    const double v0 = 0.1;  // m/s closing speed: peak overlap v0 / (omega0 d) ~ 4e-3
-
-    // Open box of 20 d, the pair in the middle; they start 2.5 steps of travel
-    // apart so drag barely acts before contact (it is interpolated out anyway).
-    Scene s = empty_scene(2, open_box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(20 * d)), mat);
-    const Eigen::Vector3d c = Eigen::Vector3d::Constant(10 * d);
-    const double half = 0.5 * (d + 2.5 * v0 * dt);
-    s.grains.x.col(0) = c - half * Eigen::Vector3d::UnitX();
-    s.grains.x.col(1) = c + half * Eigen::Vector3d::UnitX();
-    s.grains.v(0, 0) = 0.5 * v0;
-    s.grains.v(0, 1) = -0.5 * v0;
-    Engine e(s, settings(dt, 0.2 * d));
-
-    // r and r' = (v1 - v0).x̂ of the grains with ids 1 and 0.
-    auto relative = [&e]() {
-        const Grains& g = e.grains();
-        const Eigen::Index i0 = index_of(g, 0), i1 = index_of(g, 1);
-        return std::pair{g.x(0, i1) - g.x(0, i0), g.v(0, i1) - g.v(0, i0)};
-    };
-    auto [r_prev, v_prev] = relative();
-    double t_prev = e.time();
-    double t_in = -1.0, v_in = 0.0;
-    Collision out{};
-    for (long n = 0; n < 10 * static_cast<long>(steps_per_contact); ++n) {
-        e.step();
-        const auto [r, v] = relative();
-        const double t = e.time();
-        // Linear interpolation to r = d: with r smooth to O(dt^2) across the step
-        // the crossing time is exact to O(dt^2) and so is r' there.
-        if ((r_prev >= d) != (r >= d)) {
-            const double w = (r_prev - d) / (r_prev - r);
-            const double tx = t_prev + w * (t - t_prev), vx = v_prev + w * (v - v_prev);
-            if (t_in < 0.0) {
-                t_in = tx;
-                v_in = vx;
-            } else {
-                out = {tx - t_in, v_in, vx, std::abs(vx) / std::abs(v_in), n + 1};
-                return out;
-            }
-        }
-        r_prev = r;
-        v_prev = v;
-        t_prev = t;
-    }
-    FAIL("the grains did not separate within ten contact times");
-    return out;
+    return head_on_collision(mat, 0.1, tc / steps_per_contact, 10 * static_cast<long>(steps_per_contact));
 }
 
 }  // namespace

@@ -41,40 +41,8 @@ double separation(const Engine& e) {
 
 TEST_CASE("implicit: the sparse Jacobian equals a finite-difference Jacobian of the right-hand side",
           "[integrate][implicit]") {
-    // A random packing (overlaps up to 5e-2 d, so many contacts and a
-    // non-trivial transverse term), a few grains fixed (their columns drop out,
-    // their contacts stay on the diagonal), drag and an affine fluid on.
     const Dynamics dyn = GENERATE(Dynamics::inertial, Dynamics::overdamped);
-    Material mat = paper_material();
-    Scene s = dense_packing(40, 0.62, 5e-2, 7, mat);
-    for (std::size_t i = 0; i < 5; ++i) s.grains.role[i] = Role::fixed;
-    random_velocities(s.grains, 1e-2, 3);
-    s.material.drag = mat.drag;
-    s.fluid = Fluid{FluidModel::affine, 3.0, 0.01};
-    VerletList nl(mat.diameter, 0.2 * mat.diameter);
-    nl.build(s.grains, s.box, false);
-    const LinearSpring law(mat.stiffness, mat.diameter);
-    GrainSystem sys(dyn, SystemTerms{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0);
-    std::vector<double> y(static_cast<std::size_t>(sys.size()));
-    sys.gather(s.grains, s.box, y.data());
-    // Step 1e-7 d in position, 1e-7 of the speed scale in velocity: central
-    // differences then err by h^2 f''' ~ 1e-14 relative, far below rounding
-    // (1e-16 f / h ~ 1e-9 relative), which sets the tolerance below.
-    std::vector<double> h(y.size(), 1e-7 * mat.diameter);
-    if (dyn == Dynamics::inertial)
-        for (std::int64_t i = 3 * sys.free_grains(); i < 6 * sys.free_grains(); ++i) h[static_cast<std::size_t>(i)] = 1e-7;
-    const Eigen::MatrixXd a = dense_jacobian(sys, nl, 0.0, y);
-    const Eigen::MatrixXd b = fd_jacobian(sys, nl, 0.0, y, h);
-    // The ledger rows are zero by design (grain_system.hpp); compare the motion.
-    const std::int64_t m = sys.ledger_offset();
-    const Eigen::MatrixXd am = a.topLeftCorner(m, m), bm = b.topLeftCorner(m, m);
-    const double scale = am.cwiseAbs().maxCoeff();  // the largest entry, k / m or k / b
-    CHECK(scale > 0.0);
-    std::vector<double> va(am.data(), am.data() + am.size()), vb(bm.data(), bm.data() + bm.size());
-    SHEARCELL_CHECK_CLOSE(va, vb, 1e-6, scale);
-    // Contacts are present, and every pair block is in the pattern.
-    CHECK((am.array() != 0.0).count() > 9 * sys.free_grains());
-    CHECK(((am.array() == 0.0) && (bm.array().abs() > 1e-9 * scale)).count() == 0);
+    CHECK(check_jacobian_against_fd(paper_material(), dyn) > 20);
 }
 
 TEST_CASE("implicit: two grains collide as with velocity-Verlet at small dt", "[integrate][implicit]") {

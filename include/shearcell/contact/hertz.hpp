@@ -2,8 +2,8 @@
 // Hertzian normal contact of two elastic spheres: F = k_h (d - r)^{3/2} r̂_ij for
 // r < d, the overlap length d - r = d delta in m, k_h in N/m^{3/2};
 // energy U = (2/5) k_h (d - r)^{5/2}. For identical spheres of Young's modulus
-// E and Poisson ratio nu, k_h = (sqrt(2 d) / 3) E / (1 - nu^2) (Johnson, Contact
-// Mechanics, ch. 4). material.contact = "hertz", k_h = material.hertz_stiffness.
+// E and Poisson ratio nu, k_h = sqrt(d) E / (3 (1 - nu^2)) (Johnson, Contact
+// Mechanics (1985), ch. 4: F = (4/3) E* R*^{1/2} x^{3/2}, R* = d/4, E* = E / (2 (1 - nu^2))). material.contact = "hertz", k_h = material.hertz_stiffness.
 //
 // Its tangent stiffness dF/d(d - r) = (3/2) k_h (d - r)^{1/2} grows with the
 // overlap, so no one k sets the time scales: scale_stiffness() is the tangent

@@ -91,7 +91,7 @@ add_library(shearcell_lib STATIC
   src/integrate/contact_newton.cpp
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
-  src/protocol/cell_config.cpp
+  src/protocol/cell_parts.cpp
   src/io/config.cpp
   src/io/xyz.cpp
   src/io/lammps_data.cpp

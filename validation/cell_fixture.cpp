@@ -60,27 +60,12 @@ Eigen::Matrix3Xd CellSim::positions_by_id() const {
 
 namespace {
 
-// The bottom wall's load law settings of `c` (as cell_run's), with opt's method and tolerance.
-WallSettings wall_settings(const CompressedCell& c, const CellSimOptions& opt, const CellKinematics& kin) {
-    const CellSceneConfig& cc = c.cfg.scene.cell;
-    const double n_bottom = static_cast<double>(count_walls(c.state.cut.wall)[static_cast<std::size_t>(WallId::bottom)]);
-    WallSettings ws;
-    ws.law = cc.wall_law;
-    ws.b_w = n_bottom * c.cfg.material.drag;
-    ws.m_b = n_bottom * c.cfg.material.mass;
-    ws.rtol = opt.wall_rtol > 0.0 ? opt.wall_rtol : cc.wall_rtol;
-    ws.atol_s = cc.wall_atol_s;
-    ws.atol_v = cc.wall_atol_v;
-    ws.s_min = kin.s0() - 0.5 * kin.geometry().ly();
-    ws.s_max = kin.s0() + 0.5 * kin.geometry().ly();
-    return ws;
-}
-
-// opt's bottom wall: its own integrator, or one coupled to the grains' cvode-bdf.
+// The protocol's bottom wall (protocol/cell_parts.hpp) with opt's method and tolerance.
 std::unique_ptr<WallIntegrator> make_wall(const CompressedCell& c, const CellSimOptions& opt,
                                           const CellKinematics& kin, double t, WallState state) {
-    if (opt.method == IntegratorMethod::cvode_bdf) return make_coupled_wall(wall_settings(c, opt, kin), t, state);
-    return make_wall_integrator(opt.wall_method, wall_settings(c, opt, kin), t, state);
+    WallSettings ws = cell_wall_settings(c.cfg, c.state.cut, kin);
+    if (opt.wall_rtol > 0.0) ws.rtol = opt.wall_rtol;
+    return make_cell_wall(opt.method, opt.wall_method, ws, t, state);
 }
 
 // The engine and drive of `c` at stiffness factor x k, from `grains` (the
@@ -96,24 +81,17 @@ CellSim build_sim(const CompressedCell& c, const CellSimOptions& opt, const Grai
     const CellGeometry geo = cell_geometry(cfg);
     const CellKinematics kin = CellKinematics::from_cut(geo, c.state.cut.wall, c.state.cut.grains.x);
     CellSim sim;
-    sim.drive = std::make_shared<CellDrive>(c.state.cut, kin, ShearDrive{}, make_contact_model(mat));
-    sim.drive->set_backstops(cc.backstops);
-    sim.drive->set_fixed_corners(cc.corners == CornerMode::fixed);
-    sim.drive->set_affine_fluid(cfg.forces.fluid.model == FluidModel::affine);  // as cell_run's drive
+    sim.drive = make_cell_drive(cfg, c.state.cut, kin, mat);
     sim.drive->set_shear(ShearDrive{cc.amplitude, cc.omega}, 0.0);
     if (held) {
         const LoadRamp load{c.state.load.to, c.state.load.to, 0.0, 1.0};
         sim.drive->set_load(make_wall(c, opt, kin, 0.0, *held), BottomLoad{load, c.state.wall_weight});
     }
 
-    Scene scene;
-    scene.grains = grains;
-    scene.box = geo.box();
+    Scene scene = cell_scene(cfg, geo, kin, grains);
     scene.material = mat;
     if (!opt.drag) scene.material.drag = 0.0;
     scene.gravity = c.state.engine.gravity;
-    scene.fluid = cfg.forces.fluid;
-    scene.fluid.y_ref = kin.affine_reference_height();
     const double dt = opt.dt > 0.0 ? opt.dt : 2.0 * std::numbers::pi / cc.omega / static_cast<double>(cc.steps_per_cycle);
     EngineSettings es{dt, cfg.neighbor.skin * d, cfg.guard.hard_overlap, cfg.guard.energy_growth, opt.drag_scheme};
     es.method = opt.method;
@@ -165,23 +143,18 @@ CellSample sample(const CellSim& sim, const CompressedCell& c) {
     const CellKinematics& kin = sim.drive->kinematics();
     const CellGeometry& geo = kin.geometry();
     const CellState q = sim.drive->state(e.time());
-    const double d = e.scene().material.diameter;
     const double n_free = static_cast<double>(e.grains().count(Role::free));
     CellSample out;
     out.time = e.time();
     out.theta = q.theta;
     out.s = q.s;
-    // As cell_run's phi_occupied: the bottom's inner face at y = t + s cos(theta) - s0.
-    out.height = geo.top_inner() - (geo.t + q.s * std::cos(q.theta) - kin.s0());
-    out.phi_occupied = n_free * std::numbers::pi * d * d * d / 6.0 / (geo.L * geo.L * out.height);
+    out.height = occupied_height(geo, kin, q);
+    out.phi_occupied = occupied_fraction(e, geo, kin, q);
     out.kinetic = e.ledger().kinetic / n_free;
     out.mean_overlap = e.contacts().mean_overlap();
     out.max_overlap = e.contacts().max_overlap;
     out.contacts = static_cast<double>(e.contacts().contacts);
-    const double load = c.state.load.to;
-    // The wall's force balance along n: the load's part along n is (P L^2 - m_b g) cos theta.
-    out.load_residual =
-        std::abs(sim.drive->bottom_contact_force() + (load - c.state.wall_weight) * std::cos(q.theta)) / load;
+    out.load_residual = load_residual(*sim.drive, c.state.load.to, c.state.wall_weight, e.time());
     return out;
 }
 
@@ -246,12 +219,8 @@ namespace {
 // (already held there).
 std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, double min_time, double max_time,
                         bool fire = false) {
-    const CellSceneConfig& cc = c.cfg.scene.cell;
-    const Material& mat = c.cfg.material;
     Engine& e = *sim.engine;
-    // The protocol's tolerances (CellRun::settle): the deposit's g sets the scale.
-    const double ke_tol = cc.settle * mat.mass * c.cfg.forces.gravity * mat.diameter;  // J per grain
-    const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);                              // m/s
+    const RestCriterion rest = RestCriterion::of(c.cfg);  // the protocol's (CellRun::settle)
     const std::int64_t start = e.step_index();
     const auto chunk = std::max<std::int64_t>(static_cast<std::int64_t>(std::lround(1e-3 / e.dt())), 10);  // ~1 ms
     const auto min_steps = static_cast<std::int64_t>(std::ceil(min_time / e.dt()));
@@ -265,13 +234,11 @@ std::int64_t until_rest(CellSim& sim, const CompressedCell& c, double theta_c, d
         const CellSample q = sample(sim, c);
         const double residual = q.load_residual;
         const std::int64_t done = e.step_index() - start;
-        if (done >= min_steps && q.kinetic < ke_tol && std::abs(sim.drive->state(e.time()).s_dot) < v_tol &&
-            residual < 1e-3)
-            return done;
+        if (done >= min_steps && rest.holds(q.kinetic, sim.drive->state(e.time()).s_dot, residual)) return done;
         if (done > max_steps)
             throw BlowUpError(fmt::format("settle: walls held at theta = {:.4g}, not at rest after {} steps ({:.3g} s): "
                                           "kinetic energy per grain {:.3g} J (tolerance {:.3g}), |Q|/(P L^2) = {:.3g}",
-                                          theta_c, done, static_cast<double>(done) * e.dt(), q.kinetic, ke_tol, residual));
+                                          theta_c, done, static_cast<double>(done) * e.dt(), q.kinetic, rest.ke_tol, residual));
     }
 }
 

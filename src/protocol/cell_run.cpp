@@ -62,16 +62,6 @@ std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg)
 
 namespace {
 
-// phi of the occupied region: the free grains' volume over the interior between
-// the bottom's and the top's inner faces (a parallelogram of width L, depth L).
-double occupied_fraction(const Engine& e, const CellGeometry& geo, const CellKinematics& kin, const CellState& q) {
-    const double d = e.scene().material.diameter;
-    const double bottom_inner = geo.t + q.s * std::cos(q.theta) - kin.s0();
-    const double height = geo.top_inner() - bottom_inner;
-    const double grains = static_cast<double>(e.grains().count(Role::free)) * std::numbers::pi * d * d * d / 6.0;
-    return grains / (geo.L * geo.L * height);
-}
-
 using Clock = std::chrono::steady_clock;
 
 analysis::AnalysisOptions analysis_options(const Config& cfg) {
@@ -444,11 +434,8 @@ private:
     // below the tolerance, the wall no faster than a grain with that energy,
     // and the wall in force balance (|Q| < 1e-3 P L^2).
     void settle(const char* phase, double not_before) {
-        const Material& mat = cfg_.material;
         const double n_free = static_cast<double>(engine_->grains().count(Role::free));
-        // The deposit's g sets the scale even at g = 0.
-        const double ke_tol = cc_.settle * mat.mass * cfg_.forces.gravity * mat.diameter;
-        const double v_tol = std::sqrt(2.0 * ke_tol / mat.mass);
+        const RestCriterion rest = RestCriterion::of(cfg_);
         const std::int64_t limit = engine_->step_index() + 200 * cc_.steps_per_cycle;
         // FIRE only in relax phases (compress settles under the ramp by the drag).
         const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
@@ -463,15 +450,15 @@ private:
                     last_sample_step_ = engine_->step_index();
                 }
             }
-            const double residual = std::abs(drive_->bottom_contact_force() + load() - weight_) / load();
+            const double residual = load_residual(*drive_, load(), weight_, engine_->time());
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
-            if (engine_->time() > not_before && ke < ke_tol && v < v_tol && residual < 1e-3) return;
+            if (engine_->time() > not_before && rest.holds(ke, v, residual)) return;
             if (engine_->step_index() > limit)
                 throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J "
                                               "(tolerance {:.3g}), |ds/dt| = {:.3g} m/s (tolerance {:.3g}), "
                                               "|Q|/(P L^2) = {:.3g} (tolerance 1e-3)",
-                                              phase, engine_->step_index(), ke, ke_tol, v, v_tol, residual));
+                                              phase, engine_->step_index(), ke, rest.ke_tol, v, rest.v_tol, residual));
         }
     }
 
@@ -479,21 +466,11 @@ private:
 
     void make_drive() {
         kin_ = CellKinematics::from_cut(geo_, cut_.wall, cut_.grains.x);
-        drive_ = std::make_shared<CellDrive>(cut_, *kin_, ShearDrive{}, make_contact_model(cfg_.material));
-        drive_->set_backstops(cc_.backstops);
-        drive_->set_fixed_corners(cc_.corners == CornerMode::fixed);
-        drive_->set_affine_fluid(cfg_.forces.fluid.model == FluidModel::affine);
+        drive_ = make_cell_drive(cfg_, cut_, *kin_, cfg_.material);
     }
 
     void build_engine(const Grains& grains, const EngineState* state) {
-        Scene scene;
-        scene.grains = grains;
-        scene.box = geo_.box();
-        scene.material = cfg_.material;
-        scene.gravity = cfg_.forces.gravity;
-        scene.fluid = cfg_.forces.fluid;
-        scene.fluid.y_ref = kin_->affine_reference_height();  // the rate follows the walls (CellDrive)
-        scene.description = fmt::format("shear cell L = {} d", cc_.edge);
+        Scene scene = cell_scene(cfg_, geo_, *kin_, grains);
         engine_ = state ? std::make_unique<Engine>(std::move(scene), es_, drive_, *state)
                         : std::make_unique<Engine>(std::move(scene), es_, drive_);
     }
@@ -533,26 +510,8 @@ private:
 
     [[nodiscard]] double load() const { return cc_.pressure * geo_.loaded_area(); }
 
-    // The bottom wall's integrator: its own (scene.cell.wall_method), or, with
-    // integrator.method = "cvode-bdf", a wall whose s is a state of the grains'
-    // implicit system (GrainSystem), integrated with them.
     [[nodiscard]] std::unique_ptr<WallIntegrator> make_wall(double t, WallState state) const {
-        if (es_.method == IntegratorMethod::cvode_bdf) return make_coupled_wall(wall_settings(), t, state);
-        return make_wall_integrator(cc_.wall_method, wall_settings(), t, state);
-    }
-
-    [[nodiscard]] WallSettings wall_settings() const {
-        const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
-        WallSettings ws;
-        ws.law = cc_.wall_law;
-        ws.b_w = n_bottom * cfg_.material.drag;
-        ws.m_b = n_bottom * cfg_.material.mass;
-        ws.rtol = cc_.wall_rtol;
-        ws.atol_s = cc_.wall_atol_s;
-        ws.atol_v = cc_.wall_atol_v;
-        ws.s_min = kin_->s0() - 0.5 * geo_.ly();  // the wall may not leave the cell
-        ws.s_max = kin_->s0() + 0.5 * geo_.ly();
-        return ws;
+        return make_cell_wall(es_.method, cc_.wall_method, cell_wall_settings(cfg_, cut_, *kin_), t, state);
     }
 
     const Config& cfg_;

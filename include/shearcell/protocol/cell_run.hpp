@@ -15,11 +15,11 @@
 // checkpoint. Condition events end compress and relax (at rest: kinetic energy
 // per grain and the wall's force residual below tolerance) and stop the run
 // (blow-up, containment: BlowUpError).
-#include "shearcell/cell/geometry.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/io/run_output.hpp"
+#include "shearcell/protocol/cell_parts.hpp"
 
 #include <string>
 #include <vector>
@@ -29,19 +29,6 @@ namespace shearcell {
 // Time-series columns of a cell run, and their units (the analysis columns
 // only with analysis.enabled).
 [[nodiscard]] std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg);
-
-// Grains poured for a cell: 1.15 x 0.62 of the container's volume up to the
-// cell's top plus `margin` (m) above, with the container `margin` wider on
-// each side and the cell `margin` above its floor, so the settled packing
-// (phi ~ 0.6) overfills the cell and the margin above it.
-[[nodiscard]] std::size_t deposit_grains(const CellGeometry& geo, double margin);
-
-// The cell's geometry from the config (edge, wall thickness, corner blocks).
-[[nodiscard]] CellGeometry cell_geometry(const Config& cfg);
-
-// Checks what a cell run needs beyond the key ranges (InputError naming the
-// key); returns the engine settings with the cell's dt.
-[[nodiscard]] EngineSettings check_cell_config(const Config& cfg);
 
 struct CellRunControl {
     const CellCheckpoint* resume = nullptr;  // continue from this checkpoint (its rows are in `out`)

@@ -92,6 +92,7 @@ add_library(shearcell_lib STATIC
   src/protocol/deposit.cpp
   src/protocol/cell_run.cpp
   src/protocol/cell_parts.cpp
+  src/protocol/cell_columns.cpp
   src/io/config.cpp
   src/io/xyz.cpp
   src/io/lammps_data.cpp

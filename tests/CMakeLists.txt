@@ -16,6 +16,7 @@ add_executable(shearcell_tests
   core/test_loaded_wall.cpp
   core/test_impose.cpp
   core/test_collision_energy.cpp
+  core/test_observables.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   cell/test_roughness.cpp

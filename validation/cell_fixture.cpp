@@ -38,10 +38,7 @@ CompressedCell compressed_cell(Config cfg, const std::filesystem::path& work) {
     std::filesystem::remove_all(work);
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
-    for (const auto& [name, unit] : cell_columns(cfg)) {
-        info.columns.push_back(name);
-        info.units.push_back(unit);
-    }
+    info.set_columns(cell_columns(cfg));
     {
         RunOutput out(work, info, true);
         (void)run_cell(cfg, out);
@@ -301,10 +298,7 @@ std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, con
     std::filesystem::remove_all(dir);
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
-    for (const auto& [name, unit] : cell_columns(cfg)) {
-        info.columns.push_back(name);
-        info.units.push_back(unit);
-    }
+    info.set_columns(cell_columns(cfg));
     // The checkpoint's rows belong to the compress run's file; this file starts empty.
     CellCheckpoint from = c.state;
     from.rows = 0;

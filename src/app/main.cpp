@@ -1,7 +1,9 @@
 // The command line, kept thin: parse arguments, call one command, print errors.
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/observables.hpp"
 #include "shearcell/io/config.hpp"
+#include "shearcell/protocol/cell_columns.hpp"
 #include "validation/study.hpp"
 
 #include <CLI/CLI.hpp>
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
     conv_cmd->add_flag("--force", conv.force, "Overwrite the output");
 
     auto* keys_cmd = app.add_subcommand("keys", "Print every config key with its unit, default and range (markdown)");
+    auto* columns_cmd = app.add_subcommand(
+        "columns", "Print the time-series columns of box and import runs and of cell runs, in row order (markdown)");
 
     AnalyzeOptions ana;
     auto* ana_cmd = app.add_subcommand("analyze", "Voronoi phi, Steinhardt q4/q6/w6 and crystallites of one frame");
@@ -104,6 +108,11 @@ int main(int argc, char** argv) {
         if (*conv_cmd) return convert_command(conv);
         if (*keys_cmd) {
             fmt::print("{}", describe_keys_markdown());
+            return 0;
+        }
+        if (*columns_cmd) {
+            fmt::print("Box and import runs:\n\n{}\nCell runs (analysis.enabled):\n\n{}", columns_markdown(engine_columns()),
+                       columns_markdown(cell_columns(Config{})));
             return 0;
         }
         if (*ana_cmd) return analyze_command(ana);

@@ -32,10 +32,7 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
                                      cfg.source.string()));
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
-    for (const auto& [name, unit] : cell_columns(cfg)) {
-        info.columns.push_back(name);
-        info.units.push_back(unit);
-    }
+    info.set_columns(cell_columns(cfg));
     std::optional<CellCheckpoint> checkpoint;
     std::unique_ptr<RunOutput> out;
     if (!opt.resume.empty()) {
@@ -87,12 +84,7 @@ int run_command(const RunOptions& opt) {
 
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
-    for (const Column& c : engine_columns()) {
-        info.columns.push_back(c.name);
-        info.units.push_back(c.unit);
-    }
-    info.columns.emplace_back("grain_steps_per_s");
-    info.units.emplace_back("1/s");
+    info.set_columns(engine_columns());
     // Opening the output first: a refusal to overwrite costs nothing.
     RunOutput out(dir, info, opt.force);
 
@@ -102,11 +94,7 @@ int run_command(const RunOptions& opt) {
                cfg.time.steps, engine.dt(), to_string(cfg.scene.dynamics), to_string(cfg.integrator.method));
 
     auto sample = [&](double rate) {
-        std::vector<double> row;
-        row.reserve(info.columns.size());
-        for (const Column& c : engine_columns()) row.push_back(c.get(engine));
-        row.push_back(rate);
-        out.append_row(row);
+        out.append_row(sample_row(engine_columns(), EngineSample{engine, rate}));
     };
     using clock = std::chrono::steady_clock;
     auto t_last = clock::now();

@@ -13,6 +13,7 @@
 #include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/io/wall_roughness_io.hpp"
+#include "shearcell/protocol/cell_columns.hpp"
 #include "shearcell/protocol/deposit.hpp"
 
 #include <algorithm>
@@ -27,38 +28,6 @@
 #include <optional>
 
 namespace shearcell {
-
-namespace {
-
-// The structure analysis's columns in the time series: the Voronoi phi (the
-// paper's) and the order and crystallinity summary (analysis::summary names).
-// The Gaussian fits and the thresholds go to the frames only.
-constexpr std::array<const char*, 11> analysis_columns{
-    "phi_mean",      "phi_weighted",         "q4_mean",           "q6_mean",       "w6_mean",     "n_q_undefined",
-    "n_crystalline", "crystalline_fraction", "largest_crystallite", "fcc_fraction", "hcp_fraction"};
-
-}  // namespace
-
-std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg) {
-    std::vector<std::pair<std::string, std::string>> c{
-        {"cycle", "1"},          {"time", "s"},           {"phi_occupied", "1"},
-        {"s", "m"},              {"s_dot", "m/s"},        {"bottom_force", "N"},
-        {"kinetic", "J"},        {"spring", "J"},         {"gravity", "J"},
-        {"work_driven", "J"},    {"drag_dissipated", "J"}, {"fluid_work", "J"}, {"quenched", "J"},
-        {"ledger_residual", "J"},
-        {"max_overlap", "d"},    {"mean_overlap", "d"},
-        {"peak_overlap", "d"},   {"peak_free_free", "d"}, {"peak_free_top", "d"}, {"peak_free_side", "d"},
-        {"peak_free_bottom", "d"}, {"peak_x", "d"},       {"peak_y", "d"},      {"overlap_warnings", "1"},
-        {"rebuilds", "1"},
-        {"wall_steps", "1"},     {"wall_rhs_evals", "1"}, {"wall_jac_evals", "1"},
-        {"wall_error_test_failures", "1"}, {"wall_nonlinear_failures", "1"}, {"free_inside", "1"},
-        {"backstop_touched", "1"},
-    };
-    if (cfg.analysis.enabled)
-        for (const char* name : analysis_columns) c.emplace_back(std::string(name) == "phi_mean" ? "phi" : name, "1");
-    c.emplace_back("grain_steps_per_s", "1/s");
-    return c;
-}
 
 namespace {
 
@@ -81,7 +50,7 @@ class CellRun {
 public:
     CellRun(const Config& cfg, RunOutput& out, const CellRunControl& control)
         : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
-          geo_(cell_geometry(cfg)),
+          geo_(cell_geometry(cfg)), columns_(cell_columns(cfg)),
           analysis_options_(analysis_options(cfg)),
           monitor_(cfg.guard.warn_fraction * cfg.guard.hard_overlap, cc_.steps_per_cycle),
           sample_steps_(std::max<std::int64_t>(1, cc_.steps_per_cycle / 456)) {}
@@ -361,36 +330,15 @@ private:
         last_row_ = monitor_.take_row();
         const OverlapMonitor::Window& w = last_row_;
         const CellState q = drive_->state(engine_->time());
-        const EnergyLedger& L = engine_->ledger();
         const WallStats ws = drive_->wall() ? drive_->wall()->stats() : WallStats{};  // none before compress's load
         const std::size_t inside = free_inside(q);
         fewest_inside_ = std::min(fewest_inside_, inside);
-        std::vector<double> values{cycle >= 0.0 ? cycle : static_cast<double>(cycle_), engine_->time(),
-                                   occupied_fraction(*engine_, geo_, *kin_, q), q.s, q.s_dot,
-                                   drive_->bottom_contact_force(), L.kinetic, L.spring, L.gravity, L.work_driven,
-                                   L.drag_dissipated, L.fluid_work, L.quenched, L.residual(), engine_->contacts().max_overlap,
-                                   engine_->contacts().mean_overlap(), w.peak,
-                                   w.by_kind[0].overlap, w.by_kind[1].overlap, w.by_kind[2].overlap,
-                                   w.by_kind[3].overlap, w.largest().place.x(), w.largest().place.y(),
-                                   static_cast<double>(w.warnings),
-                                   static_cast<double>(engine_->neighbors().builds()),
-                                   static_cast<double>(ws.steps), static_cast<double>(ws.rhs_evals),
-                                   static_cast<double>(ws.jac_evals), static_cast<double>(ws.error_test_failures),
-                                   static_cast<double>(ws.nonlinear_conv_failures), static_cast<double>(inside),
-                                   static_cast<double>(drive_->backstop_touched().size())};
-        if (cfg_.analysis.enabled) {
-            const analysis::FrameAnalysis& a = analyze();
-            const std::vector<analysis::SummaryValue> sv = analysis::summary(a);
-            for (const char* name : analysis_columns)
-                for (const analysis::SummaryValue& v : sv)
-                    if (std::string_view(v.name) == name) {
-                        // A mean over no defined grain is NaN; n_q_undefined = n_free says so.
-                        values.push_back(std::isfinite(v.value) ? v.value : 0.0);
-                        break;
-                    }
-        }
-        values.push_back(rate);
-        out_.append_row(values);
+        std::vector<analysis::SummaryValue> summary;
+        if (cfg_.analysis.enabled) summary = analysis::summary(analyze());
+        const CellRowSample sample{*engine_, *drive_, q, cycle >= 0.0 ? cycle : static_cast<double>(cycle_),
+                                   occupied_fraction(*engine_, geo_, *kin_, q), w, ws, inside,
+                                   cfg_.analysis.enabled ? &summary : nullptr, rate};
+        out_.append_row(sample_row(columns_, sample));
     }
 
     // The analysis of the current state, computed once per step index (rows
@@ -520,6 +468,7 @@ private:
     CellRunControl control_;
     EngineSettings es_;
     CellGeometry geo_;
+    std::vector<CellColumn> columns_;  // the time series (cell_columns.hpp)
     CutCell cut_;
     std::optional<CellKinematics> kin_;
     std::shared_ptr<CellDrive> drive_;

@@ -22,6 +22,17 @@ struct RunOutputInfo {
     std::string resolved_config;          // TOML text of the fully resolved config
     std::vector<std::string> columns;     // time-series column names, in row order
     std::vector<std::string> units;       // one unit string per column ("J", "s", "1")
+
+    // The columns and units of an observable table (core/observables.hpp).
+    template <class Table>
+    void set_columns(const Table& table) {
+        columns.clear();
+        units.clear();
+        for (const auto& c : table) {
+            columns.push_back(c.name);
+            units.push_back(c.unit);
+        }
+    }
 };
 
 // Where a resumed run's output starts: a checkpoint file (io/checkpoint.hpp),

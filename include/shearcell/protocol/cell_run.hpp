@@ -19,16 +19,13 @@
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/io/run_output.hpp"
+#include "shearcell/protocol/cell_columns.hpp"
 #include "shearcell/protocol/cell_parts.hpp"
 
 #include <string>
 #include <vector>
 
 namespace shearcell {
-
-// Time-series columns of a cell run, and their units (the analysis columns
-// only with analysis.enabled).
-[[nodiscard]] std::vector<std::pair<std::string, std::string>> cell_columns(const Config& cfg);
 
 struct CellRunControl {
     const CellCheckpoint* resume = nullptr;  // continue from this checkpoint (its rows are in `out`)

@@ -1,0 +1,36 @@
+#pragma once
+// The time-series columns of a cell run (notes/output-format.md, "The time
+// series of a shear-cell run"): one named table (core/observables.hpp) of what
+// a row reads from a CellRowSample, the analysis columns only with
+// analysis.enabled.
+#include "shearcell/analysis/frame_analysis.hpp"
+#include "shearcell/core/cell_drive.hpp"
+#include "shearcell/core/engine.hpp"
+#include "shearcell/core/observables.hpp"
+#include "shearcell/core/overlap_monitor.hpp"
+#include "shearcell/io/config.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace shearcell {
+
+// What one cell-run row is read from, at a cycle or phase end (or a failure).
+struct CellRowSample {
+    const Engine& engine;
+    const CellDrive& drive;
+    CellState q;                                      // the walls at the row's time
+    double cycle;                                     // cycles completed (fractional in a failed run's last row)
+    double phi_occupied;                              // protocol/cell_parts.hpp occupied_fraction
+    const OverlapMonitor::Window& overlaps;           // since the previous row
+    WallStats wall;                                   // zero before compress's load
+    std::size_t free_inside;                          // free grains within the walls' outer faces
+    const std::vector<analysis::SummaryValue>* analysis;  // analysis::summary of the row's state; null without analysis
+    double grain_steps_per_s;                         // 1/s, throughput of the last cycle
+};
+
+using CellColumn = Observable<CellRowSample>;
+
+[[nodiscard]] std::vector<CellColumn> cell_columns(const Config& cfg);
+
+}  // namespace shearcell

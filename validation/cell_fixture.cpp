@@ -58,7 +58,7 @@ Eigen::Matrix3Xd CellSim::positions_by_id() const {
 namespace {
 
 // The protocol's bottom wall (protocol/cell_parts.hpp) with opt's method and tolerance.
-std::unique_ptr<WallIntegrator> make_wall(const CompressedCell& c, const CellSimOptions& opt,
+std::unique_ptr<BottomWall> make_wall(const CompressedCell& c, const CellSimOptions& opt,
                                           const CellKinematics& kin, double t, WallState state) {
     WallSettings ws = cell_wall_settings(c.cfg, c.state.cut, kin);
     if (opt.wall_rtol > 0.0) ws.rtol = opt.wall_rtol;

@@ -140,14 +140,18 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
 void CellDrive::set_bottom(std::function<std::pair<double, double>(double)> s_of_t) {
     const double s0 = kin_.s0();
     s_of_t_ = s_of_t ? std::move(s_of_t) : [s0](double) { return std::pair<double, double>{s0, 0.0}; };
-    integrator_.reset();
+    wall_law_.reset();
+    advancing_ = nullptr;
+    coupled_ = nullptr;
     ++epoch_;
 }
 
-void CellDrive::set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load) {
+void CellDrive::set_load(std::unique_ptr<BottomWall> wall, BottomLoad load) {
     if (!wall) throw InputError("cell drive: set_load needs a wall integrator");
     if (!load.force) throw InputError("cell drive: set_load needs the load P L^2(t)");
-    integrator_ = std::move(wall);
+    wall_law_ = std::move(wall);
+    advancing_ = dynamic_cast<WallIntegrator*>(wall_law_.get());
+    coupled_ = dynamic_cast<CoupledWall*>(wall_law_.get());
     load_ = std::move(load);
     ++epoch_;
 }
@@ -159,7 +163,7 @@ void CellDrive::set_shear(const ShearDrive& shear, double t0) {
 }
 
 void CellDrive::reinit_wall(double t) {
-    if (integrator_) integrator_->reinit(t, integrator_->state());
+    if (wall_law_) wall_law_->reinit(t, wall_law_->state());
     ++epoch_;
 }
 
@@ -168,8 +172,8 @@ double CellDrive::theta_dot(double t) const { return t < shear_start_ ? 0.0 : sh
 
 CellState CellDrive::state(double t) const {
     CellState q;
-    if (integrator_) {
-        const WallState& w = integrator_->state();
+    if (wall_law_) {
+        const WallState& w = wall_law_->state();
         q = {theta(t), theta_dot(t), w.s, w.v};
     } else {
         const auto [s, s_dot] = s_of_t_(t);
@@ -182,21 +186,21 @@ CellState CellDrive::state(double t) const {
 // ---- the whole-system implicit integrator ----
 
 int CellDrive::dofs() const {
-    if (!integrator_ || !integrator_->coupled()) return 0;
-    return integrator_->settings().law == WallLaw::inertial ? 2 : 1;
+    if (!coupled_) return 0;
+    return wall_law_->settings().law == WallLaw::inertial ? 2 : 1;
 }
 
 DriveDofs CellDrive::dof_state() const {
     DriveDofs q;
-    if (!integrator_) return q;
-    const WallState& w = integrator_->state();
+    if (!wall_law_) return q;
+    const WallState& w = wall_law_->state();
     q.q = {w.s, w.v};
     q.rate = {w.v, 0.0};
     return q;
 }
 
 CellState CellDrive::state_at(double t, const DriveDofs& q) const {
-    if (!integrator_) return state(t);
+    if (!wall_law_) return state(t);
     CellState at{theta(t), theta_dot(t), q.q[0], q.rate[0]};
     corner_offset(at);
     return at;
@@ -204,12 +208,12 @@ CellState CellDrive::state_at(double t, const DriveDofs& q) const {
 
 void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
                                   Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const {
-    if (integrator_ && !integrator_->coupled())
+    if (advancing_)
         throw std::logic_error("cell drive: the bottom wall advances itself (its own CVODE or Euler); an implicit "
                                "run needs a wall coupled to the grains (make_coupled_wall)");
     // u: the velocity with s held fixed (a prescribed bottom moves with its own s_dot).
     CellState at = state_at(t, q);
-    if (integrator_) {
+    if (wall_law_) {
         at.s_dot = 0.0;
         at.stretch_dot = 0.0;  // the fixed corners' e = s - s0 moves with s: through e below
     }
@@ -232,8 +236,8 @@ void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g,
 
 DofRates CellDrive::dof_rates(double t, const DriveDofs& q, double force) const {
     DofRates r;
-    if (!integrator_) return r;
-    const WallSettings& ws = integrator_->settings();
+    if (!wall_law_) return r;
+    const WallSettings& ws = wall_law_->settings();
     const double th = theta(t), s = q.q[0];
     const Eigen::Vector3d n = sidewall_direction(th);
     // The fluid along n at r_b (the Load's u_n): gamma_dot s n_y n_x.
@@ -255,9 +259,9 @@ DofRates CellDrive::dof_rates(double t, const DriveDofs& q, double force) const 
 }
 
 void CellDrive::adopt(double t, const DriveDofs& q, double force, const Grains& g) {
-    if (integrator_) {
-        const bool inertial = integrator_->settings().law == WallLaw::inertial;
-        integrator_->adopt(t, WallState{q.q[0], inertial ? q.q[1] : q.rate[0]});
+    if (coupled_) {
+        const bool inertial = wall_law_->settings().law == WallLaw::inertial;
+        coupled_->adopt(t, WallState{q.q[0], inertial ? q.q[1] : q.rate[0]});
     }
     bottom_force_ = force;
     check_containment(g, state(t), t);
@@ -352,9 +356,9 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
         check_containment(g, state(t - dt), t - dt);  // walls as at the step start
     }
     // The wall's own clock is the step start (t - dt rounds differently).
-    const double t0 = integrator_ && dt > 0.0 ? integrator_->time() : t - dt;
+    const double t0 = advancing_ && dt > 0.0 ? advancing_->time() : t - dt;
     const Load load(*this, g, t0, t - t0);
-    if (integrator_ && dt > 0.0) integrator_->advance(t0, t, load);
+    if (advancing_ && dt > 0.0) advancing_->advance(t0, t, load);
     const CellState q = state(t);
     bottom_force_ = load.contact_force(q.s, t);
     for (Eigen::Index i = 0; i < g.cols(); ++i) {

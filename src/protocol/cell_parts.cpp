@@ -94,7 +94,7 @@ WallSettings cell_wall_settings(const Config& cfg, const CutCell& cut, const Cel
     return ws;
 }
 
-std::unique_ptr<WallIntegrator> make_cell_wall(IntegratorMethod grains, WallMethod wall, const WallSettings& ws,
+std::unique_ptr<BottomWall> make_cell_wall(IntegratorMethod grains, WallMethod wall, const WallSettings& ws,
                                                double t, WallState state) {
     if (grains == IntegratorMethod::cvode_bdf) return make_coupled_wall(ws, t, state);
     return make_wall_integrator(wall, ws, t, state);

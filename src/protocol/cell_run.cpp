@@ -458,7 +458,7 @@ private:
 
     [[nodiscard]] double load() const { return cc_.pressure * geo_.loaded_area(); }
 
-    [[nodiscard]] std::unique_ptr<WallIntegrator> make_wall(double t, WallState state) const {
+    [[nodiscard]] std::unique_ptr<BottomWall> make_wall(double t, WallState state) const {
         return make_cell_wall(es_.method, cc_.wall_method, cell_wall_settings(cfg_, cut_, *kin_), t, state);
     }
 

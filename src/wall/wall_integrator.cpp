@@ -29,7 +29,7 @@ void require_positive(double value, const char* what) {
 
 }  // namespace
 
-WallIntegrator::WallIntegrator(const WallSettings& settings, double t0, WallState initial)
+BottomWall::BottomWall(const WallSettings& settings, double t0, WallState initial)
     : settings_(settings), state_(initial), t_(t0) {
     require_positive(settings.b_w, "the drag constant b_w (kg/s)");
     if (settings.law == WallLaw::inertial) require_positive(settings.m_b, "the mass m_b (kg)");
@@ -50,7 +50,7 @@ WallIntegrator::WallIntegrator(const WallSettings& settings, double t0, WallStat
                                      initial.s, initial.v, settings.s_min, settings.s_max));
 }
 
-void WallIntegrator::check_admissible(double s, double t, long step) const {
+void BottomWall::check_admissible(double s, double t, long step) const {
     const char* cause = nullptr;
     if (!std::isfinite(s))
         cause = "became non-finite";
@@ -70,46 +70,20 @@ void WallIntegrator::check_interval(double t0, double t1) const {
                                            t0, t1, t_));
 }
 
-void WallIntegrator::adopt(double /*t*/, WallState /*state*/) {
-    throw std::logic_error(fmt::format("wall: the {} wall advances itself; adopt() is for a wall coupled to the "
-                                       "grains' implicit integrator",
-                                       to_string(method())));
+void CoupledWall::adopt(double t, WallState state) {
+    ++stats_.advances;
+    check_admissible(state.s, t, stats_.advances);
+    state_ = state;
+    t_ = t;
 }
 
-namespace {
+void CoupledWall::reinit(double t, WallState state) {
+    ++stats_.reinits;
+    state_ = state;
+    t_ = t;
+}
 
-class CoupledWall final : public WallIntegrator {
-public:
-    CoupledWall(const WallSettings& settings, double t0, WallState initial) : WallIntegrator(settings, t0, initial) {}
-
-    void advance(double t0, double t1, const LoadModel& /*load*/) override {
-        throw std::logic_error(fmt::format("wall: advance({}, {}) s on a wall coupled to the grains' cvode-bdf "
-                                           "integrator, which moves it",
-                                           t0, t1));
-    }
-    void adopt(double t, WallState state) override {
-        ++stats_.advances;
-        check_admissible(state.s, t, stats_.advances);
-        state_ = state;
-        t_ = t;
-    }
-    void reinit(double t, WallState state) override {
-        ++stats_.reinits;
-        state_ = state;
-        t_ = t;
-    }
-    [[nodiscard]] bool coupled() const override { return true; }
-    [[nodiscard]] WallStats stats() const override { return stats_; }
-    void restore_stats(const WallStats& saved) override { stats_ = saved; }
-    [[nodiscard]] WallMethod method() const override { return WallMethod::cvode_bdf; }
-
-private:
-    WallStats stats_;
-};
-
-}  // namespace
-
-std::unique_ptr<WallIntegrator> make_coupled_wall(const WallSettings& settings, double t0, WallState initial) {
+std::unique_ptr<CoupledWall> make_coupled_wall(const WallSettings& settings, double t0, WallState initial) {
     return std::make_unique<CoupledWall>(settings, t0, initial);
 }
 

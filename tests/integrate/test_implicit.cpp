@@ -271,15 +271,3 @@ TEST_CASE("implicit: a CVODE failure names the flag and the time", "[integrate][
     }
 }
 
-TEST_CASE("implicit: a Drive that cannot place its grains at any time is refused by cvode-bdf",
-          "[integrate][implicit]") {
-    // The implicit system asks a drive for its grains at trial times
-    // (Drive::driven_kinematics); one that only implements place() cannot serve.
-    struct Still final : Drive {
-        void place(double, double, Grains&, const VerletList&) override {}
-    };
-    const Material mat = paper_material();
-    CHECK_THROWS_WITH(Engine(pair_scene(mat, 1.5 * mat.diameter, 0.0),
-                             implicit_settings(1e-4, 0.2 * mat.diameter, 1e-6, 1e-8), std::make_shared<Still>()),
-                      Contains("driven_kinematics"));
-}

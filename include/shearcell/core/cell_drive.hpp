@@ -2,7 +2,7 @@
 // The shear cell's wall motion as a Drive: sidewalls tilt with theta(t) = A sin(omega t),
 // hinged at their top edges; the top wall is fixed; the bottom wall is translated
 // along n(theta) with its one degree of freedom s, either prescribed (s(t)) or
-// loaded: a WallIntegrator (wall/, CVODE by default) advances s over each grain
+// loaded: a BottomWall (wall/; a WallIntegrator, CVODE by default) advances s over each grain
 // step under the load law
 //     Q(s, tau) = sum_{j in bottom} F_j . n + (P L^2(tau) - m_b g) y . n,
 // with the free grains' positions interpolated linearly between the step ends
@@ -85,8 +85,10 @@ public:
 
     // Prescribed bottom: s (m) and ds/dt (m/s) at time t (s). Default: s0 held.
     void set_bottom(std::function<std::pair<double, double>(double)> s_of_t);
-    // Loaded bottom: `wall` starts at the drive's current time and s.
-    void set_load(std::unique_ptr<WallIntegrator> wall, BottomLoad load);
+    // Loaded bottom: `wall` starts at the drive's current time and s. A
+    // WallIntegrator advances s itself in place(); a CoupledWall is moved by the
+    // grains' implicit integrator (adopt).
+    void set_load(std::unique_ptr<BottomWall> wall, BottomLoad load);
     // From time t0 (s) on, theta(t) = A sin(omega (t - t0)); before, theta = 0.
     void set_shear(const ShearDrive& shear, double t0);
     // Restarts the wall integrator at t from its current state (cycle boundaries).
@@ -124,8 +126,8 @@ public:
     // With a coupled wall (make_coupled_wall) the bottom's s, and ds/dt for
     // the inertial law, are states of the grain system: 1 or 2 dofs. With a
     // prescribed bottom, none. A wall that advances itself (CVODE's or
-    // Euler's own) cannot be part of an implicit run: driven_kinematics
-    // throws std::logic_error.
+    // Euler's own) cannot be part of an implicit run (the config refuses it;
+    // driven_kinematics throws std::logic_error).
     [[nodiscard]] int dofs() const override;
     [[nodiscard]] DriveDofs dof_state() const override;
     void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
@@ -144,8 +146,8 @@ public:
     [[nodiscard]] const ShearDrive& shear() const { return shear_; }
     [[nodiscard]] double shear_start() const { return shear_start_; }  // s
     [[nodiscard]] WallId wall_of(std::int64_t id) const { return wall_[static_cast<std::size_t>(id)]; }
-    [[nodiscard]] const WallIntegrator* wall() const { return integrator_.get(); }
-    [[nodiscard]] WallIntegrator* wall() { return integrator_.get(); }
+    [[nodiscard]] const BottomWall* wall() const { return wall_law_.get(); }
+    [[nodiscard]] BottomWall* wall() { return wall_law_.get(); }
     // N: sum over the bottom grains of the contact force along n at the last
     // step end (the grains' push on the wall; -Q minus the load at rest).
     [[nodiscard]] double bottom_contact_force() const { return bottom_force_; }
@@ -175,7 +177,9 @@ private:
     std::vector<WallId> wall_;        // by id
     Eigen::Matrix3Xd reference_;      // by id, m
     std::function<std::pair<double, double>(double)> s_of_t_;
-    std::unique_ptr<WallIntegrator> integrator_;
+    std::unique_ptr<BottomWall> wall_law_;   // the loaded bottom's wall, none when prescribed
+    WallIntegrator* advancing_ = nullptr;    // wall_law_ when it advances itself
+    CoupledWall* coupled_ = nullptr;         // wall_law_ when the implicit integrator moves it
     BottomLoad load_;
     std::vector<BottomPair> pairs_;
     std::int64_t pairs_build_ = -1;   // the list build pairs_ belongs to

@@ -11,7 +11,6 @@
 #include <array>
 #include <cstdint>
 #include <span>
-#include <stdexcept>
 #include <string>
 
 namespace shearcell {
@@ -80,8 +79,7 @@ public:
     // ---- For the whole-system implicit integrator (cvode-bdf) -----------------
     // There, the engine does not call place(): the grain system asks for the
     // driven grains at any trial time and state, and the drive's own degrees of
-    // freedom become states of the system. A drive that does not implement
-    // driven_kinematics() cannot be integrated implicitly.
+    // freedom become states of the system.
 
     // How many degrees of freedom the drive integrates with the grains (0, 1 or
     // 2). With none, its grains are known functions of time.
@@ -94,7 +92,7 @@ public:
     // A drive without dofs may still give e: the direction along which it
     // reports the grains' push, Q_c = sum_j F_j . e_j (adopt's `force`).
     virtual void driven_kinematics(double t, const DriveDofs& q, const Grains& g, std::span<const Eigen::Index> driven,
-                                   Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const;
+                                   Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& e) const = 0;
     // Whether the force on driven grain `id` enters Q_c (default: every grain
     // that moves with q0). A drive may move grains with q0 (e != 0) whose
     // forces its law leaves out: they are then part of the kinematics and the
@@ -125,11 +123,5 @@ public:
     // restart): the implicit integrator restarts its history there.
     [[nodiscard]] virtual std::uint64_t epoch() const { return 0; }
 };
-
-inline void Drive::driven_kinematics(double, const DriveDofs&, const Grains&, std::span<const Eigen::Index>,
-                                     Eigen::Matrix3Xd&, Eigen::Matrix3Xd&, Eigen::Matrix3Xd&) const {
-    throw std::logic_error("this drive cannot be integrated by cvode-bdf: it does not give its grains' positions "
-                           "at any time (Drive::driven_kinematics)");
-}
 
 }  // namespace shearcell

@@ -46,7 +46,7 @@ namespace shearcell {
 // The bottom wall's integrator: its own (`wall`, scene.cell.wall_method), or,
 // when the grains run on cvode-bdf, a wall whose s is a state of the grains'
 // implicit system (GrainSystem), integrated with them.
-[[nodiscard]] std::unique_ptr<WallIntegrator> make_cell_wall(IntegratorMethod grains, WallMethod wall,
+[[nodiscard]] std::unique_ptr<BottomWall> make_cell_wall(IntegratorMethod grains, WallMethod wall,
                                                              const WallSettings& ws, double t, WallState state);
 
 // The height between the bottom's and the top's inner faces (m), and phi of the

@@ -78,20 +78,16 @@ struct WallRate {
     return {v, (l.q - w.b_w * (v - l.u_n)) / w.m_b};
 }
 
-class WallIntegrator {
+// What every bottom wall has: its settings, its state at time(), its work
+// counters, and a restart. Two kinds: a WallIntegrator advances itself over
+// each grain step (CVODE or explicit Euler, operator splitting); a CoupledWall
+// is a state of the grains' whole-system implicit integrator, which hands it
+// each step end (adopt).
+class BottomWall {
 public:
-    virtual ~WallIntegrator() = default;
-    WallIntegrator(const WallIntegrator&) = delete;
-    WallIntegrator& operator=(const WallIntegrator&) = delete;
-
-    // Advances the state from t0 (s, must equal time()) to t1 >= t0 under `load`,
-    // which must be valid on [t0, t1]. Throws BlowUpError (naming the cause, the
-    // method and the time) when the integration fails or s leaves
-    // [s_min, s_max] or becomes non-finite; the state and time() are then left at
-    // t0, the last good step end, and the integrator can continue from there (CVODE
-    // is restarted there). An exception thrown by `load` propagates unchanged.
-    // Throws std::logic_error when t0 != time() or t1 < t0.
-    virtual void advance(double t0, double t1, const LoadModel& load) = 0;
+    virtual ~BottomWall() = default;
+    BottomWall(const BottomWall&) = delete;
+    BottomWall& operator=(const BottomWall&) = delete;
 
     // Restarts the integration at time t (s) from `state` (cycle boundaries,
     // discontinuities of the load). For the overdamped law state.v is ignored
@@ -107,25 +103,33 @@ public:
     [[nodiscard]] const WallSettings& settings() const { return settings_; }
     [[nodiscard]] virtual WallMethod method() const = 0;
 
-    // A wall integrated together with the grains by the whole-system implicit
-    // integrator (make_coupled_wall) does not advance itself: advance() is a
-    // logic error, and adopt() takes the state the whole system reached at t.
-    [[nodiscard]] virtual bool coupled() const { return false; }
-    // Throws BlowUpError, like advance(), when s is non-finite or outside
-    // [s_min, s_max]; std::logic_error for a wall that advances itself.
-    virtual void adopt(double t, WallState state);
-
 protected:
     // Validates the settings (InputError naming the bad value) and the initial state.
-    WallIntegrator(const WallSettings& settings, double t0, WallState initial);
+    BottomWall(const WallSettings& settings, double t0, WallState initial);
     // BlowUpError when s is non-finite or outside [s_min, s_max].
     void check_admissible(double s, double t, long step) const;
-    // std::logic_error unless t0 == time() and t1 >= t0.
-    void check_interval(double t0, double t1) const;
 
     WallSettings settings_;
     WallState state_;
     double t_;  // s
+};
+
+// A wall that advances itself over each grain step.
+class WallIntegrator : public BottomWall {
+public:
+    // Advances the state from t0 (s, must equal time()) to t1 >= t0 under `load`,
+    // which must be valid on [t0, t1]. Throws BlowUpError (naming the cause, the
+    // method and the time) when the integration fails or s leaves
+    // [s_min, s_max] or becomes non-finite; the state and time() are then left at
+    // t0, the last good step end, and the integrator can continue from there (CVODE
+    // is restarted there). An exception thrown by `load` propagates unchanged.
+    // Throws std::logic_error when t0 != time() or t1 < t0.
+    virtual void advance(double t0, double t1, const LoadModel& load) = 0;
+
+protected:
+    using BottomWall::BottomWall;
+    // std::logic_error unless t0 == time() and t1 >= t0.
+    void check_interval(double t0, double t1) const;
 };
 
 // A wall whose s (and ds/dt) are states of the whole grain system integrated by
@@ -134,8 +138,25 @@ protected:
 // law (wall_rate) inside its right-hand side. method() is cvode_bdf; stats()
 // counts advances (adopted step ends) and reinits, its steps stay 0 (the
 // whole-system integrator's steps are in its own statistics).
-[[nodiscard]] std::unique_ptr<WallIntegrator> make_coupled_wall(const WallSettings& settings, double t0,
-                                                                WallState initial);
+class CoupledWall final : public BottomWall {
+public:
+    CoupledWall(const WallSettings& settings, double t0, WallState initial) : BottomWall(settings, t0, initial) {}
+
+    // The state the whole system reached at the step end t. Throws BlowUpError,
+    // like WallIntegrator::advance(), when s is non-finite or outside [s_min, s_max].
+    void adopt(double t, WallState state);
+
+    void reinit(double t, WallState state) override;
+    [[nodiscard]] WallStats stats() const override { return stats_; }
+    void restore_stats(const WallStats& saved) override { stats_ = saved; }
+    [[nodiscard]] WallMethod method() const override { return WallMethod::cvode_bdf; }
+
+private:
+    WallStats stats_;
+};
+
+[[nodiscard]] std::unique_ptr<CoupledWall> make_coupled_wall(const WallSettings& settings, double t0,
+                                                             WallState initial);
 
 // The integrator for `method`, starting at time t0 (s) from `initial`.
 [[nodiscard]] std::unique_ptr<WallIntegrator> make_wall_integrator(WallMethod method,

@@ -15,6 +15,7 @@ endif()
 string(REPLACE "-O3" "-O2" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
+option(SHEARCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitize)" OFF)
 
 # ---- options and warnings, linked PRIVATE to every target of ours -----------
 add_library(shearcell_options INTERFACE)
@@ -25,6 +26,12 @@ target_compile_options(shearcell_options INTERFACE
   -fno-math-errno)
 if(SHEARCELL_NATIVE)
   target_compile_options(shearcell_options INTERFACE -O3 -march=native)
+endif()
+if(SHEARCELL_SANITIZE)
+  # Every finding stops the test that made it (no recovery), with a stack.
+  set(shearcell_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_compile_options(shearcell_options INTERFACE ${shearcell_sanitizers})
+  target_link_options(shearcell_options INTERFACE ${shearcell_sanitizers})
 endif()
 
 # ---- dependencies: each one is linked only where it is used -----------------

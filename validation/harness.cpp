@@ -10,6 +10,7 @@
 #include <ctime>
 #include <fmt/format.h>
 #include <fstream>
+#include <stdexcept>
 #include <iterator>
 
 namespace shearcell::validation {
@@ -20,10 +21,12 @@ bool StudyResult::passed() const {
     return true;
 }
 
-bool StudyResult::check(const std::string& what, double value, double lo, double hi, const std::string& bound,
-                        const std::string& reason) {
+bool StudyResult::check(const std::string& id, const std::string& what, double value, double lo, double hi,
+                        const std::string& bound, const std::string& reason) {
+    for (const Criterion& c : criteria)
+        if (c.id == id) throw std::logic_error(fmt::format("validation: criterion id {}.{} used twice", name, id));
     const bool ok = std::isfinite(value) && value >= lo && value <= hi;
-    criteria.push_back({what, value, bound, ok, reason});
+    criteria.push_back({id, what, value, bound, ok, reason});
     return ok;
 }
 
@@ -131,7 +134,9 @@ std::string utc_now() {
 namespace {
 
 struct KnownFailure {
-    std::string study, prefix, reason;
+    std::string id;  // study.criterion
+    std::string reason;
+    mutable bool matched = false;
 };
 
 std::string trimmed(const std::string& t) {
@@ -147,18 +152,21 @@ std::vector<KnownFailure> read_known_failures(const std::filesystem::path& file)
     std::string line;
     for (int n = 1; std::getline(in, line); ++n) {
         if (trimmed(line).empty() || trimmed(line)[0] == '#') continue;
-        // Fields are separated by " | " (a criterion may contain "|x|").
-        const auto a = line.find(" | "), b = a == std::string::npos ? a : line.find(" | ", a + 3);
-        if (b == std::string::npos)
-            throw InputError(fmt::format("{}:{}: expected \"study | criterion | reason\"", file.string(), n));
-        out.push_back({trimmed(line.substr(0, a)), trimmed(line.substr(a + 3, b - a - 3)), trimmed(line.substr(b + 3))});
+        const auto a = line.find(" | ");
+        const std::string id = trimmed(line.substr(0, a));
+        if (a == std::string::npos || id.find('.') == std::string::npos || id.find(' ') != std::string::npos)
+            throw InputError(fmt::format("{}:{}: expected \"study.criterion_id | reason\"", file.string(), n));
+        out.push_back({id, trimmed(line.substr(a + 3))});
     }
     return out;
 }
 
-const KnownFailure* known(const std::vector<KnownFailure>& list, const std::string& study, const std::string& what) {
+const KnownFailure* known(const std::vector<KnownFailure>& list, const std::string& study, const std::string& id) {
     for (const KnownFailure& k : list)
-        if (k.study == study && what.rfind(k.prefix, 0) == 0) return &k;
+        if (k.id == study + "." + id) {
+            k.matched = true;
+            return &k;
+        }
     return nullptr;
 }
 
@@ -201,13 +209,14 @@ int run_harness(const HarnessOptions& opt) {
         int unknown = 0, known_count = 0;
         for (const Criterion& c : r.criteria) {
             Json o = Json::object();
-            o.set("what", c.what).set("value", c.value).set("bound", c.bound).set("pass", c.pass).set("reason", c.reason);
+            o.set("id", c.id).set("what", c.what).set("value", c.value).set("bound", c.bound).set("pass", c.pass).set("reason", c.reason);
             crit.push(std::move(o));
-            const KnownFailure* k = known(known_failures, r.name, c.what);
+            const KnownFailure* k = known(known_failures, r.name, c.id);
             const std::string result = c.pass ? (k ? "pass (listed as a known failure)" : "pass")
                                               : (k ? "**FAIL** (known: " + k->reason + ")" : "**FAIL**");
-            crit_rows.push_back({c.what, fmt::format("{:.4g}", c.value), c.bound, result, c.reason});
-            fmt::print("validate: {}: {}: {:.4g} (bound {}) {}\n", s->name, c.what, c.value, c.bound,
+            crit_rows.push_back({fmt::format("{} (`{}`)", c.what, c.id), fmt::format("{:.4g}", c.value), c.bound, result,
+                                 c.reason});
+            fmt::print("validate: {}.{}: {}: {:.4g} (bound {}) {}\n", s->name, c.id, c.what, c.value, c.bound,
                        c.pass ? (k ? "pass, listed as a known failure: remove it from the list" : "pass")
                               : (k ? "FAIL (known failure)" : "FAIL"));
             failed += c.pass || k ? 0 : 1;
@@ -230,6 +239,10 @@ int run_harness(const HarnessOptions& opt) {
                                unknown ? "**FAIL**" : known_count ? fmt::format("**FAIL** ({} known)", known_count) : "pass",
                                r.criteria.size(), mode, secs));
         fmt::print("validate: {} done in {:.1f} s: {}\n", s->name, secs, r.passed() ? "pass" : "FAIL");
+        for (const KnownFailure& k : known_failures)
+            if (!k.matched && k.id.rfind(r.name + ".", 0) == 0)
+                fmt::print("validate: {}: {} is listed as a known failure but names no criterion of this run\n",
+                           s->name, k.id);
         std::fflush(stdout);
     }
     std::string report = fmt::format(

@@ -108,19 +108,19 @@ void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::ve
                                 std::size_t first_qs) {
     if (me.limit.empty()) return;
     constexpr double inf = std::numeric_limits<double>::infinity();
-    r.check(fmt::format("{}: {} in units of its paired s.e. (the fast end's distance from the quasistatic limit)", me.key,
+    r.check(me.key + ".limit_resolved", fmt::format("{}: {} in units of its paired s.e. (the fast end's distance from the quasistatic limit)", me.key,
                         limit_name(variants, 0)),
             std::abs(me.limit.front().mean) / me.limit.front().se, 2.0, inf, ">= 2 (resolved)",
             "convergence to the omega -> 0 limit must first be seen as a resolved distance where it is largest (the "
             "fastest rung); below twice its standard error it cannot be told from seed noise");
-    r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the distance from the quasistatic limit "
+    r.check(me.key + ".limit_shrinks", fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the distance from the quasistatic limit "
                         "shrinks as omega falls)",
                         me.key, limit_name(variants, 0), limit_name(variants, nl - 1)),
             me.limit_shrink.mean / me.limit_shrink.se, 2.0, inf, ">= 2 (shrunk)",
             "convergence as omega -> 0, measured against the limit itself: the slowest rung must be closer to it than "
             "the fastest by more than twice the standard error of that comparison (per seed, so the correlation of "
             "the two distances, which share the quasistatic run, is in it)");
-    r.check(fmt::format("{}: {} in units of its paired s.e. (the quasistatic limit converged in the tilt step; a "
+    r.check(me.key + ".limit_step_converged", fmt::format("{}: {} in units of its paired s.e. (the quasistatic limit converged in the tilt step; a "
                         "difference above 2 s.e. = {:.2e} per cycle would be detected)",
                         me.key, step_name(variants, first_qs), 2.0 * me.step.se),
             std::abs(me.step.mean) / me.step.se, 0.0, 2.0, "<= 2 (agree)",

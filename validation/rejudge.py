@@ -19,30 +19,31 @@ import sys
 
 
 def read_known(path):
-    out = []
+    out = {}
     for n, line in enumerate(pathlib.Path(path).read_text().splitlines(), 1):
         t = line.strip()
         if not t or t.startswith("#"):
             continue
         a = line.find(" | ")
-        b = line.find(" | ", a + 3) if a >= 0 else -1
-        if b < 0:
-            sys.exit(f"{path}:{n}: expected \"study | criterion | reason\"")
-        out.append((line[:a].strip(), line[a + 3:b].strip(), line[b + 3:].strip()))
+        cid = line[:a].strip() if a >= 0 else ""
+        if a < 0 or "." not in cid or " " in cid:
+            sys.exit(f"{path}:{n}: expected \"study.criterion_id | reason\"")
+        out[cid] = line[a + 3:].strip()
     return out
 
 
 def table(criteria, study, known):
     rows, unknown, known_count = [], 0, 0
     for c in criteria:
-        k = next((r for s, p, r in known if s == study and c["what"].startswith(p)), None)
+        # Results written before criteria had ids cannot be matched.
+        k = known.get(f"{study}.{c.get('id', '')}")
         if c["pass"]:
             result = "pass (listed as a known failure)" if k is not None else "pass"
         else:
             result = f"**FAIL** (known: {k})" if k is not None else "**FAIL**"
             unknown += k is None
             known_count += k is not None
-        cells = [c["what"], f"{c['value']:.4g}", c["bound"], result, c["reason"]]
+        cells = [f"{c['what']} (`{c.get('id', '?')}`)", f"{c['value']:.4g}", c["bound"], result, c["reason"]]
         # as md_cell in harness.cpp: a bare | would end the cell
         rows.append("| " + " | ".join(x.replace("|", "\\|").replace("\n", " ") for x in cells) + " |")
     head = "| criterion | measured | bound | result | why this bound |\n|---|---|---|---|---|\n"

@@ -29,6 +29,10 @@ struct StudyContext {
 };
 
 struct Criterion {
+    // Stable within its study ("order_positions_max"); study.id names it in
+    // validation/known_failures.txt and in the JSON. Never reuse an id for
+    // another test.
+    std::string id;
     std::string what;    // "observed order of the position error, modified velocity-Verlet"
     double value = 0.0;  // measured
     std::string bound;   // "2 +- 0.3"
@@ -55,9 +59,9 @@ struct StudyResult {
     std::vector<Plot> plots;
     Json json = Json::object();
     [[nodiscard]] bool passed() const;
-    // Adds a criterion `value` in [lo, hi] and returns whether it holds.
-    bool check(const std::string& what, double value, double lo, double hi, const std::string& bound,
-               const std::string& reason);
+    // Adds the criterion `id` (Criterion::id): `value` in [lo, hi]; returns whether it holds.
+    bool check(const std::string& id, const std::string& what, double value, double lo, double hi,
+               const std::string& bound, const std::string& reason);
 };
 
 using StudyFn = StudyResult (*)(const StudyContext&);

@@ -88,9 +88,9 @@ StudyResult study_containment(const StudyContext& ctx) {
         backstop_reached == 0 ? ": the random walls alone held every grain, so the second criterion below is not "
                                 "exercised by these runs"
                               : "");
-    r.check("runs that lost a grain without the containment error", silent_losses, 0.0, 0.0, "0",
+    r.check("silent_losses", "runs that lost a grain without the containment error", silent_losses, 0.0, 0.0, "0",
             "a free grain outside the cell is an error, never a silent loss");
-    r.check("runs with backstops in which a grain left", escapes_with_backstops, 0.0, 0.0, "0",
+    r.check("escapes_with_backstops", "runs with backstops in which a grain left", escapes_with_backstops, 0.0, 0.0, "0",
             fmt::format("a grain that reaches a backstop plane is held by it (reached in {} of {} runs here; the "
                         "planes' own test is named in the text)", backstop_reached, backstop_runs));
     r.json.set("backstop_runs", backstop_runs).set("backstop_reached", backstop_reached);

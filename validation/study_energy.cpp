@@ -394,21 +394,21 @@ StudyResult study_energy(const StudyContext& ctx) {
                             "work as the trapezoid in space of the wall grains' forces) are trapezoidal, O(dt^2), and "
                             "the integrator's energy error is O(dt^2); 0.3 allows the run-to-run scatter of the "
                             "coefficient over a full cycle of diverged trajectories";
-    r.check("observed order of max |residual| over a cycle, modified VV, b = paper's", b.order_max, 1.7, 2.3, "2 +- 0.3", why);
-    r.check(fmt::format("observed order of the RMS over {} seeds of max |residual| over a cycle, modified VV, b = 0",
+    r.check("order_residual_drag", "observed order of max |residual| over a cycle, modified VV, b = paper's", b.order_max, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("order_residual_b0", fmt::format("observed order of the RMS over {} seeds of max |residual| over a cycle, modified VV, b = 0",
                         ens.seeds.size()),
             ens.order_rms_max, 1.7, 2.3, "2 +- 0.3",
             "as with the drag the residual is O(dt^2); without drag it is a sum of single contact events with a random "
             "phase (the linear spring's kink at delta = 0), so one run per dt is one draw from a distribution whose "
             "scale goes as dt^2, and the order is fitted to that scale estimated over independently deposited "
             "packings; 0.3 covers the ensemble's remaining sampling error (table)");
-    r.check("b = 0 at the paper's dt: residual at the cycle's end over the contact-event model's coherent part, mean over seeds",
+    r.check("b0_residual_model", "b = 0 at the paper's dt: residual at the cycle's end over the contact-event model's coherent part, mean over seeds",
             events.ratio_mean, 0.5, 2.0, "[0.5, 2]",
             "the model treats every onset as an isolated binary collision at the binary contact time; in the packing "
             "the other contacts shift a contact's frequency, and spreading the contact time by +-25 % changes the "
             "model's mean by the factor the table shows (about 1.8 at the paper's dt), so a factor 2 either way is "
             "the model's own uncertainty; a wrong mechanism (a sign or an order of magnitude) falls outside it");
-    r.check("gas (the model's exact case): largest |energy change - model coherent part| over the n, in units of the model's random part",
+    r.check("gas_model", "gas (the model's exact case): largest |energy change - model coherent part| over the n, in units of the model's random part",
             z_max, 0.0, 3.0, "<= 3",
             "in a gas nearly every contact is one binary free-free collision at n = t_c / dt steps, which the model "
             "integrates exactly as the engine does (the unit test checks that collision by collision), so the "
@@ -417,7 +417,7 @@ StudyResult study_energy(const StudyContext& ctx) {
             "and a few contacts are not binary, which the model ignores; a systematic effect of that size would "
             "show as |z| > 3");
     if (q)
-        r.check("quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
+        r.check("cpu_time", "quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
                 "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "
                 "machine does not fail it");
 

@@ -250,17 +250,17 @@ StudyResult study_extreme(const StudyContext& ctx) {
             ? "the network hardly changes over the runs, so the transition is where the fixed-network estimate puts it"
             : "the network changes as contacts open and close (the packing is compressed, overlaps up to 0.05 d, and "
               "rearranges as it expands), which moves the limit");
-    r.check("cases with the expected outcome (of " + std::to_string(cases.size()) + ")",
+    r.check("expected_outcomes", "cases with the expected outcome (of " + std::to_string(cases.size()) + ")",
             static_cast<double>(cases.size() - wrong), static_cast<double>(cases.size()), static_cast<double>(cases.size()),
             "all", "each case either runs or stops naming its cause");
-    r.check("non-finite numbers in any output file", static_cast<double>(bad_numbers), 0.0, 0.0, "0",
+    r.check("nonfinite_outputs", "non-finite numbers in any output file", static_cast<double>(bad_numbers), 0.0, 0.0, "0",
             "no NaN ever reaches an output file");
     r.json.set("cases", std::move(table)).set("omega_max", w).set("stability_limit_dt", limit).set("binary_limit_dt", binary);
-    r.check("largest stable dt of the ladder, in units of 2/omega_max", last_stable, 0.7, 1.1, "[0.7, 1.1]",
+    r.check("largest_stable_dt", "largest stable dt of the ladder, in units of 2/omega_max", last_stable, 0.7, 1.1, "[0.7, 1.1]",
             "velocity-Verlet is stable below 2/omega_max for a fixed network; the network can change as contacts "
             "open and close, which would move the limit (the ladder's steps are 0.1 to 0.2 apart; omega_max at "
             "the end of the completed runs is in the text)");
-    r.check("first unbounded dt of the ladder, in units of 2/omega_max", first_unstable, 0.8, 1.25, "[0.8, 1.25]",
+    r.check("first_unbounded_dt", "first unbounded dt of the ladder, in units of 2/omega_max", first_unstable, 0.8, 1.25, "[0.8, 1.25]",
             "as above: past the limit a mode's energy grows geometrically until a guard stops the run (the table "
             "gives the energy it reached and the step)");
     r.json.set("omega_end_over_initial", std::vector<double>{wander_lo, wander_hi});

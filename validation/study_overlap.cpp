@@ -162,14 +162,14 @@ StudyResult study_overlap(const StudyContext& ctx) {
                                     static_cast<double>(stop_step) / static_cast<double>(spc))
                       : std::string("(it did not stop)"),
         stop_shear.substr(0, 300), 0.5 * max_seen, max_start, stop.empty() ? "(it did not stop)" : stop.substr(0, 300));
-    r.check("largest overlap during the cycle (d)", max_seen, 0.0, bound, "< 0.05 d",
+    r.check("largest_overlap", "largest overlap during the cycle (d)", max_seen, 0.0, bound, "< 0.05 d",
             fmt::format("the stated bound, {:.1f} times the overlap scale P d/k at the paper's load: a force past "
                         "ten times the load's share of one grain", bound / pd_k));
-    r.check("sheared packing with the hard bound below its overlaps: stopped during the cycle, naming the pair and "
+    r.check("hard_bound_stop", "sheared packing with the hard bound below its overlaps: stopped during the cycle, naming the pair and "
             "the bound", shear_stopped ? 1.0 : 0.0, 1.0, 1.0, "1",
             "crossing guard.hard_overlap between two grains must stop the run with an error naming it, at the step "
             "it happens");
-    r.check("run command with the hard bound below its overlaps stopped naming the bound", stop.find("hard bound") != std::string::npos ? 1.0 : 0.0,
+    r.check("run_command_stop", "run command with the hard bound below its overlaps stopped naming the bound", stop.find("hard bound") != std::string::npos ? 1.0 : 0.0,
             1.0, 1.0, "1", "the config key guard.hard_overlap reaches the guard of a user's run");
     r.json.set("mean", mean).set("p99", p99).set("p999", p999).set("max", max_seen).set("count", static_cast<std::int64_t>(overlaps.size()));
     r.json.set("hard_bound_message", stop).set("shear_hard_bound", bound_shear).set("shear_hard_bound_message", stop_shear);

@@ -457,28 +457,28 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     // ---- criteria --------------------------------------------------------------------
     for (const Measure& me : measures) {
         if (!me.criteria) continue;
-        r.check(fmt::format("{}: {} = compaction per cycle at {} minus at {}, in units of its paired s.e.", me.key,
+        r.check(me.key + ".fastest_difference", fmt::format("{}: {} = compaction per cycle at {} minus at {}, in units of its paired s.e.", me.key,
                             pair_name(0), rate_name(variants[0].shift), rate_name(variants[1].shift)),
                 std::abs(me.diff[0].mean) / me.diff[0].se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (resolved)",
                 "a convergence study must first see the omega dependence where it is largest (the fastest pair); a "
                 "difference below twice its standard error (from the spread of the per-seed paired differences) "
                 "cannot be told from seed noise");
         for (std::size_t k = 1; k < me.diff.size(); ++k)
-            r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the differences shrink as omega falls)",
+            r.check(fmt::format("{}.differences_shrink_{}", me.key, k), fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the differences shrink as omega falls)",
                                 me.key, pair_name(0), pair_name(k)),
                     me.shrink[k - 1].mean / me.shrink[k - 1].se, 2.0, std::numeric_limits<double>::infinity(),
                     ">= 2 (shrunk)",
                     "convergence as omega -> 0: each slower difference must be smaller than the fastest one by more "
                     "than twice the standard error of that comparison (per-seed, so the correlation of the two "
                     "differences is in it); with an unresolved fastest difference this compares noise and fails");
-        r.check(fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the halves above and below omega: the differences shrink)",
+        r.check(me.key + ".halves_shrink", fmt::format("{}: abs({}) - abs({}) in units of its paired s.e. (the halves above and below omega: the differences shrink)",
                             me.key, fast_name, slow_name),
                 me.shrink2.mean / me.shrink2.se, 2.0, std::numeric_limits<double>::infinity(), ">= 2 (shrunk)",
                 "the same convergence test on the differences over the halvings above and below omega, which pool "
                 "rungs and so resolve a smaller shrinking; linear convergence in omega predicts the slow half to be "
                 "(1 - omega_slowest/omega) / (omega_fastest/omega - 1) of the fast half");
         if (first_qs < nv) quasistatic_limit_criteria(r, me, variants, nl, first_qs);
-        r.check(fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
+        r.check(me.key + ".relax_agrees", fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
                             "above 2 s.e. = {:.2e} per cycle would be detected)",
                             me.key, rate_name(relax_shift), 2.0 * me.relax.se),
                 std::abs(me.relax.mean) / me.relax.se, 0.0, 2.0, "<= 2 (agree)",

@@ -519,32 +519,32 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                            orows);
 
     // ---- criteria --------------------------------------------------------------------
-    r.check("log-log slope of the mean overlap at rest (after compress) against k", slope_mean0, -1.1, -0.9,
+    r.check("mean_overlap_rest_slope", "log-log slope of the mean overlap at rest (after compress) against k", slope_mean0, -1.1, -0.9,
             "-1 +- 0.1",
             "force balance under the fixed load fixes the contact forces, delta = F/(k d); the tolerance covers "
             "the change of the contact network with k (more contacts at larger overlap, z - z_c ~ delta^1/2), "
             "a few percent over the scan");
-    r.check("log-log slope of the mean overlap over the cycles (time average) against k", slope_mean_sh, -1.1, -0.9,
+    r.check("mean_overlap_cycles_slope", "log-log slope of the mean overlap over the cycles (time average) against k", slope_mean_sh, -1.1, -0.9,
             "-1 +- 0.1",
             "the law at rest, delta = F/(k d) with F set by the load, holds during the cycles if the contact forces "
             "there are set by the load and the geometry alone, as in the hard-sphere limit; the tolerance as at "
             "rest. The text takes the cycle apart (theta = 0, the turning points quenched, the relaxed state after "
             "it) to show what a failure is made of");
-    r.check("log-log slope of the max overlap at rest (after compress) against k", slope_max0, -1.1, -0.9,
+    r.check("max_overlap_rest_slope", "log-log slope of the max overlap at rest (after compress) against k", slope_max0, -1.1, -0.9,
             "-1 +- 0.1",
             "the largest contact force at rest is set by the load and the packing's force network, so it too is "
             "k-independent in the hard-sphere limit and its overlap falls as 1/k; one contact out of thousands, so "
             "the scatter about the line is larger than the mean's, and the tolerance is the mean's");
-    r.check("log-log slope of the max overlap over the cycles against k", slope_max_sh, -1.1, -0.9, "-1 +- 0.1",
+    r.check("max_overlap_cycles_slope", "log-log slope of the max overlap over the cycles against k", slope_max_sh, -1.1, -0.9, "-1 +- 0.1",
             "as at rest, if the largest force during the cycles were set by the load; the table of the largest "
             "overlaps shows where it is not (a grain caught next to a hinge)");
-    r.check(fmt::format("log-log slope of the mean overlap at the turning points, quenched, for k >= {} k_paper", k_stiff),
+    r.check("quenched_overlap_slope", fmt::format("log-log slope of the mean overlap at the turning points, quenched, for k >= {} k_paper", k_stiff),
             slope_quenched_stiff, -1.1, -0.9, "-1 +- 0.1",
             "the static state the tilted walls hold: once rearrangements cap its contact forces at what the load "
             "can hold (where its ratio to the rest value levels off: see the text, per seed), they are k-independent and the overlap "
             "falls as 1/k; the range starts where that ratio stops growing in seed 1's full run, the tolerance as "
             "at rest");
-    r.check("phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
+    r.check("phi_bias_k_paper", "phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
             1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
             "k must move phi by less than 1e-3 from the hard-sphere value");

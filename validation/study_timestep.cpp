@@ -484,14 +484,14 @@ StudyResult study_timestep(const StudyContext& ctx) {
                             "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
                             "(linear interpolation of the grains over a step) is second order. 0.3 allows the "
                             "curvature of a fit whose largest dt is near the edge of the asymptotic range";
-    r.check("observed order, positions (max over grains), modified velocity-Verlet, at t_h", p_max, 1.7, 2.3, "2 +- 0.3", why);
-    r.check("observed order, positions (rms over grains), modified velocity-Verlet, at t_h", p_rms, 1.7, 2.3, "2 +- 0.3", why);
-    r.check("observed order, wall coordinate s, modified velocity-Verlet, at t_h", p_s, 1.7, 2.3, "2 +- 0.3", why);
-    r.check("observed order, ledger residual, modified velocity-Verlet, at t_h", p_res, 1.7, 2.3, "2 +- 0.3",
+    r.check("order_positions_max", "observed order, positions (max over grains), modified velocity-Verlet, at t_h", p_max, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("order_positions_rms", "observed order, positions (rms over grains), modified velocity-Verlet, at t_h", p_rms, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("order_wall", "observed order, wall coordinate s, modified velocity-Verlet, at t_h", p_s, 1.7, 2.3, "2 +- 0.3", why);
+    r.check("order_ledger", "observed order, ledger residual, modified velocity-Verlet, at t_h", p_res, 1.7, 2.3, "2 +- 0.3",
             "the ledger's path integrals are trapezoidal and the integrator's energy error is O(dt^2)");
-    r.check("wall tolerance error of s at the default rtol / dt0 discretisation error of s", s_default / mod.s[0], 0.0, 1.0,
+    r.check("wall_tolerance", "wall tolerance error of s at the default rtol / dt0 discretisation error of s", s_default / mod.s[0], 0.0, 1.0,
             "< 1", "the default CVODE tolerance must not be what limits the accuracy at the paper's dt");
-    r.check("implicit (cvode-bdf) at its tightest rtol: max position error against the Verlet reference, over the "
+    r.check("implicit_tightest", "implicit (cvode-bdf) at its tightest rtol: max position error against the Verlet reference, over the "
             "reference's own error estimate plus the implicit run's tolerance scale",
             i_max[best] / (ref_err + imp_rtols[best] * edge), 0.0, 10.0, "< 10",
             fmt::format("independent integrators of one ODE system agree to within their error estimates: the "
@@ -499,7 +499,7 @@ StudyResult study_timestep(const StudyContext& ctx) {
                         "d, a local error per step); 10 allows the growth of local errors over the horizon, e^(lambda "
                         "t_h) = {:.2g} at the measured divergence rate lambda", std::exp(lam * t_h)));
     if (q)
-        r.check("quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
+        r.check("cpu_time", "quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
                 "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "
                 "machine does not fail it");
 

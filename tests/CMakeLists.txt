@@ -47,11 +47,9 @@ target_compile_definitions(shearcell_tests PRIVATE
 # --warn NoTests: a test name the filter fails to match must fail, not pass
 # silently (a ";" or "[" in a name once hid 40 tests from ctest).
 catch_discover_tests(shearcell_tests EXTRA_ARGS --warn NoTests)
-# And the whole binary once (about 2 s), so a case that discovery mis-parses
-# still runs.
-add_test(NAME catch.all_cases COMMAND shearcell_tests --warn NoTests)
-# Alone: it uses the same scratch directories as the single cases.
-set_tests_properties(catch.all_cases PROPERTIES RUN_SERIAL TRUE)
+# The whole binary in one process (a case that leaves state behind for the
+# next) runs in scripts/test-sanitize, under the sanitizers, without the
+# cell-protocol cases; it used to run here as catch.all_cases (190 s).
 
 # The command line itself, end to end (exit codes and messages).
 add_test(NAME cli.version COMMAND shearcell --version)

@@ -10,26 +10,31 @@
 
 namespace shearcell {
 
-Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
+namespace {
+
+Scene with_gravity(Scene s, double gravity) {
+    s.gravity = gravity;
+    return s;
+}
+
+}  // namespace
+
+Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, Unstarted)
     : scene_(std::move(scene)),
       settings_(settings),
       params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr,
               settings.drag_scheme},
       law_(make_contact_model(scene_.material)),
       nl_(scene_.material.diameter, settings.skin),
-      drive_(std::move(drive)) {
+      drive_(std::move(drive)) {}
+
+Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
+    : Engine(std::move(scene), settings, std::move(drive), Unstarted{}) {
     start();
 }
 
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state)
-    : scene_(std::move(scene)),
-      settings_(settings),
-      params_{settings.dt, scene_.material.mass, scene_.material.drag, state.gravity, scene_.fluid, drive == nullptr,
-              settings.drag_scheme},
-      law_(make_contact_model(scene_.material)),
-      nl_(scene_.material.diameter, settings.skin),
-      drive_(std::move(drive)) {
-    scene_.gravity = state.gravity;
+    : Engine(with_gravity(std::move(scene), state.gravity), settings, std::move(drive), Unstarted{}) {
     step_ = state.step;
     const Grains saved = scene_.grains;
     start();

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace shearcell {
 
@@ -93,28 +94,24 @@ std::vector<CellColumn> cell_columns(const Config& cfg) {
     if (cfg.analysis.enabled) {
         // The structure analysis's summary (notes/analysis.md): the Voronoi phi
         // (the paper's; analysis::summary's phi_mean) and the order and
-        // crystallinity. The Gaussian fits and the thresholds go to the frames only.
-        struct Entry {
-            const char* column;
-            const char* summary;
-            const char* meaning;
+        // crystallinity, by analysis::summary's names (phi_mean written phi). The
+        // Gaussian fits and the thresholds go to the frames only.
+        static constexpr std::pair<const char*, const char*> entries[] = {
+            {"phi_mean", "the Voronoi volume fraction: mean of phi_local over free grains (the paper's)"},
+            {"phi_weighted", "sum V_grain / sum V_cell over free grains (notes/analysis.md)"},
+            {"q4_mean", "Steinhardt q4, mean over free grains with q defined (0 if none)"},
+            {"q6_mean", "Steinhardt q6, the same"},
+            {"w6_mean", "Steinhardt w6, the same"},
+            {"n_q_undefined", "free grains whose q is not defined (too few neighbours)"},
+            {"n_crystalline", "ten Wolde crystalline grains"},
+            {"crystalline_fraction", "their share of the free grains"},
+            {"largest_crystallite", "grains in the largest crystallite"},
+            {"fcc_fraction", "a-CNA FCC share of the free grains"},
+            {"hcp_fraction", "a-CNA HCP share of the free grains"},
         };
-        static constexpr Entry entries[] = {
-            {"phi", "phi_mean", "the Voronoi volume fraction: mean of phi_local over free grains (the paper's)"},
-            {"phi_weighted", "phi_weighted", "sum V_grain / sum V_cell over free grains (notes/analysis.md)"},
-            {"q4_mean", "q4_mean", "Steinhardt q4, mean over free grains with q defined (0 if none)"},
-            {"q6_mean", "q6_mean", "Steinhardt q6, the same"},
-            {"w6_mean", "w6_mean", "Steinhardt w6, the same"},
-            {"n_q_undefined", "n_q_undefined", "free grains whose q is not defined (too few neighbours)"},
-            {"n_crystalline", "n_crystalline", "ten Wolde crystalline grains"},
-            {"crystalline_fraction", "crystalline_fraction", "their share of the free grains"},
-            {"largest_crystallite", "largest_crystallite", "grains in the largest crystallite"},
-            {"fcc_fraction", "fcc_fraction", "a-CNA FCC share of the free grains"},
-            {"hcp_fraction", "hcp_fraction", "a-CNA HCP share of the free grains"},
-        };
-        for (const Entry& e : entries) {
-            const std::string_view name = e.summary;
-            c.push_back({e.column, "1", std::string("(analysis.enabled) ") + e.meaning,
+        for (const auto& [summary, meaning] : entries) {
+            const std::string_view name = summary;
+            c.push_back({name == "phi_mean" ? "phi" : summary, "1", std::string("(analysis.enabled) ") + meaning,
                          [name](const S& s) { return summary_value(s, name); }});
         }
     }

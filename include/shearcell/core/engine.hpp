@@ -167,6 +167,10 @@ public:
     [[nodiscard]] const EngineSettings& settings() const { return settings_; }
 
 private:
+    // The members from a scene, before start() (both public constructors).
+    struct Unstarted {};
+    Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, Unstarted);
+
     void start();  // the first placement, list build, forces and ledger at step_
     void follow_fluid();  // an affine fluid's shear rate from the drive, at time()
     void update_contacts();

@@ -100,9 +100,10 @@ CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, con
                  rows) +
         fmt::format("\nFor k >= k_paper the excess goes as k^{:.3f} (every seed; {} runs with a positive excess) and "
                     "is {:.2g} to {:.2g} times the collision overlap at v_rms. Two sources fit that: collisions at "
-                    "the walls' speed (k^-1/2), and overlap that does not depend on k at all (a grain caught next to "
-                    "a hinge: table below), which adds a constant to the mean, of order its overlap over the number "
-                    "of contacts; the study does not separate them. Either falls more slowly than 1/k, so the time "
+                    "the walls' speed (k^-1/2), and overlap set in part by the cell's geometry (a grain caught next to "
+                    "a hinge line, where the turning sidewall meets its corner block: table below; in the full run "
+                    "of 2026-12-17 it fell only as k^-0.7 there), which adds to the mean of order its overlap over "
+                    "the number of contacts; the study does not separate them. Either falls more slowly than 1/k, so the time "
                     "average over the cycles falls more slowly than the static overlaps.\n\n",
                     out.slope, kx.size(), out.ratio_lo, out.ratio_hi);
     return out;

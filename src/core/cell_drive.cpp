@@ -89,50 +89,50 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
         return Eigen::Vector3d(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
     };
     with_law(law_, [&](const auto& law) {
-    for (Eigen::Index i = 0; i < g.cols(); ++i) {
-        if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
-        const Eigen::Vector3d x = g.x.col(i);
-        bool touching = false;
-        // Distance h in front of a face with inward normal n, the face's
-        // velocity u; w in [0, 1] scales the plane's potential (see below).
-        auto push = [&](double h, const Eigen::Vector3d& n, const Eigen::Vector3d& u, double w = 1.0,
-                        double dw_dy = 0.0) {
-            if (h >= half_d || w <= 0.0) return;
-            const PlaneForce pf = law.plane(h);  // core/planes.hpp
-            const double delta = pf.overlap, energy = pf.energy;
-            const Eigen::Vector3d normal = w * pf.force * n;
-            // F = -grad(w U): the plane's push, and the taper's pull along y.
-            f.col(i) += normal - dw_dy * energy * Eigen::Vector3d::UnitY();
-            out.energy += w * energy;
-            out.power += normal.dot(u);  // only the plane moves; the taper is fixed in space
-            if (w * delta > out.max_overlap) {
-                out.max_overlap = w * delta;
-                out.grain = g.id[static_cast<std::size_t>(i)];
+        for (Eigen::Index i = 0; i < g.cols(); ++i) {
+            if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+            const Eigen::Vector3d x = g.x.col(i);
+            bool touching = false;
+            // Distance h in front of a face with inward normal n, the face's
+            // velocity u; w in [0, 1] scales the plane's potential (see below).
+            auto push = [&](double h, const Eigen::Vector3d& n, const Eigen::Vector3d& u, double w = 1.0,
+                            double dw_dy = 0.0) {
+                if (h >= half_d || w <= 0.0) return;
+                const PlaneForce pf = law.plane(h);  // core/planes.hpp
+                const double delta = pf.overlap, energy = pf.energy;
+                const Eigen::Vector3d normal = w * pf.force * n;
+                // F = -grad(w U): the plane's push, and the taper's pull along y.
+                f.col(i) += normal - dw_dy * energy * Eigen::Vector3d::UnitY();
+                out.energy += w * energy;
+                out.power += normal.dot(u);  // only the plane moves; the taper is fixed in space
+                if (w * delta > out.max_overlap) {
+                    out.max_overlap = w * delta;
+                    out.grain = g.id[static_cast<std::size_t>(i)];
+                }
+                touching = true;
+            };
+            push(x.y() - y_bottom, Eigen::Vector3d::UnitY(), u_bottom);
+            push(y_top - x.y(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero());
+            // The sidewalls rotate below their hinges; the top wall above them is
+            // fixed, so the outer surface has a step at the hinge height. The
+            // sidewall planes' potential fades out over the last d below the hinges
+            // (w = 1 - S((y - y_h + d)/d), S the smoothstep), so the force stays
+            // conservative and continuous there, and fixed planes at the top wall's
+            // outer faces x = 0 and x = Lx (behind the corner blocks' heads, which
+            // are the top's) fade in as 1 - w; the top plane covers the rest.
+            const double xi = (x.y() - (y_hinge - d)) / d;
+            const double z = std::clamp(xi, 0.0, 1.0);
+            const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / d : 0.0;
+            if (w > 0.0) {
+                push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
+                push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
             }
-            touching = true;
-        };
-        push(x.y() - y_bottom, Eigen::Vector3d::UnitY(), u_bottom);
-        push(y_top - x.y(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero());
-        // The sidewalls rotate below their hinges; the top wall above them is
-        // fixed, so the outer surface has a step at the hinge height. The
-        // sidewall planes' potential fades out over the last d below the hinges
-        // (w = 1 - S((y - y_h + d)/d), S the smoothstep), so the force stays
-        // conservative and continuous there, and fixed planes at the top wall's
-        // outer faces x = 0 and x = Lx (behind the corner blocks' heads, which
-        // are the top's) fade in as 1 - w; the top plane covers the rest.
-        const double xi = (x.y() - (y_hinge - d)) / d;
-        const double z = std::clamp(xi, 0.0, 1.0);
-        const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / d : 0.0;
-        if (w > 0.0) {
-            push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
-            push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
+            if (w < 1.0) {
+                push(x.x(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
+                push(geo.lx() - x.x(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
+            }
+            if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
         }
-        if (w < 1.0) {
-            push(x.x(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
-            push(geo.lx() - x.x(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
-        }
-        if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
-    }
     });
     return out;
 }
@@ -308,22 +308,22 @@ private:
         const Eigen::Vector3d n = sidewall_direction(theta);
         double force = 0.0, stiffness = 0.0;
         with_law(c_.law_, [&](const auto& law) {
-        const double d2 = law.cutoff2();
-        for (const BottomPair& p : c_.pairs_) {
-            const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
-            const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
-            // x_i(tau) between x_n = x_{n+1} - (v_n dt + a_n dt^2/2) and x_{n+1}.
-            const Eigen::Vector3d move = g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free);
-            const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * move) - p.shift;
-            const double r2 = sep.squaredNorm();
-            if (r2 >= d2) continue;
-            const double r = std::sqrt(r2);
-            const Eigen::Vector3d rhat = sep / r;
-            const double rn = rhat.dot(n);
-            const PairStiffness ks = law.stiffness(r);  // F/r = -normal ratio
-            force += -(ks.normal * ks.ratio) * sep.dot(n);
-            stiffness += ks.normal * (rn * rn + ks.ratio * (1.0 - rn * rn));
-        }
+            const double d2 = law.cutoff2();
+            for (const BottomPair& p : c_.pairs_) {
+                const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
+                const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
+                // x_i(tau) between x_n = x_{n+1} - (v_n dt + a_n dt^2/2) and x_{n+1}.
+                const Eigen::Vector3d move = g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free);
+                const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * move) - p.shift;
+                const double r2 = sep.squaredNorm();
+                if (r2 >= d2) continue;
+                const double r = std::sqrt(r2);
+                const Eigen::Vector3d rhat = sep / r;
+                const double rn = rhat.dot(n);
+                const PairStiffness ks = law.stiffness(r);  // F/r = -normal ratio
+                force += -(ks.normal * ks.ratio) * sep.dot(n);
+                stiffness += ks.normal * (rn * rn + ks.ratio * (1.0 - rn * rn));
+            }
         });
         const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
         // The fluid at the bottom's reference point r_b = H_mid + s n, along n:

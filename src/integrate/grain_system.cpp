@@ -347,46 +347,46 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
     if (dofs_ > 0) r = drive_->dof_rates(t, drive_state(y, nullptr), 0.0);
     double dqc_dq0 = 0.0;
     with_law(law_, [&](const auto& law) {
-    const double d2 = law.cutoff2();
-    for_each_listed(nl, work_.x, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        if (!(r2 < d2)) return;  // not touching: the block stays zero
-        const double rr = std::sqrt(r2);
-        const double nh[3] = {dx / rr, dy / rr, dz / rr};
-        const PairStiffness ks = law.stiffness(rr);
-        const double normal = ks.normal, transverse = ks.normal * ks.ratio;
-        double kraw[3][3], kb[3][3];  // K (N/m) and c K
-        for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) {
-                kraw[a][b] = (normal - transverse) * nh[a] * nh[b] + (a == b ? transverse : 0.0);
-                kb[a][b] = c * kraw[a][b];
+        const double d2 = law.cutoff2();
+        for_each_listed(nl, work_.x, [&](std::int64_t e, std::size_t i, std::size_t j, double dx, double dy, double dz) {
+            const double r2 = dx * dx + dy * dy + dz * dz;
+            if (!(r2 < d2)) return;  // not touching: the block stays zero
+            const double rr = std::sqrt(r2);
+            const double nh[3] = {dx / rr, dy / rr, dz / rr};
+            const PairStiffness ks = law.stiffness(rr);
+            const double normal = ks.normal, transverse = ks.normal * ks.ratio;
+            double kraw[3][3], kb[3][3];  // K (N/m) and c K
+            for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < 3; ++b) {
+                    kraw[a][b] = (normal - transverse) * nh[a] * nh[b] + (a == b ? transverse : 0.0);
+                    kb[a][b] = c * kraw[a][b];
+                }
+            const std::int64_t si = state_of_[i], sj = state_of_[j];
+            if (si >= 0) add_block(si, self_pos_[static_cast<std::size_t>(si)], -1.0, kb);
+            if (sj >= 0) add_block(sj, self_pos_[static_cast<std::size_t>(sj)], -1.0, kb);
+            if (si >= 0 && sj >= 0) {
+                add_block(si, block_ij_[static_cast<std::size_t>(e)], 1.0, kb);
+                add_block(sj, block_ji_[static_cast<std::size_t>(e)], 1.0, kb);
+                return;
             }
-        const std::int64_t si = state_of_[i], sj = state_of_[j];
-        if (si >= 0) add_block(si, self_pos_[static_cast<std::size_t>(si)], -1.0, kb);
-        if (sj >= 0) add_block(sj, self_pos_[static_cast<std::size_t>(sj)], -1.0, kb);
-        if (si >= 0 && sj >= 0) {
-            add_block(si, block_ij_[static_cast<std::size_t>(e)], 1.0, kb);
-            add_block(sj, block_ji_[static_cast<std::size_t>(e)], 1.0, kb);
-            return;
-        }
-        if (dofs_ == 0) return;
-        // A free grain k against a grain w that moves with q0 along e_w.
-        const std::int64_t k = si >= 0 ? si : sj;
-        const std::size_t w = si >= 0 ? j : i;
-        if (k < 0 || !moves_[w]) return;
-        const double ew[3] = {de_(0, static_cast<Eigen::Index>(w)), de_(1, static_cast<Eigen::Index>(w)),
-                              de_(2, static_cast<Eigen::Index>(w))};
-        double ke[3];  // K e_w (N/m)
-        for (int a = 0; a < 3; ++a) ke[a] = kraw[a][0] * ew[0] + kraw[a][1] * ew[1] + kraw[a][2] * ew[2];
-        for (int a = 0; a < 3; ++a) entry(k, a, dof_col_[static_cast<std::size_t>(k)]) += c * ke[a];
-        if (!loads_[w]) return;  // it moves with q0, but its force is not in Q_c
-        dqc_dq0 -= ew[0] * ke[0] + ew[1] * ke[1] + ew[2] * ke[2];
-        const std::int64_t place = coupled_[static_cast<std::size_t>(k)];
-        for (int m = 0; m < dofs_; ++m) {
-            const double df = r.d_force[static_cast<std::size_t>(m)];
-            for (int b = 0; b < 3; ++b) values[dof_row_start_ + m * dof_row_len + 3 * place + b] += df * ke[b];
-        }
-    });
+            if (dofs_ == 0) return;
+            // A free grain k against a grain w that moves with q0 along e_w.
+            const std::int64_t k = si >= 0 ? si : sj;
+            const std::size_t w = si >= 0 ? j : i;
+            if (k < 0 || !moves_[w]) return;
+            const double ew[3] = {de_(0, static_cast<Eigen::Index>(w)), de_(1, static_cast<Eigen::Index>(w)),
+                                  de_(2, static_cast<Eigen::Index>(w))};
+            double ke[3];  // K e_w (N/m)
+            for (int a = 0; a < 3; ++a) ke[a] = kraw[a][0] * ew[0] + kraw[a][1] * ew[1] + kraw[a][2] * ew[2];
+            for (int a = 0; a < 3; ++a) entry(k, a, dof_col_[static_cast<std::size_t>(k)]) += c * ke[a];
+            if (!loads_[w]) return;  // it moves with q0, but its force is not in Q_c
+            dqc_dq0 -= ew[0] * ke[0] + ew[1] * ke[1] + ew[2] * ke[2];
+            const std::int64_t place = coupled_[static_cast<std::size_t>(k)];
+            for (int m = 0; m < dofs_; ++m) {
+                const double df = r.d_force[static_cast<std::size_t>(m)];
+                for (int b = 0; b < 3; ++b) values[dof_row_start_ + m * dof_row_len + 3 * place + b] += df * ke[b];
+            }
+        });
     });
     for (int m = 0; m < dofs_; ++m)
         for (int l = 0; l < dofs_; ++l)

@@ -10,6 +10,7 @@
 #include "shearcell/io/config.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
+#include <cmath>
 #include <cstddef>
 #include <memory>
 

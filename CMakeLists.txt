@@ -78,6 +78,7 @@ add_library(shearcell_lib STATIC
   src/cell/kinematics.cpp
   src/cell/roughness.cpp
   src/wall/wall_integrator.cpp
+  src/wall/cvode_bdf.cpp
   src/wall/cvode_wall.cpp
   src/wall/euler_wall.cpp
   src/neighbor/cell_list.cpp

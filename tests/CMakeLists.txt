@@ -17,6 +17,7 @@ add_executable(shearcell_tests
   core/test_impose.cpp
   core/test_collision_energy.cpp
   core/test_observables.cpp
+  core/test_body_forces.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   cell/test_roughness.cpp

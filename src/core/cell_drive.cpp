@@ -244,17 +244,12 @@ DofRates CellDrive::dof_rates(double t, const DriveDofs& q, double force) const 
     const double du_ds = affine_fluid_ ? fluid_shear_rate(t) * n.y() * n.x() : 0.0;
     const LoadSample sample{force + (load_.force(t) - load_.weight) * n.y(), 0.0, du_ds * s};
     const WallRate w = wall_rate(ws, sample, q.q[1]);
-    if (ws.law == WallLaw::overdamped) {
-        r.rate = {w.ds, 0.0};
-        r.d_force = {1.0 / ws.b_w, 0.0};
-        r.d_q[0][0] = du_ds;
-    } else {
-        r.rate = {w.ds, w.dv};
-        r.d_force = {0.0, 1.0 / ws.m_b};
-        r.d_q[0][1] = 1.0;
-        r.d_q[1][0] = ws.b_w * du_ds / ws.m_b;
-        r.d_q[1][1] = -ws.b_w / ws.m_b;
-    }
+    r.rate = {w.ds, w.dv};
+    // The grains' part of Q is the Q_c argument (d_force), the rest does not depend on s.
+    const WallJacobian j = wall_jacobian(ws, 0.0, du_ds);
+    r.d_force = {j.d_force[0], j.d_force[1]};
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) r.d_q[a][b] = j.d_state[a][b];
     return r;
 }
 

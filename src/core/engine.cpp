@@ -22,7 +22,7 @@ Scene with_gravity(Scene s, double gravity) {
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, Unstarted)
     : scene_(std::move(scene)),
       settings_(settings),
-      params_{settings.dt, scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid, drive == nullptr,
+      params_{settings.dt, {scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid}, drive == nullptr,
               settings.drag_scheme},
       law_(make_contact_model(scene_.material)),
       nl_(scene_.material.diameter, settings.skin),
@@ -137,8 +137,8 @@ void Engine::impose(const std::function<void(Grains&)>& move) {
 }
 
 void Engine::follow_fluid() {
-    if (drive_ && params_.fluid.model == FluidModel::affine)
-        params_.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());
+    if (drive_ && params_.body.affine())
+        params_.body.fluid.shear_rate = scene_.fluid.shear_rate = drive_->fluid_shear_rate(time());
 }
 
 void Engine::rebuild_now() {
@@ -152,7 +152,7 @@ void Engine::ensure_implicit() {
     if (implicit_.ptr) implicit_banked_ += implicit_.ptr->stats();
     implicit_.ptr.reset();
     implicit_.ptr = std::make_unique<ImplicitIntegrator>(
-        settings_.dynamics, SystemTerms{scene_.material.mass, scene_.material.drag, scene_.gravity, scene_.fluid},
+        settings_.dynamics, params_.body,
         law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time(), drive_.get());
     implicit_base_ = {ledger_.drag_dissipated, ledger_.fluid_work, ledger_.work_driven};
     implicit_epoch_ = epoch;
@@ -166,7 +166,7 @@ ImplicitStats Engine::implicit_stats() const {
 }
 
 EngineState Engine::state() const {
-    return {step_, nl_.builds(), params_.gravity, ledger_, last_kick_, drive_power_, gravity0_, energy_scale_};
+    return {step_, nl_.builds(), params_.body.gravity, ledger_, last_kick_, drive_power_, gravity0_, energy_scale_};
 }
 
 void Engine::update_contacts() {
@@ -255,7 +255,7 @@ KickResult Engine::rates() {
 void Engine::set_gravity(double gravity) {
     implicit_stale_ = true;  // its right-hand side holds g
     const double before = ledger_.gravity;
-    params_.gravity = scene_.gravity = gravity;
+    params_.body.gravity = scene_.gravity = gravity;
     ledger_.gravity = gravity_energy(scene_.grains, scene_.box, params_);
     ledger_.initial_mechanical += ledger_.gravity - before;
     gravity0_ += ledger_.gravity - before;

@@ -46,7 +46,7 @@ void for_each_listed(const VerletList& nl, const Eigen::Matrix3Xd& x, Fn&& fn) {
 
 }  // namespace
 
-GrainSystem::GrainSystem(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const Grains& g,
+GrainSystem::GrainSystem(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const Grains& g,
                          const Box& box, double t0, Drive* drive)
     : dynamics_(dynamics), terms_(terms), law_(law), drive_(drive), t0_(t0) {
     if (dynamics_ == Dynamics::overdamped && !(terms_.drag > 0.0))
@@ -184,37 +184,33 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
         const DriveForces df = drive_->add_forces_at(t, q, work_, f_);
         driven += df.power;
     }
-    const double b = terms_.drag, gy = -terms_.gravity;
-    const bool affine = terms_.fluid.model == FluidModel::affine;
-    const double rate = affine && drive_ ? drive_->fluid_shear_rate(t) : terms_.fluid.shear_rate;
-    const double y_ref = terms_.fluid.y_ref;
+    BodyForces body = terms_;
+    if (body.affine() && drive_) body.fluid.shear_rate = drive_->fluid_shear_rate(t);
     double dissipation = 0.0, fluid = 0.0;
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
-        const double ux = affine ? rate * (work_.x(1, i) - y_ref) : 0.0;
-        double vel[3];
+        const double ux = body.fluid_vx(work_.x(1, i));
+        Vec3d vel{}, rel{};
         if (dynamics_ == Dynamics::inertial) {
-            const double inv_m = 1.0 / terms_.mass;
             const double* v = y + 3 * n_ + 3 * k;
             double* dv = ydot + 3 * n_ + 3 * k;
-            dv[0] = f_(0, i) * inv_m - b * inv_m * (v[0] - ux);
-            dv[1] = f_(1, i) * inv_m - b * inv_m * v[1] + gy;
-            dv[2] = f_(2, i) * inv_m - b * inv_m * v[2];
-            vel[0] = v[0];
-            vel[1] = v[1];
-            vel[2] = v[2];
+            const Vec3d a = body.with_drag(body.free_acceleration(f_.col(i).data()), v, ux);
+            dv[0] = a.x;
+            dv[1] = a.y;
+            dv[2] = a.z;
+            vel = {v[0], v[1], v[2]};
+            rel = {v[0] - ux, v[1], v[2]};
             check += dv[0] + dv[1] + dv[2];
         } else {
-            const double inv_b = 1.0 / b;
-            vel[0] = ux + f_(0, i) * inv_b;
-            vel[1] = (f_(1, i) + terms_.mass * gy) * inv_b;
-            vel[2] = f_(2, i) * inv_b;
+            rel = body.balance_velocity(f_.col(i).data());
+            vel = {rel.x + ux, rel.y, rel.z};
         }
-        for (int a = 0; a < 3; ++a) ydot[3 * k + a] = vel[a];
-        const double rx = vel[0] - ux;
-        dissipation += b * (rx * rx + vel[1] * vel[1] + vel[2] * vel[2]);
-        fluid -= b * rx * ux;
-        check += vel[0] + vel[1] + vel[2];
+        ydot[3 * k] = vel.x;
+        ydot[3 * k + 1] = vel.y;
+        ydot[3 * k + 2] = vel.z;
+        dissipation += body.dissipation(rel);
+        fluid += body.fluid_power(rel, ux);
+        check += vel.x + vel.y + vel.z;
     }
     if (drive_) {
         for (const Eigen::Index i : driven_) driven -= f_.col(i).dot(du_.col(i) + q0_rate * de_.col(i));
@@ -393,17 +389,14 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
             values[dof_row_start_ + m * dof_row_len + 3 * n_coupled_ + l] =
                 r.d_q[static_cast<std::size_t>(m)][static_cast<std::size_t>(l)] +
                 (l == 0 ? r.d_force[static_cast<std::size_t>(m)] * dqc_dq0 : 0.0);
-    const bool affine = terms_.fluid.model == FluidModel::affine;
-    const double rate = affine && drive_ ? drive_->fluid_shear_rate(t) : terms_.fluid.shear_rate;
+    BodyForces body = terms_;
+    if (body.affine() && drive_) body.fluid.shear_rate = drive_->fluid_shear_rate(t);
+    const double bm = body.drag_rate(), du_dy = body.fluid_gradient();
     for (std::int64_t k = 0; k < n_; ++k) {
-        if (inertial) {
-            const double bm = terms_.drag / terms_.mass;
-            for (int a = 0; a < 3; ++a) entry(k, a, drag_col_[static_cast<std::size_t>(k)]) = -bm;  // ∂v'/∂v
-        }
-        if (affine && rate != 0.0) {  // ∂u_x/∂y = rate, in the x row, y column of the grain's own block
-            const double coef = inertial ? terms_.drag * rate / terms_.mass : rate;
-            entry(k, 0, 3 * self_pos_[static_cast<std::size_t>(k)] + 1) += coef;
-        }
+        if (inertial)  // ∂a/∂v = -(b/m) I
+            for (int a = 0; a < 3; ++a) entry(k, a, drag_col_[static_cast<std::size_t>(k)]) = -bm;
+        if (du_dy != 0.0)  // ∂u_x/∂y, in the x row, y column of the grain's own block: b rate/m or rate
+            entry(k, 0, 3 * self_pos_[static_cast<std::size_t>(k)] + 1) += inertial ? bm * du_dy : du_dy;
     }
 }
 

@@ -2,7 +2,7 @@
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/integrate/contact_newton.hpp"
-#include "shearcell/wall/sundials_handles.hpp"
+#include "shearcell/wall/cvode_bdf.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,17 +19,6 @@
 
 namespace shearcell {
 
-namespace {
-
-using sundials::flag_name;
-void check_setup(int flag, const char* call) { sundials::check_setup(flag, call, "cvode-bdf"); }
-template <class T>
-T created(T object, const char* what) {
-    return sundials::created(object, what, "cvode-bdf");
-}
-
-}  // namespace
-
 struct ImplicitIntegrator::Impl {
     GrainSystem sys;
     ImplicitTolerances tol;
@@ -39,71 +28,55 @@ struct ImplicitIntegrator::Impl {
     LedgerIntegrals out_integrals;
     DriveDofs out_drive;        // the drive's state at t_out
     double out_drive_force = 0.0;  // N, Q_c at t_out
-    // Destroyed in reverse order: the CVODE memory first, the context last.
-    sundials::Context ctx;
-    sundials::Vector y, y_prev, y_out, dy_out, atol;
-    sundials::Matrix a;
-    sundials::LinearSolver ls;
-    sundials::NonlinearSolver nls;
-    sundials::CvodeMemory mem;
+    sundials::Bdf bdf;
+    sundials::Vector y_prev, y_out, dy_out;
     const VerletList* nl = nullptr;     // set only inside advance()
     CsrPattern pattern;                 // of the Jacobian, for the list build below
     std::int64_t pattern_build = -1;    // the list build the matrix pattern belongs to
-    std::exception_ptr callback_error;
-    std::string last_message;
     ImplicitStats banked;               // counters from before the last CVodeReInit
     long pattern_rebuilds = 0, list_rebuilds = 0, restarts = 0, nnz = 0;
     bool fresh = true;                  // no step since the last (re)initialization
 
-    Impl(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const ImplicitTolerances& t,
+    Impl(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const ImplicitTolerances& t,
          const Grains& g, const Box& box, const VerletList& list, double t0, Drive* drive)
-        : sys(dynamics, terms, law, g, box, t0, drive), tol(t), skin(list.skin()), t_out(t0), t_cur(t0) {
-        if (!(tol.rtol > 0.0) || !(tol.atol > 0.0))
-            throw InputError(fmt::format("cvode-bdf: tolerances must be > 0 (rtol = {}, atol = {} d)", tol.rtol, tol.atol));
-        const auto n = static_cast<sunindextype>(sys.size());
-        SUNContext raw = nullptr;
-        if (SUNContext_Create(nullptr, &raw) != 0 || raw == nullptr)
-            throw std::runtime_error("cvode-bdf: could not create a SUNDIALS context");
-        ctx.reset(raw);
-        y.reset(created(N_VNew_Serial(n, ctx.get()), "the state vector"));
-        y_prev.reset(created(N_VNew_Serial(n, ctx.get()), "the saved state vector"));
-        y_out.reset(created(N_VNew_Serial(n, ctx.get()), "the output vector"));
-        dy_out.reset(created(N_VNew_Serial(n, ctx.get()), "the output rate vector"));
-        atol.reset(created(N_VNew_Serial(n, ctx.get()), "the tolerance vector"));
-        sys.gather(g, box, N_VGetArrayPointer(y.get()));
-        out_drive = sys.drive_state(N_VGetArrayPointer(y.get()), nullptr);
-        sys.set_reference(t0, N_VGetArrayPointer(y.get()));
+        : sys(dynamics, terms, law, g, box, t0, drive), tol(checked(t)), skin(list.skin()), t_out(t0), t_cur(t0),
+          bdf("cvode-bdf", static_cast<sunindextype>(sys.size())) {
+        y_prev = bdf.vector("the saved state vector");
+        y_out = bdf.vector("the output vector");
+        dy_out = bdf.vector("the output rate vector");
+        sys.gather(g, box, bdf.y_data());
+        out_drive = sys.drive_state(bdf.y_data(), nullptr);
+        sys.set_reference(t0, bdf.y_data());
         fill_atol(law, terms);
-
+        bdf.init(t0, &Impl::rhs, this, tol.rtol, tol.max_steps);
         // A first pattern so the matrix and KLU can be created; the first
         // Jacobian evaluation replaces it (pattern_build = -1).
-        a.reset(created(SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSR_MAT, ctx.get()), "the sparse Jacobian"));
-        write_identity_pattern();
-        ls.reset(created(SUNLinSol_KLU(y.get(), a.get(), ctx.get()), "the KLU linear solver"));
+        const auto n = static_cast<sunindextype>(sys.size());
+        sundials::Matrix a(bdf.created(SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSR_MAT, bdf.context()),
+                                       "the sparse Jacobian"));
+        write_identity_pattern(a.get());
+        sundials::LinearSolver ls(bdf.created(SUNLinSol_KLU(bdf.y(), a.get(), bdf.context()), "the KLU linear solver"));
         // The pattern is structurally symmetric (every contact block has its
         // transpose, x' = v pairs with the self block), so AMD suits it; it
         // refactorized a 100-grain overdamped packing 30% faster than KLU's
         // default COLAMD (notes/performance.md).
-        check_setup(SUNLinSol_KLUSetOrdering(ls.get(), 0), "SUNLinSol_KLUSetOrdering(AMD)");
-        mem.reset(created(CVodeCreate(CV_BDF, ctx.get()), "the CVODE memory"));
-        void* m = mem.get();
-        check_setup(CVodeSetErrHandlerFn(m, &Impl::on_error, this), "CVodeSetErrHandlerFn");
-        check_setup(CVodeInit(m, &Impl::rhs, t0, y.get()), "CVodeInit");
-        check_setup(CVodeSetUserData(m, this), "CVodeSetUserData");
-        check_setup(CVodeSVtolerances(m, tol.rtol, atol.get()), "CVodeSVtolerances");
+        bdf.check(SUNLinSol_KLUSetOrdering(ls.get(), 0), "SUNLinSol_KLUSetOrdering(AMD)");
         // Newton that falls back to a full Newton iteration when a contact forms
         // inside a step (integrate/contact_newton.hpp).
-        nls.reset(created(make_contact_newton(y.get(), ctx.get()), "the Newton solver"));
-        check_setup(CVodeSetNonlinearSolver(m, nls.get()), "CVodeSetNonlinearSolver");
-        check_setup(CVodeSetLinearSolver(m, ls.get(), a.get()), "CVodeSetLinearSolver");
-        check_setup(CVodeSetJacFn(m, &Impl::jacobian), "CVodeSetJacFn");
-        check_setup(CVodeSetMaxNumSteps(m, tol.max_steps), "CVodeSetMaxNumSteps");
+        sundials::NonlinearSolver nls(bdf.created(make_contact_newton(bdf.y(), bdf.context()), "the Newton solver"));
+        bdf.attach(std::move(a), std::move(ls), &Impl::jacobian, std::move(nls));
         out_integrals = {};
     }
 
-    void fill_atol(const ContactModel& law, const SystemTerms& terms) {
+    static const ImplicitTolerances& checked(const ImplicitTolerances& tol) {
+        if (!(tol.rtol > 0.0) || !(tol.atol > 0.0))
+            throw InputError(fmt::format("cvode-bdf: tolerances must be > 0 (rtol = {}, atol = {} d)", tol.rtol, tol.atol));
+        return tol;
+    }
+
+    void fill_atol(const ContactModel& law, const BodyForces& terms) {
         const double d = diameter(law), k = scale_stiffness(law);
-        double* w = N_VGetArrayPointer(atol.get());
+        double* w = bdf.atol_data();
         const std::int64_t nf = sys.free_grains();
         const double ax = tol.atol * d;
         for (std::int64_t i = 0; i < 3 * nf; ++i) w[i] = ax;
@@ -114,10 +87,10 @@ struct ImplicitIntegrator::Impl {
         for (std::int64_t i = sys.ledger_offset(); i < sys.size(); ++i) w[i] = tol.atol * k * d * d;
     }
 
-    void write_identity_pattern() {
-        const sunindextype n = SUNSparseMatrix_Rows(a.get());
-        sunindextype* ptr = SUNSparseMatrix_IndexPointers(a.get());
-        sunindextype* col = SUNSparseMatrix_IndexValues(a.get());
+    static void write_identity_pattern(SUNMatrix a) {
+        const sunindextype n = SUNSparseMatrix_Rows(a);
+        sunindextype* ptr = SUNSparseMatrix_IndexPointers(a);
+        sunindextype* col = SUNSparseMatrix_IndexValues(a);
         for (sunindextype r = 0; r < n; ++r) {
             ptr[r] = r;
             col[r] = r;
@@ -128,7 +101,7 @@ struct ImplicitIntegrator::Impl {
     // A new pattern for the list's pairs, and KLU told to analyse it afresh.
     void new_pattern(SUNMatrix jac) {
         pattern = sys.pattern(*nl);
-        const int flag = SUNLinSol_KLUReInit(ls.get(), jac, static_cast<sunindextype>(pattern.nnz()), SUNKLU_REINIT_FULL);
+        const int flag = SUNLinSol_KLUReInit(bdf.linear_solver(), jac, static_cast<sunindextype>(pattern.nnz()), SUNKLU_REINIT_FULL);
         if (flag != SUNLS_SUCCESS)
             throw std::runtime_error(
                 fmt::format("cvode-bdf: SUNLinSol_KLUReInit failed with {} for {} nonzeros", flag, pattern.nnz()));
@@ -149,45 +122,34 @@ struct ImplicitIntegrator::Impl {
 
     static int rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void* user) {
         auto& self = *static_cast<Impl*>(user);
-        try {
-            // A non-finite rate is recoverable (1): CVODE retries with a smaller step.
-            return self.sys.rhs(t, N_VGetArrayPointer(yv), N_VGetArrayPointer(ydot), *self.nl) ? 0 : 1;
-        } catch (...) {
-            self.callback_error = std::current_exception();
-            return -1;
-        }
+        // A non-finite rate is recoverable (1): CVODE retries with a smaller step.
+        return self.bdf.guard(
+            [&] { return self.sys.rhs(t, N_VGetArrayPointer(yv), N_VGetArrayPointer(ydot), *self.nl) ? 0 : 1; });
     }
 
     static int jacobian(sunrealtype t, N_Vector yv, N_Vector /*fy*/, SUNMatrix jac, void* user, N_Vector /*tmp1*/,
                         N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
         auto& self = *static_cast<Impl*>(user);
-        try {
+        return self.bdf.guard([&] {
             if (self.pattern_build != self.nl->builds()) self.new_pattern(jac);
             self.write_pattern(jac);
             self.sys.jacobian(t, N_VGetArrayPointer(yv), *self.nl, SUNSparseMatrix_Data(jac));
             return 0;
-        } catch (...) {
-            self.callback_error = std::current_exception();
-            return -1;
-        }
-    }
-
-    static void on_error(int /*code*/, const char* /*module*/, const char* function, char* msg, void* user) {
-        auto& self = *static_cast<Impl*>(user);
-        self.last_message = fmt::format("{}: {}", function != nullptr ? function : "CVODE", msg != nullptr ? msg : "");
+        });
     }
 
     [[nodiscard]] ImplicitStats counters() const {
+        const sundials::Bdf::Counters b = bdf.counters();
         ImplicitStats c;
-        void* m = mem.get();
-        CVodeGetNumSteps(m, &c.steps);
-        CVodeGetNumRhsEvals(m, &c.rhs_evals);
+        c.steps = b.steps;
+        c.rhs_evals = b.rhs_evals;
+        c.error_test_failures = b.error_test_failures;
+        c.nonlinear_conv_failures = b.nonlinear_conv_failures;
+        void* m = bdf.mem();
         CVodeGetNumNonlinSolvIters(m, &c.nonlinear_iters);
-        CVodeGetNumNonlinSolvConvFails(m, &c.nonlinear_conv_failures);
         CVodeGetNumLinIters(m, &c.linear_iters);
         CVodeGetNumJacEvals(m, &c.jac_evals);
         CVodeGetNumLinSolvSetups(m, &c.factorizations);
-        CVodeGetNumErrTestFails(m, &c.error_test_failures);
         return c;
     }
 
@@ -206,15 +168,15 @@ struct ImplicitIntegrator::Impl {
     [[noreturn]] void fail(int flag, double t) {
         std::string klu;
         if (flag == CV_LSETUP_FAIL || flag == CV_LSOLVE_FAIL)
-            klu = fmt::format(" (KLU last flag {})", static_cast<long>(SUNLinSolLastFlag(ls.get())));
+            klu = fmt::format(" (KLU last flag {})", static_cast<long>(SUNLinSolLastFlag(bdf.linear_solver())));
         throw BlowUpError(fmt::format("cvode-bdf ({} dynamics): CVODE failed with {}{} at t = {:.9g} s{}{}",
-                                      to_string(sys.dynamics()), flag_name(flag), klu, t,
-                                      last_message.empty() ? "" : ": ", last_message));
+                                      to_string(sys.dynamics()), sundials::flag_name(flag), klu, t,
+                                      bdf.last_message().empty() ? "" : ": ", bdf.last_message()));
     }
 
     // The largest speed (m/s) of a free grain, from CVODE's derivative at t_cur.
     double max_speed() {
-        if (CVodeGetDky(mem.get(), t_cur, 1, dy_out.get()) != CV_SUCCESS) return 0.0;
+        if (CVodeGetDky(bdf.mem(), t_cur, 1, dy_out.get()) != CV_SUCCESS) return 0.0;
         const double* dy = N_VGetArrayPointer(dy_out.get());
         double v2 = 0.0;
         for (std::int64_t k = 0; k < sys.free_grains(); ++k)
@@ -230,36 +192,35 @@ struct ImplicitIntegrator::Impl {
         } hold{*this};
         nl = &list;
         const double half2 = 0.25 * skin * skin, quarter2 = 0.0625 * skin * skin;
-        void* m = mem.get();
+        void* m = bdf.mem();
         long steps = 0;
         while (t_cur < t1) {
             // One step per CVode call (CV_ONE_STEP), so CVODE's own step limit
             // never triggers: count here, and report it under CVODE's flag.
             if (++steps > tol.max_steps) {
-                last_message = fmt::format("{} internal steps on the way from {:.9g} s to {:.9g} s "
+                bdf.set_message(fmt::format("{} internal steps on the way from {:.9g} s to {:.9g} s "
                                            "(integrator.max_steps): raise integrator.max_steps or lower "
                                            "time.dt if the system is just stiff and busy (a landing "
                                            "packing), loosen integrator.rtol if it is too tight",
-                                           tol.max_steps, t_out, t1);
+                                           tol.max_steps, t_out, t1));
                 fail(CV_TOO_MUCH_WORK, t_cur);
             }
-            callback_error = nullptr;
-            last_message.clear();
-            N_VScale(1.0, y.get(), y_prev.get());
+            bdf.clear();
+            N_VScale(1.0, bdf.y(), y_prev.get());
             const double t_prev = t_cur;
             // CVODE's derivative exists only after a step (not right after a (re)init,
             // where the cap set at the restart stays).
             if (!fresh) {
                 const double speed = max_speed();
-                check_setup(CVodeSetMaxStep(m, speed > 0.0 ? 0.25 * skin / speed : 0.0), "CVodeSetMaxStep");
+                bdf.check(CVodeSetMaxStep(m, speed > 0.0 ? 0.25 * skin / speed : 0.0), "CVodeSetMaxStep");
             }
             double t_ret = t_cur;
-            const int flag = CVode(m, t1, y.get(), &t_ret, CV_ONE_STEP);
-            if (callback_error) std::rethrow_exception(std::exchange(callback_error, nullptr));
+            const int flag = CVode(m, t1, bdf.y(), &t_ret, CV_ONE_STEP);
+            bdf.rethrow_parked();
             if (flag < 0) fail(flag, t_ret);
             fresh = false;
             t_cur = t_ret;
-            const double* yy = N_VGetArrayPointer(y.get());
+            const double* yy = bdf.y_data();
             const double d2 = sys.max_displacement2(t_cur, yy);
             if (!std::isfinite(d2)) fail(CV_RHSFUNC_FAIL, t_cur);
             if (d2 > half2) {
@@ -268,11 +229,11 @@ struct ImplicitIntegrator::Impl {
                 double h_last = 0.0;
                 CVodeGetLastStep(m, &h_last);
                 bank();
-                N_VScale(1.0, y_prev.get(), y.get());
+                N_VScale(1.0, y_prev.get(), bdf.y());
                 t_cur = t_prev;
-                rebuild(t_cur, N_VGetArrayPointer(y.get()), g, box, list);
-                check_setup(CVodeReInit(m, t_cur, y.get()), "CVodeReInit");
-                check_setup(CVodeSetMaxStep(m, 0.25 * h_last), "CVodeSetMaxStep");
+                rebuild(t_cur, bdf.y_data(), g, box, list);
+                bdf.reinit(t_cur);
+                bdf.check(CVodeSetMaxStep(m, 0.25 * h_last), "CVodeSetMaxStep");
                 fresh = true;
                 ++restarts;
                 if (restarts > 100 * (list_rebuilds + 1))
@@ -297,7 +258,7 @@ struct ImplicitIntegrator::Impl {
 
 };
 
-ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law,
+ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const BodyForces& terms, const ContactModel& law,
                                        const ImplicitTolerances& tol, const Grains& g, const Box& box,
                                        const VerletList& nl, double t0, Drive* drive)
     : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0, drive)) {}
@@ -337,8 +298,8 @@ ImplicitStats ImplicitIntegrator::stats() const {
     s.list_rebuilds = impl_->list_rebuilds;
     s.restarts = impl_->restarts;
     s.nnz = impl_->nnz;
-    s.full_newton_solves = contact_newton_full_solves(impl_->nls.get());
-    s.full_newton_successes = contact_newton_full_successes(impl_->nls.get());
+    s.full_newton_solves = contact_newton_full_solves(impl_->bdf.nonlinear_solver());
+    s.full_newton_successes = contact_newton_full_successes(impl_->bdf.nonlinear_solver());
     return s;
 }
 

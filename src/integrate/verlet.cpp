@@ -13,7 +13,7 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     const double* a = g.a.data();
     const int* img = g.image.data();
     double* s = since_build.data();
-    const bool has_gravity = p.gravity != 0.0;  // no gravity term (nor its energy) at g = 0
+    const bool has_gravity = p.body.gravity != 0.0;  // no gravity term (nor its energy) at g = 0
     double max2 = 0.0, sum_y = 0.0, check = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const Role r = g.role[i];
@@ -33,7 +33,7 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
         check += x[c] + x[c + 1] + x[c + 2];
         if (has_gravity && r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
     }
-    return {max2, p.mass * p.gravity * sum_y, std::isfinite(check)};
+    return {max2, p.body.potential(sum_y), std::isfinite(check)};
 }
 
 double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
@@ -41,20 +41,20 @@ double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
     double sum_y = 0.0;
     for (Eigen::Index i = 0; i < g.cols(); ++i)
         if (g.role[static_cast<std::size_t>(i)] == Role::free) sum_y += g.x(1, i) + g.image(1, i) * ly;
-    return p.mass * p.gravity * sum_y;
+    return p.body.potential(sum_y);
 }
 
 namespace {
 
 // One template per combination of terms, so a scene without drag, gravity or an
-// affine fluid pays nothing for them inside the loop.
+// affine fluid pays nothing for them inside the loop. The terms themselves are
+// BodyForces' (core/body_forces.hpp); what is written here is the scheme.
 template <bool Drag, bool Affine, bool Gravity, bool Update, bool Explicit = false>
 KickResult kick_impl(Grains& g, const StepParams& p) {
-    const double m = p.mass, b = p.drag, dt = p.dt, inv_m = 1.0 / m, half_dt = 0.5 * p.dt;
-    const double denom = 1.0 / (1.0 + b * dt / (2.0 * m));
-    const double b_over_m = b * inv_m;
-    const double gy = -p.gravity;  // gravity acceleration along y
-    const double rate = p.fluid.shear_rate, y_ref = p.fluid.y_ref;
+    const BodyForces body = p.body;  // a local copy: its constants stay in registers
+    const double m = body.mass, half_dt = 0.5 * p.dt;
+    const double denom = 1.0 / (1.0 + body.drag * p.dt / (2.0 * m));
+    const double b_over_m = body.drag_rate();
     const auto n = static_cast<std::size_t>(g.cols());
     const double* x = g.x.data();
     const double* f = g.f.data();
@@ -69,37 +69,39 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
             continue;
         }
         // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
-        const double fax = f[c] * inv_m, fay = f[c + 1] * inv_m + (Gravity ? gy : 0.0), faz = f[c + 2] * inv_m;
-        const double ux = Affine ? rate * (x[c + 1] - y_ref) : 0.0;
+        const Vec3d fa = body.free_acceleration<Gravity>(f + c);
+        const double ux = Affine ? body.fluid_vx(x[c + 1]) : 0.0;
         if constexpr (Update && Explicit) {
             // Plain velocity-Verlet, the drag at the half-step velocity.
-            const double hx = v[c] + half_dt * a[c], hy = v[c + 1] + half_dt * a[c + 1], hz = v[c + 2] + half_dt * a[c + 2];
-            const double nax = fax - b_over_m * (hx - ux), nay = fay - b_over_m * hy, naz = faz - b_over_m * hz;
-            v[c] = hx + half_dt * nax;
-            v[c + 1] = hy + half_dt * nay;
-            v[c + 2] = hz + half_dt * naz;
+            const double h[3] = {v[c] + half_dt * a[c], v[c + 1] + half_dt * a[c + 1], v[c + 2] + half_dt * a[c + 2]};
+            const Vec3d na = body.with_drag(fa, h, ux);
+            v[c] = h[0] + half_dt * na.x;
+            v[c + 1] = h[1] + half_dt * na.y;
+            v[c + 2] = h[2] + half_dt * na.z;
         } else if constexpr (Update) {
             if constexpr (Drag) {
-                v[c] = (v[c] + half_dt * (a[c] + fax + b_over_m * ux)) * denom;
-                v[c + 1] = (v[c + 1] + half_dt * (a[c + 1] + fay)) * denom;
-                v[c + 2] = (v[c + 2] + half_dt * (a[c + 2] + faz)) * denom;
+                // The trapezoidal rule solved for v_{n+1}: the drag is linear in v.
+                v[c] = (v[c] + half_dt * (a[c] + fa.x + b_over_m * ux)) * denom;
+                v[c + 1] = (v[c + 1] + half_dt * (a[c + 1] + fa.y)) * denom;
+                v[c + 2] = (v[c + 2] + half_dt * (a[c + 2] + fa.z)) * denom;
             } else {
-                v[c] += half_dt * (a[c] + fax);
-                v[c + 1] += half_dt * (a[c + 1] + fay);
-                v[c + 2] += half_dt * (a[c + 2] + faz);
+                v[c] += half_dt * (a[c] + fa.x);
+                v[c + 1] += half_dt * (a[c + 1] + fa.y);
+                v[c + 2] += half_dt * (a[c + 2] + fa.z);
             }
         }
-        const double relx = v[c] - ux;
         if constexpr (Drag) {
-            a[c] = fax - b_over_m * relx;
-            a[c + 1] = fay - b_over_m * v[c + 1];
-            a[c + 2] = faz - b_over_m * v[c + 2];
-            drag_p += b * (relx * relx + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2]);
-            if constexpr (Affine) fluid_p -= b * relx * ux;
+            const Vec3d na = body.with_drag(fa, v + c, ux);
+            a[c] = na.x;
+            a[c + 1] = na.y;
+            a[c + 2] = na.z;
+            const Vec3d rel{v[c] - ux, v[c + 1], v[c + 2]};
+            drag_p += body.dissipation(rel);
+            if constexpr (Affine) fluid_p += body.fluid_power(rel, ux);
         } else {
-            a[c] = fax;
-            a[c + 1] = fay;
-            a[c + 2] = faz;
+            a[c] = fa.x;
+            a[c + 1] = fa.y;
+            a[c + 2] = fa.z;
         }
         v2 += v[c] * v[c] + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2];
         check += v[c] + v[c + 1] + v[c + 2] + a[c] + a[c + 1] + a[c + 2];
@@ -109,9 +111,9 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
 
 template <bool Update>
 KickResult dispatch(Grains& g, const StepParams& p) {
-    const bool drag = p.drag != 0.0;
-    const bool affine = p.fluid.model == FluidModel::affine && p.fluid.shear_rate != 0.0;
-    const bool gravity = p.gravity != 0.0;
+    const bool drag = p.body.drag != 0.0;
+    const bool affine = p.body.affine() && p.body.fluid.shear_rate != 0.0;
+    const bool gravity = p.body.gravity != 0.0;
     if (drag && p.drag_scheme == DragScheme::explicit_half_step) {
         if (affine) return gravity ? kick_impl<true, true, true, Update, true>(g, p) : kick_impl<true, true, false, Update, true>(g, p);
         return gravity ? kick_impl<true, false, true, Update, true>(g, p) : kick_impl<true, false, false, Update, true>(g, p);

@@ -125,7 +125,7 @@ TEST_CASE("implicit drive: the Jacobian with a piston's degrees of freedom equal
     VerletList nl(mat.diameter, 0.2 * mat.diameter);
     nl.build(s.grains, s.box, false);
     const LinearSpring law(mat.stiffness, mat.diameter);
-    GrainSystem sys(dyn, SystemTerms{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0, &drive);
+    GrainSystem sys(dyn, BodyForces{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0, &drive);
     REQUIRE(sys.drive_dofs() == dofs);
     std::vector<double> y(static_cast<std::size_t>(sys.size()));
     sys.gather(s.grains, s.box, y.data());

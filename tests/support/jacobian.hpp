@@ -62,7 +62,7 @@ inline std::int64_t check_jacobian_against_fd(const Material& mat, Dynamics dyn)
     VerletList nl(mat.diameter, 0.2 * mat.diameter);
     nl.build(s.grains, s.box, false);
     const ContactModel law = make_contact_model(mat);
-    GrainSystem sys(dyn, SystemTerms{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0);
+    GrainSystem sys(dyn, BodyForces{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0);
     std::vector<double> y(static_cast<std::size_t>(sys.size()));
     sys.gather(s.grains, s.box, y.data());
     // Step 1e-7 d in position, 1e-7 of the speed scale in velocity: central

@@ -394,3 +394,30 @@ TEST_CASE("wall: bad settings are refused with the value named", "[wall]") {
     CHECK_THROWS_WITH(make_wall_integrator(WallMethod::cvode_bdf, overdamped(), 0.0, {0.2, 0.0}),
                       Contains("admissible range"));
 }
+
+// The law's Jacobian (both implicit paths use wall_jacobian) against central
+// differences of wall_rate, with a load Q = -K (s - s_eq) and a fluid along n
+// that moves with the wall, u_n = c s.
+TEST_CASE("wall: the law's Jacobian matches finite differences of its rates", "[wall]") {
+    const double c = 37.0;  // 1/s
+    for (const WallSettings& w : {overdamped(), inertial(1e-7, 1e-12, 1e-9)}) {
+        auto rate = [&](double s, double v, double q_extra) {
+            return wall_rate(w, LoadSample{-bed_k * (s - s_eq) + q_extra, -bed_k, c * s}, v);
+        };
+        const double s = s_eq + ds0, v = 3e-3, hs = 1e-9, hv = 1e-6, hq = 1e-3;
+        const WallJacobian j = wall_jacobian(w, -bed_k, c);
+        const WallRate ps = rate(s + hs, v, 0.0), ms = rate(s - hs, v, 0.0);
+        const WallRate pv = rate(s, v + hv, 0.0), mv = rate(s, v - hv, 0.0);
+        const WallRate pq = rate(s, v, hq), mq = rate(s, v, -hq);
+        const double fd[2][2] = {{(ps.ds - ms.ds) / (2 * hs), (pv.ds - mv.ds) / (2 * hv)},
+                                 {(ps.dv - ms.dv) / (2 * hs), (pv.dv - mv.dv) / (2 * hv)}};
+        const double fq[2] = {(pq.ds - mq.ds) / (2 * hq), (pq.dv - mq.dv) / (2 * hq)};
+        for (int r = 0; r < 2; ++r) {
+            for (int col = 0; col < 2; ++col) {
+                INFO(fmt::format("{} law, d rate {} / d state {}", to_string(w.law), r, col));
+                CHECK(j.d_state[r][col] == Approx(fd[r][col]).epsilon(1e-6).margin(1e-9));
+            }
+            CHECK(j.d_force[r] == Approx(fq[r]).epsilon(1e-6).margin(1e-12));
+        }
+    }
+}

@@ -65,6 +65,7 @@
 // only when the list is rebuilt, not when a contact opens or closes within the
 // skin, and KLU's symbolic factorization (ordering) is redone only then.
 // Every diagonal entry is in the pattern (CVODE forms I - gamma J in place).
+#include "shearcell/core/body_forces.hpp"
 #include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/drive.hpp"
@@ -79,13 +80,6 @@
 
 namespace shearcell {
 
-// The force terms of the equations of motion.
-struct SystemTerms {
-    double mass;     // kg (inertial only)
-    double drag;     // kg/s, b (> 0 for overdamped dynamics)
-    double gravity;  // m/s^2 along -y
-    Fluid fluid;
-};
 
 // CSR pattern of the Jacobian: row r holds columns col[row_ptr[r] .. row_ptr[r+1]), ascending.
 struct CsrPattern {
@@ -102,7 +96,7 @@ public:
     // (may be null) places the driven grains and brings its own degrees of
     // freedom; it must outlive the system, and its law must not change while
     // the system is used (Drive::epoch).
-    GrainSystem(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law, const Grains& g,
+    GrainSystem(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const Grains& g,
                 const Box& box, double t0, Drive* drive = nullptr);
 
     [[nodiscard]] std::int64_t size() const { return size_; }
@@ -153,7 +147,7 @@ private:
     void place_driven(double t, const double* y);
 
     Dynamics dynamics_;
-    SystemTerms terms_;
+    BodyForces terms_;
     ContactModel law_;
     Drive* drive_;
     int dofs_ = 0;

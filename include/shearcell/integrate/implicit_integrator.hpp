@@ -77,7 +77,7 @@ class ImplicitIntegrator {
 public:
     // Starts at time t0 (s) from the grains' state and the drive's (may be
     // null; see GrainSystem). `nl` must be built for g.
-    ImplicitIntegrator(Dynamics dynamics, const SystemTerms& terms, const ContactModel& law,
+    ImplicitIntegrator(Dynamics dynamics, const BodyForces& terms, const ContactModel& law,
                        const ImplicitTolerances& tol, const Grains& g, const Box& box, const VerletList& nl,
                        double t0, Drive* drive = nullptr);
     ~ImplicitIntegrator();

@@ -11,6 +11,7 @@
 // Driven grains move with their own (prescribed) velocity, x += v dt, unless a
 // Drive places them (StepParams::move_driven = false); fixed grains never move.
 // Only free grains are integrated.
+#include "shearcell/core/body_forces.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
@@ -27,11 +28,8 @@ namespace shearcell {
 enum class DragScheme { trapezoidal, explicit_half_step };
 
 struct StepParams {
-    double dt;       // s
-    double mass;     // kg
-    double drag;     // kg/s (0: the drag term is not built)
-    double gravity;  // m/s^2 along -y (0: the gravity term is not built)
-    Fluid fluid;
+    double dt;        // s
+    BodyForces body;  // drag and gravity (a zero b or g: the term is not built)
     bool move_driven = true;  // false when a Drive places the driven grains (core/drive.hpp)
     DragScheme drag_scheme = DragScheme::trapezoidal;
 };

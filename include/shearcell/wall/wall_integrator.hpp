@@ -78,6 +78,21 @@ struct WallRate {
     return {v, (l.q - w.b_w * (v - l.u_n)) / w.m_b};
 }
 
+// The law's derivatives, for the Newton iterations of both implicit paths (the
+// wall's own CVODE and the whole-system integrator): d_state[r][c] =
+// ∂(ds/dt, dv/dt)_r / ∂(s, v)_c and d_force = ∂(ds/dt, dv/dt) / ∂Q, given
+// dq_ds = ∂Q/∂s (N/m) and du_ds = ∂u_n/∂s (1/s; the fluid along n̂ at the wall,
+// nonzero when it moves with the wall in an affine fluid). Overdamped: one
+// state (the v row and column are zero).
+struct WallJacobian {
+    double d_state[2][2];
+    double d_force[2];
+};
+[[nodiscard]] inline WallJacobian wall_jacobian(const WallSettings& w, double dq_ds, double du_ds) {
+    if (w.law == WallLaw::overdamped) return {{{dq_ds / w.b_w + du_ds, 0.0}, {0.0, 0.0}}, {1.0 / w.b_w, 0.0}};
+    return {{{0.0, 1.0}, {(dq_ds + w.b_w * du_ds) / w.m_b, -w.b_w / w.m_b}}, {0.0, 1.0 / w.m_b}};
+}
+
 // What every bottom wall has: its settings, its state at time(), its work
 // counters, and a restart. Two kinds: a WallIntegrator advances itself over
 // each grain step (CVODE or explicit Euler, operator splitting); a CoupledWall

@@ -87,11 +87,11 @@ StudyResult study_extreme(const StudyContext&);
 // the number of failed criteria. InputError for an unknown study name.
 //
 // `known_failures` (validation/known_failures.txt): criteria known to fail,
-// one per line, "study | start of the criterion's text | reason" (fields
-// separated by " | "). They are
-// still reported as failing, with the reason, but not counted in the return
-// value, so CI can run the studies and keep an honest failure visible. A
-// listed criterion that passes is reported as such, so the line can go.
+// one per line, "study.id | reason" (Criterion::id, matched exactly; an id
+// listed twice is refused). They are still reported as failing, with the
+// reason, but not counted in the return value, so CI can run the studies and
+// keep an honest failure visible. A listed criterion that passes, or an id no
+// study reported, is reported as such, so the line can go.
 struct HarnessOptions {
     std::vector<std::string> names;
     Mode mode = Mode::quick;

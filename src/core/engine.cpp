@@ -68,12 +68,7 @@ void Engine::start() {
                                      scene_.material.drag));
     last_kick_ = rates();
     if (!last_kick_.finite) report_non_finite(scene_.grains, {step_, time()});
-    if (settings_.method == IntegratorMethod::cvode_bdf) {
-        if (!scene_.planes.empty())
-            throw InputError("engine: the cvode-bdf integrator does not include the scene's flat walls (a deposit's "
-                             "container) in its right-hand side; use integrator.method = \"verlet\" for this scene");
-        ensure_implicit();
-    }
+    if (settings_.method == IntegratorMethod::cvode_bdf) ensure_implicit();
 
     ledger_.kinetic = last_kick_.kinetic;
     ledger_.spring = contacts_.energy;
@@ -153,7 +148,7 @@ void Engine::ensure_implicit() {
     implicit_.ptr.reset();
     implicit_.ptr = std::make_unique<ImplicitIntegrator>(
         settings_.dynamics, params_.body,
-        law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time(), drive_.get());
+        law_, settings_.tolerances, scene_.grains, scene_.box, nl_, time(), drive_.get(), scene_.planes);
     implicit_base_ = {ledger_.drag_dissipated, ledger_.fluid_work, ledger_.work_driven};
     implicit_epoch_ = epoch;
     implicit_stale_ = false;

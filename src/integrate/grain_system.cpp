@@ -47,8 +47,8 @@ void for_each_listed(const VerletList& nl, const Eigen::Matrix3Xd& x, Fn&& fn) {
 }  // namespace
 
 GrainSystem::GrainSystem(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const Grains& g,
-                         const Box& box, double t0, Drive* drive)
-    : dynamics_(dynamics), terms_(terms), law_(law), drive_(drive), t0_(t0) {
+                         const Box& box, double t0, Drive* drive, std::span<const Plane> planes)
+    : dynamics_(dynamics), terms_(terms), law_(law), drive_(drive), planes_(planes.begin(), planes.end()), t0_(t0) {
     if (dynamics_ == Dynamics::overdamped && !(terms_.drag > 0.0))
         throw InputError(fmt::format("overdamped dynamics need a drag constant b > 0 (material.drag = {})", terms_.drag));
     if (dynamics_ == Dynamics::inertial && !(terms_.mass > 0.0))
@@ -162,6 +162,7 @@ void GrainSystem::scatter(double t, const double* y, const double* ydot, Grains&
 bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList& nl) {
     positions(t, y);
     with_law(law_, [&](const auto& law) { (void)compute_contacts(law, nl, work_.x, f_); });
+    if (!planes_.empty()) (void)add_plane_forces(planes_, law_, work_, f_);
     // The drive's rates first: the backstops' power needs the wall's speed.
     double driven = 0.0, check = 0.0;
     double q0_rate = 0.0;
@@ -383,6 +384,18 @@ void GrainSystem::jacobian(double t, const double* y, const VerletList& nl, doub
                 for (int b = 0; b < 3; ++b) values[dof_row_start_ + m * dof_row_len + 3 * place + b] += df * ke[b];
             }
         });
+        // Flat walls: the mirror image at 2h, so dF/dh = -2 K_n(2h), along n̂ n̂ᵀ.
+        for (const Plane& pl : planes_) {
+            for (std::int64_t k = 0; k < n_; ++k) {
+                const double h = pl.normal.dot(work_.x.col(grain_of(k))) - pl.offset;
+                if (!(h < 0.5 * law.diameter())) continue;
+                const double kn = 2.0 * law.stiffness(2.0 * h).normal;
+                double kb[3][3];
+                for (int a = 0; a < 3; ++a)
+                    for (int b = 0; b < 3; ++b) kb[a][b] = c * kn * pl.normal[a] * pl.normal[b];
+                add_block(k, self_pos_[static_cast<std::size_t>(k)], -1.0, kb);
+            }
+        }
     });
     for (int m = 0; m < dofs_; ++m)
         for (int l = 0; l < dofs_; ++l)

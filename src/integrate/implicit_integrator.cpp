@@ -38,8 +38,9 @@ struct ImplicitIntegrator::Impl {
     bool fresh = true;                  // no step since the last (re)initialization
 
     Impl(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const ImplicitTolerances& t,
-         const Grains& g, const Box& box, const VerletList& list, double t0, Drive* drive)
-        : sys(dynamics, terms, law, g, box, t0, drive), tol(checked(t)), skin(list.skin()), t_out(t0), t_cur(t0),
+         const Grains& g, const Box& box, const VerletList& list, double t0, Drive* drive,
+         std::span<const Plane> planes)
+        : sys(dynamics, terms, law, g, box, t0, drive, planes), tol(checked(t)), skin(list.skin()), t_out(t0), t_cur(t0),
           bdf("cvode-bdf", static_cast<sunindextype>(sys.size())) {
         y_prev = bdf.vector("the saved state vector");
         y_out = bdf.vector("the output vector");
@@ -260,8 +261,8 @@ struct ImplicitIntegrator::Impl {
 
 ImplicitIntegrator::ImplicitIntegrator(Dynamics dynamics, const BodyForces& terms, const ContactModel& law,
                                        const ImplicitTolerances& tol, const Grains& g, const Box& box,
-                                       const VerletList& nl, double t0, Drive* drive)
-    : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0, drive)) {}
+                                       const VerletList& nl, double t0, Drive* drive, std::span<const Plane> planes)
+    : impl_(std::make_unique<Impl>(dynamics, terms, law, tol, g, box, nl, t0, drive, planes)) {}
 
 ImplicitIntegrator::~ImplicitIntegrator() = default;
 

@@ -196,6 +196,32 @@ TEST_CASE("implicit: a stiff overdamped grain settles on a fixed grain in far fe
     CHECK(static_cast<double>(cvode_steps) * 1e4 < euler_steps);
 }
 
+TEST_CASE("implicit: a grain lands on a flat floor and rests where the wall carries its weight, as with Verlet",
+          "[integrate][implicit][planes]") {
+    // A flat wall pushes as the grain's mirror image, k (d - 2h) along its
+    // normal for the linear law: at rest on a floor, h = (d - m g / k) / 2.
+    const Material mat = paper_material();
+    const double d = mat.diameter, g = 9.81;
+    for (const Dynamics dyn : {Dynamics::inertial, Dynamics::overdamped}) {
+        Scene s = empty_scene(1, cube(6 * d, {true, false, true}), mat, g);
+        s.planes = {{Eigen::Vector3d(0.0, 1.0, 0.0), d}};
+        s.grains.x.col(0) = Eigen::Vector3d(3 * d, 1.7 * d, 3 * d);
+        // s: inertial, 32 decay times 2m/b of the bounce; overdamped, 12 times the fall
+        const double t_end = dyn == Dynamics::inertial ? 1.0 : 0.05;
+        const double dt_verlet = dyn == Dynamics::inertial ? 2e-5 : 0.2 * mat.drag / mat.stiffness;
+        EngineSettings verlet = settings(dt_verlet, 0.3 * d);
+        verlet.dynamics = dyn;
+        Engine ev(s, verlet);
+        ev.run(static_cast<std::int64_t>(std::round(t_end / dt_verlet)));
+        Engine ei(s, implicit_settings(t_end / 50, 0.3 * d, 1e-8, 1e-10, dyn));
+        ei.run(50);
+        const double rest = d + 0.5 * (d - mat.mass * g / mat.stiffness);
+        INFO(to_string(dyn));
+        SHEARCELL_CHECK_CLOSE(ei.grains().x(1, 0), rest, 1e-7);  // 1e-7 of 1.5 d: 1e-3 of m g / k
+        SHEARCELL_CHECK_CLOSE(ev.grains().x(1, 0), rest, 1e-7);
+    }
+}
+
 TEST_CASE("implicit: a stiff overdamped column lands grain by grain and rests under its weight",
           "[integrate][implicit][stiff]") {
     // k x 1e4. Four free grains above a fixed grain, 0.1 d apart, fall at

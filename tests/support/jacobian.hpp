@@ -51,7 +51,8 @@ inline Eigen::MatrixXd fd_jacobian(GrainSystem& sys, const VerletList& nl, doubl
 // The analytic Jacobian of a GrainSystem with the law of `mat` against central
 // differences, on a random packing (overlaps up to 5e-2 d, so many contacts and
 // a non-trivial transverse term) with a few grains fixed (their columns drop
-// out, their contacts stay on the diagonal), drag and an affine fluid on.
+// out, their contacts stay on the diagonal), drag and an affine fluid on, and
+// two flat walls (a floor and a tilted plane) that several grains touch.
 // Returns the number of touching pairs.
 inline std::int64_t check_jacobian_against_fd(const Material& mat, Dynamics dyn) {
     Scene s = dense_packing(40, 0.62, 5e-2, 7, mat);
@@ -62,7 +63,12 @@ inline std::int64_t check_jacobian_against_fd(const Material& mat, Dynamics dyn)
     VerletList nl(mat.diameter, 0.2 * mat.diameter);
     nl.build(s.grains, s.box, false);
     const ContactModel law = make_contact_model(mat);
-    GrainSystem sys(dyn, BodyForces{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0);
+    const double len = s.box.length().y();
+    const std::vector<Plane> planes{{Eigen::Vector3d(0.0, 1.0, 0.0), 0.1 * len},
+                                    {Eigen::Vector3d(0.6, 0.8, 0.0), 0.9 * len}};
+    const std::int64_t touching = add_plane_forces(planes, law, s.grains, s.grains.f).touching;
+    CHECK(touching >= 3);
+    GrainSystem sys(dyn, BodyForces{mat.mass, mat.drag, 9.81, s.fluid}, law, s.grains, s.box, 0.0, nullptr, planes);
     std::vector<double> y(static_cast<std::size_t>(sys.size()));
     sys.gather(s.grains, s.box, y.data());
     // Step 1e-7 d in position, 1e-7 of the speed scale in velocity: central

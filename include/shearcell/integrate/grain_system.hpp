@@ -51,6 +51,9 @@
 // affine fluid, J[v_i,x, x_i,y] += b rate / m (inertial) or J[x_i,x, x_i,y] += rate.
 // The rows of the three path integrals are left zero (they do not feed back into
 // the motion, so the Newton iteration still converges to the same solution).
+// A flat wall (core/planes.hpp) with normal n̂ pushes a free grain at height
+// h < d/2 with the law's mirror-image force F(2h) n̂, so its block is
+// J[i, i] -= c 2 K_n(2h) n̂ n̂ᵀ (K_n the law's normal stiffness).
 // The drive's degrees of freedom couple through the driven grains j with
 // e_j != 0 (the bottom wall's grains), for a touching pair with a free grain i:
 //   ∂F_i/∂q0 = K_ij e_j                (rows of i, column q0)
@@ -71,11 +74,13 @@
 #include "shearcell/core/drive.hpp"
 #include "shearcell/core/grains.hpp"
 #include "shearcell/core/material.hpp"
+#include "shearcell/core/planes.hpp"
 #include "shearcell/integrate/method.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace shearcell {
@@ -96,8 +101,10 @@ public:
     // (may be null) places the driven grains and brings its own degrees of
     // freedom; it must outlive the system, and its law must not change while
     // the system is used (Drive::epoch).
+    // `planes`: flat walls acting on the free grains (core/planes.hpp; a
+    // deposit's container), in the right-hand side and the Jacobian.
     GrainSystem(Dynamics dynamics, const BodyForces& terms, const ContactModel& law, const Grains& g,
-                const Box& box, double t0, Drive* drive = nullptr);
+                const Box& box, double t0, Drive* drive = nullptr, std::span<const Plane> planes = {});
 
     [[nodiscard]] std::int64_t size() const { return size_; }
     [[nodiscard]] std::int64_t free_grains() const { return n_; }
@@ -150,6 +157,7 @@ private:
     BodyForces terms_;
     ContactModel law_;
     Drive* drive_;
+    std::vector<Plane> planes_;
     int dofs_ = 0;
     std::int64_t n_ = 0, size_ = 0, dof_offset_ = 0;
     double t0_;

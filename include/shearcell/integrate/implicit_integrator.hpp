@@ -76,10 +76,10 @@ struct LedgerIntegrals {
 class ImplicitIntegrator {
 public:
     // Starts at time t0 (s) from the grains' state and the drive's (may be
-    // null; see GrainSystem). `nl` must be built for g.
+    // null; see GrainSystem) and the flat walls `planes`. `nl` must be built for g.
     ImplicitIntegrator(Dynamics dynamics, const BodyForces& terms, const ContactModel& law,
                        const ImplicitTolerances& tol, const Grains& g, const Box& box, const VerletList& nl,
-                       double t0, Drive* drive = nullptr);
+                       double t0, Drive* drive = nullptr, std::span<const Plane> planes = {});
     ~ImplicitIntegrator();
     ImplicitIntegrator(const ImplicitIntegrator&) = delete;
     ImplicitIntegrator& operator=(const ImplicitIntegrator&) = delete;

@@ -69,42 +69,44 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
             continue;
         }
         // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
+        // The new v and a are formed in registers and stored once.
         const Vec3d fa = body.free_acceleration<Gravity>(f + c);
         const double ux = Affine ? body.fluid_vx(x[c + 1]) : 0.0;
+        double nv[3] = {v[c], v[c + 1], v[c + 2]};
         if constexpr (Update && Explicit) {
             // Plain velocity-Verlet, the drag at the half-step velocity.
-            const double h[3] = {v[c] + half_dt * a[c], v[c + 1] + half_dt * a[c + 1], v[c + 2] + half_dt * a[c + 2]};
-            const Vec3d na = body.with_drag(fa, h, ux);
-            v[c] = h[0] + half_dt * na.x;
-            v[c + 1] = h[1] + half_dt * na.y;
-            v[c + 2] = h[2] + half_dt * na.z;
+            const double h[3] = {nv[0] + half_dt * a[c], nv[1] + half_dt * a[c + 1], nv[2] + half_dt * a[c + 2]};
+            const Vec3d ha = body.with_drag(fa, h, ux);
+            nv[0] = h[0] + half_dt * ha.x;
+            nv[1] = h[1] + half_dt * ha.y;
+            nv[2] = h[2] + half_dt * ha.z;
         } else if constexpr (Update) {
             if constexpr (Drag) {
                 // The trapezoidal rule solved for v_{n+1}: the drag is linear in v.
-                v[c] = (v[c] + half_dt * (a[c] + fa.x + b_over_m * ux)) * denom;
-                v[c + 1] = (v[c + 1] + half_dt * (a[c + 1] + fa.y)) * denom;
-                v[c + 2] = (v[c + 2] + half_dt * (a[c + 2] + fa.z)) * denom;
+                nv[0] = (nv[0] + half_dt * (a[c] + fa.x + b_over_m * ux)) * denom;
+                nv[1] = (nv[1] + half_dt * (a[c + 1] + fa.y)) * denom;
+                nv[2] = (nv[2] + half_dt * (a[c + 2] + fa.z)) * denom;
             } else {
-                v[c] += half_dt * (a[c] + fa.x);
-                v[c + 1] += half_dt * (a[c + 1] + fa.y);
-                v[c + 2] += half_dt * (a[c + 2] + fa.z);
+                nv[0] += half_dt * (a[c] + fa.x);
+                nv[1] += half_dt * (a[c + 1] + fa.y);
+                nv[2] += half_dt * (a[c + 2] + fa.z);
             }
         }
+        Vec3d na = fa;
         if constexpr (Drag) {
-            const Vec3d na = body.with_drag(fa, v + c, ux);
-            a[c] = na.x;
-            a[c + 1] = na.y;
-            a[c + 2] = na.z;
-            const Vec3d rel{v[c] - ux, v[c + 1], v[c + 2]};
+            na = body.with_drag(fa, nv, ux);
+            const Vec3d rel{nv[0] - ux, nv[1], nv[2]};
             drag_p += body.dissipation(rel);
             if constexpr (Affine) fluid_p += body.fluid_power(rel, ux);
-        } else {
-            a[c] = fa.x;
-            a[c + 1] = fa.y;
-            a[c + 2] = fa.z;
         }
-        v2 += v[c] * v[c] + v[c + 1] * v[c + 1] + v[c + 2] * v[c + 2];
-        check += v[c] + v[c + 1] + v[c + 2] + a[c] + a[c + 1] + a[c + 2];
+        v[c] = nv[0];
+        v[c + 1] = nv[1];
+        v[c + 2] = nv[2];
+        a[c] = na.x;
+        a[c + 1] = na.y;
+        a[c + 2] = na.z;
+        v2 += nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2];
+        check += nv[0] + nv[1] + nv[2] + na.x + na.y + na.z;
     }
     return {0.5 * m * v2, drag_p, fluid_p, driven_p, std::isfinite(check)};
 }

@@ -84,16 +84,6 @@ Structure classify(const std::vector<Neighbor>& nb) {
 
 }  // namespace
 
-const char* structure_name(Structure s) {
-    switch (s) {
-    case Structure::fcc: return "fcc";
-    case Structure::hcp: return "hcp";
-    case Structure::bcc: return "bcc";
-    case Structure::other: return "other";
-    }
-    return "?";
-}
-
 std::vector<Structure> classify_cna(const SpatialGrid& grid, const std::vector<std::uint32_t>& grains) {
     std::vector<Structure> out(grains.size(), Structure::other);
     std::vector<Neighbor> nb;

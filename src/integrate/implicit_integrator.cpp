@@ -33,7 +33,6 @@ struct ImplicitIntegrator::Impl {
     const VerletList* nl = nullptr;     // set only inside advance()
     CsrPattern pattern;                 // of the Jacobian, for the list build below
     std::int64_t pattern_build = -1;    // the list build the matrix pattern belongs to
-    ImplicitStats banked;               // counters from before the last CVodeReInit
     long pattern_rebuilds = 0, list_rebuilds = 0, restarts = 0, nnz = 0;
     bool fresh = true;                  // no step since the last (re)initialization
 
@@ -139,23 +138,6 @@ struct ImplicitIntegrator::Impl {
         });
     }
 
-    [[nodiscard]] ImplicitStats counters() const {
-        const sundials::Bdf::Counters b = bdf.counters();
-        ImplicitStats c;
-        c.steps = b.steps;
-        c.rhs_evals = b.rhs_evals;
-        c.error_test_failures = b.error_test_failures;
-        c.nonlinear_conv_failures = b.nonlinear_conv_failures;
-        void* m = bdf.mem();
-        CVodeGetNumNonlinSolvIters(m, &c.nonlinear_iters);
-        CVodeGetNumLinIters(m, &c.linear_iters);
-        CVodeGetNumJacEvals(m, &c.jac_evals);
-        CVodeGetNumLinSolvSetups(m, &c.factorizations);
-        return c;
-    }
-
-    void bank() { banked += counters(); }
-
     // Builds the list at CVODE's state (t, yy): positions scattered into g,
     // wrapped, no reordering; the displacement reference moves there.
     void rebuild(double t, const double* yy, Grains& g, const Box& box, VerletList& list) {
@@ -229,7 +211,6 @@ struct ImplicitIntegrator::Impl {
                 // fresh list and a smaller step.
                 double h_last = 0.0;
                 CVodeGetLastStep(m, &h_last);
-                bank();
                 N_VScale(1.0, y_prev.get(), bdf.y());
                 t_cur = t_prev;
                 rebuild(t_cur, bdf.y_data(), g, box, list);
@@ -293,8 +274,16 @@ LedgerIntegrals ImplicitIntegrator::integrals() const { return impl_->out_integr
 Dynamics ImplicitIntegrator::dynamics() const { return impl_->sys.dynamics(); }
 
 ImplicitStats ImplicitIntegrator::stats() const {
-    ImplicitStats s = impl_->banked;
-    s += impl_->counters();
+    const sundials::Bdf::Counters c = impl_->bdf.counters();
+    ImplicitStats s;
+    s.steps = c.steps;
+    s.rhs_evals = c.rhs_evals;
+    s.nonlinear_iters = c.nonlinear_iters;
+    s.nonlinear_conv_failures = c.nonlinear_conv_failures;
+    s.linear_iters = c.linear_iters;
+    s.jac_evals = c.jac_evals;
+    s.factorizations = c.linear_setups;
+    s.error_test_failures = c.error_test_failures;
     s.pattern_rebuilds = impl_->pattern_rebuilds;
     s.list_rebuilds = impl_->list_rebuilds;
     s.restarts = impl_->restarts;

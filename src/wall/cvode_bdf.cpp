@@ -36,13 +36,41 @@ void Bdf::attach(Matrix a, LinearSolver ls, CVLsJacFn jac, NonlinearSolver nls) 
     check(CVodeSetJacFn(mem(), jac), "CVodeSetJacFn");
 }
 
-Bdf::Counters Bdf::counters() const {
+void Bdf::reinit(double t) {
+    banked_ += current();
+    check(CVodeReInit(mem(), t, y()), "CVodeReInit");
+}
+
+Bdf::Counters& Bdf::Counters::operator+=(const Counters& o) {
+    steps += o.steps;
+    rhs_evals += o.rhs_evals;
+    error_test_failures += o.error_test_failures;
+    nonlinear_conv_failures += o.nonlinear_conv_failures;
+    nonlinear_iters += o.nonlinear_iters;
+    linear_iters += o.linear_iters;
+    jac_evals += o.jac_evals;
+    linear_setups += o.linear_setups;
+    return *this;
+}
+
+Bdf::Counters Bdf::current() const {
     Counters c;
     // The getters fail only on a null memory, which init() excludes.
-    CVodeGetNumSteps(mem(), &c.steps);
-    CVodeGetNumRhsEvals(mem(), &c.rhs_evals);
-    CVodeGetNumErrTestFails(mem(), &c.error_test_failures);
-    CVodeGetNumNonlinSolvConvFails(mem(), &c.nonlinear_conv_failures);
+    void* m = mem();
+    CVodeGetNumSteps(m, &c.steps);
+    CVodeGetNumRhsEvals(m, &c.rhs_evals);
+    CVodeGetNumErrTestFails(m, &c.error_test_failures);
+    CVodeGetNumNonlinSolvConvFails(m, &c.nonlinear_conv_failures);
+    CVodeGetNumNonlinSolvIters(m, &c.nonlinear_iters);
+    CVodeGetNumLinIters(m, &c.linear_iters);
+    CVodeGetNumJacEvals(m, &c.jac_evals);
+    CVodeGetNumLinSolvSetups(m, &c.linear_setups);
+    return c;
+}
+
+Bdf::Counters Bdf::counters() const {
+    Counters c = banked_;
+    c += current();
     return c;
 }
 

@@ -83,23 +83,25 @@ public:
     }
 
     [[nodiscard]] WallStats stats() const override {
-        WallStats out = banked_;
-        const WallStats now = current_counters();
-        out.steps += now.steps;
-        out.rhs_evals += now.rhs_evals;
-        out.jac_evals += now.jac_evals;
-        out.error_test_failures += now.error_test_failures;
-        out.nonlinear_conv_failures += now.nonlinear_conv_failures;
-        out.jac_evals = jac_evals_;
+        const sundials::Bdf::Counters c = bdf_.counters();
+        WallStats out;
+        out.steps = c.steps;
+        out.rhs_evals = c.rhs_evals;
+        out.error_test_failures = c.error_test_failures;
+        out.nonlinear_conv_failures = c.nonlinear_conv_failures;
+        out.jac_evals = jac_evals_;  // not CVODE's count: see Bdf::counters()
         out.advances = advances_;
         out.reinits = reinits_;
         return out;
     }
 
-    // Right after construction or reinit() CVODE's own counters are zero, so
-    // the saved totals become the bank.
     void restore_stats(const WallStats& saved) override {
-        banked_ = saved;
+        sundials::Bdf::Counters c;
+        c.steps = saved.steps;
+        c.rhs_evals = saved.rhs_evals;
+        c.error_test_failures = saved.error_test_failures;
+        c.nonlinear_conv_failures = saved.nonlinear_conv_failures;
+        bdf_.restore(c);
         jac_evals_ = saved.jac_evals;
         advances_ = saved.advances;
         reinits_ = saved.reinits;
@@ -108,10 +110,8 @@ public:
     [[nodiscard]] WallMethod method() const override { return WallMethod::cvode_bdf; }
 
 private:
-    // A fresh CVODE integration from (t_, state_). CVodeReInit zeroes CVODE's
-    // counters: bank them first.
+    // A fresh CVODE integration from (t_, state_).
     void restart_at_state() {
-        bank(current_counters());
         load_state_into_y();
         bdf_.reinit(t_);
     }
@@ -120,28 +120,6 @@ private:
         double* y = bdf_.y_data();
         y[0] = state_.s;
         if (n_ == 2) y[1] = state_.v;
-    }
-
-    // Not CVodeGetNumJacEvals: the linear solver's counters are reset only at the
-    // first step after CVodeReInit, so right after a re-initialization it still
-    // holds the previous integration's count (counted twice, once banked). The
-    // Jacobian callback counts its own calls instead.
-    [[nodiscard]] WallStats current_counters() const {
-        const sundials::Bdf::Counters c = bdf_.counters();
-        WallStats w;
-        w.steps = c.steps;
-        w.rhs_evals = c.rhs_evals;
-        w.error_test_failures = c.error_test_failures;
-        w.nonlinear_conv_failures = c.nonlinear_conv_failures;
-        return w;
-    }
-
-    void bank(const WallStats& c) {
-        banked_.steps += c.steps;
-        banked_.rhs_evals += c.rhs_evals;
-        banked_.jac_evals += c.jac_evals;
-        banked_.error_test_failures += c.error_test_failures;
-        banked_.nonlinear_conv_failures += c.nonlinear_conv_failures;
     }
 
     // y' = f(t, y). A non-finite rate is a recoverable failure (return 1): CVODE
@@ -176,7 +154,6 @@ private:
     int n_;  // 1 (overdamped: s) or 2 (inertial: s, ds/dt)
     sundials::Bdf bdf_;
     const LoadModel* load_ = nullptr;  // set only inside advance()
-    WallStats banked_;  // counters from before the last CVodeReInit
     long advances_ = 0;
     long reinits_ = 0;
     long jac_evals_ = 0;  // Jacobian callbacks, over all integrations

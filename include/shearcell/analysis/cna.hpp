@@ -23,8 +23,6 @@ namespace shearcell::analysis {
 
 enum class Structure : std::uint8_t { other = 0, fcc = 1, hcp = 2, bcc = 3 };
 
-[[nodiscard]] const char* structure_name(Structure s);
-
 // One label per entry of `grains` (indices into the grid's positions); `other`
 // where fewer than 14 grains lie within reach (half a periodic box).
 [[nodiscard]] std::vector<Structure> classify_cna(const SpatialGrid& grid, const std::vector<std::uint32_t>& grains);

@@ -55,14 +55,23 @@ public:
         return sundials::created(object, what, owner_);
     }
 
-    // Restarts at (t, y()): CVODE's history and counters are cleared.
-    void reinit(double t) { check(CVodeReInit(mem(), t, y()), "CVodeReInit"); }
+    // Restarts at (t, y()): CVODE's history is cleared.
+    void reinit(double t);
 
-    // The counters both owners read; they restart at zero after reinit().
+    // CVODE's counters over every integration since construction (or since
+    // restore()): CVODE zeroes its own at each re-initialization, so reinit()
+    // banks them first. The linear solver's (jac_evals, linear_iters,
+    // linear_setups) are zeroed only at the first step after it, so between a
+    // reinit() and that step they count the last integration twice; the wall
+    // counts its Jacobians itself for that reason.
     struct Counters {
         long steps = 0, rhs_evals = 0, error_test_failures = 0, nonlinear_conv_failures = 0;
+        long nonlinear_iters = 0, linear_iters = 0, jac_evals = 0, linear_setups = 0;
+        Counters& operator+=(const Counters& o);
     };
     [[nodiscard]] Counters counters() const;
+    // Continues the counts of a checkpointed run (call right after construction or reinit()).
+    void restore(const Counters& saved) { banked_ = saved; }
 
     // Before each CVode call: forget the last message and parked exception.
     void clear() {
@@ -87,6 +96,7 @@ public:
     }
 
 private:
+    [[nodiscard]] Counters current() const;  // this integration's
     static void on_error(int code, const char* module, const char* function, char* msg, void* self);
 
     const char* owner_;
@@ -100,6 +110,7 @@ private:
     CvodeMemory mem_;
     std::string last_message_;
     std::exception_ptr parked_;
+    Counters banked_;  // from the integrations before the last reinit()
 };
 
 }  // namespace shearcell::sundials

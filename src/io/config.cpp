@@ -7,6 +7,7 @@
 #include "shearcell/core/error.hpp"
 #include "config_table.hpp"
 
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -407,6 +408,17 @@ void check_consistency(const Config& c, std::string_view file) {
     } catch (const InputError& e) {
         throw InputError(std::string(file) + ": " + e.what());
     }
+    // Each law reads its own stiffness: a value given for the other law's would be ignored.
+    const Material defaults;
+    if (c.material.contact == HertzContact::name && c.material.stiffness != defaults.stiffness)
+        throw InputError(fmt::format("{}: material.stiffness = {} is the linear law's k; with material.contact = "
+                                     "\"hertz\" the stiffness is material.hertz_stiffness (k_h, N/m^1.5)",
+                                     file, c.material.stiffness));
+    if (c.material.contact == LinearSpring::name &&
+        (c.material.hertz_stiffness != defaults.hertz_stiffness || c.material.hertz_overlap != defaults.hertz_overlap))
+        throw InputError(fmt::format("{}: material.hertz_stiffness and material.hertz_overlap belong to the Hertz law; "
+                                     "set material.contact = \"hertz\" to use them, or material.stiffness for the "
+                                     "linear law", file));
     if (c.scene.kind == SceneKind::import && c.scene.import.file.empty())
         throw InputError(std::string(file) + ": scene.import.file = \"\": required when scene.kind = \"import\"");
 }

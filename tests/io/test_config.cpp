@@ -351,3 +351,16 @@ TEST_CASE("every shipped config loads: demo, cell, examples and the paper's set"
     }
     CHECK(n >= 30);  // demo, cell, examples/box and bed, 24 paper configs, the relax and g = 0 variants
 }
+
+TEST_CASE("a stiffness given for the other contact law is refused, not ignored", "[config]") {
+    CHECK_THROWS_WITH(parse("[material]\ncontact = \"hertz\"\nstiffness = 1000.0\n"),
+                      Contains("configs/x.toml") && Contains("material.stiffness = 1000") &&
+                          Contains("material.hertz_stiffness"));
+    CHECK_THROWS_WITH(parse("[material]\nhertz_stiffness = 1e5\n"),
+                      Contains("material.hertz_stiffness") && Contains("material.contact = \"hertz\""));
+    CHECK_THROWS_WITH(parse("[material]\nhertz_overlap = 0.02\n"), Contains("belong to the Hertz law"));
+    // Each law with its own key is accepted.
+    CHECK(parse("[material]\ncontact = \"hertz\"\nhertz_stiffness = 1e5\nhertz_overlap = 0.02\n").material.hertz_stiffness ==
+          1e5);
+    CHECK(parse("[material]\nstiffness = 1000.0\n").material.stiffness == 1000.0);
+}

@@ -23,7 +23,10 @@ target_compile_options(shearcell_options INTERFACE
   -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
   # errno is never read; without this every sqrt in the pair loop carries a
   # branch to the errno-setting libm call.
-  -fno-math-errno)
+  -fno-math-errno
+  # No fused multiply-adds the compiler chooses per loop (only -march=native
+  # could): the serial and the threaded force pass must round alike.
+  -ffp-contract=off)
 if(SHEARCELL_NATIVE)
   target_compile_options(shearcell_options INTERFACE -O3 -march=native)
 endif()
@@ -58,12 +61,14 @@ add_library(voro::voro UNKNOWN IMPORTED)
 set_target_properties(voro::voro PROPERTIES
   IMPORTED_LOCATION "${VORO_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${VORO_INCLUDE_DIR}")
-# OpenMP (threads) is not used yet: it is found and linked by the code that will use it.
+# OpenMP: the threaded contact-force pass (contact/pair_loop.hpp).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 # ---- the library ------------------------------------------------------------
 add_library(shearcell_lib STATIC
   src/core/grains.cpp
   src/core/derived.cpp
+  src/core/threads.cpp
   src/core/packing.cpp
   src/core/scene.cpp
   src/core/engine.cpp
@@ -124,7 +129,7 @@ add_library(shearcell_lib STATIC
 target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(shearcell_lib
-  PUBLIC Eigen3::Eigen fmt::fmt
+  PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5
           # the bottom-wall load law (src/wall/cvode_wall.cpp); dense 1x1/2x2 Newton systems
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
@@ -135,7 +140,7 @@ target_link_libraries(shearcell_lib
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared)
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
-set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno")
+set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno -ffp-contract=off -fopenmp")
 if(SHEARCELL_NATIVE)
   string(APPEND _flags " -O3 -march=native")
 endif()

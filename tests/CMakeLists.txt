@@ -18,6 +18,7 @@ add_executable(shearcell_tests
   core/test_collision_energy.cpp
   core/test_observables.cpp
   core/test_body_forces.cpp
+  core/test_threads.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   cell/test_roughness.cpp

@@ -5,6 +5,7 @@
 
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/core/packing.hpp"
 
 #include <algorithm>
@@ -42,11 +43,8 @@ double quick_throughput(const Material& material, double dt) {
 int bench_command(const BenchOptions& opt) {
     if (opt.grains < 20) throw InputError(fmt::format("bench: --grains {} is too few (at least 20)", opt.grains));
     if (opt.steps < 1 || opt.repeat < 1) throw InputError("bench: --steps and --repeat must be >= 1");
-    if (opt.threads < 1) throw InputError(fmt::format("bench: --threads {} must be >= 1", opt.threads));
-    // The engine is single-threaded in this version; say so rather than time
-    // one thread under another name.
-    if (opt.threads > 1)
-        throw InputError(fmt::format("bench: --threads {}: the engine runs on one thread in this version", opt.threads));
+    if (opt.threads < 0) throw InputError(fmt::format("bench: --threads {} must be >= 1", opt.threads));
+    const int threads = opt.threads > 0 ? opt.threads : default_threads();
     Scene scene;
     scene.material = Material{};  // the paper's Table I
     scene.gravity = 0.0;
@@ -57,12 +55,14 @@ int bench_command(const BenchOptions& opt) {
         random_packing(scene.grains, scene.box, scene.material, 1e-6, opt.seed, 1e-5);
     const double pack_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count();
 
-    const EngineSettings settings{2.0 / 45600.0, 0.1 * scene.material.diameter, 0.2, 0.5};
+    EngineSettings settings{2.0 / 45600.0, 0.1 * scene.material.diameter, 0.2, 0.5};
+    settings.threads = threads;
     fmt::print("bench: {} free grains, phi = {:.3f}, periodic box, k = {} N/m, dt = {:.4g} s, skin = 0.1 d\n",
                opt.grains, opt.volume_fraction, scene.material.stiffness, settings.dt);
     fmt::print("bench: packing relaxed in {} FIRE iterations ({:.2f} s), max overlap {:.2e} d\n",
                pack.fire_iterations, pack_s, pack.max_overlap);
-    fmt::print("bench: build {}; threads {}\n", SHEARCELL_BUILD_FLAGS, opt.threads);
+    // Threaded: the contact-force pass; the kick, drift and list builds run on one.
+    fmt::print("bench: build {}; threads {} (contact forces)\n", SHEARCELL_BUILD_FLAGS, threads);
 
     // FIRE relaxes the packing only to 1e-2 d (it is slow near jamming). A quench
     // with 100x the paper's drag (overdamped: k / b = 5e3 1/s) then removes the

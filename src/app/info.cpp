@@ -3,6 +3,7 @@
 // a warning when dt is too large a fraction of the collision time.
 #include "shearcell/app/commands.hpp"
 
+#include "shearcell/core/threads.hpp"
 #include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/derived.hpp"
 #include "shearcell/core/material.hpp"
@@ -132,6 +133,8 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
                    m.mass, m.diameter, m.stiffness, m.drag, cfg.forces.gravity);
     fmt::print("  time step dt = {:.4g} s, {} steps ({:.4g} s simulated)\n", cfg.time.dt, cfg.time.steps,
                cfg.time.dt * static_cast<double>(cfg.time.steps));
+    fmt::print("  threads {} (the contact forces; OMP_NUM_THREADS or run --threads; the results do not depend on it)\n",
+               default_threads());
     fmt::print("derived numbers:\n");
     fmt::print("  collision time t_c = pi/sqrt(2k/m)     {:.4g} s\n", dn.collision_time);
     fmt::print("  steps per collision t_c/dt             {:.3g}\n", dn.steps_per_collision);

@@ -1,6 +1,7 @@
 // The command line, kept thin: parse arguments, call one command, print errors.
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/core/observables.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/protocol/cell_columns.hpp"
@@ -92,7 +93,7 @@ int main(int argc, char** argv) {
     val_cmd->add_flag("--full", val_full, "The sizes a paper needs")->excludes("--quick");
     val_cmd->add_option("--out", val.out, "Output directory")->capture_default_str();
     val_cmd->add_option("--known-failures", val.known_failures,
-                        "File of criteria known to fail (study | criterion | reason): reported, not counted")
+                        "File of criteria known to fail (study.id | reason): reported, not counted")
         ->check(CLI::ExistingFile);
     val_cmd->add_option("--jobs", val.jobs,
                         "Processes for the seeds of a study that runs independent seeds (quasistatic); "
@@ -100,8 +101,16 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
 
+    int threads = 0;
+    for (CLI::App* c : {run_cmd, val_cmd})
+        c->add_option("--threads", threads,
+                      "Threads of the contact-force pass (default: OMP_NUM_THREADS, else 1); the results do not "
+                      "depend on it")
+            ->check(CLI::Range(1, 1024));
+
     CLI11_PARSE(app, argc, argv);
     try {
+        if (threads > 0) set_default_threads(threads);
         if (*run_cmd) return run_command(run);
         if (*info_cmd) return info_command(info_config, info_overrides);
         if (*bench_cmd) return bench_command(bench);

@@ -1,6 +1,7 @@
 #include "shearcell/core/engine.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/integrate/overdamped.hpp"
 
 #include <algorithm>
@@ -26,7 +27,9 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
               settings.drag_scheme},
       law_(make_contact_model(scene_.material)),
       nl_(scene_.material.diameter, settings.skin),
-      drive_(std::move(drive)) {}
+      drive_(std::move(drive)) {
+    threads_ = settings.threads > 0 ? settings.threads : default_threads();
+}
 
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
     : Engine(std::move(scene), settings, std::move(drive), Unstarted{}) {
@@ -165,7 +168,9 @@ EngineState Engine::state() const {
 }
 
 void Engine::update_contacts() {
-    contacts_ = with_law(law_, [&](const auto& law) { return compute_contacts(law, nl_, scene_.grains.x, scene_.grains.f); });
+    contacts_ = with_law(law_, [&](const auto& law) {
+        return compute_contacts(law, nl_, scene_.grains.x, scene_.grains.f, contact_buffers_, threads_);
+    });
     if (!scene_.planes.empty()) {
         const PlaneStats ps = add_plane_forces(scene_.planes, law_, scene_.grains, scene_.grains.f);
         contacts_.energy += ps.energy;

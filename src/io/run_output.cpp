@@ -1,6 +1,7 @@
 #include "shearcell/io/run_output.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 
 #include <fmt/format.h>
 
@@ -154,6 +155,9 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     // Overwritten by finish() or the destructor; still "running" in the .tmp
     // of a killed process.
     root.set_attr("status", "running");
+    // The threads of the contact-force pass (core/threads.hpp): a fact of the
+    // run, not of its results, so not in the config.
+    root.set_attr("threads", default_threads());
     root.write_string("config", info.resolved_config);
 
     const h5::Group ts = root.create_group("timeseries");
@@ -234,6 +238,7 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     root.remove("checkpoint");
     root.set_attr("status", "running");
     root.set_attr("resumed_from", from.checkpoint.filename().string());
+    root.set_attr("threads", default_threads());  // this part's
     rows_ = root.open_group("timeseries").shape(columns_.front()).front();
     const h5::Group frames = root.open_group("frames");
     for (const std::string& name : frames.members()) {

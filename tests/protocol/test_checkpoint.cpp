@@ -7,6 +7,7 @@
 // they promise. tests/cli/kill_resume.sh does the same with a real kill -9.
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "support/messages.hpp"
@@ -14,6 +15,7 @@
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
+#include <fmt/format.h>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -213,4 +215,32 @@ TEST_CASE("the timeline runs shear:N and relax phases in order, one row per cycl
     CHECK(s["kinetic"][3] < s["kinetic"][2]);                 // at rest after relax
     CHECK(test::first_non_finite(s).empty());
     CHECK(!fs::exists(checkpoint_path(dir / "out")));         // checkpoint_every = 0 writes none
+}
+
+TEST_CASE("a cell run repeats to the bit with 1, 2 and 3 threads, and resumes exactly on another count",
+          "[protocol][checkpoint][threads]") {
+    const fs::path dir = test::scratch_dir("checkpoint_threads");
+    const fs::path cfg = test::write_file(
+        dir / "cell.toml", test::small_cell + "amplitude = 0.1\ncycles = 2\ncheckpoint_every = 1\nframe_every = 1\n");
+    struct Restore {
+        ~Restore() { set_default_threads(1); }
+    } restore;
+    for (const int threads : {1, 2, 3}) {
+        set_default_threads(threads);
+        REQUIRE(run_command(options(cfg, dir / fmt::format("t{}", threads))) == 0);
+    }
+    CHECK(first_difference(dir / "t1" / "run.h5", dir / "t2" / "run.h5") == "");
+    CHECK(first_difference(dir / "t1" / "run.h5", dir / "t3" / "run.h5") == "");
+    {
+        const h5::File f(dir / "t3" / "run.h5", h5::File::Mode::read_only);
+        CHECK(f.root().attr_int("threads") == 3);
+    }
+    // Halted on two threads, resumed on three: the same run.
+    set_default_threads(2);
+    RunOptions halt = options(cfg, dir / "mixed");
+    halt.halt_after_cycle = 1;
+    REQUIRE(run_command(halt) == 0);
+    set_default_threads(3);
+    REQUIRE(run_command(resume(cfg, dir / "mixed")) == 0);
+    CHECK(first_difference(dir / "t1" / "run.h5", dir / "mixed" / "run.h5") == "");
 }

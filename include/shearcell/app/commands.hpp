@@ -26,7 +26,7 @@ struct BenchOptions {
     std::int64_t grains = 5000;
     std::int64_t steps = 2000;
     int repeat = 5;
-    int threads = 1;
+    int threads = 0;  // 0: default_threads() (core/threads.hpp)
     double volume_fraction = 0.645;  // jammed: see notes/performance.md
     std::uint64_t seed = 1;
 };

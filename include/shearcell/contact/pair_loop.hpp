@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <utility>
+#include <vector>
 
 namespace shearcell {
 
@@ -68,9 +69,11 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl,
     const auto n = static_cast<std::size_t>(x.cols());
 
     detail::PairAccumulator acc;
+    double energy = 0.0;  // summed row by row, as the threaded pass below does
     for (std::size_t i = 0; i < n; ++i) {
         const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
         acc.fxi = acc.fyi = acc.fzi = 0.0;
+        acc.energy = 0.0;
         const std::int64_t kshift = nl.shifted(i), kend = nl.end(i);
         for (std::int64_t k = nl.begin(i); k < kshift; ++k) {
             const std::size_t j = nb[k];
@@ -84,10 +87,139 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl,
         fp[3 * i] += acc.fxi;
         fp[3 * i + 1] += acc.fyi;
         fp[3 * i + 2] += acc.fzi;
+        energy += acc.energy;
     }
     ContactStats st;
-    st.energy = acc.energy;
+    st.energy = energy;
     st.max_overlap = acc.max_overlap;
+    return st;
+}
+
+// The buffers of the threaded pass (rebuilt with the list): each pair's force,
+// stored by its partner grain (grain g's entries are contiguous, in ascending
+// pair order), and each row's sum.
+struct ContactBuffers {
+    std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain
+    std::vector<double> row_force;            // 3 per grain: the sum over its own row
+    std::vector<double> row_energy, row_overlap;
+    std::vector<std::int64_t> pair_slot;      // pair k -> its entry in partner_force
+    std::vector<std::int64_t> partner_begin;  // n + 1: grain g's entries as the partner
+    std::vector<std::int64_t> partner_split;  // n: the first of them in a row after g's own
+    std::int64_t build = -1;                  // the list build the index belongs to
+
+    void index(const VerletList& nl, std::size_t n) {
+        const std::uint32_t* nb = nl.neighbors();
+        const auto pairs = static_cast<std::int64_t>(nl.pairs());
+        partner_begin.assign(n + 1, 0);
+        for (std::int64_t k = 0; k < pairs; ++k) ++partner_begin[nb[k] + 1];
+        for (std::size_t g = 0; g < n; ++g) partner_begin[g + 1] += partner_begin[g];
+        pair_slot.resize(static_cast<std::size_t>(pairs));
+        partner_split.assign(n, -1);
+        std::vector<std::int64_t> next(partner_begin.begin(), partner_begin.end() - 1);
+        std::size_t row = 0;
+        for (std::int64_t k = 0; k < pairs; ++k) {
+            while (k >= nl.end(row)) ++row;
+            const std::uint32_t g = nb[k];
+            // Pairs come in ascending k: the first of g's in a row after g's own starts the second part.
+            if (partner_split[g] < 0 && row > g) partner_split[g] = next[g];
+            pair_slot[static_cast<std::size_t>(k)] = next[g]++;
+        }
+        for (std::size_t g = 0; g < n; ++g)
+            if (partner_split[g] < 0) partner_split[g] = partner_begin[g + 1];
+        partner_force.resize(3 * static_cast<std::size_t>(pairs));
+        row_force.resize(3 * n);
+        row_energy.resize(n);
+        row_overlap.resize(n);
+        build = nl.builds();
+    }
+};
+
+// compute_contacts on `threads` threads, with the same result to the bit for
+// every thread count, the serial loop's included: the pair forces are computed
+// row by row into a buffer (rows in parallel), then each grain gathers its
+// forces in the order the serial loop adds them (the partners' rows before
+// its own, its own row's sum, the rows after), and the energy is summed over
+// rows in order. Needs OpenMP; without it this runs on one thread.
+template <ContactLaw Law>
+ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
+                              Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
+    if (threads <= 1) return compute_contacts(law, nl, x, f);
+    const Law lw = law;
+    const auto n = static_cast<std::int64_t>(x.cols());
+    if (buf.build != nl.builds() || buf.row_energy.size() != static_cast<std::size_t>(n) ||
+        buf.partner_force.size() != 3 * nl.pairs())
+        buf.index(nl, static_cast<std::size_t>(n));
+    f.resize(3, x.cols());
+    const double* xp = x.data();
+    double* fp = f.data();
+    const std::uint32_t* nb = nl.neighbors();
+    const std::uint8_t* codes = nl.codes();
+    const double* shift = nl.shift_table();
+    double* pf = buf.partner_force.data();
+    const std::int64_t* slot = buf.pair_slot.data();
+    double* rf = buf.row_force.data();
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(static)
+        for (std::int64_t i = 0; i < n; ++i) {
+            const auto ui = static_cast<std::size_t>(i);
+            const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
+            double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
+            const std::int64_t kshift = nl.shifted(ui), kend = nl.end(ui);
+            for (std::int64_t k = nl.begin(ui); k < kend; ++k) {
+                const std::size_t j = nb[k];
+                double dx = xi - xp[3 * j], dy = yi - xp[3 * j + 1], dz = zi - xp[3 * j + 2];
+                if (k >= kshift) {
+                    const double* sh = shift + 3 * codes[k];
+                    dx = xi - xp[3 * j] - sh[0];
+                    dy = yi - xp[3 * j + 1] - sh[1];
+                    dz = zi - xp[3 * j + 2] - sh[2];
+                }
+                const PairForce p = lw(dx * dx + dy * dy + dz * dz);
+                const double fx = p.f_over_r * dx, fy = p.f_over_r * dy, fz = p.f_over_r * dz;
+                double* dst = pf + 3 * slot[k];
+                dst[0] = fx;
+                dst[1] = fy;
+                dst[2] = fz;
+                fxi += fx;
+                fyi += fy;
+                fzi += fz;
+                e += p.energy;
+                mo = mo > p.overlap ? mo : p.overlap;
+            }
+            rf[3 * i] = fxi;
+            rf[3 * i + 1] = fyi;
+            rf[3 * i + 2] = fzi;
+            buf.row_energy[ui] = e;
+            buf.row_overlap[ui] = mo;
+        }
+#pragma omp for schedule(static)
+        for (std::int64_t g = 0; g < n; ++g) {
+            const auto ug = static_cast<std::size_t>(g);
+            double fx = 0.0, fy = 0.0, fz = 0.0;
+            for (std::int64_t p = buf.partner_begin[ug]; p < buf.partner_split[ug]; ++p) {
+                fx -= pf[3 * p];
+                fy -= pf[3 * p + 1];
+                fz -= pf[3 * p + 2];
+            }
+            fx += rf[3 * g];
+            fy += rf[3 * g + 1];
+            fz += rf[3 * g + 2];
+            for (std::int64_t p = buf.partner_split[ug]; p < buf.partner_begin[ug + 1]; ++p) {
+                fx -= pf[3 * p];
+                fy -= pf[3 * p + 1];
+                fz -= pf[3 * p + 2];
+            }
+            fp[3 * g] = fx;
+            fp[3 * g + 1] = fy;
+            fp[3 * g + 2] = fz;
+        }
+    }
+    ContactStats st;
+    for (std::int64_t i = 0; i < n; ++i) {
+        st.energy += buf.row_energy[static_cast<std::size_t>(i)];
+        st.max_overlap = std::max(st.max_overlap, buf.row_overlap[static_cast<std::size_t>(i)]);
+    }
     return st;
 }
 

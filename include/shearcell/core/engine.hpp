@@ -61,6 +61,9 @@ struct EngineSettings {
     IntegratorMethod method = IntegratorMethod::verlet;
     Dynamics dynamics = Dynamics::inertial;
     ImplicitTolerances tolerances{};  // cvode_bdf only
+    // Threads of the contact-force pass (contact/pair_loop.hpp); every count
+    // gives the same result to the bit. 0: default_threads() (core/threads.hpp).
+    int threads = 0;
 };
 
 // Owns the implicit integrator. CVODE's state cannot be cloned, so copying an
@@ -145,6 +148,7 @@ public:
     // computed on first use after each step: the force loop does not count).
     [[nodiscard]] const ContactStats& contacts() const;
     [[nodiscard]] const VerletList& neighbors() const { return nl_; }
+    [[nodiscard]] int threads() const { return threads_; }
     // The largest overlap (in d) at any step end since the last take_peak_overlap()
     // (grain pairs, and the scene's and the drive's flat walls): exact, from
     // every step's force loop. Returns it and starts over from 0.
@@ -195,6 +199,8 @@ private:
     VerletList nl_;
     EnergyLedger ledger_;
     ContactStats contacts_;              // from the force loop: energy, max overlap
+    int threads_ = 1;                    // of the contact-force pass (settings.threads resolved)
+    ContactBuffers contact_buffers_;     // the threaded force pass's (threads_ > 1)
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};

@@ -1,0 +1,37 @@
+#include "shearcell/core/threads.hpp"
+
+#include "shearcell/core/error.hpp"
+
+#include <charconv>
+#include <cstdlib>
+#include <cstring>
+#include <fmt/format.h>
+
+namespace shearcell {
+
+namespace {
+
+constexpr int max_threads = 1024;
+int chosen = 0;  // 0: not set
+
+int from_environment() {
+    const char* s = std::getenv("OMP_NUM_THREADS");
+    if (s == nullptr) return 1;
+    int n = 0;
+    const char* end = s + std::strlen(s);
+    const auto r = std::from_chars(s, end, n);
+    // OpenMP allows a list ("4,2" for nested levels): the first entry counts.
+    if (r.ec != std::errc{} || (r.ptr != end && *r.ptr != ',') || n < 1) return 1;
+    return n > max_threads ? max_threads : n;
+}
+
+}  // namespace
+
+int default_threads() { return chosen > 0 ? chosen : from_environment(); }
+
+void set_default_threads(int n) {
+    if (n < 1 || n > max_threads) throw InputError(fmt::format("--threads {}: must be 1 to {}", n, max_threads));
+    chosen = n;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,91 @@
+// The threaded contact-force pass (contact/pair_loop.hpp) gives the serial
+// loop's result to the bit, for any thread count: the forces are gathered per
+// grain in the serial loop's order, the energy is summed over rows in order.
+// A box run then repeats to the bit with 1, 2 and 3 threads (the cell run's
+// test is in tests/protocol/test_checkpoint.cpp).
+#include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/engine.hpp"
+#include "shearcell/core/packing.hpp"
+#include "shearcell/core/threads.hpp"
+#include "support/scenes.hpp"
+
+#include <catch2/catch.hpp>
+#include <cstring>
+
+using namespace shearcell;
+using namespace shearcell::test;
+
+namespace {
+
+bool same_bits(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+    return a.cols() == b.cols() && std::memcmp(a.data(), b.data(), sizeof(double) * 3 * static_cast<std::size_t>(a.cols())) == 0;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST_CASE("threads: the threaded force pass equals the serial loop to the bit", "[threads][contact]") {
+    // A compressed random packing (overlaps up to 5e-2 d, every grain in
+    // contact), some pairs across periodic faces, and some grains fixed.
+    Scene s = dense_packing(400, 0.64, 5e-2, 3);
+    for (std::size_t i = 0; i < 20; ++i) s.grains.role[i] = Role::fixed;
+    VerletList nl(s.material.diameter, 0.1 * s.material.diameter);
+    nl.build(s.grains, s.box);
+    const LinearSpring law{s.material.stiffness, s.material.diameter};
+    Eigen::Matrix3Xd f1;
+    const ContactStats serial = compute_contacts(law, nl, s.grains.x, f1);
+    CHECK(serial.max_overlap > 1e-2);
+    ContactBuffers buf;
+    for (const int threads : {2, 3, 4}) {
+        Eigen::Matrix3Xd ft;
+        const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, threads);
+        INFO(threads << " threads");
+        CHECK(same_bits(f1, ft));
+        CHECK(same_bits(serial.energy, st.energy));
+        CHECK(same_bits(serial.max_overlap, st.max_overlap));
+    }
+    // Moved grains (no rebuild): the index is reused and the result still matches.
+    s.grains.x.array() += 1e-3 * s.material.diameter;
+    const ContactStats moved = compute_contacts(law, nl, s.grains.x, f1);
+    Eigen::Matrix3Xd ft;
+    const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, 2);
+    CHECK(same_bits(f1, ft));
+    CHECK(same_bits(moved.energy, st.energy));
+}
+
+TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threads", "[threads][engine]") {
+    Scene s = dense_packing(300, 0.62, 1e-2, 5);
+    s.material.drag = 1.28e-3;
+    s.fluid = Fluid{FluidModel::affine, 2.0, 0.01};
+    random_velocities(s.grains, 2e-2, 9);
+    Eigen::Matrix3Xd x1, v1;
+    double spring1 = 0.0;
+    for (const int threads : {1, 2, 3}) {
+        EngineSettings st = settings(2.0 / 45600.0, 0.1 * s.material.diameter);
+        st.threads = threads;
+        Engine e(s, st);
+        CHECK(e.threads() == threads);
+        e.run(400);  // several list rebuilds
+        CHECK(e.neighbors().builds() > 2);
+        if (threads == 1) {
+            x1 = e.grains().x;
+            v1 = e.grains().v;
+            spring1 = e.ledger().spring;
+            continue;
+        }
+        INFO(threads << " threads");
+        CHECK(same_bits(x1, e.grains().x));
+        CHECK(same_bits(v1, e.grains().v));
+        CHECK(same_bits(spring1, e.ledger().spring));
+    }
+}
+
+TEST_CASE("threads: the default comes from --threads, else OMP_NUM_THREADS, else 1", "[threads]") {
+    CHECK(default_threads() >= 1);
+    set_default_threads(3);
+    CHECK(default_threads() == 3);
+    CHECK_THROWS(set_default_threads(0));
+    set_default_threads(1);
+    CHECK(default_threads() == 1);
+}

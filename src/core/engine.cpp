@@ -29,6 +29,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
     threads_ = settings.threads > 0 ? settings.threads : default_threads();
+    params_.threads = threads_;
 }
 
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)

@@ -1,8 +1,70 @@
 #include "shearcell/integrate/verlet.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace shearcell {
+
+namespace {
+
+// The step's per-grain loops run over fixed blocks of grains, on p.threads
+// threads; each block's sums are taken in grain order and the blocks' sums in
+// block order, so every thread count (one included) gives the same bits. The
+// static schedule hands each thread about the grains whose contact rows it
+// computes (contact/pair_loop.hpp), so their data stay in its cache.
+constexpr std::size_t kBlock = 512;
+
+template <class Sums, class Fn>
+Sums blocked(std::size_t n, int threads, Fn&& block) {
+    const auto blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
+    Sums total{};
+    if (threads <= 1 || blocks <= 1) {
+        for (std::int64_t b = 0; b < blocks; ++b)
+            total += block(static_cast<std::size_t>(b) * kBlock, std::min(n, static_cast<std::size_t>(b + 1) * kBlock));
+        return total;
+    }
+    std::vector<Sums> part(static_cast<std::size_t>(blocks));
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::int64_t b = 0; b < blocks; ++b)
+        part[static_cast<std::size_t>(b)] =
+            block(static_cast<std::size_t>(b) * kBlock, std::min(n, static_cast<std::size_t>(b + 1) * kBlock));
+    for (const Sums& s : part) total += s;
+    return total;
+}
+
+struct DriftSums {
+    double max2 = 0.0, sum_y = 0.0, check = 0.0;
+    DriftSums& operator+=(const DriftSums& o) {
+        max2 = o.max2 > max2 ? o.max2 : max2;
+        sum_y += o.sum_y;
+        check += o.check;
+        return *this;
+    }
+};
+
+struct KickSums {
+    double v2 = 0.0, drag_p = 0.0, fluid_p = 0.0, driven_p = 0.0, check = 0.0;
+    KickSums& operator+=(const KickSums& o) {
+        v2 += o.v2;
+        drag_p += o.drag_p;
+        fluid_p += o.fluid_p;
+        driven_p += o.driven_p;
+        check += o.check;
+        return *this;
+    }
+};
+
+double sum_heights(const Grains& g, const Box& box, std::size_t lo, std::size_t hi) {
+    const double ly = box.length().y();
+    double sum_y = 0.0;
+    for (std::size_t i = lo; i < hi; ++i)
+        if (g.role[i] == Role::free) sum_y += g.x(1, static_cast<Eigen::Index>(i)) + g.image(1, static_cast<Eigen::Index>(i)) * ly;
+    return sum_y;
+}
+
+}  // namespace
 
 DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, const StepParams& p) {
     const double dt = p.dt, half_dt2 = 0.5 * p.dt * p.dt;
@@ -14,33 +76,38 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
     const int* img = g.image.data();
     double* s = since_build.data();
     const bool has_gravity = p.body.gravity != 0.0;  // no gravity term (nor its energy) at g = 0
-    double max2 = 0.0, sum_y = 0.0, check = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const Role r = g.role[i];
-        if (r == Role::fixed || (r == Role::driven && !p.move_driven)) continue;
-        // Free grains: x += v dt + a dt^2 / 2. Driven grains: prescribed velocity.
-        const double h = r == Role::free ? half_dt2 : 0.0;
-        const std::size_t c = 3 * i;
-        const double dx = v[c] * dt + a[c] * h, dy = v[c + 1] * dt + a[c + 1] * h, dz = v[c + 2] * dt + a[c + 2] * h;
-        x[c] += dx;
-        x[c + 1] += dy;
-        x[c + 2] += dz;
-        s[c] += dx;
-        s[c + 1] += dy;
-        s[c + 2] += dz;
-        const double d2 = s[c] * s[c] + s[c + 1] * s[c + 1] + s[c + 2] * s[c + 2];
-        max2 = d2 > max2 ? d2 : max2;
-        check += x[c] + x[c + 1] + x[c + 2];
-        if (has_gravity && r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
-    }
-    return {max2, p.body.potential(sum_y), std::isfinite(check)};
+    const bool move_driven = p.move_driven;
+    const Role* role = g.role.data();
+    // Captured by value: stores through x and s cannot alias the constants then.
+    const DriftSums t = blocked<DriftSums>(n, p.threads, [=](std::size_t lo, std::size_t hi) {
+        double max2 = 0.0, sum_y = 0.0, check = 0.0;  // locals, as in kick
+        for (std::size_t i = lo; i < hi; ++i) {
+            const Role r = role[i];
+            if (r == Role::fixed || (r == Role::driven && !move_driven)) continue;
+            // Free grains: x += v dt + a dt^2 / 2. Driven grains: prescribed velocity.
+            const double h = r == Role::free ? half_dt2 : 0.0;
+            const std::size_t c = 3 * i;
+            const double dx = v[c] * dt + a[c] * h, dy = v[c + 1] * dt + a[c + 1] * h, dz = v[c + 2] * dt + a[c + 2] * h;
+            x[c] += dx;
+            x[c + 1] += dy;
+            x[c + 2] += dz;
+            s[c] += dx;
+            s[c + 1] += dy;
+            s[c + 2] += dz;
+            const double d2 = s[c] * s[c] + s[c + 1] * s[c + 1] + s[c + 2] * s[c + 2];
+            max2 = d2 > max2 ? d2 : max2;
+            check += x[c] + x[c + 1] + x[c + 2];
+            if (has_gravity && r == Role::free) sum_y += x[c + 1] + img[c + 1] * ly;
+        }
+        return DriftSums{max2, sum_y, check};
+    });
+    return {t.max2, p.body.potential(t.sum_y), std::isfinite(t.check)};
 }
 
 double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
-    const double ly = box.length().y();
+    // In drift()'s blocks, so the two agree to the bit on the same state.
     double sum_y = 0.0;
-    for (Eigen::Index i = 0; i < g.cols(); ++i)
-        if (g.role[static_cast<std::size_t>(i)] == Role::free) sum_y += g.x(1, i) + g.image(1, i) * ly;
+    for (std::size_t lo = 0; lo < g.size(); lo += kBlock) sum_y += sum_heights(g, box, lo, std::min(g.size(), lo + kBlock));
     return p.body.potential(sum_y);
 }
 
@@ -60,55 +127,61 @@ KickResult kick_impl(Grains& g, const StepParams& p) {
     const double* f = g.f.data();
     double* v = g.v.data();
     double* a = g.a.data();
-    double v2 = 0.0, drag_p = 0.0, fluid_p = 0.0, driven_p = 0.0, check = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::size_t c = 3 * i;
-        const Role r = g.role[i];
-        if (r != Role::free) {
-            if (r == Role::driven) driven_p -= f[c] * v[c] + f[c + 1] * v[c + 1] + f[c + 2] * v[c + 2];
-            continue;
-        }
-        // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
-        // The new v and a are formed in registers and stored once.
-        const Vec3d fa = body.free_acceleration<Gravity>(f + c);
-        const double ux = Affine ? body.fluid_vx(x[c + 1]) : 0.0;
-        double nv[3] = {v[c], v[c + 1], v[c + 2]};
-        if constexpr (Update && Explicit) {
-            // Plain velocity-Verlet, the drag at the half-step velocity.
-            const double h[3] = {nv[0] + half_dt * a[c], nv[1] + half_dt * a[c + 1], nv[2] + half_dt * a[c + 2]};
-            const Vec3d ha = body.with_drag(fa, h, ux);
-            nv[0] = h[0] + half_dt * ha.x;
-            nv[1] = h[1] + half_dt * ha.y;
-            nv[2] = h[2] + half_dt * ha.z;
-        } else if constexpr (Update) {
-            if constexpr (Drag) {
-                // The trapezoidal rule solved for v_{n+1}: the drag is linear in v.
-                nv[0] = (nv[0] + half_dt * (a[c] + fa.x + b_over_m * ux)) * denom;
-                nv[1] = (nv[1] + half_dt * (a[c + 1] + fa.y)) * denom;
-                nv[2] = (nv[2] + half_dt * (a[c + 2] + fa.z)) * denom;
-            } else {
-                nv[0] += half_dt * (a[c] + fa.x);
-                nv[1] += half_dt * (a[c + 1] + fa.y);
-                nv[2] += half_dt * (a[c + 2] + fa.z);
+    const Role* role = g.role.data();
+    // Captured by value: stores through v and a cannot alias the constants then.
+    const KickSums t = blocked<KickSums>(n, p.threads, [=](std::size_t lo, std::size_t hi) {
+        // Local sums (not the struct's fields: the stores to v and a could alias them).
+        double v2 = 0.0, drag_p = 0.0, fluid_p = 0.0, driven_p = 0.0, check = 0.0;
+        for (std::size_t i = lo; i < hi; ++i) {
+            const std::size_t c = 3 * i;
+            const Role r = role[i];
+            if (r != Role::free) {
+                if (r == Role::driven) driven_p -= f[c] * v[c] + f[c + 1] * v[c + 1] + f[c + 2] * v[c + 2];
+                continue;
             }
+            // Contact + gravity acceleration at x_{n+1}; the fluid moves along x only.
+            // The new v and a are formed in registers and stored once.
+            const Vec3d fa = body.free_acceleration<Gravity>(f + c);
+            const double ux = Affine ? body.fluid_vx(x[c + 1]) : 0.0;
+            double nv[3] = {v[c], v[c + 1], v[c + 2]};
+            if constexpr (Update && Explicit) {
+                // Plain velocity-Verlet, the drag at the half-step velocity.
+                const double h[3] = {nv[0] + half_dt * a[c], nv[1] + half_dt * a[c + 1], nv[2] + half_dt * a[c + 2]};
+                const Vec3d ha = body.with_drag(fa, h, ux);
+                nv[0] = h[0] + half_dt * ha.x;
+                nv[1] = h[1] + half_dt * ha.y;
+                nv[2] = h[2] + half_dt * ha.z;
+            } else if constexpr (Update) {
+                if constexpr (Drag) {
+                    // The trapezoidal rule solved for v_{n+1}: the drag is linear in v.
+                    nv[0] = (nv[0] + half_dt * (a[c] + fa.x + b_over_m * ux)) * denom;
+                    nv[1] = (nv[1] + half_dt * (a[c + 1] + fa.y)) * denom;
+                    nv[2] = (nv[2] + half_dt * (a[c + 2] + fa.z)) * denom;
+                } else {
+                    nv[0] += half_dt * (a[c] + fa.x);
+                    nv[1] += half_dt * (a[c + 1] + fa.y);
+                    nv[2] += half_dt * (a[c + 2] + fa.z);
+                }
+            }
+            Vec3d na = fa;
+            if constexpr (Drag) {
+                na = body.with_drag(fa, nv, ux);
+                const Vec3d rel{nv[0] - ux, nv[1], nv[2]};
+                drag_p += body.dissipation(rel);
+                if constexpr (Affine) fluid_p += body.fluid_power(rel, ux);
+            }
+            v[c] = nv[0];
+            v[c + 1] = nv[1];
+            v[c + 2] = nv[2];
+            a[c] = na.x;
+            a[c + 1] = na.y;
+            a[c + 2] = na.z;
+            v2 += nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2];
+            check += nv[0] + nv[1] + nv[2] + na.x + na.y + na.z;
         }
-        Vec3d na = fa;
-        if constexpr (Drag) {
-            na = body.with_drag(fa, nv, ux);
-            const Vec3d rel{nv[0] - ux, nv[1], nv[2]};
-            drag_p += body.dissipation(rel);
-            if constexpr (Affine) fluid_p += body.fluid_power(rel, ux);
-        }
-        v[c] = nv[0];
-        v[c + 1] = nv[1];
-        v[c + 2] = nv[2];
-        a[c] = na.x;
-        a[c + 1] = na.y;
-        a[c + 2] = na.z;
-        v2 += nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2];
-        check += nv[0] + nv[1] + nv[2] + na.x + na.y + na.z;
-    }
-    return {0.5 * m * v2, drag_p, fluid_p, driven_p, std::isfinite(check)};
+        return KickSums{v2, drag_p, fluid_p, driven_p, check};
+    });
+    return {0.5 * m * t.v2, t.drag_p, t.fluid_p, t.driven_p, std::isfinite(t.check)};
 }
 
 template <bool Update>

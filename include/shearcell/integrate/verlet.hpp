@@ -32,6 +32,7 @@ struct StepParams {
     BodyForces body;  // drag and gravity (a zero b or g: the term is not built)
     bool move_driven = true;  // false when a Drive places the driven grains (core/drive.hpp)
     DragScheme drag_scheme = DragScheme::trapezoidal;
+    int threads = 1;  // of drift() and kick(); every count gives the same bits (verlet.cpp)
 };
 
 struct DriftResult {

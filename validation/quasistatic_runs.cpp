@@ -5,6 +5,7 @@
 
 #include "cell_fixture.hpp"
 
+#include "shearcell/core/threads.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 
@@ -227,6 +228,10 @@ std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Va
         const pid_t pid = ::fork();
         if (pid < 0) throw std::runtime_error("quasistatic: fork() failed");
         if (pid == 0) {
+            // OpenMP's thread pool does not survive fork(): a child that starts a
+            // parallel region after the parent ran one hangs (libgomp). Each seed's
+            // process runs on one thread; --jobs is their parallelism.
+            set_default_threads(1);
             int code = 0;
             try {
                 const SeedRuns s = run_seed(sz, variants, seed, work);

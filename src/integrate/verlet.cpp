@@ -106,9 +106,8 @@ DriftResult drift(Grains& g, Eigen::Matrix3Xd& since_build, const Box& box, cons
 
 double gravity_energy(const Grains& g, const Box& box, const StepParams& p) {
     // In drift()'s blocks, so the two agree to the bit on the same state.
-    double sum_y = 0.0;
-    for (std::size_t lo = 0; lo < g.size(); lo += kBlock) sum_y += sum_heights(g, box, lo, std::min(g.size(), lo + kBlock));
-    return p.body.potential(sum_y);
+    return p.body.potential(
+        blocked<double>(g.size(), 1, [&](std::size_t lo, std::size_t hi) { return sum_heights(g, box, lo, hi); }));
 }
 
 namespace {

@@ -42,8 +42,9 @@ Eigen::Vector3d CellKinematics::bottom_reference(double theta, double s) const {
     return geo_.hinge_mid() + s * sidewall_direction(theta);
 }
 
-Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const CellState& q) const {
-    const double c = std::cos(q.theta), sn = std::sin(q.theta);
+Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const {
+    const CellState& q = p.q;
+    const double c = p.cos_theta, sn = p.sin_theta;
     switch (w) {
         case WallId::left:
         case WallId::right: {
@@ -60,8 +61,9 @@ Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, co
     return r0;
 }
 
-Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, const CellState& q) const {
-    const double c = std::cos(q.theta), sn = std::sin(q.theta);
+Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const {
+    const CellState& q = p.q;
+    const double c = p.cos_theta, sn = p.sin_theta;
     switch (w) {
         case WallId::left:
         case WallId::right: {
@@ -85,12 +87,13 @@ Eigen::Vector3d CellKinematics::d_position_ds(WallId w, const CellState& q) cons
 
 void CellKinematics::place(const Eigen::Matrix3Xd& ref, std::span<const WallId> wall, const CellState& q,
                            Eigen::Matrix3Xd& x, Eigen::Matrix3Xd& v) const {
+    const CellPose pose(q);
     for (std::size_t k = 0; k < wall.size(); ++k) {
         if (wall[k] == WallId::none) continue;
         const auto i = static_cast<Eigen::Index>(k);
         const Eigen::Vector3d r0 = ref.col(i);
-        x.col(i) = position(wall[k], r0, q);
-        v.col(i) = velocity(wall[k], r0, q);
+        x.col(i) = position(wall[k], r0, pose);
+        v.col(i) = velocity(wall[k], r0, pose);
     }
 }
 

@@ -1,6 +1,7 @@
 #include "shearcell/core/cell_drive.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/wall/load_model.hpp"
 
 #include <algorithm>
@@ -73,8 +74,7 @@ DriveForces CellDrive::add_forces_at(double t, const DriveDofs& q, const Grains&
 }
 
 DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record) {
-    DriveForces out;
-    if (!backstops_) return out;
+    if (!backstops_) return {};
     if (record && touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
     const CellGeometry& geo = kin_.geometry();
     const double c = std::cos(q.theta), sn = std::sin(q.theta);
@@ -88,8 +88,12 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
     auto rotating = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& h) {
         return Eigen::Vector3d(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
     };
-    with_law(law_, [&](const auto& law) {
-        for (Eigen::Index i = 0; i < g.cols(); ++i) {
+    // Each grain's pushes touch only its own force and flag: in blocks on the
+    // drive's threads, the sums in block order (core/threads.hpp).
+    return with_law(law_, [&](const auto& law) {
+      return blocked<DriveForces>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
+        DriveForces out;
+        for (auto i = static_cast<Eigen::Index>(lo); i < static_cast<Eigen::Index>(hi); ++i) {
             if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
             const Eigen::Vector3d x = g.x.col(i);
             bool touching = false;
@@ -111,6 +115,10 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
                 }
                 touching = true;
             };
+            // Most grains are far from every face: one test, before any push.
+            const double h_left = m.dot(x - hl) + geo.t, h_right = geo.t - m.dot(x - hr);
+            if (std::min({x.y() - y_bottom, y_top - x.y(), h_left, h_right, x.x(), geo.lx() - x.x()}) >= half_d)
+                continue;
             push(x.y() - y_bottom, Eigen::Vector3d::UnitY(), u_bottom);
             push(y_top - x.y(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero());
             // The sidewalls rotate below their hinges; the top wall above them is
@@ -124,8 +132,8 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
             const double z = std::clamp(xi, 0.0, 1.0);
             const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / d : 0.0;
             if (w > 0.0) {
-                push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
-                push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
+                push(h_left, m, rotating(x, hl), w, dw_dy);
+                push(h_right, -m, rotating(x, hr), w, dw_dy);
             }
             if (w < 1.0) {
                 push(x.x(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
@@ -133,8 +141,9 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
             }
             if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
         }
+        return out;
+      });
     });
-    return out;
 }
 
 void CellDrive::set_bottom(std::function<std::pair<double, double>(double)> s_of_t) {
@@ -222,11 +231,12 @@ void CellDrive::driven_kinematics(double t, const DriveDofs& q, const Grains& g,
     // bottom_contact_force() reports; the compress ramp starts from it); xi n
     // for the fixed corners' sidewall grains, which are not in Q_c (loads()).
     const Eigen::Vector3d n = kin_.d_position_ds(WallId::bottom, at);
+    const CellPose pose(at);
     for (const Eigen::Index i : driven) {
         const auto id = g.id[static_cast<std::size_t>(i)];
         const WallId w = wall_[static_cast<std::size_t>(id)];
-        x.col(i) = kin_.position(w, reference_.col(id), at);
-        u.col(i) = kin_.velocity(w, reference_.col(id), at);
+        x.col(i) = kin_.position(w, reference_.col(id), pose);
+        u.col(i) = kin_.velocity(w, reference_.col(id), pose);
         const bool side = w == WallId::left || w == WallId::right;
         e.col(i) = w == WallId::bottom         ? n
                    : side && fixed_corners_ ? Eigen::Vector3d(kin_.depth_share(reference_.col(id)) * n)
@@ -299,7 +309,7 @@ private:
     [[nodiscard]] LoadSample sample(double s, double tau, bool with_load) const {
         const double lambda = dt_ > 0.0 ? (tau - t0_) / dt_ : 1.0;
         const double theta = c_.theta(tau);
-        const CellState q{theta, c_.theta_dot(tau), s, 0.0};
+        const CellPose q(CellState{theta, c_.theta_dot(tau), s, 0.0});
         const Eigen::Vector3d n = sidewall_direction(theta);
         double force = 0.0, stiffness = 0.0;
         with_law(c_.law_, [&](const auto& law) {
@@ -354,15 +364,19 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
     const double t0 = advancing_ && dt > 0.0 ? advancing_->time() : t - dt;
     const Load load(*this, g, t0, t - t0);
     if (advancing_ && dt > 0.0) advancing_->advance(t0, t, load);
-    const CellState q = state(t);
-    bottom_force_ = load.contact_force(q.s, t);
-    for (Eigen::Index i = 0; i < g.cols(); ++i) {
-        if (g.role[static_cast<std::size_t>(i)] != Role::driven) continue;
-        const auto id = g.id[static_cast<std::size_t>(i)];
-        const WallId w = wall_[static_cast<std::size_t>(id)];
-        g.x.col(i) = kin_.position(w, reference_.col(id), q);
-        g.v.col(i) = kin_.velocity(w, reference_.col(id), q);
-    }
+    const CellPose q(state(t));
+    bottom_force_ = load.contact_force(q.q.s, t);
+    (void)blocked<int>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+            if (g.role[i] != Role::driven) continue;
+            const auto id = g.id[i];
+            const auto c = static_cast<Eigen::Index>(i);
+            const WallId w = wall_[static_cast<std::size_t>(id)];
+            g.x.col(c) = kin_.position(w, reference_.col(id), q);
+            g.v.col(c) = kin_.velocity(w, reference_.col(id), q);
+        }
+        return 0;
+    });
 }
 
 }  // namespace shearcell

@@ -30,6 +30,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       drive_(std::move(drive)) {
     threads_ = settings.threads > 0 ? settings.threads : default_threads();
     params_.threads = threads_;
+    if (drive_) drive_->set_threads(threads_);
 }
 
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive)
@@ -266,30 +267,44 @@ void Engine::set_gravity(double gravity) {
 double Engine::place_driven() {
     Grains& g = scene_.grains;
     if (driven_builds_ != nl_.builds()) {  // the grains were reordered
-        driven_.clear();
-        for (Eigen::Index i = 0; i < g.cols(); ++i)
-            if (g.role[static_cast<std::size_t>(i)] == Role::driven) driven_.push_back(i);
-        driven_before_.resize(3, static_cast<Eigen::Index>(driven_.size()));
+        for (std::size_t i = 0; i < g.size(); ++i)
+            if (g.role[i] == Role::driven && (g.id[i] < 0 || g.id[i] >= g.cols()))  // a drive's scenes are cut cells
+                throw InputError(fmt::format("engine: a driven grain has id {}, outside 0..{}", g.id[i], g.cols() - 1));
         driven_builds_ = nl_.builds();
     }
-    for (std::size_t k = 0; k < driven_.size(); ++k) driven_before_.col(static_cast<Eigen::Index>(k)) = g.x.col(driven_[k]);
+    if (driven_before_.cols() != g.cols()) driven_before_.resize(3, g.cols());
+    if (driven_move_.cols() != g.cols()) driven_move_.setZero(3, g.cols());
+    // In the blocks of the step's other per-grain passes, on their threads (core/threads.hpp).
+    (void)blocked<int>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i)
+            if (g.role[i] == Role::driven) driven_before_.col(static_cast<Eigen::Index>(i)) = g.x.col(static_cast<Eigen::Index>(i));
+        return 0;
+    });
     drive_->place(time(), params_.dt, g, nl_);
     Eigen::Matrix3Xd& since = nl_.displacement();
-    if (driven_move_.cols() != g.cols()) driven_move_.setZero(3, g.cols());
-    double max2 = 0.0;
-    driven_work_left_ = 0.0;
-    for (std::size_t k = 0; k < driven_.size(); ++k) {
-        const Eigen::Index i = driven_[k];
-        const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(static_cast<Eigen::Index>(k));
-        since.col(i) += move;
-        max2 = std::max(max2, since.col(i).squaredNorm());
-        const std::int64_t id = g.id[static_cast<std::size_t>(i)];
-        if (id < 0 || id >= g.cols())  // a drive's scenes are cut cells, ids 0..N-1
-            throw InputError(fmt::format("engine: a driven grain has id {}, outside 0..{}", id, g.cols() - 1));
-        driven_move_.col(id) = move;
-        driven_work_left_ += g.f.col(i).dot(move);  // g.f still holds F_n
-    }
-    return max2;
+    struct Sums {
+        double max2 = 0.0, work = 0.0;
+        Sums& operator+=(const Sums& o) {
+            max2 = std::max(max2, o.max2);
+            work += o.work;
+            return *this;
+        }
+    };
+    const Sums sums = blocked<Sums>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
+        Sums out;
+        for (std::size_t k = lo; k < hi; ++k) {
+            if (g.role[k] != Role::driven) continue;
+            const auto i = static_cast<Eigen::Index>(k);
+            const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(i);
+            since.col(i) += move;
+            out.max2 = std::max(out.max2, since.col(i).squaredNorm());
+            driven_move_.col(g.id[k]) = move;
+            out.work += g.f.col(i).dot(move);  // g.f still holds F_n
+        }
+        return out;
+    });
+    driven_work_left_ = sums.work;
+    return sums.max2;
 }
 
 void Engine::step_implicit() {
@@ -368,10 +383,12 @@ void Engine::step() {
         // A drive moves its grains along paths the engine does not see (the loaded
         // wall relaxes within a step), so their work is the trapezoid in space,
         // -(F_n + F_{n+1})/2 . move, not in time of -F . v.
-        double right = 0.0;
-        for (Eigen::Index i = 0; i < g.cols(); ++i)
-            if (g.role[static_cast<std::size_t>(i)] == Role::driven)
-                right += g.f.col(i).dot(driven_move_.col(g.id[static_cast<std::size_t>(i)]));
+        const double right = blocked<double>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
+            double sum = 0.0;
+            for (std::size_t i = lo; i < hi; ++i)
+                if (g.role[i] == Role::driven) sum += g.f.col(static_cast<Eigen::Index>(i)).dot(driven_move_.col(g.id[i]));
+            return sum;
+        });
         ledger_.work_driven -= 0.5 * (driven_work_left_ + right);
         // The drive's planes (backstops) move along known paths: trapezoid in time.
         ledger_.work_driven += half_dt * (drive_power_before + drive_power_);

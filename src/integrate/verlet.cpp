@@ -1,5 +1,7 @@
 #include "shearcell/integrate/verlet.hpp"
 
+#include "shearcell/core/threads.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -8,31 +10,6 @@
 namespace shearcell {
 
 namespace {
-
-// The step's per-grain loops run over fixed blocks of grains, on p.threads
-// threads; each block's sums are taken in grain order and the blocks' sums in
-// block order, so every thread count (one included) gives the same bits. The
-// static schedule hands each thread about the grains whose contact rows it
-// computes (contact/pair_loop.hpp), so their data stay in its cache.
-constexpr std::size_t kBlock = 512;
-
-template <class Sums, class Fn>
-Sums blocked(std::size_t n, int threads, Fn&& block) {
-    const auto blocks = static_cast<std::int64_t>((n + kBlock - 1) / kBlock);
-    Sums total{};
-    if (threads <= 1 || blocks <= 1) {
-        for (std::int64_t b = 0; b < blocks; ++b)
-            total += block(static_cast<std::size_t>(b) * kBlock, std::min(n, static_cast<std::size_t>(b + 1) * kBlock));
-        return total;
-    }
-    std::vector<Sums> part(static_cast<std::size_t>(blocks));
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::int64_t b = 0; b < blocks; ++b)
-        part[static_cast<std::size_t>(b)] =
-            block(static_cast<std::size_t>(b) * kBlock, std::min(n, static_cast<std::size_t>(b + 1) * kBlock));
-    for (const Sums& s : part) total += s;
-    return total;
-}
 
 struct DriftSums {
     double max2 = 0.0, sum_y = 0.0, check = 0.0;

@@ -199,7 +199,7 @@ TEST_CASE("sidewall grains keep their distance to the hinge line at every theta"
     // The inner face x = x_h becomes the line through the hinge along n.
     const double theta = 0.08;
     const Eigen::Vector3d on_face(geo.t, 0.3 * geo.ly(), 0.0);
-    const Eigen::Vector3d r = kin.position(WallId::left, on_face, {theta, 0.0, kin.s0(), 0.0});
+    const Eigen::Vector3d r = kin.position(WallId::left, on_face, CellState{theta, 0.0, kin.s0(), 0.0});
     const Eigen::Vector3d m(std::cos(theta), -std::sin(theta), 0.0);
     CHECK(std::abs(m.dot(r - kin.hinge(WallId::left))) < 1e-15);
 }

@@ -156,7 +156,7 @@ TEST_CASE("implicit drive: the Jacobian with a piston's degrees of freedom equal
     for (std::size_t i = 0; i + 1 < nl.offsets_size(); ++i)
         for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
             const std::size_t j = nl.neighbors()[k];
-            for (const auto [w, o] : {std::pair{i, j}, std::pair{j, i}}) {
+            for (const auto& [w, o] : {std::pair{i, j}, std::pair{j, i}}) {
                 const auto id = static_cast<std::size_t>(placed.id[w]);
                 if (!piston[id] || (with_passengers && passengers[id])) continue;
                 const Eigen::Vector3d r = s.box.min_image(Eigen::Vector3d(placed.x.col(static_cast<Eigen::Index>(w)) -

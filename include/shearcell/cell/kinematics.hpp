@@ -37,6 +37,7 @@
 #include "shearcell/cell/geometry.hpp"
 
 #include <Eigen/Core>
+#include <cmath>
 #include <span>
 
 namespace shearcell {
@@ -65,6 +66,16 @@ struct CellState {
 
 [[nodiscard]] Eigen::Vector3d sidewall_direction(double theta);  // n(theta), unitless
 
+// A CellState with the cosine and sine of its tilt, computed once: the
+// per-grain kinematics take it, so a loop over the wall grains pays for one
+// sincos, not two per grain. Converts implicitly from a CellState.
+struct CellPose {
+    CellState q;
+    double cos_theta, sin_theta;
+    CellPose(const CellState& state)  // NOLINT(google-explicit-constructor): a CellState is a pose
+        : q(state), cos_theta(std::cos(state.theta)), sin_theta(std::sin(state.theta)) {}
+};
+
 class CellKinematics {
 public:
     // s0: the bottom wall's s at the cut (theta = 0), m; negative.
@@ -87,8 +98,8 @@ public:
 
     // Position (m) and exact velocity (m/s) of a grain of wall w whose reference
     // (theta = 0, s = s0) position is r0 (m). w = none returns r0 and zero.
-    [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
-    [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellState& q) const;
+    [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const;
+    [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const;
     // xi = (y0 - y_h) / s0 of a sidewall grain with reference position r0: its
     // depth below the hinge over the bottom reference's (the share of the corner
     // offset it moves by).

@@ -21,6 +21,17 @@ struct DriveForces {
     double power = 0.0;        // W, sum F . u: the power the moving walls deliver to the grains
     double max_overlap = 0.0;  // largest overlap with a wall, in d
     std::int64_t grain = -1;   // id of the grain with that overlap (-1: none)
+
+    // Sums of disjoint sets of grains, in order (the first grain keeps a tie).
+    DriveForces& operator+=(const DriveForces& o) {
+        energy += o.energy;
+        power += o.power;
+        if (o.max_overlap > max_overlap) {
+            max_overlap = o.max_overlap;
+            grain = o.grain;
+        }
+        return *this;
+    }
 };
 
 // The drive's own degrees of freedom at one instant, for the whole-system
@@ -45,6 +56,11 @@ struct DofRates {
 class Drive {
 public:
     virtual ~Drive() = default;
+
+    // The threads a drive's per-grain passes may use (the engine's count, set
+    // by the engine); results must not depend on it (core/threads.hpp).
+    void set_threads(int threads) { threads_ = threads; }
+    [[nodiscard]] int threads() const { return threads_; }
     // Sets x (m) and v (m/s) of every driven grain of g for the step end t (s).
     // Grains are reordered by the engine: a drive finds them by Grains::id. At
     // the call, free grains are at x_{n+1} and still carry v_n and a_n, so
@@ -122,6 +138,9 @@ public:
     // Changes whenever the drive's law changes (a new load, a new shear, a wall
     // restart): the implicit integrator restarts its history there.
     [[nodiscard]] virtual std::uint64_t epoch() const { return 0; }
+
+private:
+    int threads_ = 1;
 };
 
 }  // namespace shearcell

@@ -211,9 +211,8 @@ private:
     LedgerIntegrals implicit_base_;      // J: the path integrals when the current one started
     std::uint64_t implicit_epoch_ = 0;   // the drive's epoch it was made for
     bool implicit_stale_ = false;        // the state changed under it between steps
-    std::vector<Eigen::Index> driven_;   // indices of driven grains in the current order
-    std::int64_t driven_builds_ = -1;    // the list build that driven_ belongs to
-    Eigen::Matrix3Xd driven_before_;     // their positions before place(), m
+    std::int64_t driven_builds_ = -1;    // the list build whose driven ids were checked
+    Eigen::Matrix3Xd driven_before_;     // by index: the driven grains' positions before place(), m
     Eigen::Matrix3Xd driven_move_;       // by id: each driven grain's move over the step, m
     double driven_work_left_ = 0.0;      // J: sum F_n . move, the first half of the step's work
     std::int64_t step_ = 0;

@@ -4,11 +4,52 @@
 // it is not a config key: a run resumed on another machine size continues the
 // same trajectory. `--threads T` (run, validate, bench) sets it; otherwise
 // OMP_NUM_THREADS if it holds a positive integer; otherwise 1.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
 namespace shearcell {
 
 [[nodiscard]] int default_threads();
 // Sets the count for engines made from now on (EngineSettings::threads = 0);
 // InputError unless 1 <= n <= 1024.
 void set_default_threads(int n);
+
+// The grains per block of a per-grain pass (blocked() below).
+inline constexpr std::size_t grain_block = 512;
+
+// A per-grain pass over fixed blocks of grain_block grains, on `threads`
+// threads: block(lo, hi) handles grains [lo, hi) in grain order and returns
+// its sums; the blocks' sums are added in block order. Every thread count (one
+// included) so gives the same bits, as long as block() writes only its own
+// grains. The static schedule hands each thread about the grains whose contact
+// rows it computes (contact/pair_loop.hpp), so their data stay in its cache.
+// Sums: default-constructible with +=. Without OpenMP it runs on one thread.
+template <class Sums, class Fn>
+Sums blocked(std::size_t n, int threads, Fn&& block) {
+    const auto blocks = static_cast<std::int64_t>((n + grain_block - 1) / grain_block);
+    auto range = [n](std::int64_t b) {
+        const auto lo = static_cast<std::size_t>(b) * grain_block;
+        return std::pair{lo, std::min(n, lo + grain_block)};
+    };
+    Sums total{};
+    if (threads <= 1 || blocks <= 1) {
+        for (std::int64_t b = 0; b < blocks; ++b) {
+            const auto [lo, hi] = range(b);
+            total += block(lo, hi);
+        }
+        return total;
+    }
+    std::vector<Sums> part(static_cast<std::size_t>(blocks));
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::int64_t b = 0; b < blocks; ++b) {
+        const auto [lo, hi] = range(b);
+        part[static_cast<std::size_t>(b)] = block(lo, hi);
+    }
+    for (const Sums& s : part) total += s;
+    return total;
+}
 
 }  // namespace shearcell

@@ -65,6 +65,10 @@ add_test(NAME cli.unknown_key_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set material.stifness=1 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_unknown; test $? -eq 2")
 add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --repeat 1)
 set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
+# Above 10^4 grains the packing is tiled (k^3 relaxed copies, O(N)): 20000 = 8 x 2500.
+add_test(NAME cli.bench_tiled COMMAND shearcell bench --grains 20000 --steps 20 --repeat 1)
+set_tests_properties(cli.bench_tiled PROPERTIES PASS_REGULAR_EXPRESSION
+                     "20000 free grains.*tiled 2 x 2 x 2 \\(copies of 2500 grains\\).*grain-steps/s: [0-9.e+]+\n$")
 add_test(NAME cli.demo_runs
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
 # ... and no free grain leaves the cell (printed only when every row counts them all).

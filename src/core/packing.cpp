@@ -5,6 +5,7 @@
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -54,6 +55,7 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
     fs.max_step = 0.05 * d;
     fs.overlap_tolerance = max_overlap;
     fs.force_tolerance = force_tolerance * k * d;
+    fs.threads = default_threads();
     const FireResult r = fire_minimize(g, box, law, nl, fs);
     return {r.iterations, r.max_overlap};
 }

@@ -81,6 +81,20 @@ TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threa
     }
 }
 
+TEST_CASE("threads: a random packing (FIRE) is the same to the bit on 1, 2 and 3 threads", "[threads][packing]") {
+    Eigen::Matrix3Xd x1;
+    for (const int threads : {1, 2, 3}) {
+        set_default_threads(threads);  // random_packing's FIRE runs on the default count
+        const Scene s = dense_packing(600, 0.64, 1e-3, 11);
+        INFO(threads << " threads");
+        if (threads == 1)
+            x1 = s.grains.x;
+        else
+            CHECK(same_bits(x1, s.grains.x));
+    }
+    set_default_threads(1);
+}
+
 TEST_CASE("threads: the default comes from --threads, else OMP_NUM_THREADS, else 1", "[threads]") {
     CHECK(default_threads() >= 1);
     set_default_threads(3);

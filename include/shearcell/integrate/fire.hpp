@@ -18,6 +18,7 @@ struct FireSettings {
     double overlap_tolerance;    // stop when the largest overlap (in d) is below this
     double force_tolerance;      // N, or when the largest force is below this
     long max_iterations = 200000;
+    int threads = 1;             // of the contact pass (the same bits for every count)
 };
 
 struct FireResult {

@@ -91,10 +91,22 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
     // Each grain's pushes touch only its own force and flag: in blocks on the
     // drive's threads, the sums in block order (core/threads.hpp).
     return with_law(law_, [&](const auto& law) {
+      // Almost every grain is farther than d/2 from every face. The cull tests
+      // that in scalars with a margin far above rounding, so a culled grain is
+      // one the pushes below would all have skipped.
+      const double hlx = hl.x(), hly = hl.y(), hrx = hr.x(), hry = hr.y(), t = geo.t, lx = geo.lx();
+      const double reach = half_d + 1e-9 * d;
+      const Role* role = g.role.data();
+      const double* xp = g.x.data();
       return blocked<DriveForces>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
         DriveForces out;
         for (auto i = static_cast<Eigen::Index>(lo); i < static_cast<Eigen::Index>(hi); ++i) {
-            if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;
+            const auto k = static_cast<std::size_t>(i);
+            if (role[k] != Role::free) continue;
+            const double px = xp[3 * k], py = xp[3 * k + 1];
+            const double near = std::min(std::min(std::min(py - y_bottom, y_top - py), std::min(px, lx - px)),
+                                         std::min(c * (px - hlx) - sn * (py - hly) + t, t - (c * (px - hrx) - sn * (py - hry))));
+            if (near > reach) continue;
             const Eigen::Vector3d x = g.x.col(i);
             bool touching = false;
             // Distance h in front of a face with inward normal n, the face's
@@ -115,10 +127,6 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
                 }
                 touching = true;
             };
-            // Most grains are far from every face: one test, before any push.
-            const double h_left = m.dot(x - hl) + geo.t, h_right = geo.t - m.dot(x - hr);
-            if (std::min({x.y() - y_bottom, y_top - x.y(), h_left, h_right, x.x(), geo.lx() - x.x()}) >= half_d)
-                continue;
             push(x.y() - y_bottom, Eigen::Vector3d::UnitY(), u_bottom);
             push(y_top - x.y(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero());
             // The sidewalls rotate below their hinges; the top wall above them is
@@ -132,8 +140,8 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
             const double z = std::clamp(xi, 0.0, 1.0);
             const double w = 1.0 - z * z * (3.0 - 2.0 * z), dw_dy = xi > 0.0 && xi < 1.0 ? -6.0 * z * (1.0 - z) / d : 0.0;
             if (w > 0.0) {
-                push(h_left, m, rotating(x, hl), w, dw_dy);
-                push(h_right, -m, rotating(x, hr), w, dw_dy);
+                push(m.dot(x - hl) + geo.t, m, rotating(x, hl), w, dw_dy);
+                push(geo.t - m.dot(x - hr), -m, rotating(x, hr), w, dw_dy);
             }
             if (w < 1.0) {
                 push(x.x(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);

@@ -1,8 +1,11 @@
 #include "shearcell/analysis/cna.hpp"
 
+#include "shearcell/core/threads.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace shearcell::analysis {
 
@@ -86,10 +89,18 @@ Structure classify(const std::vector<Neighbor>& nb) {
 
 std::vector<Structure> classify_cna(const SpatialGrid& grid, const std::vector<std::uint32_t>& grains) {
     std::vector<Structure> out(grains.size(), Structure::other);
-    std::vector<Neighbor> nb;
-    for (std::size_t k = 0; k < grains.size(); ++k) {
-        // Too few grains around (a tiny frame): no structure to recognise.
-        if (grid.try_nearest(grains[k], 14, nb)) out[k] = classify(nb);
+    const auto n = static_cast<std::int64_t>(grains.size());
+    // Each grain's label depends on its own neighbours only: any thread count
+    // gives the same labels (core/threads.hpp's count).
+#pragma omp parallel num_threads(default_threads())
+    {
+        std::vector<Neighbor> nb;  // this thread's scratch
+#pragma omp for schedule(dynamic, 256)
+        for (std::int64_t k = 0; k < n; ++k) {
+            const auto u = static_cast<std::size_t>(k);
+            // Too few grains around (a tiny frame): no structure to recognise.
+            if (grid.try_nearest(grains[u], 14, nb)) out[u] = classify(nb);
+        }
     }
     return out;
 }

@@ -1,7 +1,10 @@
 #include "shearcell/analysis/steinhardt.hpp"
 
+#include "shearcell/core/threads.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <vector>
@@ -145,13 +148,18 @@ BondOrder bond_order(const NeighborList& nb, std::size_t min_neighbors) {
     out.w4.assign(n, nan);
     out.w6.assign(n, nan);
     out.q6m.assign(n, Q6{});
-    std::complex<double> q4m[9];
-    for (std::size_t k = 0; k < n; ++k) {
+    std::int64_t undefined = 0;
+    // Each grain's values depend on its own bonds only: any thread count gives
+    // the same bits (core/threads.hpp's count).
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : undefined) num_threads(default_threads())
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
+        const auto k = static_cast<std::size_t>(i);
         if (nb.count(k) < std::max<std::size_t>(min_neighbors, 1)) {
-            ++out.undefined;
+            ++undefined;
             for (auto& c : out.q6m[k]) c = nan;
             continue;
         }
+        std::complex<double> q4m[9];
         accumulate<4>(nb, k, q4m);
         accumulate<6>(nb, k, out.q6m[k].data());
         out.q4[k] = steinhardt_q(4, q4m);
@@ -159,6 +167,7 @@ BondOrder bond_order(const NeighborList& nb, std::size_t min_neighbors) {
         out.w4[k] = steinhardt_w(4, q4m);
         out.w6[k] = steinhardt_w(6, out.q6m[k].data());
     }
+    out.undefined += static_cast<std::size_t>(undefined);
     return out;
 }
 

@@ -2,6 +2,7 @@
 // text or one JSON object, optionally written to HDF5 (io/analysis_io.hpp).
 // The option strings (--neighbors, --phi-bins) are parsed here and nowhere else.
 #include "shearcell/app/commands.hpp"
+#include "shearcell/core/threads.hpp"
 
 #include "shearcell/analysis/frame_analysis.hpp"
 #include "shearcell/core/error.hpp"
@@ -170,7 +171,8 @@ int analyze_command(const AnalyzeOptions& opt) {
     ao.diameter = l.diameter;
     analysis::FrameAnalysis a = analysis::analyze_frame(l.snap.grains, l.snap.box, ao);
     if (opt.bench > 0) {
-        fmt::print("bench: build {}; one thread\n", SHEARCELL_BUILD_FLAGS);
+        // Threaded: a-CNA and Steinhardt (per grain); the tessellation runs on one.
+        fmt::print("bench: build {}; threads {} (a-CNA, Steinhardt)\n", SHEARCELL_BUILD_FLAGS, default_threads());
         std::vector<double> secs;
         for (int r = 0; r < opt.bench; ++r) {
             const auto t0 = std::chrono::steady_clock::now();
@@ -181,7 +183,8 @@ int analyze_command(const AnalyzeOptions& opt) {
         std::sort(secs.begin(), secs.end());
         const std::size_t m = secs.size();
         const double median = m % 2 ? secs[m / 2] : 0.5 * (secs[m / 2 - 1] + secs[m / 2]);
-        fmt::print("bench: {} grains ({} free), one thread: median {:.4f} s per frame\n", a.n_grains, a.n_free, median);
+        fmt::print("bench: {} grains ({} free), {} thread(s): median {:.4f} s per frame\n", a.n_grains, a.n_free,
+                   default_threads(), median);
     }
     if (!opt.out.empty()) write_out(opt, l, a);
 

@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
     ana_cmd->add_flag("--json", ana.json, "Print one JSON object (the last line) instead of the text summary");
     ana_cmd->add_option("--out", ana.out, "Write per-grain arrays and PDFs to this HDF5 file");
     ana_cmd->add_flag("--force", ana.force, "Overwrite --out");
-    ana_cmd->add_option("--bench", ana.bench, "Time the analysis R times on one core; print the median");
+    ana_cmd->add_option("--bench", ana.bench, "Time the analysis R times (on --threads threads); print the median");
 
     validation::HarnessOptions val;
     bool val_full = false;
@@ -102,10 +102,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
 
     int threads = 0;
-    for (CLI::App* c : {run_cmd, val_cmd})
+    for (CLI::App* c : {run_cmd, val_cmd, ana_cmd})
         c->add_option("--threads", threads,
-                      "Threads of the contact-force pass (default: OMP_NUM_THREADS, else 1); the results do not "
-                      "depend on it")
+                      "Threads of the engine's passes and the per-grain analysis (default: OMP_NUM_THREADS, "
+                      "else 1); the results do not depend on it")
             ->check(CLI::Range(1, 1024));
 
     CLI11_PARSE(app, argc, argv);

@@ -30,6 +30,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       drive_(std::move(drive)) {
     threads_ = settings.threads > 0 ? settings.threads : default_threads();
     params_.threads = threads_;
+    nl_.set_threads(threads_);
     if (drive_) drive_->set_threads(threads_);
 }
 

@@ -56,6 +56,7 @@ PackingResult random_packing(Grains& g, const Box& box, const Material& mat, dou
     fs.overlap_tolerance = max_overlap;
     fs.force_tolerance = force_tolerance * k * d;
     fs.threads = default_threads();
+    nl.set_threads(fs.threads);
     const FireResult r = fire_minimize(g, box, law, nl, fs);
     return {r.iterations, r.max_overlap};
 }

@@ -1,10 +1,12 @@
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/neighbor/cell_list.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace shearcell {
@@ -38,50 +40,73 @@ void VerletList::build(Grains& g, const Box& box, bool reorder) {
             const int s = (a == 0 ? code % 3 : a == 1 ? (code / 3) % 3 : code / 9) - 1;
             shift_table_[static_cast<std::size_t>(3 * code + a)] = s * len[a];
         }
-    offsets_.assign(n + 1, 0);
-    shifted_.assign(n, 0);
-    neighbors_.clear();
-    codes_.clear();
-    neighbors_.reserve(n * 8);
-    codes_.reserve(n * 8);
-
-    // Cells are visited in order; with the spatial sort their grains are
-    // contiguous, so both loops below walk memory mostly forwards.
-    CellList::Neighbor around[27];
-    std::vector<std::pair<std::uint32_t, std::uint8_t>> across;  // pairs of grain i across a face
+    // Rows are searched in the fixed blocks of core/threads.hpp, each into its
+    // own buffer, and joined in block order: the same list for every thread count.
+    const std::size_t blocks = (n + grain_block - 1) / grain_block;
+    rows_.resize(blocks);
     const double* xp = g.x.data();
-    for (std::size_t i = 0; i < n; ++i) {
-        // Half stencil: grain i's own cell (partners j > i) and the 13 forward
-        // cells (all partners), so each pair is examined once.
-        const int count = cells.neighbors(cells.cell_of(i), around, true);
-        const bool i_free = g.role[i] == Role::free;
-        const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
-        across.clear();
-        for (int q = 0; q < count; ++q) {
-            const std::uint8_t code = around[q].code;
-            const double* sh = shift_table_.data() + 3 * code;
-            const bool own = q == 0;
-            for (std::uint32_t s = cells.start(around[q].cell); s < cells.start(around[q].cell + 1); ++s) {
-                const std::uint32_t j = cells.order()[s];
-                if (own && j <= i) continue;
-                if (!i_free && g.role[j] != Role::free) continue;  // wall-wall: never computed
-                const double dx = xi - xp[3 * j] - sh[0], dy = yi - xp[3 * j + 1] - sh[1],
-                             dz = zi - xp[3 * j + 2] - sh[2];
-                if (dx * dx + dy * dy + dz * dz >= r2max) continue;
-                if (code == 13) {
-                    neighbors_.push_back(j);
-                    codes_.push_back(13);
-                } else {
-                    across.emplace_back(j, code);
+    const Role* role = g.role.data();
+    (void)blocked<int>(n, threads_, [&](std::size_t lo, std::size_t hi) {
+        Rows& out = rows_[lo / grain_block];
+        out.neighbors.clear();
+        out.codes.clear();
+        out.shifted.resize(hi - lo);
+        out.end.resize(hi - lo);
+        // Cells are visited in order; with the spatial sort their grains are
+        // contiguous, so both loops below walk memory mostly forwards.
+        CellList::Neighbor around[27];
+        std::vector<std::pair<std::uint32_t, std::uint8_t>> across;  // pairs of grain i across a face
+        for (std::size_t i = lo; i < hi; ++i) {
+            // Half stencil: grain i's own cell (partners j > i) and the 13 forward
+            // cells (all partners), so each pair is examined once.
+            const int count = cells.neighbors(cells.cell_of(i), around, true);
+            const bool i_free = role[i] == Role::free;
+            const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
+            across.clear();
+            for (int q = 0; q < count; ++q) {
+                const std::uint8_t code = around[q].code;
+                const double* sh = shift_table_.data() + 3 * code;
+                const bool own = q == 0;
+                for (std::uint32_t s = cells.start(around[q].cell); s < cells.start(around[q].cell + 1); ++s) {
+                    const std::uint32_t j = cells.order()[s];
+                    if (own && j <= i) continue;
+                    if (!i_free && role[j] != Role::free) continue;  // wall-wall: never computed
+                    const double dx = xi - xp[3 * j] - sh[0], dy = yi - xp[3 * j + 1] - sh[1],
+                                 dz = zi - xp[3 * j + 2] - sh[2];
+                    if (dx * dx + dy * dy + dz * dz >= r2max) continue;
+                    if (code == 13) {
+                        out.neighbors.push_back(j);
+                        out.codes.push_back(13);
+                    } else {
+                        across.emplace_back(j, code);
+                    }
                 }
             }
+            out.shifted[i - lo] = static_cast<std::int64_t>(out.neighbors.size());
+            for (const auto& [j, code] : across) {
+                out.neighbors.push_back(j);
+                out.codes.push_back(code);
+            }
+            out.end[i - lo] = static_cast<std::int64_t>(out.neighbors.size());
         }
-        shifted_[i] = static_cast<std::int64_t>(neighbors_.size());
-        for (const auto& [j, code] : across) {
-            neighbors_.push_back(j);
-            codes_.push_back(code);
+        return 0;
+    });
+    offsets_.assign(n + 1, 0);
+    shifted_.assign(n, 0);
+    std::size_t total = 0;
+    for (const Rows& r : rows_) total += r.neighbors.size();
+    neighbors_.resize(total);
+    codes_.resize(total);
+    std::int64_t base = 0;
+    for (std::size_t b = 0; b < blocks; ++b) {
+        const Rows& r = rows_[b];
+        std::copy(r.neighbors.begin(), r.neighbors.end(), neighbors_.begin() + base);
+        std::copy(r.codes.begin(), r.codes.end(), codes_.begin() + base);
+        for (std::size_t k = 0; k < r.end.size(); ++k) {
+            shifted_[b * grain_block + k] = base + r.shifted[k];
+            offsets_[b * grain_block + k + 1] = base + r.end[k];
         }
-        offsets_[i + 1] = static_cast<std::int64_t>(neighbors_.size());
+        base += static_cast<std::int64_t>(r.neighbors.size());
     }
     since_build_.setZero(3, g.cols());
     ++builds_;

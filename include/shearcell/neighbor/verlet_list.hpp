@@ -58,9 +58,20 @@ public:
     void set_builds(std::int64_t n) { builds_ = n; }
     [[nodiscard]] double radius() const { return radius_; }
     [[nodiscard]] double skin() const { return skin_; }
+    // Threads of the pair search (the list is the same for every count: rows
+    // are searched in fixed blocks and the blocks joined in order). Default 1.
+    void set_threads(int threads) { threads_ = threads; }
 
 private:
+    // One block of rows' pairs, before they are joined.
+    struct Rows {
+        std::vector<std::uint32_t> neighbors;
+        std::vector<std::uint8_t> codes;
+        std::vector<std::int64_t> shifted, end;  // per row, relative to the block
+    };
     double radius_, skin_;
+    int threads_ = 1;
+    std::vector<Rows> rows_;
     std::vector<std::int64_t> offsets_, shifted_;
     std::vector<std::uint32_t> neighbors_;
     std::vector<std::uint8_t> codes_;

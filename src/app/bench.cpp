@@ -28,7 +28,8 @@ double quick_throughput(const Material& material, double dt) {
     scene.box = cubic_box(scene.grains.size(), material.diameter, 0.62);
     (void)random_packing(scene.grains, scene.box, material, 1e-3, 1, 1e-5);
     random_velocities(scene.grains, 6e-3, 2);
-    const EngineSettings settings{dt, 0.1 * material.diameter, 0.5, 1e6};
+    EngineSettings settings{dt, 0.1 * material.diameter, 0.5, 1e6};
+    settings.threads = 1;  // 1000 grains gain nothing from threads; info scales for them
     std::vector<double> rates;
     for (int r = 0; r < 3; ++r) {
         Engine engine(scene, settings);

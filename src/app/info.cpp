@@ -28,9 +28,12 @@ namespace {
 // Grain counts follow the deposit's sizing (protocol/cell_run.hpp:
 // deposit_grains); the cut keeps the grains of the cell's box at phi = 0.64
 // (measured: 5207 grains at L = 13 d, phi 0.642, with the default margin; 5123
-// without). The run time scales this machine's measured engine throughput by
-// 0.75, the ratio of a paper L = 13 cycle (5123 grains x 45600 steps in 13.1 s,
-// walls and CVODE included) to `bench` on the same machine (notes/performance.md).
+// without). The run time scales this machine's measured one-thread engine
+// throughput by the measured ratio of a paper L = 13 cycle (5207 grains x 45600
+// steps, walls and CVODE included) to one-thread `bench` on the same machine
+// (notes/performance.md, 2026-12-17): 0.85 on one thread (11.1 s per cycle
+// against 2.52e7 grain-steps/s), 0.96 on two (9.8 s). More threads were not
+// measured; the estimate assumes they gain nothing beyond two.
 void print_cell_estimate(const Config& cfg) {
     const CellSceneConfig& c = cfg.scene.cell;
     const double d = cfg.material.diameter;
@@ -54,7 +57,8 @@ void print_cell_estimate(const Config& cfg) {
     const double frames = 2.0 + (c.frame_every > 0 ? static_cast<double>(cycles / c.frame_every) : 0.0);
     const double frame_bytes = cell_grains * (3 * 8 + 3 * 8 + 3 * 8 + 8 + 8 + 1);
     const double file = rows * 20.0 * 8.0 + frames * frame_bytes;
-    const double rate = 0.75 * quick_throughput(cfg.material, dt);
+    const int threads = default_threads();
+    const double rate = (threads > 1 ? 0.96 : 0.85) * quick_throughput(cfg.material, dt);
     fmt::print("walls (scene.cell.deposit_margin = {} d):\n", c.deposit_margin);
     if (c.deposit_margin > 0.0)
         fmt::print("  poured into a container {:.4g} d wide, the cell cut {} d above its floor and inside its sides, "
@@ -74,9 +78,9 @@ void print_cell_estimate(const Config& cfg) {
     fmt::print("  run file                               ~{:.3g} MB ({:.0f} rows, {:.0f} frames); "
                "checkpoint.h5 and .prev.h5 about as much again each\n",
                file / 1e6, rows, frames);
-    fmt::print("  shear time at {:.3g} grain-steps/s     ~{:.3g} h ({:.3g} s per cycle)\n", rate,
+    fmt::print("  shear time at {:.3g} grain-steps/s     ~{:.3g} h ({:.3g} s per cycle on {} thread{})\n", rate,
                cell_grains * shear_steps / rate / 3600.0,
-               cell_grains * static_cast<double>(c.steps_per_cycle) / rate);
+               cell_grains * static_cast<double>(c.steps_per_cycle) / rate, threads, threads > 1 ? "s" : "");
 }
 
 }  // namespace

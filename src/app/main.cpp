@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
 
     int threads = 0;
-    for (CLI::App* c : {run_cmd, val_cmd, ana_cmd})
+    for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd})
         c->add_option("--threads", threads,
                       "Threads of the engine's passes and the per-grain analysis (default: OMP_NUM_THREADS, "
                       "else 1); the results do not depend on it")

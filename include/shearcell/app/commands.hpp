@@ -32,9 +32,9 @@ struct BenchOptions {
 };
 int bench_command(const BenchOptions& opt);
 
-// Grain-steps per second of this machine and build, the median of three short
-// runs of 1000 grains at phi = 0.62 (about a second): what `info` scales its
-// run-time estimate by.
+// Grain-steps per second of this machine and build on one thread, the median
+// of three short runs of 1000 grains at phi = 0.62 (about a second): what
+// `info` scales its run-time estimate by.
 [[nodiscard]] double quick_throughput(const Material& material, double dt);
 
 }  // namespace shearcell

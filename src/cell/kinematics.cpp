@@ -106,8 +106,9 @@ Eigen::Vector3d CellKinematics::affine_velocity(const Eigen::Vector3d& r, const 
     return {affine_shear_rate(q) * (r.y() - geo_.hinge_height()), 0.0, 0.0};
 }
 
-bool CellKinematics::contains(const Eigen::Vector3d& r, const CellState& q) const {
-    const double c = std::cos(q.theta), sn = std::sin(q.theta);
+bool CellKinematics::contains(const Eigen::Vector3d& r, const CellPose& p) const {
+    const CellState& q = p.q;
+    const double c = p.cos_theta, sn = p.sin_theta;
     const Eigen::Vector3d m(c, -sn, 0.0);
     if (!(r.y() < geo_.ly() && r.y() >= q.s * c - s0_)) return false;
     if (r.y() >= geo_.hinge_height()) return r.x() >= 0.0 && r.x() < geo_.lx();  // the top wall's slab

@@ -77,10 +77,11 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
     if (!backstops_) return {};
     if (record && touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
     const CellGeometry& geo = kin_.geometry();
-    const double c = std::cos(q.theta), sn = std::sin(q.theta);
+    const CellPose pose(q);
+    const double c = pose.cos_theta, sn = pose.sin_theta;
     const Eigen::Vector3d m(c, -sn, 0.0);  // the sidewalls' normal, pointing to +x at theta = 0
     const Eigen::Vector3d hl = kin_.hinge(WallId::left), hr = kin_.hinge(WallId::right);
-    const Eigen::Vector3d u_bottom = kin_.velocity(WallId::bottom, Eigen::Vector3d::Zero(), q);
+    const Eigen::Vector3d u_bottom = kin_.velocity(WallId::bottom, Eigen::Vector3d::Zero(), pose);
     const double y_bottom = q.s * c - kin_.s0(), y_top = geo.ly(), y_hinge = geo.hinge_height();
     const double d = diameter(law_), half_d = 0.5 * d;
     // A sidewall rotates rigidly about its hinge: at x its velocity is
@@ -351,8 +352,9 @@ private:
 };
 
 void CellDrive::check_containment(const Grains& g, const CellState& q, double t) const {
+    const CellPose pose(q);
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
-        if (g.role[static_cast<std::size_t>(i)] != Role::free || kin_.contains(g.x.col(i), q)) continue;
+        if (g.role[static_cast<std::size_t>(i)] != Role::free || kin_.contains(g.x.col(i), pose)) continue;
         throw BlowUpError(fmt::format(
             "t = {:.6g} s: free grain {} at ({:.6g}, {:.6g}, {:.6g}) m has left the shear cell (beyond the walls' "
             "outer faces at theta = {:.4g} rad, s = {:.6g} m); the random walls have a hole, make them thicker "

@@ -375,7 +375,7 @@ TEST_CASE("the cell's outer faces bound the region free grains may occupy", "[ce
         // moved sidewall and top grains stay inside (bottom grains ride with their face).
         for (std::size_t i = 0; i < cut.wall.size(); ++i) {
             const Eigen::Vector3d r0 = cut.grains.x.col(static_cast<Eigen::Index>(i));
-            CHECK(kin.contains(r0, {0.0, 0.0, kin.s0(), 0.0}));
+            CHECK(kin.contains(r0, CellState{0.0, 0.0, kin.s0(), 0.0}));
             if (cut.wall[i] == WallId::bottom || cut.wall[i] == WallId::top) CHECK(kin.contains(kin.position(cut.wall[i], r0, q), q));
             if (is_side(cut.wall[i]) && r0.y() > 2 * geo.d) CHECK(kin.contains(kin.position(cut.wall[i], r0, q), q));
         }

@@ -123,7 +123,7 @@ public:
     //     below the hinges (y < y_h): m . (r - H_left) >= -t,  m . (r - H_right) < t
     //     (the sidewalls' rotated outer faces);  in the top wall's slab: 0 <= x < Lx.
     // The x-y region a free grain may never leave (the containment guard's test).
-    [[nodiscard]] bool contains(const Eigen::Vector3d& r, const CellState& q) const;
+    [[nodiscard]] bool contains(const Eigen::Vector3d& r, const CellPose& p) const;
 
 private:
     CellGeometry geo_;

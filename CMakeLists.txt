@@ -64,6 +64,10 @@ set_target_properties(voro::voro PROPERTIES
 # OpenMP: the threaded contact-force pass (contact/pair_loop.hpp).
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
+# OpenMPI (Debian libopenmpi-dev), optional: `mpirun -n K shearcell ensemble`
+# (src/app/ensemble_mpi.cpp). Without it, ensembles run serially or with --jobs.
+find_package(MPI COMPONENTS CXX)
+
 # ---- the library ------------------------------------------------------------
 add_library(shearcell_lib STATIC
   src/core/grains.cpp
@@ -125,6 +129,7 @@ add_library(shearcell_lib STATIC
   src/app/info.cpp
   src/app/convert.cpp
   src/app/analyze.cpp
+  src/app/ensemble.cpp
 )
 target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
@@ -138,6 +143,11 @@ target_link_libraries(shearcell_lib
           voro::voro
           # the implicit whole-system integrator: sparse CSR Jacobian, KLU
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared)
+if(MPI_CXX_FOUND)
+  target_sources(shearcell_lib PRIVATE src/app/ensemble_mpi.cpp)
+  target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_MPI)
+  target_link_libraries(shearcell_lib PRIVATE MPI::MPI_CXX)
+endif()
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno -ffp-contract=off -fopenmp")

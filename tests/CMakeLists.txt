@@ -35,6 +35,7 @@ add_executable(shearcell_tests
   io/test_hdf5.cpp
   io/test_xdmf.cpp
   io/test_run_command.cpp
+  io/test_ensemble.cpp
   io/test_analysis_io.cpp
   analysis/test_steinhardt.cpp
   analysis/test_voronoi.cpp
@@ -80,6 +81,18 @@ set_tests_properties(cli.info_cell PROPERTIES PASS_REGULAR_EXPRESSION "P d/k +0\
 add_test(NAME cli.kill_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/kill_resume)
 set_tests_properties(cli.kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "kill_resume: identical after resume: cycle [0-9]+")
+
+# Ensembles (tests/cli/ensemble.sh): serial, --jobs and mpirun give the same
+# member files; an MPI ensemble killed part-way resumes to them; the figures.
+find_program(MPIEXEC_PROGRAM NAMES mpirun mpiexec)
+if(MPI_CXX_FOUND AND MPIEXEC_PROGRAM)
+  add_test(NAME cli.ensemble
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ensemble.sh $<TARGET_FILE:shearcell>
+                   ${CMAKE_CURRENT_BINARY_DIR}/tmp/ensemble ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.ensemble PROPERTIES PASS_REGULAR_EXPRESSION "ensemble: all checks passed" TIMEOUT 600)
+else()
+  message(WARNING "MPI or mpirun not found: shearcell ensemble runs serially and with --jobs only, and cli.ensemble is not built")
+endif()
 # The cost estimate of a paper cell (L = 13 d: 12124 grains poured into a container 4 d wider on each side, 1000 cycles of 45600 steps).
 add_test(NAME cli.info_estimate COMMAND shearcell info ${PROJECT_SOURCE_DIR}/configs/paper/L13_A0p05.toml)
 set_tests_properties(cli.info_estimate PROPERTIES PASS_REGULAR_EXPRESSION

@@ -1,5 +1,6 @@
 // The command line, kept thin: parse arguments, call one command, print errors.
 #include "shearcell/app/commands.hpp"
+#include "shearcell/app/ensemble.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/threads.hpp"
 #include "shearcell/core/observables.hpp"
@@ -83,6 +84,21 @@ int main(int argc, char** argv) {
     ana_cmd->add_flag("--force", ana.force, "Overwrite --out");
     ana_cmd->add_option("--bench", ana.bench, "Time the analysis R times (on --threads threads); print the median");
 
+    EnsembleOptions ens;
+    auto* ens_cmd = app.add_subcommand(
+        "ensemble", "Run a base config over a grid of config values (notes/ensembles.md): serially, with --jobs N, "
+                    "or under mpirun/srun; DIR/NAME per member, DIR/manifest.toml");
+    ens_cmd->add_option("file", ens.file, "Ensemble file (TOML: [ensemble] base, [set], [grid])")
+        ->required()
+        ->check(CLI::ExistingFile);
+    ens_cmd->add_option("--out", ens.out, "Output directory (default out/<ensemble file name>)");
+    ens_cmd->add_flag("--resume", ens.resume,
+                      "Continue the ensemble in DIR: ended members are skipped, started ones resume from their "
+                      "checkpoints");
+    ens_cmd->add_option("--jobs", ens.jobs, "Local worker processes (without mpirun)")->check(CLI::Range(1, 1024));
+    ens_cmd->add_flag("--list", ens.list, "Print the members and their values; run nothing");
+    ens_cmd->add_option("--member", ens.member, "Run one member (what --jobs workers are started with)")->group("");
+
     validation::HarnessOptions val;
     bool val_full = false;
     auto* val_cmd = app.add_subcommand("validate", "Run the validation studies; writes DIR/report.md and NAME.json "
@@ -102,7 +118,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
 
     int threads = 0;
-    for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd})
+    for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd, ens_cmd})
         c->add_option("--threads", threads,
                       "Threads of the engine's passes and the per-grain analysis (default: OMP_NUM_THREADS, "
                       "else 1); the results do not depend on it")
@@ -125,6 +141,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*ana_cmd) return analyze_command(ana);
+        if (*ens_cmd) return ensemble_command(ens);
         if (*val_cmd) {
             val.mode = val_full ? validation::Mode::full : validation::Mode::quick;
             return validation::run_harness(val) == 0 ? 0 : 1;

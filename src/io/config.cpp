@@ -2,6 +2,7 @@
 // the reader, the writer (to_toml) and the markdown key table are visitors over
 // that table, so a key cannot be parsed without also being dumped and documented.
 #include "shearcell/io/config.hpp"
+#include "shearcell/io/toml_text.hpp"
 
 #include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/error.hpp"
@@ -30,6 +31,24 @@
 #include <variant>
 
 namespace shearcell {
+
+// Floats are written here, shortest round-trip form, because toml++'s printer
+// pads them to 17 digits (lossless but unreadable: 9.8100000000000005).
+std::string toml_text(const toml::node& n) {
+    if (const auto* f = n.as_floating_point()) {
+        const double x = f->get();
+        if (std::isnan(x)) return "nan";
+        std::string t = config_detail::number_text(x);
+        if (std::isfinite(x) && t.find_first_of(".e") == std::string::npos) t += ".0";
+        return t;
+    }
+    if (const auto* t = n.as_table(); t != nullptr && !t->is_inline()) return "{...}";
+    constexpr auto flags = toml::toml_formatter::default_flags & ~toml::format_flags::allow_literal_strings;
+    std::ostringstream os;
+    n.visit([&os, flags](const auto& x) { os << toml::toml_formatter{x, flags}; });
+    return os.str();
+}
+
 namespace {
 
 using namespace config_detail;
@@ -64,31 +83,13 @@ toml::array to_node(const PhaseList& phases) {
     return a;
 }
 
-// A node as TOML text on one line, for messages, the dump and the key table.
-// Floats are written here, shortest round-trip form, because toml++'s printer
-// pads them to 17 digits (lossless but unreadable: 9.8100000000000005).
-std::string show(const toml::node& n) {
-    if (const auto* f = n.as_floating_point()) {
-        const double x = f->get();
-        if (std::isnan(x)) return "nan";
-        std::string t = number_text(x);
-        if (std::isfinite(x) && t.find_first_of(".e") == std::string::npos) t += ".0";
-        return t;
-    }
-    if (const auto* t = n.as_table(); t != nullptr && !t->is_inline()) return "{...}";
-    constexpr auto flags = toml::toml_formatter::default_flags & ~toml::format_flags::allow_literal_strings;
-    std::ostringstream os;
-    n.visit([&os, flags](const auto& x) { os << toml::toml_formatter{x, flags}; });
-    return os.str();
-}
-
 bool is_bare_key(std::string_view s) {
     return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
         return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_' || ch == '-';
     });
 }
 std::string key_text(std::string_view k) {
-    return is_bare_key(k) ? std::string(k) : show(toml::value<std::string>{std::string(k)});
+    return is_bare_key(k) ? std::string(k) : toml_text(toml::value<std::string>{std::string(k)});
 }
 std::string join(std::string_view prefix, std::string_view k) {
     return prefix.empty() ? key_text(k) : std::string(prefix) + "." + key_text(k);
@@ -98,7 +99,7 @@ std::string join(std::string_view prefix, std::string_view k) {
 std::string message(std::string_view file, std::string_view key, const toml::node* n, std::string_view why) {
     std::string out = std::string(file) + ": " + std::string(key);
     const bool section = n != nullptr && n->is_table() && !n->as_table()->is_inline();
-    if (n != nullptr && !section) out += " = " + show(*n);
+    if (n != nullptr && !section) out += " = " + toml_text(*n);
     out += ": " + std::string(why);
     if (n != nullptr) {
         const auto& src = n->source();
@@ -324,7 +325,7 @@ struct Writer {
             section = sec;
             text += "\n[" + section + "]\n";
         }
-        text += std::string(key.substr(dot + 1)) + " = " + show(to_node(field)) + "\n";
+        text += std::string(key.substr(dot + 1)) + " = " + toml_text(to_node(field)) + "\n";
     }
 };
 
@@ -339,7 +340,7 @@ public:
                     std::string_view meaning) {
         const auto [type, allowed] = kind(field, range);
         text += "| `" + std::string(key) + "` | " + type + " | " + (unit.empty() ? "-" : std::string(unit)) +
-                " | `" + show(to_node(field)) + "` | " + allowed + " | " + std::string(meaning) + " |\n";
+                " | `" + toml_text(to_node(field)) + "` | " + allowed + " | " + std::string(meaning) + " |\n";
     }
 
 private:
@@ -383,7 +384,7 @@ toml::table parse_override(std::string_view text, std::string_view file) {
     } catch (const toml::parse_error&) {
     }
     try {
-        return toml::parse(key + " = " + show(toml::value<std::string>{value}), kOverrideSource);
+        return toml::parse(key + " = " + toml_text(toml::value<std::string>{value}), kOverrideSource);
     } catch (const toml::parse_error& e) {
         throw bad(e.description());
     }

@@ -73,6 +73,7 @@ add_library(shearcell_lib STATIC
   src/core/grains.cpp
   src/core/derived.cpp
   src/core/threads.cpp
+  src/core/interrupt.cpp
   src/core/packing.cpp
   src/core/scene.cpp
   src/core/engine.cpp

@@ -39,6 +39,7 @@ import h5py
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.ticker  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -158,12 +159,21 @@ def main():
         cyc, mu, sd = mean_band(k, "phi")
         sel = cyc >= 1
         seeds = [m["seed"] for m in groups[k]]
-        ax.plot(cyc[sel], mu[sel], "-", color=colors[k], label=label(*k, seeds))
-        ax.fill_between(cyc[sel], (mu - sd)[sel], (mu + sd)[sel], color=colors[k], alpha=0.25, lw=0)
         o = onsets[k]
+        tag = (f"; onset in {o['reached']} of {len(seeds)}, " + r"$\phi_{\rm onset}$" + f" = {o['phi_onset_mean']:.4f}"
+               if o["reached"] else "; onset not reached")
+        ax.plot(cyc[sel], mu[sel], "-", color=colors[k], label=label(*k, seeds) + tag)
+        ax.fill_between(cyc[sel], (mu - sd)[sel], (mu + sd)[sel], color=colors[k], alpha=0.25, lw=0)
         if o["onset_cycle_mean"] is not None and o["onset_cycle_mean"] >= 1:
             ax.plot([o["onset_cycle_mean"]], [o["phi_onset_mean"]], "v", color=colors[k], ms=8, mec="k")
     ax.set_xscale("log")
+    # Labelled ticks at 1, 2, 5, 10, 20, ... (a log axis over less than a
+    # decade would otherwise show one label, or 1.2 x 10^0).
+    last = max(m["series"]["cycle"].max() for m in members)
+    ticks = [b * 10 ** e for e in range(0, 6) for b in (1, 2, 5) if b * 10 ** e <= max(last, 2)]
+    ax.set_xticks(ticks)
+    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("cycle $n$")
     ax.set_ylabel(r"Voronoi volume fraction $\phi$")
     ax.set_title(r"$\phi$ against cycle: mean $\pm$ 1 sd over seeds; $\blacktriangledown$ onset")

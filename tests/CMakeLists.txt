@@ -82,6 +82,12 @@ add_test(NAME cli.kill_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/kill_resume)
 set_tests_properties(cli.kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "kill_resume: identical after resume: cycle [0-9]+")
 
+# SIGTERM: exit 143, "interrupted", and `run --resume DIR` without a config (tests/cli/term_resume.sh).
+add_test(NAME cli.term_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/term_resume.sh $<TARGET_FILE:shearcell>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tmp/term_resume ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.term_resume PROPERTIES PASS_REGULAR_EXPRESSION "term_resume: identical after resume: cycle [0-9]+")
+
 # Ensembles (tests/cli/ensemble.sh): serial, --jobs and mpirun give the same
 # member files; an MPI ensemble killed part-way resumes to them; the figures.
 find_program(MPIEXEC_PROGRAM NAMES mpirun mpiexec)

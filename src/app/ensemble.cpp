@@ -5,6 +5,7 @@
 
 #include "shearcell/app/commands.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/threads.hpp"
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/config.hpp"
@@ -23,6 +24,8 @@
 #include <map>
 #include <spawn.h>
 #include <sstream>
+#include <csignal>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -172,17 +175,26 @@ MemberState read_member_state(const fs::path& dir) {
     };
     const fs::path run = dir / "run.h5";
     if (fs::exists(run)) {
-        const h5::File f(run, h5::File::Mode::read_only);
-        const std::string status = f.root().attr_string("status");
-        st.status = status == "completed" ? MemberStatus::done : MemberStatus::failed;
-        if (st.status == MemberStatus::failed) st.message = status;
-        st.cycles = last_cycle(f);
+        try {
+            const h5::File f(run, h5::File::Mode::read_only);
+            const std::string status = f.root().attr_string("status");
+            st.status = status == "completed" ? MemberStatus::done : MemberStatus::failed;
+            if (st.status == MemberStatus::failed) st.message = status.rfind("failed: ", 0) == 0 ? status.substr(8) : status;
+            st.cycles = last_cycle(f);
+        } catch (const std::exception& e) {
+            st.status = MemberStatus::failed;
+            st.message = fmt::format("{}: unreadable: {}", run.string(), e.what());
+        }
         return st;
     }
     if (fs::exists(checkpoint_path(dir)) || fs::exists(checkpoint_prev_path(dir))) {
-        st.started = true;
-        const h5::File f(find_checkpoint(dir).path, h5::File::Mode::read_only);
-        st.cycles = last_cycle(f);
+        try {
+            const h5::File f(find_checkpoint(dir).path, h5::File::Mode::read_only);
+            st.cycles = last_cycle(f);
+            st.started = true;
+        } catch (const std::exception&) {
+            // No complete checkpoint (killed while writing the first): the member starts again.
+        }
     }
     return st;
 }
@@ -314,6 +326,13 @@ long EnsembleRun::next() {
 
 void EnsembleRun::finished(std::size_t i, double seconds, const std::string& fallback_message) {
     MemberState st = read_member_state(member_dir(i));
+    if (st.status == MemberStatus::pending && interrupt_signal() != 0) {
+        state_[i] = st;  // stopped by the signal: pending, to resume from its checkpoint
+        seconds_[i] += seconds;
+        fmt::print("ensemble: {} interrupted after {} cycles\n", ens_.members[i].name, st.cycles);
+        write_manifest();
+        return;
+    }
     if (st.status == MemberStatus::pending) {
         st.status = MemberStatus::failed;  // the worker ended without writing run.h5
         st.message = fallback_message.empty() ? "the worker ended without a result; see run.log" : fallback_message;
@@ -374,8 +393,17 @@ double since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// After SIGINT or SIGTERM: what to do next, and 128 + the signal.
+int interrupted_end(const EnsembleOptions& opt, const fs::path& dir, int code) {
+    const int sig = interrupt_signal();
+    if (sig == 0) return code;
+    fmt::print("ensemble: interrupted by {}; started members resume from their checkpoints with: shearcell ensemble "
+               "{} --out {} --resume\n", signal_name(sig), opt.file.string(), dir.string());
+    return 128 + sig;
+}
+
 int run_serially(EnsembleRun& run) {
-    for (long i; (i = run.next()) >= 0;) {
+    for (long i; interrupt_signal() == 0 && (i = run.next()) >= 0;) {
         const auto t0 = std::chrono::steady_clock::now();
         const MemberState st = run_member(run.member_dir(static_cast<std::size_t>(i)));
         run.finished(static_cast<std::size_t>(i), since(t0), st.message);
@@ -392,7 +420,7 @@ int run_with_jobs(EnsembleRun& run, const EnsembleOptions& opt, const fs::path& 
     };
     std::map<pid_t, Job> jobs;
     for (;;) {
-        for (long i; static_cast<int>(jobs.size()) < opt.jobs && (i = run.next()) >= 0;) {
+        for (long i; interrupt_signal() == 0 && static_cast<int>(jobs.size()) < opt.jobs && (i = run.next()) >= 0;) {
             const std::string name = run.ensemble().members[static_cast<std::size_t>(i)].name;
             std::vector<std::string> args{exe, "ensemble", opt.file.string(), "--out", dir.string(),
                                           "--member", name, "--threads", std::to_string(default_threads())};
@@ -408,6 +436,10 @@ int run_with_jobs(EnsembleRun& run, const EnsembleOptions& opt, const fs::path& 
         if (jobs.empty()) break;
         int status = 0;
         const pid_t pid = ::waitpid(-1, &status, 0);
+        if (pid < 0 && errno == EINTR) {  // SIGINT or SIGTERM: the workers stop too, each at a step boundary
+            for (const auto& [child, job] : jobs) ::kill(child, interrupt_signal());
+            continue;
+        }
         if (pid < 0) throw InputError(fmt::format("ensemble: waiting for the workers: {}", std::strerror(errno)));
         const auto it = jobs.find(pid);
         if (it == jobs.end()) continue;
@@ -432,8 +464,15 @@ int ensemble_command(const EnsembleOptions& opt) {
         return 0;
     }
     if (!opt.member.empty()) {  // a --jobs worker
+        // Ends with its coordinator (killed, or stopped by the batch system):
+        // no orphan goes on writing into DIR; the member resumes from its checkpoint.
+        ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (::getppid() == 1) return 3;
         for (const EnsembleMember& m : ens.members)
-            if (m.name == opt.member) return run_member(dir / m.name).status == MemberStatus::done ? 0 : 3;
+            if (m.name == opt.member) {
+                const MemberStatus st = run_member(dir / m.name).status;
+                return interrupt_signal() != 0 ? 128 + interrupt_signal() : st == MemberStatus::done ? 0 : 3;
+            }
         throw InputError(fmt::format("{}: no member {}", opt.file.string(), opt.member));
     }
     if (launched_by_mpi()) {
@@ -446,7 +485,8 @@ int ensemble_command(const EnsembleOptions& opt) {
 #endif
     }
     EnsembleRun run(ens, dir, opt.resume);
-    return opt.jobs > 0 ? run_with_jobs(run, opt, dir) : run_serially(run);
+    const int code = opt.jobs > 0 ? run_with_jobs(run, opt, dir) : run_serially(run);
+    return interrupted_end(opt, dir, code);
 }
 
 }  // namespace shearcell

@@ -7,6 +7,7 @@
 #include "shearcell/app/ensemble.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 
 #include <chrono>
 #include <fmt/format.h>
@@ -45,7 +46,7 @@ void hand_out(EnsembleRun* run, int workers, std::exception_ptr& error) {
                 const auto i = static_cast<std::size_t>(msg[0]);
                 run->finished(i, std::chrono::duration<double>(std::chrono::steady_clock::now() - *started[i]).count());
             }
-            give = run != nullptr ? run->next() : -1;
+            give = run != nullptr && interrupt_signal() == 0 ? run->next() : -1;
         } catch (...) {
             error = std::current_exception();
             run = nullptr;
@@ -97,6 +98,11 @@ int run_ensemble_mpi(const Ensemble& ens, const std::filesystem::path& dir, bool
         }
         hand_out(run ? &*run : nullptr, size - 1, error);
         if (run && !error) code = run->summary();
+        if (interrupt_signal() != 0) {
+            fmt::print("ensemble: interrupted by {}; continue with the same mpirun line and --resume\n",
+                       signal_name(interrupt_signal()));
+            code = 128 + interrupt_signal();
+        }
     } else {
         work(ens, dir);
     }

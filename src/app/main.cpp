@@ -2,6 +2,7 @@
 #include "shearcell/app/commands.hpp"
 #include "shearcell/app/ensemble.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/threads.hpp"
 #include "shearcell/core/observables.hpp"
 #include "shearcell/io/config.hpp"
@@ -23,13 +24,14 @@ int main(int argc, char** argv) {
 
     RunOptions run;
     auto* run_cmd = app.add_subcommand("run", "Run the scene a config describes; writes DIR/run.h5");
-    run_cmd->add_option("config", run.config, "TOML config file")->required()->check(CLI::ExistingFile);
+    run_cmd->add_option("config", run.config, "TOML config file (not needed with --resume: the checkpoint has it)")
+        ->check(CLI::ExistingFile);
     run_cmd->add_option("--out", run.out, "Output directory (default out/<config name>)");
     run_cmd->add_option("--set", run.overrides, "Override a config key: --set time.dt=1e-5 (repeatable)");
     run_cmd->add_flag("--force", run.force, "Overwrite an existing DIR/run.h5");
     run_cmd->add_option("--resume", run.resume,
-                        "Continue the cell run in DIR from its last checkpoint (same config); bit-for-bit the "
-                        "uninterrupted run")
+                        "Continue the cell run in DIR from its last checkpoint, with the config it holds (a config "
+                        "given too must resolve to the same); bit-for-bit the uninterrupted run")
         ->check(CLI::ExistingDirectory)
         ->excludes("--force");
     run_cmd->add_option("--halt-after-cycle", run.halt_after_cycle,
@@ -127,6 +129,9 @@ int main(int argc, char** argv) {
     CLI11_PARSE(app, argc, argv);
     try {
         if (threads > 0) set_default_threads(threads);
+        // Ctrl-C or a batch system's SIGTERM ends a run at a step boundary,
+        // its files marked "interrupted" (core/interrupt.hpp); exit 130 or 143.
+        if (*run_cmd || *ens_cmd) install_interrupt_handlers();
         if (*run_cmd) return run_command(run);
         if (*info_cmd) return info_command(info_config, info_overrides);
         if (*bench_cmd) return bench_command(bench);

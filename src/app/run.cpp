@@ -3,6 +3,7 @@
 #include "shearcell/app/commands.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/observables.hpp"
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/hdf5_file.hpp"
@@ -20,6 +21,17 @@
 namespace shearcell {
 
 namespace {
+
+bool fs_exists_checkpoint(const std::filesystem::path& dir) {
+    return std::filesystem::exists(checkpoint_path(dir)) || std::filesystem::exists(checkpoint_prev_path(dir));
+}
+
+// The resolved config a checkpoint of DIR was written with.
+Config checkpoint_config(const std::filesystem::path& dir) {
+    const FoundCheckpoint found = find_checkpoint(dir);
+    const h5::File f(found.path, h5::File::Mode::read_only);
+    return parse_config(f.root().read_string("config"), found.path);
+}
 
 // scene.kind = "cell": the shear-cell protocol (protocol/cell_run.hpp), fresh
 // or resumed from DIR's last checkpoint.
@@ -52,16 +64,29 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
     control.resume = checkpoint ? &*checkpoint : nullptr;
     control.halt_after_cycle = opt.halt_after_cycle;
     CellRunEnd end{};
+    // The checkpoint holds the resolved config: no config file or --set is needed to continue.
+    const std::string resume_with = fmt::format("shearcell run --resume {}", dir.string());
     try {
         end = run_cell(cfg, *out, control);
     } catch (const BlowUpError& e) {
         const auto path = out->finish(std::string("failed: ") + e.what());
         fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
         throw;
+    } catch (const Interrupted& e) {
+        // Rows so far kept in run.h5.tmp; the resume starts from the last
+        // checkpoint (a checkpoint now, off its schedule, would change the
+        // trajectory: it rebuilds the neighbour list).
+        const bool resumable = fs_exists_checkpoint(dir);
+        out->suspend(fmt::format("{}{}", e.what(),
+                                 resumable ? "; resume with: " + resume_with : "; no checkpoint yet: run it again"));
+        fmt::print(stderr, "shearcell run: {}; {}\n", e.what(),
+                   resumable ? "continue from the last checkpoint with: " + resume_with
+                             : "it stopped before its first checkpoint: run it again");
+        return e.exit_code();
     }
     if (end == CellRunEnd::halted) {
-        out->suspend(fmt::format("halted; continue with: shearcell run CONFIG --resume {}", dir.string()));
-        fmt::print("halted: continue with: shearcell run {} --resume {}\n", opt.config.string(), dir.string());
+        out->suspend("halted; continue with: " + resume_with);
+        fmt::print("halted: continue with: {}\n", resume_with);
         return 0;
     }
     fmt::print("output: {}\n", out->finish("completed").string());
@@ -71,7 +96,12 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
 }  // namespace
 
 int run_command(const RunOptions& opt) {
-    const Config cfg = load_config(opt.config, opt.overrides);
+    if (opt.config.empty() && opt.resume.empty())
+        throw InputError("run: a config file is needed (or --resume DIR, which takes the config from DIR's checkpoint)");
+    if (opt.config.empty() && !opt.overrides.empty())
+        throw InputError("run --resume DIR without a config: the checkpoint's config is used as it is, so --set "
+                         "cannot change it");
+    const Config cfg = opt.config.empty() ? checkpoint_config(opt.resume) : load_config(opt.config, opt.overrides);
     const std::filesystem::path dir = !opt.resume.empty() ? opt.resume
                                       : opt.out.empty()   ? std::filesystem::path("out") / opt.config.stem()
                                                           : opt.out;
@@ -103,6 +133,7 @@ int run_command(const RunOptions& opt) {
     try {
         sample(0.0);
         for (std::int64_t s = 0; s < cfg.time.steps; ++s) {
+            check_interrupt();
             engine.step();
             if (engine.step_index() % cfg.output.sample_every == 0 || s + 1 == cfg.time.steps) {
                 const auto now = clock::now();
@@ -125,6 +156,14 @@ int run_command(const RunOptions& opt) {
         const auto path = out.finish(std::string("failed: ") + e.what());
         fmt::print(stderr, "shearcell run: output with the time series up to the failure: {}\n", path.string());
         throw;
+    } catch (const Interrupted& e) {
+        progress.done();
+        // Box and import runs write no checkpoints: the rows so far, marked.
+        write_integrator_stats(out, engine);
+        const auto path = out.finish(fmt::format("interrupted: {} at step {}", e.what(), engine.step_index()));
+        fmt::print(stderr, "shearcell run: {} at step {}; the time series so far: {}\n", e.what(), engine.step_index(),
+                   path.string());
+        return e.exit_code();
     }
     write_integrator_stats(out, engine);
     if (engine.implicit() != nullptr) {

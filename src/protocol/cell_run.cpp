@@ -8,6 +8,7 @@
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/overlap_monitor.hpp"
 #include "shearcell/io/analysis_io.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
@@ -244,6 +245,7 @@ private:
     // Steps n times, the overlap monitor sampling every sample_steps_ steps and at the end.
     void advance(std::int64_t n, const OverlapMonitor::Where& at) {
         for (std::int64_t done = 0; done < n;) {
+            check_interrupt();  // SIGINT, SIGTERM: stop at a step boundary (core/interrupt.hpp)
             const std::int64_t k = std::min(sample_steps_, n - done);
             engine_->run(k);
             done += k;
@@ -389,6 +391,7 @@ private:
         const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
         Engine::FireState fire_state;
         while (true) {
+            check_interrupt();
             const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
             for (std::int64_t k = 0; k < chunk; ++k) {
                 engine_->step();

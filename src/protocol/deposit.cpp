@@ -1,6 +1,7 @@
 #include "shearcell/protocol/deposit.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/packing.hpp"
 
 #include <algorithm>
@@ -53,6 +54,7 @@ DepositResult deposit(const Material& mat, double gravity, const EngineSettings&
     const double threshold = s.settle_fraction * mat.mass * gravity * d;  // J per grain
     const auto n = static_cast<double>(s.grains);
     while (true) {
+        check_interrupt();
         engine.run(s.check_every);
         const double ke = engine.ledger().kinetic / n;
         if (ke < threshold) break;

@@ -4,7 +4,8 @@
 # member's run.h5 and checkpoint.h5 are the same to the bit in the three (but
 # the creation time, the thread count and the measured throughput:
 # same_run_files.py), and config.toml and run.xdmf byte for byte. Then an MPI
-# ensemble is killed part-way and resumed: the same files again. A member
+# ensemble is killed part-way (SIGTERM to mpirun) and resumed, and so is a
+# --jobs ensemble: the same files again. A member
 # stopped by a guard is marked failed, the others run, and the exit status is
 # 3; a grid key that is not a config key exits 2 naming it. Last, the figures
 # are drawn from the serial ensemble.
@@ -65,15 +66,20 @@ grep -q "holds an ensemble already" again.log
 grep -q "0 to run, 4 ended before" noop.log
 
 # Killed part-way under MPI, then resumed.
-sed 's/cycles = 2/cycles = 6/' tiny.toml > longer.toml
+sed 's/cycles = 2/cycles = 12/' tiny.toml > longer.toml
+# True once some member has two checkpoints and is still running.
+mid_run() {
+  for d in "$1"/*/; do [[ -e $d/checkpoint.prev.h5 && ! -e $d/run.h5 ]] && return 0; done
+  return 1
+}
 "$bin" ensemble longer.toml --out whole > whole.log
 "${mpi[@]}" -n 3 "$bin" ensemble longer.toml --out killed > killed.log 2>&1 &
 pid=$!
 for _ in $(seq 1 3000); do
-  ls killed/*/checkpoint.prev.h5 >/dev/null 2>&1 && break
+  mid_run killed && break
   sleep 0.01
 done
-sleep "0.$(printf %02d $((RANDOM % 50)))"
+sleep "0.$(printf %02d $((RANDOM % 30)))"
 kill -TERM "$pid"
 wait "$pid" 2>/dev/null || true
 # mpirun passes SIGTERM on to its ranks and waits for them; where pgrep is
@@ -87,6 +93,25 @@ done_before=$(grep -c 'status = "done"' killed/manifest.toml || true)
 grep -q "resuming" resumed.log
 same whole killed
 echo "ensemble: killed with $done_before members done, resumed to the same files"
+
+# SIGTERM to a --jobs ensemble: the workers stop at a step boundary, the
+# command exits 143 naming the resume, and the resume gives the same files.
+"$bin" ensemble longer.toml --out jterm --jobs 2 > jterm.log 2>&1 &
+pid=$!
+for _ in $(seq 1 3000); do
+  mid_run jterm && break
+  sleep 0.01
+done
+kill -TERM "$pid"
+set +e
+wait "$pid"
+rc=$?
+set -e
+[[ $rc -eq 143 ]] || { echo "ensemble: --jobs exit status $rc after SIGTERM, not 143"; cat jterm.log; exit 1; }
+grep -q "interrupted by SIGTERM; started members resume" jterm.log
+"$bin" ensemble longer.toml --out jterm --jobs 2 --resume > jterm_resumed.log
+same whole jterm
+echo "ensemble: --jobs stopped by SIGTERM, resumed to the same files"
 
 # A member stopped by a guard fails alone; the exit status says so.
 cat > guard.toml <<'TOML'
@@ -103,7 +128,7 @@ rc=$?
 set -e
 [[ $rc -eq 3 ]] || { echo "ensemble: a failed member gave exit status $rc, not 3"; cat guard.log; exit 1; }
 grep -q 'hard_overlap0.2 done' guard.log
-grep -q 'failed: hard_overlap0.001: failed: .*hard bound' guard.log
+grep -q 'failed: hard_overlap0.001: step .*past the hard bound' guard.log
 
 # A grid key that is not a config key.
 printf '[ensemble]\nbase = "base.toml"\n[grid]\nscene.cell.amplitud = [0.1]\n' > typo.toml

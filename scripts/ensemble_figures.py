@@ -213,8 +213,9 @@ def main():
     for k in keys:
         cyc, phi, _ = mean_band(k, "phi")
         _, cf, _ = mean_band(k, "crystalline_fraction")
-        ax.plot(phi, cf, "o-", ms=3, color=colors[k], label=label(*k, [m["seed"] for m in groups[k]]))
         o = onsets[k]
+        tag = f"; onset in {o['reached']} of {len(groups[k])}" if o["reached"] else "; onset not reached"
+        ax.plot(phi, cf, "o-", ms=3, color=colors[k], label=label(*k, [m["seed"] for m in groups[k]]) + tag)
         if o["phi_onset_mean"] is not None:
             ax.axvline(o["phi_onset_mean"], color=colors[k], ls=":", lw=1)
     ax.set_xlabel(r"Voronoi volume fraction $\phi$ (mean over seeds)")

@@ -178,6 +178,7 @@ MemberState read_member_state(const fs::path& dir) {
         try {
             const h5::File f(run, h5::File::Mode::read_only);
             const std::string status = f.root().attr_string("status");
+            if (status.rfind("interrupted", 0) == 0) return st;  // a box run stopped by a signal: run it again
             st.status = status == "completed" ? MemberStatus::done : MemberStatus::failed;
             if (st.status == MemberStatus::failed) st.message = status.rfind("failed: ", 0) == 0 ? status.substr(8) : status;
             st.cycles = last_cycle(f);
@@ -244,7 +245,7 @@ MemberState run_member(const fs::path& dir) {
         if (before.started)
             o.resume = dir;
         else
-            o.force = true;  // no run.h5 and no checkpoint: at most a run.h5.tmp of a run killed in its set-up
+            o.force = true;  // no checkpoint, and no run.h5 but an interrupted box run's: nothing to keep
         try {
             (void)run_command(o);
         } catch (const std::exception& e) {

@@ -64,7 +64,11 @@ void work(const Ensemble& ens, const std::filesystem::path& dir) {
         long member = -1;
         MPI_Recv(&member, 1, MPI_LONG, 0, kGive, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
         if (member < 0) return;
-        (void)run_member(dir / ens.members.at(static_cast<std::size_t>(member)).name);
+        try {
+            (void)run_member(dir / ens.members.at(static_cast<std::size_t>(member)).name);
+        } catch (const std::exception& e) {  // rank 0 marks it failed; this rank goes on
+            fmt::print(stderr, "ensemble: rank could not run member {}: {}\n", member, e.what());
+        }
         msg[0] = member;
     }
 }

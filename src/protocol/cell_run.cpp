@@ -221,9 +221,14 @@ private:
             if (cycle_ % cc_.sample_every == 0 || last) row(rate);
             if (cc_.frame_every > 0 && cycle_ % cc_.frame_every == 0) frame(fmt::format("cycle_{}", cycle_));
             const CellState q = drive_->state(engine_->time());
-            fmt::print("cycle {}: {:.2f} s, phi = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest sampled: {} at "
-                       "({:.2f}, {:.2f}) d)\n",
-                       cycle_, secs, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
+            // The paper's phi (Voronoi, the rows' `phi`) when this cycle end was
+            // analysed; phi_occupied, the cheap proxy, always, named as such.
+            const std::string phi = cfg_.analysis.enabled && analysis_step_ == engine_->step_index()
+                                        ? fmt::format("phi = {:.4f}, ", analysis_.phi_mean)
+                                        : std::string();
+            fmt::print("cycle {}: {:.2f} s, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
+                       "sampled: {} at ({:.2f}, {:.2f}) d)\n",
+                       cycle_, secs, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
                        contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
                        last_row_.largest().place.y());
             if (last) return end_of_phase(phase + 1);

@@ -345,6 +345,7 @@ TEST_CASE("every shipped config loads: demo, cell, examples and the paper's set"
     std::size_t n = 0;
     for (const auto& entry : fs::recursive_directory_iterator(fs::path(SHEARCELL_SOURCE_DIR) / "configs")) {
         if (entry.path().extension() != ".toml") continue;
+        if (entry.path().stem().string().rfind("ensemble_", 0) == 0) continue;  // ensemble files: test_ensemble.cpp
         INFO(entry.path().string());
         CHECK_NOTHROW((void)shearcell::load_config(entry.path()));
         ++n;

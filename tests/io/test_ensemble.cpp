@@ -66,3 +66,17 @@ TEST_CASE("ensemble files that cannot run are refused, naming the cause", "[ense
     CHECK_THAT(test::input_error([&] { (void)load_ensemble(test::write_file(dir / "e.toml", "[grid]\nscene.cell.seed = [1]\n")); }),
                Contains("base"));
 }
+
+TEST_CASE("the shipped ensemble files expand: the paper's dataset and the small one", "[ensemble]") {
+    const fs::path dir = fs::path(SHEARCELL_SOURCE_DIR) / "configs" / "paper";
+    const Ensemble paper = load_ensemble(dir / "ensemble_paper.toml");
+    CHECK(paper.members.size() == 4 * 6 * 4);  // L x A x seeds
+    CHECK(paper.members.front().name == "L13_A0.03_s1");
+    CHECK(paper.members.back().name == "L20_A0.1_s4");
+    const Config last = parse_config(paper.members.back().resolved_config, "member");
+    CHECK(last.scene.cell.edge == 20.0);
+    CHECK(last.scene.cell.cycles == 10000);
+    const Ensemble small = load_ensemble(dir / "ensemble_small.toml");
+    CHECK(small.members.size() == 6);
+    CHECK(parse_config(small.members[3].resolved_config, "member").scene.cell.cycles == 20);
+}

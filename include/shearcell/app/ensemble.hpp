@@ -45,8 +45,9 @@ enum class MemberStatus { pending, running, done, failed };
 [[nodiscard]] const char* to_string(MemberStatus s);
 
 // What a member's directory says of it: run.h5 exists once the run ended
-// (its `status` attribute: "completed", or "failed: <guard message>"); a
-// checkpoint without run.h5 is a started run that resumes from it.
+// (its `status` attribute: "completed", or "failed: <guard message>"; a box
+// run's "interrupted by SIG..." counts as not run); a checkpoint without
+// run.h5 is a started run that resumes from it.
 struct MemberState {
     MemberStatus status = MemberStatus::pending;
     bool started = false;     // a checkpoint exists (pending runs resume from it)

@@ -44,6 +44,7 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
                                      cfg.source.string()));
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
+    info.diameter = cfg.material.diameter;
     info.set_columns(cell_columns(cfg));
     std::optional<CellCheckpoint> checkpoint;
     std::unique_ptr<RunOutput> out;
@@ -114,6 +115,7 @@ int run_command(const RunOptions& opt) {
 
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
+    info.diameter = cfg.material.diameter;
     info.set_columns(engine_columns());
     // Opening the output first: a refusal to overwrite costs nothing.
     RunOutput out(dir, info, opt.force);

@@ -97,6 +97,12 @@ std::string data_item(const std::string& dims, const char* number_type, int prec
 std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
     std::stable_sort(frames.begin(), frames.end(),
                      [](const RunOutput::FrameRecord& a, const RunOutput::FrameRecord& b) { return a.step < b.step; });
+    // One time step per state: a frame of the same step as an earlier one (the
+    // final frame after the last cycle's) is the same state, and a temporal
+    // collection with two grids at one time shows the second as empty (ParaView).
+    frames.erase(std::unique(frames.begin(), frames.end(),
+                             [](const RunOutput::FrameRecord& a, const RunOutput::FrameRecord& b) { return a.step == b.step; }),
+                 frames.end());
     std::string out =
         "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
         "<!-- Written by shearcell alongside run.h5; regenerated when a run finishes. -->\n"
@@ -125,6 +131,11 @@ std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
         out += "        <Attribute Name=\"type\" AttributeType=\"Scalar\" Center=\"Node\">\n";
         out += data_item(n, "Int", 8, fr.name, "type");
         out += "        </Attribute>\n";
+        if (fr.radius) {  // ParaView's Point Gaussian and Glyph scale by it
+            out += "        <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+            out += data_item(n, "Float", 8, fr.name, "radius");
+            out += "        </Attribute>\n";
+        }
         out += "      </Grid>\n";
     }
     out +=
@@ -137,7 +148,8 @@ std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
 }  // namespace
 
 RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, bool force)
-    : dir_(dir), tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(force), columns_(info.columns) {
+    : dir_(dir), tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(force),
+      diameter_(info.diameter), columns_(info.columns) {
     // Refuse before creating anything, so a refused run leaves no trace.
     std::error_code ec;
     if (std::filesystem::exists(final_, ec) && !force)
@@ -210,7 +222,7 @@ void sync_dir(const std::filesystem::path& dir) {
 
 RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, const ResumeFrom& from)
     : dir_(dir), tmp_(dir / "run.h5.tmp"), final_(dir / "run.h5"), xdmf_(dir / "run.xdmf"), force_(false),
-      columns_(info.columns) {
+      diameter_(info.diameter), columns_(info.columns) {
     std::error_code ec;
     if (std::filesystem::exists(final_, ec))
         throw InputError(fmt::format("{} exists: that run completed, there is nothing to resume", final_.string()));
@@ -243,7 +255,7 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     const h5::Group frames = root.open_group("frames");
     for (const std::string& name : frames.members()) {
         const h5::Group fr = frames.open_group(name);
-        frames_.push_back({name, fr.attr_int("step"), fr.attr_double("time"), fr.shape("id").front()});
+        frames_.push_back({name, fr.attr_int("step"), fr.attr_double("time"), fr.shape("id").front(), fr.exists("radius")});
     }
     pending_.assign(columns_.size(), {});
     file_->flush();
@@ -382,9 +394,13 @@ void RunOutput::write_frame(const std::string& name, const Grains& grains, const
     f.write("velocity", v, n, 3);
     f.set_attr_of("velocity", "unit", "m/s");
     f.write("image", image, n, 3);
+    if (diameter_ > 0.0) {
+        f.write("radius", std::vector<double>(n, 0.5 * diameter_), n, 1);
+        f.set_attr_of("radius", "unit", "m");
+    }
     if (extra) extra(f);
     file_->flush();
-    frames_.push_back({name, step, time, n});
+    frames_.push_back({name, step, time, n, diameter_ > 0.0});
 }
 
 std::filesystem::path RunOutput::finish(const std::string& status) {

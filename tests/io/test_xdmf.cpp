@@ -286,3 +286,39 @@ TEST_CASE("RunOutput writes no XDMF sidecar for a run without frames", "[io][hdf
     CHECK_FALSE(fs::exists(dir / "run.xdmf"));
     CHECK_FALSE(fs::exists(dir / "run.xdmf.tmp"));
 }
+
+TEST_CASE("The XDMF sidecar has one grid per state, each with the grains' radius", "[io][hdf5]") {
+    // The final frame of a run is often the last cycle's state again: two
+    // grids at one time would leave ParaView's last time step empty.
+    const fs::path dir = shearcell::test::scratch_dir("run_output_xdmf_radius");
+    shearcell::Grains original;
+    const shearcell::Grains five = scrambled_grains(original);
+    shearcell::Box box;
+    box.lo = {0.0, 0.0, 0.0};
+    box.hi = {1.0, 1.0, 1.0};
+    {
+        shearcell::RunOutputInfo info = small_info();
+        info.diameter = 3e-3;
+        shearcell::RunOutput out(dir, info, false);
+        out.write_frame("cycle_1", five, box, 100, 0.01);
+        out.write_frame("cycle_2", five, box, 200, 0.02);
+        out.write_frame("final", five, box, 200, 0.02);
+        out.finish("completed");
+    }
+    File h5(dir / "run.h5", File::Mode::read_only);
+    CHECK(h5.root().open_group("frames").members().size() == 3);  // the file keeps every frame
+    for (const std::string f : {"cycle_1", "cycle_2", "final"})
+        CHECK(h5.root().open_group("frames/" + f).read_doubles("radius") == std::vector<double>(5, 1.5e-3));
+    const XmlElement doc = XmlParser(shearcell::test::file_bytes(dir / "run.xdmf")).document();
+    const auto grids = doc.one("Domain").one("Grid").all("Grid");
+    REQUIRE(grids.size() == 2);
+    CHECK(grids[0]->attr("Name") == "cycle_1");
+    CHECK(grids[1]->attr("Name") == "cycle_2");
+    for (const XmlElement* g : grids) {
+        const XmlElement* radius = nullptr;
+        for (const XmlElement* a : g->all("Attribute"))
+            if (a->attr("Name") == "radius") radius = a;
+        REQUIRE(radius != nullptr);
+        CHECK(trimmed(radius->one("DataItem").text) == "run.h5:/frames/" + g->attr("Name") + "/radius");
+    }
+}

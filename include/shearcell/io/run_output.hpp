@@ -22,6 +22,7 @@ struct RunOutputInfo {
     std::string resolved_config;          // TOML text of the fully resolved config
     std::vector<std::string> columns;     // time-series column names, in row order
     std::vector<std::string> units;       // one unit string per column ("J", "s", "1")
+    double diameter = 0.0;                // m; > 0: every frame gets a `radius` dataset (d/2 per grain), for viewers
 
     // The columns and units of an observable table (core/observables.hpp).
     template <class Table>
@@ -107,6 +108,7 @@ public:
         std::int64_t step;
         double time;
         std::size_t grains;  // N
+        bool radius = false; // the frame has a `radius` dataset
     };
 
 private:
@@ -116,6 +118,7 @@ private:
 
     std::filesystem::path dir_, tmp_, final_, xdmf_;
     bool force_;
+    double diameter_ = 0.0;
     std::unique_ptr<h5::File> file_;
     std::vector<std::string> columns_;
     std::vector<std::vector<double>> pending_;  // per column, rows not yet written

@@ -62,7 +62,7 @@ Material read_run_material(const std::filesystem::path& file) {
 
 void write_configuration(const std::filesystem::path& file, const Snapshot& snap, const Material& mat) {
     const std::string ext = file.extension().string();
-    if (ext == ".xyz" || ext == ".extxyz") return write_xyz(file, snap.grains, snap.box, snap.time);
+    if (ext == ".xyz" || ext == ".extxyz") return write_xyz(file, snap.grains, snap.box, snap.time, mat.diameter);
     if (ext == ".data" || ext == ".lmp" || ext == ".lammps") return write_lammps_data(file, snap.grains, snap.box, mat);
     throw InputError(fmt::format("{}: unknown output format '{}': use .xyz/.extxyz or .data/.lmp/.lammps",
                                  file.string(), ext));

@@ -39,9 +39,11 @@ std::string list_labels(const std::set<std::string>& labels) {
 }
 
 // A grain is matched by its label (XYZ species, or the type as text) or by its
-// integer type, so a species file can be mapped either way.
+// integer type, so a species file can be mapped either way. Without
+// type_roles, a file that carries roles (an XYZ `role` column) keeps them.
 void assign_roles(Snapshot& snap, const std::map<std::string, Role>& type_roles,
                   const std::filesystem::path& file) {
+    if (type_roles.empty() && snap.has_roles) return;  // the file's own role column (shearcell's XYZ export)
     std::set<std::string> used, present;
     Grains& g = snap.grains;
     for (std::size_t k = 0; k < g.size(); ++k) {

@@ -101,7 +101,7 @@ std::array<bool, 3> parse_pbc(const std::string& value, const std::filesystem::p
 
 // The columns this reader uses; -1 where absent. Others are skipped.
 struct Layout {
-    int pos = -1, velo = -1, species = -1, type = -1, id = -1;
+    int pos = -1, velo = -1, species = -1, type = -1, id = -1, role = -1;
     std::size_t width = 0;  // total number of columns per row
 };
 
@@ -130,13 +130,14 @@ Layout parse_properties(const std::string& value, const std::filesystem::path& f
             const char* type;  // lowercase, as `type` is
             std::int64_t count;
         };
-        static constexpr std::array<Known, 7> known{{{"pos", &Layout::pos, "r", 3},
+        static constexpr std::array<Known, 8> known{{{"pos", &Layout::pos, "r", 3},
                                                      {"velo", &Layout::velo, "r", 3},
                                                      {"vel", &Layout::velo, "r", 3},
                                                      {"velocities", &Layout::velo, "r", 3},
                                                      {"species", &Layout::species, "s", 1},
                                                      {"type", &Layout::type, "i", 1},
-                                                     {"id", &Layout::id, "i", 1}}};
+                                                     {"id", &Layout::id, "i", 1},
+                                                     {"role", &Layout::role, "s", 1}}};
         const auto it = std::find_if(known.begin(), known.end(), [&](const Known& k) { return name == k.name; });
         if (it != known.end()) {
             if (lay.*(it->slot) >= 0) fail(file, 2, fmt::format("property '{}' given twice", parts[p]));
@@ -202,6 +203,7 @@ Snapshot read_xyz(const std::filesystem::path& file) {
     g.resize(n);
     snap.type_label.resize(n);
     snap.has_velocities = lay.velo >= 0;
+    snap.has_roles = lay.role >= 0;
     std::map<std::string, int> species_type;  // species -> type, numbered in order of first appearance
     std::map<std::int64_t, std::size_t> line_of_id;
     std::vector<std::size_t> line_of_grain(n);
@@ -233,6 +235,14 @@ Snapshot read_xyz(const std::filesystem::path& file) {
         } else {
             snap.type_label[k] = std::to_string(g.type[k]);
         }
+        if (lay.role >= 0) {
+            const std::string_view r = col(lay.role);
+            const auto role = r == "free" ? Role::free : r == "fixed" ? Role::fixed : r == "driven" ? Role::driven
+                                                                                           : static_cast<Role>(255);
+            if (role == static_cast<Role>(255))
+                fail(file, line, fmt::format("role '{}' is not free, fixed or driven", r));
+            g.role[k] = role;
+        }
         if (lay.id >= 0) {
             g.id[k] = parse_int(col(lay.id), file, line, "id");
             if (const auto [it, added] = line_of_id.emplace(g.id[k], line); !added)
@@ -243,25 +253,39 @@ Snapshot read_xyz(const std::filesystem::path& file) {
     return snap;
 }
 
-void write_xyz(const std::filesystem::path& file, const Grains& grains, const Box& box, double time) {
+const char* xyz_species(Role r) {
+    switch (r) {
+        case Role::free: return "C";
+        case Role::fixed: return "Si";
+        case Role::driven: return "O";
+    }
+    return "X";
+}
+
+void write_xyz(const std::filesystem::path& file, const Grains& grains, const Box& box, double time, double diameter) {
     textio::check_finite(grains, box, file);
     if (!std::isfinite(time)) throw InputError(fmt::format("refusing to write {}: time is {}", file.string(), time));
+    if (!(diameter >= 0.0) || !std::isfinite(diameter))
+        throw InputError(fmt::format("refusing to write {}: grain diameter {}", file.string(), diameter));
     textio::write_atomically(file, [&](std::FILE* out) {
         fmt::print(out, "{}\n", grains.size());
-        // Origin + Lattice can differ from hi in the last bit (when lo + (hi - lo)
-        // rounds away from hi); the format has no way to carry hi itself.
+        // The box at the origin (ASE ignores an Origin key); the shift is kept
+        // as shearcell_origin for the record.
         const Eigen::Vector3d len = box.hi - box.lo;
         const auto flag = [&](std::size_t a) { return box.periodic[a] ? 'T' : 'F'; };
         fmt::print(out,
-                   "Lattice=\"{:.17g} 0 0 0 {:.17g} 0 0 0 {:.17g}\" Origin=\"{:.17g} {:.17g} {:.17g}\" "
-                   "pbc=\"{} {} {}\" Time={:.17g} "
-                   "Properties=species:S:1:pos:R:3:velo:R:3:type:I:1:id:I:1\n",
-                   len.x(), len.y(), len.z(), box.lo.x(), box.lo.y(), box.lo.z(), flag(0), flag(1), flag(2), time);
+                   "Lattice=\"{:.17g} 0 0 0 {:.17g} 0 0 0 {:.17g}\" pbc=\"{} {} {}\" Time={:.17g} "
+                   "shearcell_origin=\"{:.17g} {:.17g} {:.17g}\" shearcell_species=\"C:free Si:fixed O:driven\" "
+                   "Properties=species:S:1:pos:R:3:velo:R:3:role:S:1:type:I:1:id:I:1{}\n",
+                   len.x(), len.y(), len.z(), flag(0), flag(1), flag(2), time, box.lo.x(), box.lo.y(), box.lo.z(),
+                   diameter > 0.0 ? ":radius:R:1" : "");
+        const std::string radius = diameter > 0.0 ? fmt::format(" {:.17g}", 0.5 * diameter) : std::string();
         for (const std::size_t k : grains.id_order()) {
             const auto c = static_cast<Eigen::Index>(k);
-            fmt::print(out, "{} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {} {}\n", role_name(grains.role[k]),
-                       grains.x(0, c), grains.x(1, c), grains.x(2, c), grains.v(0, c), grains.v(1, c),
-                       grains.v(2, c), grains.type[k], grains.id[k]);
+            fmt::print(out, "{} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {} {} {}{}\n", xyz_species(grains.role[k]),
+                       grains.x(0, c) - box.lo.x(), grains.x(1, c) - box.lo.y(), grains.x(2, c) - box.lo.z(),
+                       grains.v(0, c), grains.v(1, c), grains.v(2, c), role_name(grains.role[k]), grains.type[k],
+                       grains.id[k], radius);
         }
     });
 }

@@ -4,6 +4,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/import.hpp"
 #include "shearcell/io/lammps_data.hpp"
+#include "shearcell/io/text_file.hpp"
 #include "shearcell/io/xyz.hpp"
 #include "support/messages.hpp"
 #include "support/tolerance.hpp"
@@ -22,6 +23,7 @@
 
 using namespace shearcell;
 using Catch::Matchers::Contains;
+using Catch::Matchers::EndsWith;
 namespace fs = std::filesystem;
 
 namespace {
@@ -98,34 +100,41 @@ Box odd_box(std::uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE("xyz: write then read is bit-exact in id order", "[io][xyz]") {
+TEST_CASE("xyz: write then read is bit-exact in id order, the box at the origin", "[io][xyz]") {
+    // ASE has no box origin, so the file's box is [0, L] and its positions are
+    // x - lo: what is read back is exactly that, with the roles and the radius.
     const fs::path dir = test::scratch_dir("xyz_round_trip");
     for (std::uint64_t seed = 0; seed <= 3; ++seed) {
         const Box box = odd_box(seed);
         Grains g = random_grains(64, box, seed + 1);
         g.image.setZero();  // XYZ carries wrapped positions only
+        for (std::size_t k = 0; k < g.size(); ++k) g.role[k] = static_cast<Role>(k % 3);
         const double time = 12.345678901234567 * static_cast<double>(seed + 1);
         const fs::path file = dir / "frame.xyz";
-        write_xyz(file, g, box, time);
+        write_xyz(file, g, box, time, 3e-3);
         CHECK_FALSE(fs::exists(dir / "frame.xyz.tmp"));
 
         const Snapshot s = read_xyz(file);
-        const Grains want = in_id_order(g);
+        Grains want = in_id_order(g);
+        want.x.colwise() -= box.lo;
         REQUIRE(s.grains.size() == want.size());
-        CHECK(s.box.lo == box.lo);
-        // Origin + Lattice: hi itself where the sum rounds back to it (not so for seed 0).
-        CHECK(s.box.hi == Eigen::Vector3d(box.lo + (box.hi - box.lo)));
-        CHECK(((s.box.hi - box.hi).array().abs() <= 2 * std::numeric_limits<double>::epsilon() * box.hi.array().abs()).all());
+        CHECK(s.box.lo == Eigen::Vector3d::Zero());
+        CHECK(s.box.hi == Eigen::Vector3d(box.hi - box.lo));
         CHECK(s.box.periodic == box.periodic);
         CHECK(s.time == time);
         CHECK(s.has_velocities);
+        CHECK(s.has_roles);
         CHECK(same_bits(s.grains.x, want.x));
         CHECK(same_bits(s.grains.v, want.v));
         CHECK(s.grains.image.isZero());
         CHECK(s.grains.id == want.id);
         CHECK(s.grains.type == want.type);
-        for (std::size_t k = 0; k < want.size(); ++k) CHECK(s.type_label[k] == role_name(want.role[k]));
+        CHECK(s.grains.role == want.role);
+        for (std::size_t k = 0; k < want.size(); ++k) CHECK(s.type_label[k] == xyz_species(want.role[k]));
     }
+    const std::vector<std::string> lines = textio::read_lines(dir / "frame.xyz");
+    CHECK_THAT(lines[1], Contains("Properties=species:S:1:pos:R:3:velo:R:3:role:S:1:type:I:1:id:I:1:radius:R:1"));
+    CHECK_THAT(lines[2], EndsWith(" 0.0015"));
 }
 
 TEST_CASE("lammps: write then read is bit-exact in id order, image flags included", "[io][lammps]") {

@@ -17,6 +17,7 @@ struct Snapshot {
     double time = 0.0;                    // s
     std::vector<std::string> type_label;  // one per grain, file order
     bool has_velocities = false;
+    bool has_roles = false;               // grains.role came from the file (an XYZ `role` column)
 };
 
 }  // namespace shearcell

@@ -11,7 +11,8 @@
 // On read, a `type:I:1` column gives the integer type; else the species name
 // does (types numbered 1.. in order of first appearance); type_label is the
 // species if there is one, else the type as text. Velocities come from `velo`
-// (or `vel`/`velocities`). Grains keep file order; id is the row index unless an
+// (or `vel`/`velocities`), roles from a `role:S:1` column (free, fixed,
+// driven; Snapshot::has_roles). Grains keep file order; id is the row index unless an
 // `id:I:1` column gives (unique) ids. Other columns are skipped. Positions on
 // periodic axes are wrapped into [lo, hi) (Grains::image counts the wraps); off
 // the box on a non-periodic axis is an error. One frame per file.
@@ -24,11 +25,18 @@ namespace shearcell {
 // Throws InputError naming the file and line on malformed input.
 [[nodiscard]] Snapshot read_xyz(const std::filesystem::path& file);
 
-// Writes species (the role name), pos, velo, type and id, grains in id order,
-// every double with 17 significant digits so that reading it back is bit-exact.
-// Refuses non-finite values (InputError) before writing anything; writes
-// FILE.tmp and renames it, so FILE is never left half-written.
+// Writes, grains in id order, what ASE and OVITO read: species, a chemical
+// symbol per role (xyz_species: free C, fixed Si, driven O, also stated in the
+// comment line's shearcell_species), pos (relative to the box's lower corner:
+// the box is written at the origin, as ASE has no origin; shearcell_origin
+// records the shift), velo (m/s; OVITO's velocity, ASE's arrays["velo"]),
+// role (free, fixed, driven: read back as the grains' roles), type, id and,
+// for diameter > 0, radius (d/2, m). Every double with 17 significant digits,
+// so reading it back gives x - lo bit for bit. Refuses non-finite values
+// (InputError) before writing anything; writes FILE.tmp and renames it, so
+// FILE is never left half-written.
 void write_xyz(const std::filesystem::path& file, const Grains& grains, const Box& box,
-               double time = 0.0);
+               double time = 0.0, double diameter = 0.0);
+[[nodiscard]] const char* xyz_species(Role r);
 
 }  // namespace shearcell

@@ -1,6 +1,7 @@
 // `shearcell convert`: export a run's frame to extended XYZ (OVITO, ASE) or a
 // LAMMPS data file, or convert between those two formats.
 #include "shearcell/app/commands.hpp"
+#include "shearcell/io/lammps_data.hpp"
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/frame_io.hpp"
@@ -25,6 +26,10 @@ int convert_command(const ConvertOptions& opt) {
     }
     write_configuration(opt.out, snap, mat);
     fmt::print("wrote {} grains to {}\n", snap.grains.size(), opt.out.string());
+    const std::string ext = opt.out.extension().string();
+    if (ext == ".data" || ext == ".lmp" || ext == ".lammps")
+        fmt::print("LAMMPS: read it with `units si`, `atom_style sphere`, `{}` (atom types 1 free, 2 fixed, 3 driven)\n",
+                   lammps_boundary(snap.box));
     return 0;
 }
 

@@ -25,6 +25,8 @@ using textio::split_words;
 using Path = std::filesystem::path;
 
 constexpr std::array<const char*, 3> bound_keyword{"xlo xhi", "ylo yhi", "zlo zhi"};
+constexpr std::string_view kWrittenBy = "written by shearcell";
+constexpr std::string_view kTypeRoles = "atom types: 1 free, 2 fixed, 3 driven";
 
 struct Row {
     std::size_t line;  // 1-based
@@ -149,7 +151,7 @@ Atom parse_atom(const Row& r, AtomStyle style, const Header& h, const Path& file
 
 }  // namespace
 
-Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& periodic) {
+Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& requested) {
     const std::vector<std::string> lines = textio::read_lines(file);
     if (lines.empty()) fail(file, 0, "the file is empty");
 
@@ -192,6 +194,16 @@ Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& periodic)
 
     if (!h.atoms) fail(file, 0, "the header has no 'N atoms' line");
     Snapshot snap;
+    // A file written by shearcell states its boundary and its types' roles in its title.
+    std::array<bool, 3> periodic = requested;
+    bool typed_roles = false;
+    if (lines[0].find(kWrittenBy) != std::string::npos) {
+        if (const auto b = lines[0].find("boundary "); b != std::string::npos) {
+            const auto w = split_words(std::string_view(lines[0]).substr(b + 9));
+            for (std::size_t a = 0; a < 3 && a < w.size(); ++a) periodic[a] = w[a].substr(0, 1) == "p";
+        }
+        typed_roles = lines[0].find(kTypeRoles) != std::string::npos;
+    }
     snap.box.periodic = periodic;
     for (std::size_t a = 0; a < 3; ++a) {
         if (!h.bounds[a]) fail(file, 0, fmt::format("the header has no '{}' line", bound_keyword[a]));
@@ -232,6 +244,11 @@ Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& periodic)
         }
         g.type[k] = atoms[k].type;
         snap.type_label[k] = std::to_string(atoms[k].type);
+        if (typed_roles) {
+            if (atoms[k].type < 1 || atoms[k].type > 3)
+                fail(file, atoms[k].line, fmt::format("atom type {}: the title maps types 1, 2, 3 to roles", atoms[k].type));
+            g.role[k] = static_cast<Role>(atoms[k].type - 1);
+        }
         line_of_grain[k] = atoms[k].line;
     }
 
@@ -260,8 +277,14 @@ Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& periodic)
         }
         snap.has_velocities = true;
     }
+    snap.has_roles = typed_roles;
     textio::place_in_box(snap, file, line_of_grain);
     return snap;
+}
+
+std::string lammps_boundary(const Box& box) {
+    return fmt::format("boundary {} {} {}", box.periodic[0] ? "p" : "f", box.periodic[1] ? "p" : "f",
+                       box.periodic[2] ? "p" : "f");
 }
 
 void write_lammps_data(const Path& file, const Grains& grains, const Box& box, const Material& mat) {
@@ -269,30 +292,27 @@ void write_lammps_data(const Path& file, const Grains& grains, const Box& box, c
     if (!(std::isfinite(mat.diameter) && mat.diameter > 0.0 && std::isfinite(mat.mass) && mat.mass > 0.0))
         throw InputError(fmt::format("refusing to write {}: material diameter {} m and mass {} kg must be positive",
                                      file.string(), mat.diameter, mat.mass));
-    int ntypes = 1;
-    for (std::size_t k = 0; k < grains.size(); ++k) {
-        if (grains.type[k] < 1)
-            throw InputError(fmt::format("refusing to write {}: grain id {} has type {}; LAMMPS types start at 1",
-                                         file.string(), grains.id[k], grains.type[k]));
+    for (std::size_t k = 0; k < grains.size(); ++k)
         if (grains.id[k] < 0)
             throw InputError(fmt::format("refusing to write {}: grain id {} is negative; atom-IDs (id + 1) must be "
                                          "positive", file.string(), grains.id[k]));
-        ntypes = std::max(ntypes, grains.type[k]);
-    }
     const double density = mat.mass / (std::numbers::pi * std::pow(mat.diameter, 3) / 6.0);  // kg/m^3
     const std::vector<std::size_t> order = grains.id_order();
     textio::write_atomically(file, [&](std::FILE* out) {
-        fmt::print(out, "LAMMPS data file written by shearcell (atom_style sphere, SI units)\n\n");
-        fmt::print(out, "{} atoms\n{} atom types\n\n", grains.size(), ntypes);
+        fmt::print(out, "LAMMPS data file {} (atom_style sphere, SI units); {}; {}\n\n", kWrittenBy,
+                   lammps_boundary(box), kTypeRoles);
+        fmt::print(out, "{} atoms\n3 atom types\n\n", grains.size());
         for (int a = 0; a < 3; ++a)
             fmt::print(out, "{:.17g} {:.17g} {}\n", box.lo[a], box.hi[a], bound_keyword[static_cast<std::size_t>(a)]);
         if (grains.size() == 0) return;  // LAMMPS rejects empty sections
         fmt::print(out, "\nAtoms # sphere\n\n");
         for (const std::size_t k : order) {
             const auto c = static_cast<Eigen::Index>(k);
+            // Image flags on periodic axes only (LAMMPS warns about, and zeroes, the others).
+            const auto image = [&](Eigen::Index a) { return box.periodic[static_cast<std::size_t>(a)] ? grains.image(a, c) : 0; };
             fmt::print(out, "{} {} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {} {} {}\n", grains.id[k] + 1,
-                       grains.type[k], mat.diameter, density, grains.x(0, c), grains.x(1, c), grains.x(2, c),
-                       grains.image(0, c), grains.image(1, c), grains.image(2, c));
+                       static_cast<int>(grains.role[k]) + 1, mat.diameter, density, grains.x(0, c), grains.x(1, c),
+                       grains.x(2, c), image(0), image(1), image(2));
         }
         // atom_style sphere expects angular velocities too; the grains do not rotate.
         fmt::print(out, "\nVelocities\n\n");

@@ -137,18 +137,28 @@ TEST_CASE("xyz: write then read is bit-exact in id order, the box at the origin"
     CHECK_THAT(lines[2], EndsWith(" 0.0015"));
 }
 
-TEST_CASE("lammps: write then read is bit-exact in id order, image flags included", "[io][lammps]") {
+TEST_CASE("lammps: write then read is bit-exact in id order, roles as types, the boundary stated", "[io][lammps]") {
     const fs::path dir = test::scratch_dir("lammps_round_trip");
     const Material mat;
     for (std::uint64_t seed = 0; seed <= 3; ++seed) {
         const Box box = odd_box(seed == 0 ? 0 : seed + 10);
-        const Grains g = random_grains(64, box, seed + 1);
+        Grains g = random_grains(64, box, seed + 1);
+        for (std::size_t k = 0; k < g.size(); ++k) g.role[k] = static_cast<Role>((k + seed) % 3);
         const fs::path file = dir / "frame.data";
         write_lammps_data(file, g, box, mat);
         CHECK_FALSE(fs::exists(dir / "frame.data.tmp"));
+        CHECK_THAT(textio::read_lines(file)[0], Contains(lammps_boundary(box)));
 
-        const Snapshot s = read_lammps_data(file, box.periodic);
-        const Grains want = in_id_order(g);
+        // The title's boundary wins over the caller's (here: everything periodic).
+        const Snapshot s = read_lammps_data(file, {true, true, true});
+        Grains want = in_id_order(g);
+        for (std::size_t k = 0; k < want.size(); ++k) {
+            want.type[k] = static_cast<int>(want.role[k]) + 1;
+            for (Eigen::Index a = 0; a < 3; ++a)
+                if (!box.periodic[static_cast<std::size_t>(a)]) want.image(a, static_cast<Eigen::Index>(k)) = 0;
+        }
+        CHECK(s.has_roles);
+        CHECK(s.grains.role == want.role);
         REQUIRE(s.grains.size() == want.size());
         CHECK(s.box.lo == box.lo);
         CHECK(s.box.hi == box.hi);

@@ -36,12 +36,11 @@ import sys
 import tomllib
 
 import h5py
-import matplotlib
+import numpy as np
+import plot_style
+from shearcell_io import bins_for
 
-matplotlib.use("Agg")
-import matplotlib.ticker  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+plt = plot_style.pyplot()
 
 GROW, GROW_BASE, LOW, LOW_BASE = 0.10, 5.0, 0.01, 2.0
 
@@ -83,16 +82,6 @@ def label(L, A, seeds):
     return f"L = {L:g} d, A = {A:g} rad (seeds {', '.join(str(s) for s in sorted(seeds))})"
 
 
-def bins_for(values):
-    """Freedman-Diaconis bins, from the number of values and their spread."""
-    v = np.asarray(values)
-    iqr = np.subtract(*np.percentile(v, [75, 25]))
-    if len(v) < 2 or iqr <= 0:
-        return 10
-    width = 2 * iqr / len(v) ** (1 / 3)
-    return int(np.clip(math.ceil((v.max() - v.min()) / width), 8, 80))
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("dir", type=pathlib.Path)
@@ -115,7 +104,6 @@ def main():
         groups.setdefault((m["L"], m["A"]), []).append(m)
     keys = sorted(groups)
     colors = {k: plt.cm.viridis(i / max(1, len(keys) - 1)) for i, k in enumerate(keys)}
-    plt.rcParams.update({"font.size": 10, "legend.fontsize": 8, "savefig.dpi": 150})
 
     # Onsets.
     rows, per_member = [], []
@@ -167,19 +155,12 @@ def main():
         if o["onset_cycle_mean"] is not None and o["onset_cycle_mean"] >= 1:
             ax.plot([o["onset_cycle_mean"]], [o["phi_onset_mean"]], "v", color=colors[k], ms=8, mec="k")
     ax.set_xscale("log")
-    # Labelled ticks at 1, 2, 5, 10, 20, ... (a log axis over less than a
-    # decade would otherwise show one label, or 1.2 x 10^0).
-    last = max(m["series"]["cycle"].max() for m in members)
-    ticks = [b * 10 ** e for e in range(0, 6) for b in (1, 2, 5) if b * 10 ** e <= max(last, 2)]
-    ax.set_xticks(ticks)
-    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    plot_style.log_ticks(ax.xaxis, np.concatenate([m["series"]["cycle"] for m in members]))
     ax.set_xlabel("cycle $n$")
     ax.set_ylabel(r"Voronoi volume fraction $\phi$")
     ax.set_title(r"$\phi$ against cycle: mean $\pm$ 1 sd over seeds; $\blacktriangledown$ onset")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.savefig(out / "phi_cycles.png", bbox_inches="tight")
-    plt.close(fig)
+    plot_style.legend_outside(ax)
+    plot_style.save(fig, out / "phi_cycles.png")
 
     # Figs. 2 and 3.
     frame_cycles = sorted(set.intersection(*(set(m["frames"]) for m in members)))
@@ -203,10 +184,8 @@ def main():
             ax.set_title(f"cycle {c}")
             ax.set_xlabel(sym)
         axes[0][0].set_ylabel(f"PDF of {sym}")
-        axes[0][-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
-                           title="points: histogram; dashed: Gaussian fit")
-        fig.savefig(out / f"{fname}.png", bbox_inches="tight")
-        plt.close(fig)
+        plot_style.legend_outside(axes[0][-1], title="points: histogram; dashed: Gaussian fit")
+        plot_style.save(fig, out / f"{fname}.png")
 
     # Fig. 4.
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
@@ -221,9 +200,8 @@ def main():
     ax.set_xlabel(r"Voronoi volume fraction $\phi$ (mean over seeds)")
     ax.set_ylabel("crystalline fraction (mean over seeds)")
     ax.set_title(r"crystalline fraction against $\phi$; dotted: $\phi_{\rm onset}$")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.savefig(out / "crystalline_phi.png", bbox_inches="tight")
-    plt.close(fig)
+    plot_style.legend_outside(ax)
+    plot_style.save(fig, out / "crystalline_phi.png")
     print(f"ensemble_figures: {len(members)} members in {len(keys)} groups; figures and onset table in {out}")
     print(text, end="")
 

@@ -23,11 +23,19 @@ import pathlib
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
+import plot_style
+import shearcell_io
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+plt = plot_style.pyplot()
+
+
+def file_label(path, f):
+    """Runs by L, A and seed (shearcell_io.Run.label); other files by name."""
+    if f.attrs.get("format") == "shearcell-run":
+        with shearcell_io.open_run(path) as run:
+            return run.label()
+    return path.stem
 
 
 def analysed_frames(f, prefix=""):
@@ -45,25 +53,32 @@ def analysed_frames(f, prefix=""):
 
 
 def plot_pdf(frames, key, xlabel, path, missing):
-    have = [(lab, g[key]) for lab, g in frames if key in g]
+    """PDF per frame: from the per-grain values (phi_local, q6) with bins from
+    their number and spread, else the stored histogram; dotted: the stored
+    Gaussian fit."""
+    have = [(lab, g) for lab, g in frames if key in g]
     if not have:
         missing.append(f"{path.name}: no {key} group in any frame")
         return
-    fig, ax = plt.subplots(figsize=(5, 4))
+    per_grain = key.removeprefix("pdf_")
+    fig, ax = plt.subplots(figsize=(6, 4))
     for lab, g in have:
-        edges = g["bin_edges"][()]
+        if per_grain in g:
+            v = g[per_grain][()]
+            v = v[np.isfinite(v)]
+            density, edges = np.histogram(v, bins=shearcell_io.bins_for(v), density=True)
+        else:
+            density, edges = g[key]["density"][()], g[key]["bin_edges"][()]
         centres = 0.5 * (edges[1:] + edges[:-1])
-        line, = ax.plot(centres, g["density"][()], label=str(lab))
-        a, mu, s = (g.attrs.get(k, np.nan) for k in ("fit_amplitude", "fit_mean", "fit_sigma"))
+        line, = ax.plot(centres, density, "o-", ms=3, label=str(lab))
+        a, mu, s = (g[key].attrs.get(k, np.nan) for k in ("fit_amplitude", "fit_mean", "fit_sigma"))
         if np.isfinite([a, mu, s]).all() and s > 0:
-            ax.plot(centres, a * np.exp(-0.5 * ((centres - mu) / s) ** 2), ls=":", color=line.get_color())
+            x = np.linspace(edges[0], edges[-1], 200)
+            ax.plot(x, a * np.exp(-0.5 * ((x - mu) / s) ** 2), ls=":", color=line.get_color())
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("PDF")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    print(f"wrote {path}")
+    ax.set_ylabel(f"PDF of {xlabel}")
+    plot_style.legend_outside(ax, title="dotted: Gaussian fit")
+    plot_style.save(fig, path)
 
 
 def main():
@@ -77,14 +92,14 @@ def main():
     handles = [h5py.File(path, "r") for path in args.files]
     try:
         several = len(handles) > 1
-        frames = [fr for path, f in zip(args.files, handles)
-                  for fr in analysed_frames(f, f"{path.stem}:" if several else "")]
+        labels = [file_label(path, f) for path, f in zip(args.files, handles)]
+        frames = [fr for lab, f in zip(labels, handles) for fr in analysed_frames(f, f"{lab}: " if several else "")]
         series = [f["timeseries"] for f in handles if "timeseries" in f]
 
         # Fig. 1c: phi against cycle, one line per run file.
-        fig, ax = plt.subplots(figsize=(5, 4))
+        fig, ax = plt.subplots(figsize=(6, 4))
         plotted, proxy = 0, False
-        for path, f in zip(args.files, handles):
+        for lab, f in zip(labels, handles):
             ts = f["timeseries"] if "timeseries" in f else None
             cols = set(ts.keys()) if ts is not None else set()
             if ts is None or "cycle" not in cols or not ({"phi_mean", "phi"} & cols):
@@ -94,15 +109,14 @@ def main():
             voronoi = "phi_mean" if "phi_mean" in cols else ("phi" if "phi_occupied" in cols else None)
             key = voronoi or "phi"
             proxy |= voronoi is None
-            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3, label=path.stem + ("" if voronoi else " (proxy)"))
+            ax.plot(ts["cycle"][()], ts[key][()], "o-", ms=3, label=lab + ("" if voronoi else " (proxy)"))
             plotted += 1
         if plotted:
-            ax.set_xlabel("cycle")
-            ax.set_ylabel(r"$\phi$")
-            ax.legend(fontsize=7)
-            fig.tight_layout()
-            fig.savefig(out / "phi_vs_cycle.png", dpi=150)
-            print(f"wrote {out / 'phi_vs_cycle.png'}")
+            ax.set_xlabel("cycle $n$")
+            ax.set_ylabel(r"Voronoi volume fraction $\phi$")
+            ax.xaxis.set_major_locator(plot_style.integer_ticks())
+            plot_style.legend_outside(ax)
+            plot_style.save(fig, out / "phi_vs_cycle.png")
             if proxy:
                 missing.append("phi_vs_cycle.png: no Voronoi phi_mean column; plotted the proxy column phi "
                                "(grain volume over the region between the walls)")
@@ -110,32 +124,33 @@ def main():
             missing.append("phi_vs_cycle.png: no time series with cycle and phi columns")
         plt.close(fig)
 
-        plot_pdf(frames, "pdf_phi_local", r"$\phi_{local}$", out / "pdf_phi_local.png", missing)
+        plot_pdf(frames, "pdf_phi_local", r"$\phi_{\rm local}$", out / "pdf_phi_local.png", missing)
         plot_pdf(frames, "pdf_q6", r"$q_6$", out / "pdf_q6.png", missing)
 
         # Fig. 4: crystalline percentage against phi: time series where they have
         # the columns, else one point per analysed frame.
-        phi, cryst = [], []
-        for ts in series:
-            ts_phi = "phi_mean" if "phi_mean" in ts.keys() else ("phi" if "phi_occupied" in ts.keys() else None)
-            if ts_phi and "crystalline_fraction" in ts.keys():
-                phi += list(ts[ts_phi][()])
-                cryst += list(ts["crystalline_fraction"][()])
-        if not phi:
-            for _, g in frames:
-                if "phi_mean" in g.attrs and "crystalline_fraction" in g.attrs:
-                    phi.append(g.attrs["phi_mean"])
-                    cryst.append(g.attrs["crystalline_fraction"])
-        if phi:
-            fig, ax = plt.subplots(figsize=(5, 4))
-            ax.plot(phi, 100 * np.asarray(cryst), "o", ms=4)
-            ax.set_xlabel(r"$\phi$")
+        fig, ax = plt.subplots(figsize=(6, 4))
+        drawn = 0
+        for lab, f in zip(labels, handles):
+            ts = f["timeseries"] if "timeseries" in f else None
+            cols = set(ts.keys()) if ts is not None else set()
+            ts_phi = "phi_mean" if "phi_mean" in cols else ("phi" if "phi_occupied" in cols else None)
+            if ts_phi and "crystalline_fraction" in cols:
+                ax.plot(ts[ts_phi][()], 100 * ts["crystalline_fraction"][()], "o", ms=4, label=lab)
+                drawn += 1
+        if not drawn:
+            pts = [(g.attrs["phi_mean"], g.attrs["crystalline_fraction"]) for _, g in frames
+                   if "phi_mean" in g.attrs and "crystalline_fraction" in g.attrs]
+            if pts:
+                ax.plot(*zip(*[(p, 100 * c) for p, c in pts]), "o", ms=4, label="analysed frames")
+                drawn = 1
+        if drawn:
+            ax.set_xlabel(r"Voronoi volume fraction $\phi$")
             ax.set_ylabel("crystalline grains (%)")
-            fig.tight_layout()
-            fig.savefig(out / "crystalline_vs_phi.png", dpi=150)
-            plt.close(fig)
-            print(f"wrote {out / 'crystalline_vs_phi.png'}")
+            plot_style.legend_outside(ax)
+            plot_style.save(fig, out / "crystalline_vs_phi.png")
         else:
+            plt.close(fig)
             missing.append("crystalline_vs_phi.png: no phi_mean/crystalline_fraction in the time series or frames")
     finally:
         for f in handles:

@@ -8,34 +8,30 @@ the other ledger terms when they are not zero (gravitational energy released,
 work by driven grains, loads and the moving fluid). Bottom panel (linear y): the
 ledger residual, (E - E0) - (sources - sinks), which is zero for an exact
 integration and O(dt^2) for ours. The file layout is in notes/output-format.md.
-Uses only numpy, matplotlib and h5py (Debian's python3-* packages).
+Uses scripts/shearcell_io.py and scripts/plot_style.py (numpy, matplotlib, h5py).
 """
 import sys
 
-import h5py
-import matplotlib
+import numpy as np
+import plot_style
+import shearcell_io
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
-import numpy as np  # noqa: E402
+plt = plot_style.pyplot()
 
 
 def read_timeseries(path):
-    with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != "shearcell-run":
-            raise SystemExit(f"{path}: not a shearcell run file")
-        ts = f["timeseries"]
-        names = ts.attrs["columns"].split(",")
-        series = {n: ts[n][:] for n in names}
-        status = f.attrs["status"]
-    return series, status
+    try:
+        with shearcell_io.open_run(path) as run:
+            return {n: run.series(n) for n in run.columns}, f"{run.label()} ({run.status})"
+    except ValueError as e:
+        raise SystemExit(str(e))
 
 
 def main(argv):
     if len(argv) != 3:
         raise SystemExit(__doc__)
     path, png = argv[1], argv[2]
-    s, status = read_timeseries(path)
+    s, title = read_timeseries(path)
     t = s["time"]
     if t.size == 0:
         raise SystemExit(f"{path}: the time series is empty")
@@ -57,10 +53,9 @@ def main(argv):
         y = np.where(y > 0.0, y, np.nan)  # log axis: leave out zeros and negatives
         top.plot(t, y, label=label)
     top.set_yscale("log")
-    top.set_ylabel("energy (J)")
-    top.legend(loc="best", fontsize="small")
-    top.grid(True, which="major", alpha=0.3)
-    top.set_title(f"{path}  ({status})", fontsize="small")
+    top.set_ylabel("energy $E$ (J)")
+    plot_style.legend_outside(top)
+    top.set_title(title, fontsize="small")
 
     scale = max(np.max(np.abs(s["kinetic"] + s["spring"])),
                 np.max(np.abs(s["drag_dissipated"])), np.finfo(float).tiny)
@@ -68,15 +63,12 @@ def main(argv):
     bottom.plot(t, residual, color="black")
     bottom.axhline(0.0, color="grey", lw=0.5)
     bottom.set_ylabel("ledger residual (J)")
-    bottom.set_xlabel("time (s)")
-    bottom.grid(True, alpha=0.3)
+    bottom.set_xlabel("time $t$ (s)")
     bottom.set_title(f"max |residual| = {np.max(np.abs(residual)):.3g} J"
                      f" = {np.max(np.abs(residual)) / scale:.2%} of the largest"
                      " kinetic + spring or dissipated energy", fontsize="small")
 
-    fig.tight_layout()
-    fig.savefig(png, dpi=120)
-    print(f"plot: {png}")
+    plot_style.save(fig, png)
 
 
 if __name__ == "__main__":

@@ -125,6 +125,7 @@ add_library(shearcell_lib STATIC
   src/io/wall_roughness_io.cpp
   src/io/progress.cpp
   src/io/analysis_io.cpp
+  src/io/contacts_io.cpp
   src/app/run.cpp
   src/app/bench.cpp
   src/app/info.cpp

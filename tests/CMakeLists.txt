@@ -36,6 +36,7 @@ add_executable(shearcell_tests
   io/test_xdmf.cpp
   io/test_run_command.cpp
   io/test_ensemble.cpp
+  io/test_contacts.cpp
   io/test_analysis_io.cpp
   analysis/test_steinhardt.cpp
   analysis/test_voronoi.cpp

@@ -6,6 +6,7 @@
 #include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/observables.hpp"
 #include "shearcell/io/checkpoint.hpp"
+#include "shearcell/io/contacts_io.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/progress.hpp"
@@ -179,7 +180,9 @@ int run_command(const RunOptions& opt) {
         // The engine wraps positions only at neighbour rebuilds; files hold them wrapped.
         Grains frame = engine.grains();
         wrap_positions(frame, engine.box());
-        out.write_frame("final", frame, engine.box(), engine.step_index(), engine.time());
+        out.write_frame("final", frame, engine.box(), engine.step_index(), engine.time(), [&](const h5::Group& g) {
+            if (cfg.output.contacts) write_contacts(g, engine);
+        });
     }
     const auto path = out.finish("completed");
     const EnergyLedger& L = engine.ledger();

@@ -293,6 +293,9 @@ void describe(Config& c, V& v) {
 
     v(c.output.sample_every, "output.sample_every", "steps", ge(1), "steps between time-series rows");
     v(c.output.final_frame, "output.final_frame", "", any, "write the last frame");
+    v(c.output.contacts, "output.contacts", "", any,
+      "every frame also holds its contact list, FRAME/contacts (id_i, id_j, overlap, normal_force, branch), for "
+      "force-chain studies");
 
     AnalysisConfig& an = c.analysis;
     v(an.enabled, "analysis.enabled", "", any,

@@ -11,6 +11,7 @@
 #include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/overlap_monitor.hpp"
 #include "shearcell/io/analysis_io.hpp"
+#include "shearcell/io/contacts_io.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/io/wall_roughness_io.hpp"
@@ -382,6 +383,7 @@ private:
         out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(), [&](const h5::Group& frame) {
             if (!why.empty()) frame.set_attr("stopped_by", why);
             if (a) write_analysis(frame.create_group("analysis"), *a);
+            if (cfg_.output.contacts) write_contacts(frame, *engine_);
         });
     }
 

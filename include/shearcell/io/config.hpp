@@ -143,6 +143,7 @@ struct AnalysisConfig {
 struct OutputConfig {
     std::int64_t sample_every = 100;      // steps between time-series rows
     bool final_frame = true;
+    bool contacts = false;                // frames also hold their contact list (io/contacts_io.hpp)
 };
 
 // The integrator of box and import scenes (integrate/method.hpp).

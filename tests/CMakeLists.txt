@@ -89,12 +89,14 @@ add_test(NAME cli.term_resume
                  ${CMAKE_CURRENT_BINARY_DIR}/tmp/term_resume ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.term_resume PROPERTIES PASS_REGULAR_EXPRESSION "term_resume: identical after resume: cycle [0-9]+")
 
-# The exports keep the run's analysis (LAMMPS data and XYZ), and a real client,
-# ASE, reads the XYZ one (tests/cli/export_clients.py; python3-ase is
-# installed by scripts/test; without it the test is skipped).
+# The exports keep the run's analysis (LAMMPS data and XYZ), and real clients
+# read them: LAMMPS's pair forces equal shearcell's, ASE sees the grains
+# (tests/cli/export_clients.py; lammps and python3-ase are installed by
+# scripts/test; without them the test is skipped).
 add_test(NAME cli.export_clients COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/export_clients.py
                                          $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/export_clients)
-set_tests_properties(cli.export_clients PROPERTIES SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "export_clients: ASE reads the XYZ export")
+set_tests_properties(cli.export_clients PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "export_clients: LAMMPS reads the data file.*export_clients: ASE reads the XYZ export")
 
 # Ensembles (tests/cli/ensemble.sh): serial, --jobs and mpirun give the same
 # member files; an MPI ensemble killed part-way resumes to them; the figures.

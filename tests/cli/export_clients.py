@@ -7,14 +7,23 @@ Runs a small shear cell and exports its final frame with `shearcell convert`
 to LAMMPS data and to extended XYZ. `shearcell analyze` on each export (the
 roles from the LAMMPS types or the XYZ role column, the LAMMPS boundary from
 its title: no --wall, no --periodic) gives the same phi, crystallinity and q6
-as on run.h5, to 1e-12. Then ASE (python3-ase; the test command installs it,
-and this exits 77, "skipped", without it) reads the XYZ file, and what it
-sees is checked against run.h5: the grains, valid chemical symbols, positions
-relative to the box corner, the cell and its periodicity, velocities, roles
-and radii.
+as on run.h5, to 1e-12. Then two real clients (the test command installs
+them; without one this exits 77, "skipped", after the other's checks):
+
+- LAMMPS (Debian's `lmp`) reads the data file with the boundary `convert`
+  prints, and with pair gran/hooke (k_n = k, no damping, no friction: eq. 1)
+  and the wall-wall types excluded, its sum of the pair forces over all
+  contacts (compute pair/local force, run 0) equals the sum of shearcell's
+  contact forces of that frame (output.contacts) to 1e-10. (LAMMPS's granular
+  pair styles tally no energy, so the forces are compared, not the energy.)
+- ASE (python3-ase) reads the XYZ file, and what it sees is checked against
+  run.h5: the grains, valid chemical symbols, positions relative to the box
+  corner, the cell and its periodicity, velocities, roles and radii.
 """
 import json
 import pathlib
+import re
+import shutil
 import subprocess
 import sys
 
@@ -25,7 +34,7 @@ shearcell, work = sys.argv[1], pathlib.Path(sys.argv[2])
 work.mkdir(parents=True, exist_ok=True)
 cfg = work / "cell.toml"
 cfg.write_text('[scene]\nkind = "cell"\n[scene.cell]\nedge = 5.0\nomega = 31.41592653589793\n'
-               'steps_per_cycle = 4560\ncycles = 2\n')
+               'steps_per_cycle = 4560\ncycles = 2\n[output]\ncontacts = true\n')
 subprocess.run([shearcell, "run", str(cfg), "--out", str(work / "run"), "--force"], check=True,
                stdout=subprocess.DEVNULL)
 run, xyz, lmp = work / "run" / "run.h5", work / "final.xyz", work / "final.data"
@@ -54,10 +63,31 @@ for export in (lmp, xyz):
               f"analysis {key} of {export.name}: run.h5 {a[key]}, export {b[key]}")
 print(f"export_clients: analysis of the LAMMPS and XYZ exports = run.h5's (phi {a['phi_mean']:.6f}, {a['n_free']} free)")
 
+missing = []
+boundary = re.search(r"`(boundary [fp] [fp] [fp])`", told).group(1)
+if shutil.which("lmp"):
+    (work / "in.check").write_text(
+        f"units si\natom_style sphere\n{boundary}\nread_data {lmp}\n"
+        "pair_style gran/hooke 654 0 0 0 0 0\npair_coeff * *\ncomm_modify vel yes\nneighbor 0.0003 bin\n"
+        "neigh_modify exclude type 2 2 exclude type 3 3 exclude type 2 3\n"
+        "compute p all pair/local dist force\ncompute s all reduce sum c_p[2]\n"
+        "thermo_style custom step c_s\nthermo_modify format float %.17g\nrun 0\n")
+    log = subprocess.run(["lmp", "-in", str(work / "in.check"), "-log", "none", "-echo", "none"], check=True,
+                         capture_output=True, text=True, cwd=work).stdout
+    check("WARNING" not in log, f"LAMMPS warned: {[l for l in log.splitlines() if 'WARNING' in l]}")
+    lmp_sum = float(re.search(r"^\s*Step c_s\s*\n\s*0\s+(\S+)", log, re.M).group(1))
+    with h5py.File(run, "r") as f:
+        ours = f["frames/final/contacts/normal_force"][()].sum()
+    check(abs(lmp_sum - ours) <= 1e-10 * ours, f"LAMMPS pair forces sum to {lmp_sum} N, shearcell's to {ours} N")
+    print(f"export_clients: LAMMPS reads the data file; its pair forces sum to shearcell's ({ours:.12g} N, "
+          f"relative difference {abs(lmp_sum - ours) / ours:.1e})")
+else:
+    missing.append("LAMMPS (lmp)")
+
 try:
     import ase.io
 except ImportError:
-    print("export_clients: python3-ase is not installed; the ASE part is skipped")
+    print(f"export_clients: python3-ase is not installed; the ASE part is skipped")
     sys.exit(77)
 
 atoms = ase.io.read(xyz, format="extxyz")
@@ -83,3 +113,6 @@ check((atoms.get_positions() >= -1e-15).all() and (atoms.get_positions() <= (hi 
       "grains outside ASE's cell")
 
 print(f"export_clients: ASE reads the XYZ export ({len(atoms)} grains)")
+if missing:
+    print(f"export_clients: not installed, skipped: {', '.join(missing)}")
+    sys.exit(77)

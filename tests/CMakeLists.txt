@@ -98,6 +98,10 @@ add_test(NAME cli.export_clients COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE
 set_tests_properties(cli.export_clients PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "export_clients: LAMMPS reads the data file.*export_clients: ASE reads the XYZ export")
 
+# The onset of crystallization of the ensemble figures on series with a known answer.
+add_test(NAME cli.onset_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/onset_check.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.onset_check PROPERTIES PASS_REGULAR_EXPRESSION "onset_check: onset at cycle")
+
 # Ensembles (tests/cli/ensemble.sh): serial, --jobs and mpirun give the same
 # member files; an MPI ensemble killed part-way resumes to them; the figures.
 find_program(MPIEXEC_PROGRAM NAMES mpirun mpiexec)

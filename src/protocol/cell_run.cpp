@@ -189,6 +189,7 @@ private:
         ramp_ = {-drive_->bottom_contact_force() + weight_, load(), engine_->time(), cc_.ramp * mat.mass / mat.drag};
         drive_->set_load(make_wall(engine_->time(), {kin_->s0(), 0.0}), BottomLoad{ramp_, weight_});
         shearing_ = false;
+        fmt::print("compress: the load ramps to P L^2 over {:.3g} s, then the packing settles\n", ramp_.duration);
         settle("compress", ramp_.t0 + ramp_.duration);
         fmt::print("compress: at rest at step {}: wall carries {:.6g} N of P L^2 - m_b g = {:.6g} N\n",
                    engine_->step_index(), -drive_->bottom_contact_force(), load() - weight_);
@@ -227,15 +228,37 @@ private:
             const std::string phi = cfg_.analysis.enabled && analysis_step_ == engine_->step_index()
                                         ? fmt::format("phi = {:.4f}, ", analysis_.phi_mean)
                                         : std::string();
-            fmt::print("cycle {}: {:.2f} s, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
+            shear_seconds_ += secs;
+            ++shear_cycles_run_;
+            const std::int64_t left = cycles - c + shear_cycles_after(phase);
+            const std::string eta =
+                left > 0 ? fmt::format(" ({} more: about {})", left, duration_text(shear_seconds_ / static_cast<double>(
+                                                                                                 shear_cycles_run_) *
+                                                                                 static_cast<double>(left)))
+                         : std::string();
+            fmt::print("cycle {}: {:.2f} s{}, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
                        "sampled: {} at ({:.2f}, {:.2f}) d)\n",
-                       cycle_, secs, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
+                       cycle_, secs, eta, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
                        contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
                        last_row_.largest().place.y());
             if (last) return end_of_phase(phase + 1);
             if (cc_.checkpoint_every > 0 && cycle_ % cc_.checkpoint_every == 0 && checkpoint(phase, c)) return true;
         }
         return false;
+    }
+
+    // Shear cycles in the phases after `phase` (for the cycle line's estimate of what is left).
+    [[nodiscard]] std::int64_t shear_cycles_after(std::size_t phase) const {
+        std::int64_t n = 0;
+        for (std::size_t p = phase + 1; p < cc_.phases.size(); ++p)
+            if (cc_.phases[p].kind == PhaseKind::shear) n += cc_.phases[p].cycles < 0 ? cc_.cycles : cc_.phases[p].cycles;
+        return n;
+    }
+
+    // "42 s", "3.5 min", "2.1 h".
+    [[nodiscard]] static std::string duration_text(double s) {
+        return s < 120 ? fmt::format("{:.0f} s", s) : s < 7200 ? fmt::format("{:.1f} min", s / 60)
+                                                               : fmt::format("{:.1f} h", s / 3600);
     }
 
     // Walls held at theta = 0, load on, until at rest. Returns true on a halt.
@@ -397,6 +420,7 @@ private:
         // FIRE only in relax phases (compress settles under the ramp by the drag).
         const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
         Engine::FireState fire_state;
+        auto last_line = Clock::now();
         while (true) {
             check_interrupt();
             const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
@@ -412,6 +436,12 @@ private:
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
             if (engine_->time() > not_before && rest.holds(ke, v, residual)) return;
+            if (Clock::now() - last_line > std::chrono::seconds(10)) {  // alive, in a batch log too
+                last_line = Clock::now();
+                fmt::print("{}: step {}, t = {:.4g} s, kinetic energy per grain {:.3g} J (tolerance {:.3g}), "
+                           "|Q|/(P L^2) = {:.3g} (tolerance 1e-3)\n",
+                           phase, engine_->step_index(), engine_->time(), ke, rest.ke_tol, residual);
+            }
             if (engine_->step_index() > limit)
                 throw BlowUpError(fmt::format("{}: not at rest after {} steps: kinetic energy per grain {:.3g} J "
                                               "(tolerance {:.3g}), |ds/dt| = {:.3g} m/s (tolerance {:.3g}), "
@@ -490,6 +520,8 @@ private:
     analysis::AnalysisOptions analysis_options_;
     analysis::FrameAnalysis analysis_;
     std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to
+    double shear_seconds_ = 0.0;           // wall seconds of the shear cycles run by this process
+    std::int64_t shear_cycles_run_ = 0;    // and their number (the cycle line's estimate)
     OverlapMonitor monitor_;
     std::int64_t sample_steps_;            // steps between the monitor's samples
     std::int64_t last_sample_step_ = -1;   // the step of its last sample

@@ -5,6 +5,7 @@
 #include "shearcell/core/packing.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -53,11 +54,19 @@ DepositResult deposit(const Material& mat, double gravity, const EngineSettings&
     Engine engine(std::move(scene), engine_settings);
     const double threshold = s.settle_fraction * mat.mass * gravity * d;  // J per grain
     const auto n = static_cast<double>(s.grains);
+    fmt::print("deposit: pouring {} grains into a container {:.3g} d wide until at rest\n", s.grains, s.width / d);
+    // A line every 10 s of wall time, so a long pour shows in a batch log that it is alive.
+    auto last_line = std::chrono::steady_clock::now();
     while (true) {
         check_interrupt();
         engine.run(s.check_every);
         const double ke = engine.ledger().kinetic / n;
         if (ke < threshold) break;
+        if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
+            last_line = std::chrono::steady_clock::now();
+            fmt::print("deposit: step {} of at most {}, kinetic energy per grain {:.3g} J (at rest below {:.3g} J)\n",
+                       engine.step_index(), s.max_steps, ke, threshold);
+        }
         if (engine.step_index() >= s.max_steps)
             throw BlowUpError(fmt::format(
                 "deposit: not at rest after {} steps ({:.4g} s): kinetic energy per grain {:.3g} J, the settle "

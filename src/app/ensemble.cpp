@@ -188,7 +188,7 @@ MemberState read_member_state(const fs::path& dir) {
         }
         return st;
     }
-    if (fs::exists(checkpoint_path(dir)) || fs::exists(checkpoint_prev_path(dir))) {
+    if (has_checkpoint(dir)) {
         try {
             const h5::File f(find_checkpoint(dir).path, h5::File::Mode::read_only);
             st.cycles = last_cycle(f);

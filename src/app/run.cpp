@@ -23,10 +23,6 @@ namespace shearcell {
 
 namespace {
 
-bool fs_exists_checkpoint(const std::filesystem::path& dir) {
-    return std::filesystem::exists(checkpoint_path(dir)) || std::filesystem::exists(checkpoint_prev_path(dir));
-}
-
 // The resolved config a checkpoint of DIR was written with.
 Config checkpoint_config(const std::filesystem::path& dir) {
     const FoundCheckpoint found = find_checkpoint(dir);
@@ -78,7 +74,7 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
         // Rows so far kept in run.h5.tmp; the resume starts from the last
         // checkpoint (a checkpoint now, off its schedule, would change the
         // trajectory: it rebuilds the neighbour list).
-        const bool resumable = fs_exists_checkpoint(dir);
+        const bool resumable = has_checkpoint(dir);
         out->suspend(fmt::format("{}{}", e.what(),
                                  resumable ? "; resume with: " + resume_with : "; no checkpoint yet: run it again"));
         fmt::print(stderr, "shearcell run: {}; {}\n", e.what(),

@@ -158,6 +158,10 @@ void read_event_rows(const std::vector<double>& v, OverlapMonitor::Window& w, co
 std::filesystem::path checkpoint_path(const std::filesystem::path& dir) { return dir / "checkpoint.h5"; }
 std::filesystem::path checkpoint_prev_path(const std::filesystem::path& dir) { return dir / "checkpoint.prev.h5"; }
 
+bool has_checkpoint(const std::filesystem::path& dir) {
+    return std::filesystem::exists(checkpoint_path(dir)) || std::filesystem::exists(checkpoint_prev_path(dir));
+}
+
 void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
     const h5::Group g = root.create_group("checkpoint");
     g.set_attr("format", "shearcell-checkpoint");

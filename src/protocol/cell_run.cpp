@@ -231,10 +231,9 @@ private:
             shear_seconds_ += secs;
             ++shear_cycles_run_;
             const std::int64_t left = cycles - c + shear_cycles_after(phase);
+            const double per_cycle = shear_seconds_ / static_cast<double>(shear_cycles_run_);
             const std::string eta =
-                left > 0 ? fmt::format(" ({} more: about {})", left, duration_text(shear_seconds_ / static_cast<double>(
-                                                                                                 shear_cycles_run_) *
-                                                                                 static_cast<double>(left)))
+                left > 0 ? fmt::format(" ({} more: about {})", left, duration_text(per_cycle * static_cast<double>(left)))
                          : std::string();
             fmt::print("cycle {}: {:.2f} s{}, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
                        "sampled: {} at ({:.2f}, {:.2f}) d)\n",

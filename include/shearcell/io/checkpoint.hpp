@@ -71,5 +71,7 @@ struct FoundCheckpoint {
 
 [[nodiscard]] std::filesystem::path checkpoint_path(const std::filesystem::path& dir);       // DIR/checkpoint.h5
 [[nodiscard]] std::filesystem::path checkpoint_prev_path(const std::filesystem::path& dir);  // DIR/checkpoint.prev.h5
+// Whether DIR has a checkpoint file at all (complete or not: find_checkpoint says).
+[[nodiscard]] bool has_checkpoint(const std::filesystem::path& dir);
 
 }  // namespace shearcell

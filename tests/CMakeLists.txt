@@ -98,6 +98,14 @@ add_test(NAME cli.export_clients COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE
 set_tests_properties(cli.export_clients PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "export_clients: LAMMPS reads the data file.*export_clients: ASE reads the XYZ export")
 
+# ParaView (pvpython, Debian's python3-paraview, installed by scripts/test; without it
+# the test is skipped) opens run.xdmf and sees every frame with its points and
+# the per-grain analysis, equal to run.h5 (tests/cli/xdmf_client.py).
+add_test(NAME cli.xdmf_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/xdmf_client.py
+                                      $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/xdmf_client)
+set_tests_properties(cli.xdmf_client PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "xdmf_client: ParaView reads run.xdmf opened 3 ways")
+
 # The onset of crystallization of the ensemble figures on series with a known answer.
 add_test(NAME cli.onset_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/onset_check.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.onset_check PROPERTIES PASS_REGULAR_EXPRESSION "onset_check: onset at cycle")

@@ -1,6 +1,12 @@
 #include "shearcell/io/analysis_io.hpp"
 
+#include "shearcell/core/error.hpp"
+
+#include <fmt/format.h>
+
 #include <cmath>
+#include <limits>
+#include <unordered_map>
 #include <string>
 #include <vector>
 
@@ -37,6 +43,43 @@ void write_pdf(const h5::Group& parent, const std::string& name, const analysis:
     g.set_attr("fit_sigma", d.fit.sigma);
     g.set_attr("fit_rms_residual", d.fit.rms_residual);
     g.set_attr("fit_converged", d.fit.converged ? 1 : 0);
+}
+
+// The viewer's arrays over every row of a frame: a grain not in the analysis
+// (a wall grain) gets NaN, 0 (not crystalline), -1 (no crystallite) and 0
+// (structure "other"), and `analysed` says which rows are real.
+void write_all_grains(const h5::Group& parent, const analysis::FrameAnalysis& a,
+                      const std::vector<std::int64_t>& frame_ids) {
+    std::unordered_map<std::int64_t, std::size_t> row_of;
+    row_of.reserve(frame_ids.size());
+    for (std::size_t r = 0; r < frame_ids.size(); ++r) row_of.emplace(frame_ids[r], r);
+    const std::size_t n = frame_ids.size();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::vector<std::uint8_t> analysed(n, 0), crystalline(n, 0), structure(n, 0);
+    std::vector<double> phi_local(n, nan), q6(n, nan);
+    std::vector<std::int64_t> crystallite(n, -1);
+    for (std::size_t k = 0; k < a.id.size(); ++k) {
+        const auto it = row_of.find(a.id[k]);
+        if (it == row_of.end())
+            throw InputError(fmt::format("analysis of grain id {} has no row in the frame", a.id[k]));
+        const std::size_t r = it->second;
+        analysed[r] = 1;
+        phi_local[r] = a.phi_local[k];
+        q6[r] = a.q6[k];
+        crystalline[r] = a.crystalline[k];
+        crystallite[r] = a.crystallite[k];
+        structure[r] = static_cast<std::uint8_t>(a.structure[k]);
+    }
+    const h5::Group g = parent.create_group("all_grains");
+    g.write("analysed", analysed);
+    g.set_attr_of("analysed", "legend", "1 in the analysis (a free grain), 0 not (its other values are fill)");
+    write_column(g, "phi_local", phi_local, "1");
+    write_column(g, "q6", q6, "1");
+    g.write("crystalline", crystalline);
+    write_column(g, "crystallite", crystallite);
+    g.set_attr_of("crystallite", "legend", "0 = largest crystallite, 1 = next, ...; -1 not crystalline or not analysed");
+    g.write("structure", structure);
+    g.set_attr_of("structure", "legend", "a-CNA: 0 other (or not analysed), 1 fcc, 2 hcp, 3 bcc");
 }
 
 }  // namespace
@@ -76,6 +119,7 @@ void write_analysis(const h5::Group& group, const analysis::FrameAnalysis& a, co
     }
     write_pdf(group, "pdf_phi_local", a.phi_pdf);
     write_pdf(group, "pdf_q6", a.q6_pdf);
+    if (opt.frame_ids) write_all_grains(group, a, *opt.frame_ids);
 }
 
 }  // namespace shearcell

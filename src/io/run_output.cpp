@@ -87,12 +87,28 @@ std::string xml_escape(const std::string& s) {
 // One HDF DataItem pointing into the sidecar's neighbour "run.h5" (relative,
 // so the pair can be moved together).
 std::string data_item(const std::string& dims, const char* number_type, int precision, const std::string& frame,
-                      const char* dataset) {
+                      const std::string& dataset) {
     return fmt::format(
         "          <DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" Format=\"HDF\">"
         "run.h5:/frames/{}/{}</DataItem>\n",
         dims, number_type, precision, xml_escape(frame), dataset);
 }
+
+bool has_all_grains(const h5::Group& frame) {
+    return frame.exists("analysis/all_grains");
+}
+
+// The frame's per-grain analysis over all its rows (analysis/all_grains/):
+// what a viewer colours or thresholds by.
+struct NodeArray {
+    const char* name;
+    const char* number_type;
+    int precision;
+};
+constexpr NodeArray analysis_node_arrays[] = {
+    {"analysed", "UChar", 1}, {"phi_local", "Float", 8},  {"q6", "Float", 8},
+    {"crystalline", "UChar", 1}, {"crystallite", "Int", 8}, {"structure", "UChar", 1},
+};
 
 std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
     std::stable_sort(frames.begin(), frames.end(),
@@ -136,6 +152,12 @@ std::string xdmf_text(std::vector<RunOutput::FrameRecord> frames) {
             out += data_item(n, "Float", 8, fr.name, "radius");
             out += "        </Attribute>\n";
         }
+        if (fr.analysis)
+            for (const NodeArray& a : analysis_node_arrays) {
+                out += fmt::format("        <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Node\">\n", a.name);
+                out += data_item(n, a.number_type, a.precision, fr.name, fmt::format("analysis/all_grains/{}", a.name));
+                out += "        </Attribute>\n";
+            }
         out += "      </Grid>\n";
     }
     out +=
@@ -255,7 +277,8 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     const h5::Group frames = root.open_group("frames");
     for (const std::string& name : frames.members()) {
         const h5::Group fr = frames.open_group(name);
-        frames_.push_back({name, fr.attr_int("step"), fr.attr_double("time"), fr.shape("id").front(), fr.exists("radius")});
+        frames_.push_back({name, fr.attr_int("step"), fr.attr_double("time"), fr.shape("id").front(),
+                           fr.exists("radius"), has_all_grains(fr)});
     }
     pending_.assign(columns_.size(), {});
     file_->flush();
@@ -400,7 +423,7 @@ void RunOutput::write_frame(const std::string& name, const Grains& grains, const
     }
     if (extra) extra(f);
     file_->flush();
-    frames_.push_back({name, step, time, n, diameter_ > 0.0});
+    frames_.push_back({name, step, time, n, diameter_ > 0.0, has_all_grains(f)});
 }
 
 std::filesystem::path RunOutput::finish(const std::string& status) {

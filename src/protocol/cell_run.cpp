@@ -404,7 +404,10 @@ private:
         const analysis::FrameAnalysis* a = cfg_.analysis.enabled ? &analyze() : nullptr;
         out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(), [&](const h5::Group& frame) {
             if (!why.empty()) frame.set_attr("stopped_by", why);
-            if (a) write_analysis(frame.create_group("analysis"), *a);
+            if (a) {
+                const std::vector<std::int64_t> ids = frame.read_ints("id");
+                write_analysis(frame.create_group("analysis"), *a, {.frame_ids = &ids});
+            }
             if (cfg_.output.contacts) write_contacts(frame, *engine_);
         });
     }

@@ -109,6 +109,7 @@ public:
         double time;
         std::size_t grains;  // N
         bool radius = false; // the frame has a `radius` dataset
+        bool analysis = false;  // the frame has `analysis/all_grains/` (io/analysis_io.hpp)
     };
 
 private:

@@ -124,6 +124,7 @@ add_library(shearcell_lib STATIC
   src/io/implicit_stats_io.cpp
   src/io/wall_roughness_io.cpp
   src/io/progress.cpp
+  src/io/console.cpp
   src/io/analysis_io.cpp
   src/io/contacts_io.cpp
   src/app/run.cpp

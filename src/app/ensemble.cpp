@@ -242,6 +242,7 @@ MemberState run_member(const fs::path& dir) {
         RunOptions o;
         o.config = dir / "config.toml";
         o.out = dir;
+        o.log = false;  // stdout and stderr already go to run.log
         if (before.started)
             o.resume = dir;
         else

@@ -6,6 +6,7 @@
 #include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/observables.hpp"
 #include "shearcell/io/checkpoint.hpp"
+#include "shearcell/io/console.hpp"
 #include "shearcell/io/contacts_io.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
@@ -15,6 +16,7 @@
 #include "shearcell/protocol/cell_run.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <optional>
 #include <fmt/format.h>
@@ -22,6 +24,18 @@
 namespace shearcell {
 
 namespace {
+
+// From here on every line printed also goes to DIR/run.log (appended: a
+// resumed run continues the log), under a line saying what started.
+void start_log(const RunOptions& opt, const std::filesystem::path& dir) {
+    if (!opt.log) return;
+    copy_output_to(dir / "run.log");
+    const std::time_t now = std::time(nullptr);
+    char when[32];
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S %Z", std::localtime(&now));
+    fmt::print("==== shearcell {} {}: {}\n", SHEARCELL_VERSION,
+               opt.resume.empty() ? "run " + opt.config.string() : "run --resume " + opt.resume.string(), when);
+}
 
 // The resolved config a checkpoint of DIR was written with.
 Config checkpoint_config(const std::filesystem::path& dir) {
@@ -54,9 +68,11 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
             checkpoint = read_checkpoint(f.root());
         }
         out = std::make_unique<RunOutput>(dir, info, ResumeFrom{found.path});
+        start_log(opt, dir);
         fmt::print("resume: from {}\n", found.path.string());
     } else {
         out = std::make_unique<RunOutput>(dir, info, opt.force);
+        start_log(opt, dir);
     }
     CellRunControl control;
     control.resume = checkpoint ? &*checkpoint : nullptr;
@@ -116,6 +132,7 @@ int run_command(const RunOptions& opt) {
     info.set_columns(engine_columns());
     // Opening the output first: a refusal to overwrite costs nothing.
     RunOutput out(dir, info, opt.force);
+    start_log(opt, dir);
 
     Engine engine(build_scene(cfg), settings);
     const std::size_t n = engine.grains().size();

@@ -13,6 +13,7 @@
 #include "shearcell/io/analysis_io.hpp"
 #include "shearcell/io/contacts_io.hpp"
 #include "shearcell/io/implicit_stats_io.hpp"
+#include "shearcell/io/progress.hpp"
 #include "shearcell/io/scene_setup.hpp"
 #include "shearcell/io/wall_roughness_io.hpp"
 #include "shearcell/protocol/cell_columns.hpp"
@@ -203,8 +204,10 @@ private:
         if (done == 0) start_shear();
         for (std::int64_t c = done + 1; c <= cycles; ++c) {
             const auto tc = Clock::now();
+            cycle_clock_ = tc;
             shearing_ = true;
             cycle_start_step_ = engine_->step_index();
+            cycles_left_ = cycles - c + 1 + shear_cycles_after(phase);
             advance(cc_.steps_per_cycle, where("shear"));
             ++cycle_;
             shearing_ = false;
@@ -235,6 +238,7 @@ private:
             const std::string eta =
                 left > 0 ? fmt::format(" ({} more: about {})", left, duration_text(per_cycle * static_cast<double>(left)))
                          : std::string();
+            status_.clear();
             fmt::print("cycle {}: {:.2f} s{}, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
                        "sampled: {} at ({:.2f}, {:.2f}) d)\n",
                        cycle_, secs, eta, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
@@ -252,12 +256,6 @@ private:
         for (std::size_t p = phase + 1; p < cc_.phases.size(); ++p)
             if (cc_.phases[p].kind == PhaseKind::shear) n += cc_.phases[p].cycles < 0 ? cc_.cycles : cc_.phases[p].cycles;
         return n;
-    }
-
-    // "42 s", "3.5 min", "2.1 h".
-    [[nodiscard]] static std::string duration_text(double s) {
-        return s < 120 ? fmt::format("{:.0f} s", s) : s < 7200 ? fmt::format("{:.1f} min", s / 60)
-                                                               : fmt::format("{:.1f} h", s / 3600);
     }
 
     // Walls held at theta = 0, load on, until at rest. Returns true on a halt.
@@ -279,7 +277,21 @@ private:
             done += k;
             monitor_.sample(*engine_, *drive_, at);
             last_sample_step_ = engine_->step_index();
+            if (status_.due()) draw_cycle_status(done, n);
         }
+        status_.clear();
+    }
+
+    // The terminal's line during a shear cycle: how far into it, and what the
+    // run has left at the mean cycle time so far (or at this cycle's pace).
+    void draw_cycle_status(std::int64_t done, std::int64_t n) {
+        const double fraction = static_cast<double>(done) / static_cast<double>(n);
+        const double per_cycle =
+            shear_cycles_run_ > 0 ? shear_seconds_ / static_cast<double>(shear_cycles_run_)
+                                  : std::chrono::duration<double>(Clock::now() - cycle_clock_).count() / fraction;
+        const double left = per_cycle * (static_cast<double>(cycles_left_) - fraction);
+        status_.draw(fmt::format("shear: cycle {}, {:.0f} % of it; {} cycle{} left, about {}", cycle_ + 1,
+                                 100.0 * fraction, cycles_left_, cycles_left_ == 1 ? "" : "s", duration_text(left)));
     }
 
     [[nodiscard]] OverlapMonitor::Where where(const char* phase) const { return {phase, cycle_ + 1, cycle_start_step_}; }
@@ -423,6 +435,8 @@ private:
         const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
         Engine::FireState fire_state;
         auto last_line = Clock::now();
+        SettleEta eta;
+        bool settling = false;  // past not_before: the ETA counts from here
         while (true) {
             check_interrupt();
             const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
@@ -437,9 +451,18 @@ private:
             const double residual = load_residual(*drive_, load(), weight_, engine_->time());
             const double ke = engine_->ledger().kinetic / n_free;
             const double v = std::abs(drive_->state(engine_->time()).s_dot);
-            if (engine_->time() > not_before && rest.holds(ke, v, residual)) return;
+            if (engine_->time() > not_before && rest.holds(ke, v, residual)) {
+                status_.clear();
+                return;
+            }
+            if (!settling && engine_->time() > not_before) {
+                settling = true;
+                eta.start(engine_->step_index(), ke);
+            }
+            if (status_.due()) draw_settle_status(phase, not_before, eta, settling, ke, rest.ke_tol);
             if (Clock::now() - last_line > std::chrono::seconds(10)) {  // alive, in a batch log too
                 last_line = Clock::now();
+                status_.clear();
                 fmt::print("{}: step {}, t = {:.4g} s, kinetic energy per grain {:.3g} J (tolerance {:.3g}), "
                            "|Q|/(P L^2) = {:.3g} (tolerance 1e-3)\n",
                            phase, engine_->step_index(), engine_->time(), ke, rest.ke_tol, residual);
@@ -450,6 +473,22 @@ private:
                                               "|Q|/(P L^2) = {:.3g} (tolerance 1e-3)",
                                               phase, engine_->step_index(), ke, rest.ke_tol, v, rest.v_tol, residual));
         }
+    }
+
+    // The terminal's line while settling: the load ramp's share done (compress),
+    // then the kinetic energy against its tolerance with the ETA its decay gives.
+    void draw_settle_status(const char* phase, double not_before, const SettleEta& eta, bool settling, double ke,
+                            double ke_tol) {
+        if (!settling) {
+            const double f =
+                ramp_.duration > 0.0 ? std::clamp((engine_->time() - ramp_.t0) / ramp_.duration, 0.0, 1.0) : 1.0;
+            status_.draw(fmt::format("{}: load ramp {:.0f} % (to t = {:.4g} s), then settling", phase, 100.0 * f,
+                                     not_before));
+            return;
+        }
+        const double left = eta.seconds_left(engine_->step_index(), ke, ke_tol);
+        status_.draw(fmt::format("{}: settling, kinetic energy per grain {:.3g} J, at rest below {:.3g} J; {}", phase,
+                                 ke, ke_tol, left >= 0.0 ? "about " + duration_text(left) + " left" : "no ETA yet"));
     }
 
     // ---- building and restoring ----------------------------------------------
@@ -522,6 +561,9 @@ private:
     analysis::AnalysisOptions analysis_options_;
     analysis::FrameAnalysis analysis_;
     std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to
+    StatusLine status_;                    // the terminal's progress line (io/progress.hpp)
+    Clock::time_point cycle_clock_{};      // when this shear cycle started
+    std::int64_t cycles_left_ = 0;         // shear cycles left, this one included
     double shear_seconds_ = 0.0;           // wall seconds of the shear cycles run by this process
     std::int64_t shear_cycles_run_ = 0;    // and their number (the cycle line's estimate)
     OverlapMonitor monitor_;

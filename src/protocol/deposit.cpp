@@ -3,6 +3,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/interrupt.hpp"
 #include "shearcell/core/packing.hpp"
+#include "shearcell/io/progress.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -57,13 +58,27 @@ DepositResult deposit(const Material& mat, double gravity, const EngineSettings&
     fmt::print("deposit: pouring {} grains into a container {:.3g} d wide until at rest\n", s.grains, s.width / d);
     // A line every 10 s of wall time, so a long pour shows in a batch log that it is alive.
     auto last_line = std::chrono::steady_clock::now();
+    StatusLine status;  // on a terminal: the kinetic energy and an ETA from its decay
+    SettleEta eta;
+    bool started = false;
     while (true) {
         check_interrupt();
         engine.run(s.check_every);
         const double ke = engine.ledger().kinetic / n;
         if (ke < threshold) break;
+        if (!started) {
+            started = true;
+            eta.start(engine.step_index(), ke);
+        }
+        if (status.due()) {
+            const double left = eta.seconds_left(engine.step_index(), ke, threshold);
+            status.draw(fmt::format("deposit: step {}, kinetic energy per grain {:.3g} J, at rest below {:.3g} J; {}",
+                                    engine.step_index(), ke, threshold,
+                                    left >= 0.0 ? "about " + duration_text(left) + " left" : "no ETA yet"));
+        }
         if (std::chrono::steady_clock::now() - last_line > std::chrono::seconds(10)) {
             last_line = std::chrono::steady_clock::now();
+            status.clear();
             fmt::print("deposit: step {} of at most {}, kinetic energy per grain {:.3g} J (at rest below {:.3g} J)\n",
                        engine.step_index(), s.max_steps, ke, threshold);
         }
@@ -73,6 +88,7 @@ DepositResult deposit(const Material& mat, double gravity, const EngineSettings&
                 "threshold is {:.3g} J", engine.step_index(), engine.time(), ke, threshold));
     }
 
+    status.clear();
     DepositResult out;
     out.grains = engine.grains();
     out.steps = engine.step_index();

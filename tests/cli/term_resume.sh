@@ -3,7 +3,8 @@
 # boundary with exit status 143, its run.h5.tmp marked "interrupted by
 # SIGTERM; resume with: shearcell run --resume DIR"; that command, with no
 # config and no --set (the checkpoint holds the resolved config), finishes it
-# with the same files as an uninterrupted run (tests/cli/same_run_files.py).
+# with the same files as an uninterrupted run (tests/cli/same_run_files.py),
+# and DIR/run.log holds what both parts printed.
 # Usage: term_resume.sh SHEARCELL WORKDIR SOURCE_DIR
 set -euo pipefail
 bin=$1
@@ -43,4 +44,12 @@ h5dump -a /status term/run.h5.tmp | grep -q "interrupted by SIGTERM; resume with
 grep -q "continue from the last checkpoint with: shearcell run --resume term" term.log
 "$bin" run --resume term > resume.log
 /usr/bin/python3 "$src/tests/cli/same_run_files.py" whole/run.h5 term/run.h5
+# DIR/run.log holds both parts, each under its own start line, with the
+# message printed to stderr at the signal and the last line of the resumed part.
+[[ $(grep -c '^==== shearcell .* run ' term/run.log) -eq 2 ]] || { echo "term_resume: run.log:"; cat term/run.log; exit 1; }
+grep -q '^==== shearcell .* run --resume term: ' term/run.log
+grep -q "continue from the last checkpoint with: shearcell run --resume term" term/run.log
+[[ $(tail -n 1 term/run.log) == "output: term/run.h5" ]] || { echo "term_resume: run.log ends: $(tail -n 1 term/run.log)"; exit 1; }
+# What the terminal got is in the log too, in the same order.
+diff whole/run.log whole.log > /dev/null || { echo "term_resume: whole/run.log differs from stdout"; exit 1; }
 echo "term_resume: identical after $(grep '^resume: cycle' resume.log)"

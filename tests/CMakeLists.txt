@@ -106,6 +106,12 @@ add_test(NAME cli.xdmf_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
 set_tests_properties(cli.xdmf_client PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "xdmf_client: ParaView reads run.xdmf opened 3 ways")
 
+# The example bed is extended XYZ that ASE reads (valid symbols, the roles in their own column).
+add_test(NAME cli.bed_xyz_ase
+         COMMAND /usr/bin/python3 -c "import sys, ase.io; a = ase.io.read(sys.argv[1], format='extxyz'); r = list(a.arrays['role']); assert len(a) == 264 and sorted(set(a.get_chemical_symbols())) == ['C', 'Si'] and list(a.pbc) == [True, False, True] and r.count('fixed') == 64 and r.count('free') == 200, a; print('bed.xyz: ASE reads', len(a), 'grains')"
+                 ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz)
+set_tests_properties(cli.bed_xyz_ase PROPERTIES PASS_REGULAR_EXPRESSION "bed.xyz: ASE reads 264 grains")
+
 # The onset of crystallization of the ensemble figures on series with a known answer.
 add_test(NAME cli.onset_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/onset_check.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.onset_check PROPERTIES PASS_REGULAR_EXPRESSION "onset_check: onset at cycle")
@@ -127,11 +133,11 @@ set_tests_properties(cli.info_estimate PROPERTIES PASS_REGULAR_EXPRESSION
   "~12124 poured, ~5190 in the cell.*4\\.56e\\+07 of shear \\(1000 cycles\\).*run file.*shear time at [0-9.e+]+ grain-steps/s +~[0-9.]+ h")
 # shearcell analyze: the last line is one JSON object; no free grain exits 2.
 add_test(NAME cli.analyze_json
-         COMMAND shearcell analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --json)
+         COMMAND shearcell analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --json)
 set_tests_properties(cli.analyze_json PROPERTIES
   PASS_REGULAR_EXPRESSION "^\\{\"file\": .*\"n_free\": 200,.*\"crystalline_fraction\": [0-9.e-]+,.*\"min_bonds\": 7,.*\\}\n$")
 add_test(NAME cli.analyze_no_free_exits_2
-         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall F --wall G; test $? -eq 2")
+         COMMAND sh -c "$<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --wall Si --wall C; test $? -eq 2")
 add_test(NAME cli.analyze_out_refuses_overwrite
          COMMAND sh -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5 || exit 1; $<TARGET_FILE:shearcell> analyze ${PROJECT_SOURCE_DIR}/configs/examples/bed.xyz --diameter 3e-3 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_analyze.h5; test $? -eq 2")
 # A run file's final frame (the demo run's output; walls from the file's roles).

@@ -18,21 +18,17 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent / "scripts
 import plot_style  # noqa: E402  (scripts/plot_style.py: the project's one style)
 
 plt = plot_style.pyplot()
-# A stopped run is recorded with a sentinel this large (extreme study); it is
-# no measurement, so it is not drawn.
-SENTINEL = 1e11
 
 
 def clean(values):
-    return [v if v is not None and math.isfinite(v) and abs(v) < SENTINEL else float("nan") for v in values]
+    return [v if v is not None and math.isfinite(v) else float("nan") for v in values]
 
 
 def draw(plot, out):
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
-    xs, ys, stopped = [], [], []
+    xs, ys = [], []
     for i, s in enumerate(plot["series"]):
         x, y = clean(s["x"]), clean(s["y"])
-        stopped += [xv for xv, yv in zip(s["x"], s["y"]) if yv is not None and abs(yv) >= SENTINEL]
         style = s.get("style", "o-")
         line = "".join(c for c in style if c in "-:.") or ""
         line = "-" if line == "." else line
@@ -40,9 +36,6 @@ def draw(plot, out):
                 label=s["label"])
         xs += x
         ys += y
-    if stopped:  # at the top of the axis, as what they are
-        top = max((v for v in ys if math.isfinite(v)), default=1.0)
-        ax.plot(stopped, [top] * len(stopped), "x", color="tab:red", ms=8, mew=2, label="stopped (no value)")
     if plot.get("xlog"):
         ax.set_xscale("log")
         plot_style.log_ticks(ax.xaxis, xs)
@@ -52,7 +45,7 @@ def draw(plot, out):
     ax.set_xlabel(plot["xlabel"])
     ax.set_ylabel(plot["ylabel"])
     ax.set_title(plot["title"], fontsize="small")
-    if stopped or any(s["label"] for s in plot["series"]):
+    if any(s["label"] for s in plot["series"]):
         plot_style.legend_outside(ax)
     fig.savefig(out / plot["file"], dpi=plot_style.DPI, bbox_inches="tight")
     plt.close(fig)

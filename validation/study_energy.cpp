@@ -461,7 +461,7 @@ StudyResult study_energy(const StudyContext& ctx) {
     for (std::size_t k = 0; k < b.runs.size(); ++k) {
         std::vector<double> a;
         for (const Terms& t : b.runs[k].at) a.push_back(std::abs(t.residual));
-        rt.push_back({fmt::format("k = {}", k), column(b.runs[k], &Terms::t), a, "-"});
+        rt.push_back({fmt::format("dt = {:.3g} s", b.dt[k]), column(b.runs[k], &Terms::t), a, "-"});
     }
     r.plots.push_back({"energy_residual_time.png", "|residual| along the cycle, b = paper's", "t (s)", "|residual| (J)", false, true, rt});
 

@@ -205,13 +205,18 @@ StudyResult study_extreme(const StudyContext& ctx) {
     // stable step amplifies a mode's energy by at most 1/(1 - (omega dt/2)^2)
     // (5.3 at 0.9 of the limit); past the limit a mode grows geometrically.
     constexpr double bounded_growth = 10.0;
-    std::vector<double> factors{0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25}, growth;
+    std::vector<double> factors{0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25};
+    std::vector<double> growth, stopped;                              // per factor: max energy / initial; 1 if stopped
+    std::vector<double> ran_f, ran_growth, stopped_f, stopped_growth;  // the plot's two series
     double first_unstable = 0.0, last_stable = 0.0;
     double wander_lo = 1e300, wander_hi = 0.0;  // omega_max at the end of the completed runs / the initial
     for (const double f : factors) {
         const StabilityRun run = run_at(scene, f * limit, 4000);
         const bool bounded = !run.stopped && run.growth < bounded_growth;
-        growth.push_back(run.stopped ? 1e12 : run.growth);
+        growth.push_back(run.growth);
+        stopped.push_back(run.stopped ? 1.0 : 0.0);
+        (run.stopped ? stopped_f : ran_f).push_back(f);
+        (run.stopped ? stopped_growth : ran_growth).push_back(run.growth);  // a stopped run: the energy at its stop
         if (bounded && first_unstable == 0.0) last_stable = f;
         if (!bounded && first_unstable == 0.0) first_unstable = f;
         if (!run.stopped) {
@@ -226,8 +231,9 @@ StudyResult study_extreme(const StudyContext& ctx) {
                         "-", "-"});
     }
     r.plots.push_back({"extreme_stability.png", "Velocity-Verlet near the stability limit of the contact network",
-                       "dt / (2 / omega_max)", "max energy / initial energy (1e12: stopped)", false, true,
-                       {{"", factors, growth, "o-"}}});
+                       "dt / (2 / omega_max)", "max energy / initial energy", false, true,
+                       {{"ran 4000 steps", ran_f, ran_growth, "o-"},
+                        {"stopped by the guard (energy at the stop)", stopped_f, stopped_growth, "x"}}});
 
     r.markdown = fmt::format(
         "Each case is a run of `shearcell run` on a config written by the study ({} cell, L = {} d, one cycle at "
@@ -264,7 +270,7 @@ StudyResult study_extreme(const StudyContext& ctx) {
             "as above: past the limit a mode's energy grows geometrically until a guard stops the run (the table "
             "gives the energy it reached and the step)");
     r.json.set("omega_end_over_initial", std::vector<double>{wander_lo, wander_hi});
-    r.json.set("ladder_factors", factors).set("ladder_growth", growth);
+    r.json.set("ladder_factors", factors).set("ladder_growth", growth).set("ladder_stopped", stopped);
     return r;
 }
 

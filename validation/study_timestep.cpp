@@ -523,8 +523,10 @@ StudyResult study_timestep(const StudyContext& ctx) {
                        "observed order", false, false,
                        {{"positions, max", t_ms, o_max, "o-"}, {"wall s", t_ms, o_s, "s-"}, {"ledger residual", t_ms, o_res, "^-"}}});
     std::vector<validation::Series> div;
-    for (int k = 0; k <= kmax; ++k) div.push_back({fmt::format("k = {}", k), t_ms, err_t[static_cast<std::size_t>(k)], "-"});
-    div.push_back({fmt::format("k = 2 from a {:.0e} d perturbation", eps), t_ms, growth, "k--"});
+    for (int k = 0; k <= kmax; ++k)
+        div.push_back({fmt::format("dt = {:.3g} s", mod.dt[static_cast<std::size_t>(k)]), t_ms,
+                       err_t[static_cast<std::size_t>(k)], "-"});
+    div.push_back({fmt::format("dt = {:.3g} s, from a {:.0e} d perturbation", mod.dt[2], eps), t_ms, growth, "k--"});
     div.push_back({"overlap scale P d / k", {t_ms.front(), t_ms.back()}, {overlap_scale, overlap_scale}, "r:"});
     r.plots.push_back({"timestep_divergence.png", "Max position error against the reference along the run", "t (ms)",
                        "max |dx| (d)", false, true, div});

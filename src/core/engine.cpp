@@ -43,7 +43,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     : Engine(with_gravity(std::move(scene), state.gravity), settings, std::move(drive), Unstarted{}) {
     step_ = state.step;
     const Grains saved = scene_.grains;
-    start();
+    start(state.list_reference.size() > 0 ? &state : nullptr);
     Grains& g = scene_.grains;
     if (g.id != saved.id)
         throw InputError(fmt::format("checkpoint at step {}: the neighbour-list build reordered the saved grains "
@@ -62,11 +62,14 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
     implicit_stale_ = true;  // its path integrals must continue from the saved ledger
 }
 
-void Engine::start() {
+void Engine::start(const EngineState* list) {
     if (drive_) drive_->place(time(), 0.0, scene_.grains, nl_);
     follow_fluid();
     validate_scene(scene_, nl_.radius(), drive_ != nullptr);
-    nl_.build(scene_.grains, scene_.box);
+    if (list)
+        nl_.rebuild_from(scene_.grains, scene_.box, list->list_reference, list->list_displacement);
+    else
+        nl_.build(scene_.grains, scene_.box);
     reject_coincident_grains();
     update_contacts();
     if (settings_.dynamics == Dynamics::overdamped && !(scene_.material.drag > 0.0))
@@ -167,7 +170,8 @@ ImplicitStats Engine::implicit_stats() const {
 }
 
 EngineState Engine::state() const {
-    return {step_, nl_.builds(), params_.body.gravity, ledger_, last_kick_, drive_power_, gravity0_, energy_scale_};
+    return {step_,        nl_.builds(),      params_.body.gravity, ledger_, last_kick_, drive_power_, gravity0_,
+            energy_scale_, nl_.reference(), nl_.displacement()};
 }
 
 void Engine::update_contacts() {

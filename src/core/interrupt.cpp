@@ -14,8 +14,8 @@ extern "C" void record_signal(int sig) { received = sig; }
 
 }  // namespace
 
-Interrupted::Interrupted(int signal)
-    : std::runtime_error(fmt::format("interrupted by {}", signal_name(signal))), signal_(signal) {}
+Interrupted::Interrupted(int signal, const std::string& detail)
+    : std::runtime_error(fmt::format("interrupted by {}{}", signal_name(signal), detail)), signal_(signal) {}
 
 void install_interrupt_handlers() {
     struct sigaction sa {};
@@ -26,6 +26,8 @@ void install_interrupt_handlers() {
 }
 
 int interrupt_signal() { return received; }
+
+void clear_interrupt() { received = 0; }
 
 void check_interrupt() {
     if (const int s = received; s != 0) throw Interrupted(s);

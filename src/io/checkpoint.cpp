@@ -10,7 +10,10 @@ namespace shearcell {
 
 namespace {
 
-constexpr std::int64_t checkpoint_version = 2;  // 2: the overlap monitor's window
+// 2: the overlap monitor's window; 3: the neighbour list's reference positions
+// and displacement (a checkpoint no longer rebuilds the list; version 2, written
+// right after a rebuild, still resumes exactly and is read too).
+constexpr std::int64_t checkpoint_version = 3;
 
 // Eigen's 3xN column-major storage is the row-major N x 3 array of the file.
 std::vector<double> flat(const Eigen::Matrix3Xd& m) { return {m.data(), m.data() + m.size()}; }
@@ -175,6 +178,10 @@ void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
     each_double(c, [&](const char* name, double v) { g.set_attr(name, v); });
     set_stats(g, c.wall_stats);
     write_grains(g.create_group("grains"), c.grains);
+    g.write("list_reference", flat(c.engine.list_reference), c.grains.size(), 3);
+    g.set_attr_of("list_reference", "unit", "m");
+    g.write("list_displacement", flat(c.engine.list_displacement), c.grains.size(), 3);
+    g.set_attr_of("list_displacement", "unit", "m");
     const h5::Group cut = g.create_group("cut");
     write_grains(cut, c.cut.grains);
     std::vector<std::uint8_t> wall(c.cut.wall.size());
@@ -191,8 +198,9 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
     const std::string file = root.file().string();
     if (!root.exists("checkpoint")) throw InputError(fmt::format("{}: no /checkpoint group", file));
     const h5::Group g = root.open_group("checkpoint");
-    if (g.attr_string("format") != "shearcell-checkpoint" || g.attr_int("format_version") != checkpoint_version)
-        throw InputError(fmt::format("{}: /checkpoint is not a version {} shearcell checkpoint", file,
+    const std::int64_t version = g.attr_string("format") == "shearcell-checkpoint" ? g.attr_int("format_version") : 0;
+    if (version != checkpoint_version && version != 2)
+        throw InputError(fmt::format("{}: /checkpoint is not a version 2 or {} shearcell checkpoint", file,
                                      checkpoint_version));
     if (g.attr_int("complete") != 1) throw InputError(fmt::format("{}: /checkpoint is incomplete", file));
     CellCheckpoint c;
@@ -205,6 +213,10 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
     each_double(c, [&](const char* name, double& v) { v = g.attr_double(name); });
     c.wall_stats = get_stats(g);
     c.grains = read_grains(g.open_group("grains"));
+    if (version >= 3) {
+        c.engine.list_reference = matrix(g, "list_reference", c.grains.size());
+        c.engine.list_displacement = matrix(g, "list_displacement", c.grains.size());
+    }
     c.backstop_touched = g.read_ints("backstop_touched");
     c.overlaps.warnings = g.attr_int("overlap_warnings");
     read_event_rows(g.read_doubles("overlap_events"), c.overlaps, file);

@@ -109,7 +109,27 @@ void VerletList::build(Grains& g, const Box& box, bool reorder) {
         base += static_cast<std::int64_t>(r.neighbors.size());
     }
     since_build_.setZero(3, g.cols());
+    reference_ = g.x;
     ++builds_;
+}
+
+void VerletList::rebuild_from(Grains& g, const Box& box, const Eigen::Matrix3Xd& reference,
+                              const Eigen::Matrix3Xd& displacement) {
+    if (reference.cols() != g.cols() || displacement.cols() != g.cols())
+        throw InputError(fmt::format("neighbour list: a saved list state for {} and {} grains, but there are {}",
+                                     reference.cols(), displacement.cols(), g.cols()));
+    // The build as it was: the same positions in the same order (already
+    // wrapped and sorted then, so neither changes them now).
+    Eigen::Matrix3Xd now = std::move(g.x);
+    g.x = reference;
+    const Eigen::Matrix3Xi images = g.image;
+    build(g, box, false);
+    const bool moved = g.image != images;
+    g.x = std::move(now);
+    g.image = images;
+    if (moved)
+        throw InputError("neighbour list: the saved reference positions are not inside the periodic box");
+    since_build_ = displacement;
 }
 
 }  // namespace shearcell

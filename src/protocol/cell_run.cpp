@@ -205,6 +205,7 @@ private:
         for (std::int64_t c = done + 1; c <= cycles; ++c) {
             const auto tc = Clock::now();
             cycle_clock_ = tc;
+            in_cycle_ = true;
             shearing_ = true;
             cycle_start_step_ = engine_->step_index();
             cycles_left_ = cycles - c + 1 + shear_cycles_after(phase);
@@ -244,6 +245,14 @@ private:
                        cycle_, secs, eta, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
                        contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
                        last_row_.largest().place.y());
+            in_cycle_ = false;
+            if (finishing_ != 0) {
+                // A signal came during the cycle: the checkpoint here (whatever
+                // checkpoint_every says), then stop as interrupted.
+                (void)(last ? checkpoint(phase + 1, 0) : checkpoint(phase, c));
+                throw Interrupted(finishing_, fmt::format(" during cycle {}, stopped at its end with a checkpoint",
+                                                          cycle_));
+            }
             if (last) return end_of_phase(phase + 1);
             if (cc_.checkpoint_every > 0 && cycle_ % cc_.checkpoint_every == 0 && checkpoint(phase, c)) return true;
         }
@@ -271,7 +280,7 @@ private:
     // Steps n times, the overlap monitor sampling every sample_steps_ steps and at the end.
     void advance(std::int64_t n, const OverlapMonitor::Where& at) {
         for (std::int64_t done = 0; done < n;) {
-            check_interrupt();  // SIGINT, SIGTERM: stop at a step boundary (core/interrupt.hpp)
+            poll_interrupt();  // SIGINT, SIGTERM: finish this cycle, or stop now (core/interrupt.hpp)
             const std::int64_t k = std::min(sample_steps_, n - done);
             engine_->run(k);
             done += k;
@@ -280,6 +289,24 @@ private:
             if (status_.due()) draw_cycle_status(done, n);
         }
         status_.clear();
+    }
+
+    // A first SIGINT or SIGTERM during a shear cycle lets the cycle finish (its
+    // end is a restart point: the shear loop writes a checkpoint there and
+    // stops); one anywhere else, or a second one, stops the run at this step.
+    void poll_interrupt() {
+        const int sig = interrupt_signal();
+        if (sig == 0) return;
+        if (!in_cycle_ || finishing_ != 0) throw Interrupted(sig);
+        clear_interrupt();
+        finishing_ = sig;
+        const double per_cycle = shear_cycles_run_ > 0 ? shear_seconds_ / static_cast<double>(shear_cycles_run_) : 0.0;
+        status_.clear();
+        fmt::print(stderr, "shearcell run: {}: finishing cycle {}{}, then a checkpoint; {} again stops at once (the "
+                   "run then resumes from the last checkpoint)\n",
+                   signal_name(sig), cycle_ + 1,
+                   per_cycle > 0.0 ? fmt::format(" (a cycle takes about {})", duration_text(per_cycle)) : "",
+                   signal_name(sig));
     }
 
     // The terminal's line during a shear cycle: how far into it, and what the
@@ -337,10 +364,10 @@ private:
     // Writes a checkpoint to continue phase `phase` after `phase_cycles` of its
     // cycles. Returns true if the run halts here.
     bool checkpoint(std::size_t phase, std::int64_t phase_cycles) {
-        // The restart point: CVODE fresh at this time, and a list built from the
-        // positions as saved, in the order they are saved in.
+        // The restart point: CVODE fresh at this time. The neighbour list is
+        // not rebuilt: the checkpoint holds what rebuilds it as it is
+        // (EngineState), so writing one does not change the trajectory.
         drive_->reinit_wall(engine_->time());
-        engine_->rebuild_now();
         CellCheckpoint c;
         c.phase = static_cast<std::int64_t>(phase);
         c.phase_cycles = phase_cycles;
@@ -438,7 +465,7 @@ private:
         SettleEta eta;
         bool settling = false;  // past not_before: the ETA counts from here
         while (true) {
-            check_interrupt();
+            poll_interrupt();
             const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
             for (std::int64_t k = 0; k < chunk; ++k) {
                 engine_->step();
@@ -562,6 +589,8 @@ private:
     analysis::FrameAnalysis analysis_;
     std::int64_t analysis_step_ = -1;      // the step analysis_ belongs to
     StatusLine status_;                    // the terminal's progress line (io/progress.hpp)
+    bool in_cycle_ = false;                // inside a shear cycle (a signal lets it finish)
+    int finishing_ = 0;                    // the signal that asked to stop at this cycle's end
     Clock::time_point cycle_clock_{};      // when this shear cycle started
     std::int64_t cycles_left_ = 0;         // shear cycles left, this one included
     double shear_seconds_ = 0.0;           // wall seconds of the shear cycles run by this process

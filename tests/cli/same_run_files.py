@@ -1,14 +1,15 @@
 #!/usr/bin/python3
 """Compare two shearcell run files bit for bit.
 
-    /usr/bin/python3 same_run_files.py A.h5 B.h5
+    /usr/bin/python3 same_run_files.py A.h5 B.h5 [--skip /PATH]...
 
 Every group, dataset and attribute must be in both and equal to the bit
 (NaN equal to NaN), except what records how the run was made rather than what
 it computed: the root attributes `created` (a timestamp), `threads` and
 `resumed_from` (only in a resumed run: the checkpoint it started from), and
-the time-series column `grain_steps_per_s` (the measured throughput). Exits 1
-naming the first difference.
+the time-series column `grain_steps_per_s` (the measured throughput), and the
+objects named by --skip (two runs of different configs: --skip /config).
+Exits 1 naming the first difference.
 """
 import sys
 
@@ -50,6 +51,12 @@ def compare(fa, fb):
     return None
 
 
+args = sys.argv[1:]
+while "--skip" in args:
+    at = args.index("--skip")
+    SKIP_OBJECTS.add(args[at + 1])
+    del args[at:at + 2]
+sys.argv[1:] = args
 with h5py.File(sys.argv[1], "r") as fa, h5py.File(sys.argv[2], "r") as fb:
     why = compare(fa, fb)
 if why:

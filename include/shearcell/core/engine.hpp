@@ -39,8 +39,11 @@
 namespace shearcell {
 
 // Everything besides the grains that the next step depends on, for a
-// checkpoint. With the grains (x, v, a, f, image, in the order of the list
-// build that `rebuild_now()` just made) it restarts the run bit-for-bit.
+// checkpoint. With the grains (x, v, a, f, image, in the engine's order) it
+// restarts the run bit-for-bit at any step: the neighbour list is rebuilt
+// from its last build's positions (list_reference) and continues with the
+// motion since (list_displacement). Without those two (a state written
+// right after rebuild_now()), the list is built from the grains' positions.
 struct EngineState {
     std::int64_t step = 0;
     std::int64_t builds = 0;     // neighbour-list builds so far (a time-series column)
@@ -50,6 +53,8 @@ struct EngineState {
     double drive_power = 0.0;    // W, the drive's walls' power at the last step end
     double gravity0 = 0.0;       // J
     double energy_scale = 0.0;   // J
+    Eigen::Matrix3Xd list_reference;     // m, the grains at the last list build (VerletList::reference())
+    Eigen::Matrix3Xd list_displacement;  // m, their motion since (VerletList::displacement())
 };
 
 struct EngineSettings {
@@ -99,11 +104,11 @@ public:
         for (std::int64_t s = 0; s < steps; ++s) step();
     }
 
-    // Restarts from a checkpoint: `scene.grains` holds the grains as saved
-    // (after rebuild_now(), so the list build here keeps their order) and `state`
-    // the rest. The drive must already be in its saved state. Throws InputError
-    // when the saved order does not survive the build (a checkpoint not written
-    // right after rebuild_now()).
+    // Restarts from a checkpoint: `scene.grains` holds the grains as saved and
+    // `state` the rest (EngineState). The drive must already be in its saved
+    // state. Throws InputError when the saved order does not survive the list
+    // build (a state without the list's positions not written right after
+    // rebuild_now()).
     Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state);
 
     // Wraps, reorders and rebuilds the neighbour list now (between steps), so
@@ -175,7 +180,9 @@ private:
     struct Unstarted {};
     Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, Unstarted);
 
-    void start();  // the first placement, list build, forces and ledger at step_
+    // The first placement, list build (from `list`'s saved positions if given,
+    // see EngineState), forces and ledger at step_.
+    void start(const EngineState* list = nullptr);
     void follow_fluid();  // an affine fluid's shear rate from the drive, at time()
     void update_contacts();
     // The end of every step kind: the step-end powers become the next step's left

@@ -52,6 +52,17 @@ public:
         return max_displacement2 > 0.25 * skin_ * skin_;
     }
 
+    // The positions of the last build (wrapped, in the order it left): with
+    // displacement(), what a checkpoint needs to rebuild this very list.
+    [[nodiscard]] const Eigen::Matrix3Xd& reference() const { return reference_; }
+    [[nodiscard]] const Eigen::Matrix3Xd& displacement() const { return since_build_; }
+    // The list a build at `reference` made (no reorder: `g` is already in
+    // that build's order), then `displacement` as the motion since: a
+    // restarted run continues with the very list, so it need not rebuild when
+    // it checkpoints. g.x itself is left as it is.
+    void rebuild_from(Grains& g, const Box& box, const Eigen::Matrix3Xd& reference,
+                      const Eigen::Matrix3Xd& displacement);
+
     [[nodiscard]] std::int64_t builds() const { return builds_; }
     // Continues the build count of a checkpointed run (the count is a
     // time-series column and keys per-build caches).
@@ -77,6 +88,7 @@ private:
     std::vector<std::uint8_t> codes_;
     std::array<double, 81> shift_table_{};
     Eigen::Matrix3Xd since_build_;
+    Eigen::Matrix3Xd reference_;  // positions at the last build
     std::int64_t builds_ = 0;
 };
 

@@ -16,6 +16,7 @@ string(REPLACE "-O3" "-O2" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
 option(SHEARCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitize)" OFF)
+option(SHEARCELL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; scripts/fuzz)" OFF)
 
 # ---- options and warnings, linked PRIVATE to every target of ours -----------
 add_library(shearcell_options INTERFACE)
@@ -30,7 +31,15 @@ target_compile_options(shearcell_options INTERFACE
 if(SHEARCELL_NATIVE)
   target_compile_options(shearcell_options INTERFACE -O3 -march=native)
 endif()
-if(SHEARCELL_SANITIZE)
+if(SHEARCELL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SHEARCELL_FUZZ needs clang (libFuzzer): CXX=clang++ cmake ...")
+  endif()
+  # The library instrumented for coverage; the targets link libFuzzer's main.
+  set(shearcell_sanitizers -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_compile_options(shearcell_options INTERFACE ${shearcell_sanitizers})
+  target_link_options(shearcell_options INTERFACE -fsanitize=address,undefined)
+elseif(SHEARCELL_SANITIZE)
   # Every finding stops the test that made it (no recovery), with a stack.
   set(shearcell_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_compile_options(shearcell_options INTERFACE ${shearcell_sanitizers})
@@ -125,6 +134,7 @@ add_library(shearcell_lib STATIC
   src/io/wall_roughness_io.cpp
   src/io/progress.cpp
   src/io/console.cpp
+  src/io/safe_file.cpp
   src/io/analysis_io.cpp
   src/io/contacts_io.cpp
   src/app/run.cpp
@@ -188,6 +198,15 @@ target_link_libraries(shearcell PRIVATE shearcell_validation shearcell_lib shear
 if(SHEARCELL_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# libFuzzer targets (tests/fuzz/README.md; scripts/fuzz builds and runs them).
+if(SHEARCELL_FUZZ)
+  foreach(target config xyz lammps run_file)
+    add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE shearcell_lib shearcell_options HDF5::HDF5)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 # The work-precision study of the two integrators across k (validation/,

@@ -106,6 +106,20 @@ add_test(NAME cli.xdmf_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
 set_tests_properties(cli.xdmf_client PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "xdmf_client: ParaView reads run.xdmf opened 3 ways")
 
+# A full disk (a file-size limit) stops analyze, convert and run with exit 2,
+# naming the file, and replaces nothing (tests/cli/full_disk.sh).
+add_test(NAME cli.full_disk
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/full_disk.sh $<TARGET_FILE:shearcell>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tmp/full_disk ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.full_disk PROPERTIES PASS_REGULAR_EXPRESSION "full_disk: analyze, convert and run stop")
+
+# Hostile input (issue 20's reproducers): usage errors, scenes too large,
+# non-regular files, a planted link, bad LAMMPS columns, edited checkpoints.
+add_test(NAME cli.hostile_inputs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:shearcell>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tmp/hostile_inputs ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.hostile_inputs PROPERTIES PASS_REGULAR_EXPRESSION "hostile_inputs: every case refused")
+
 # The example bed is extended XYZ that ASE reads (valid symbols, the roles in their own column).
 add_test(NAME cli.bed_xyz_ase
          COMMAND /usr/bin/python3 -c "import sys, ase.io; a = ase.io.read(sys.argv[1], format='extxyz'); r = list(a.arrays['role']); assert len(a) == 264 and sorted(set(a.get_chemical_symbols())) == ['C', 'Si'] and list(a.pbc) == [True, False, True] and r.count('fixed') == 64 and r.count('free') == 200, a; print('bed.xyz: ASE reads', len(a), 'grains')"

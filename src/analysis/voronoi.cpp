@@ -17,7 +17,17 @@ VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int
                            const std::vector<std::uint32_t>& free_grains, double length_scale) {
     const std::size_t n_all = static_cast<std::size_t>(x.cols());
     const double s = 1.0 / length_scale;
-    const Eigen::Vector3d lo = box.lo * s, hi = box.hi * s;
+    Eigen::Vector3d lo = box.lo * s, hi = box.hi * s;
+    // voro++ keeps a particle only inside [lo, hi) and drops the others
+    // silently. A grain exactly on (or past) an open side of the box is still
+    // a grain of the packing: the container reaches a hair past it.
+    for (int a = 0; a < 3; ++a) {
+        if (box.periodic[static_cast<std::size_t>(a)] || n_all == 0) continue;
+        const double margin = 1e-9 * (hi[a] - lo[a]);
+        const double top = s * x.row(a).maxCoeff(), bottom = s * x.row(a).minCoeff();
+        if (top >= hi[a]) hi[a] = top + margin;
+        if (bottom < lo[a]) lo[a] = bottom - margin;
+    }
     const Eigen::Vector3d len = hi - lo;
     // voro++ works best with about 5 particles per block (its documentation).
     const double per_length = std::cbrt(static_cast<double>(std::max<std::size_t>(n_all, 1)) / 5.0 / len.prod());

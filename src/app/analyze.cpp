@@ -9,6 +9,7 @@
 #include "shearcell/io/analysis_io.hpp"
 #include "shearcell/io/frame_io.hpp"
 #include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/safe_file.hpp"
 #include "shearcell/io/import.hpp"
 
 #include <algorithm>
@@ -105,8 +106,6 @@ Loaded load(const AnalyzeOptions& opt) {
         l.diameter = opt.diameter > 0.0 ? opt.diameter : read_run_material(opt.in).diameter;
     } else {
         if (!opt.frame.empty()) throw InputError(fmt::format("--frame applies to run files (.h5), not {}", opt.in.string()));
-        if (!(opt.diameter > 0.0))
-            throw InputError(fmt::format("{} carries no grain diameter: give --diameter D (m)", opt.in.string()));
         ImportSceneConfig imp;
         imp.file = opt.in;
         for (const auto& w : opt.walls) imp.type_roles[w] = Role::fixed;
@@ -117,7 +116,11 @@ Loaded load(const AnalyzeOptions& opt) {
             imp.periodic = parse_periodic(opt.periodic);
         }
         l.snap = import_configuration(imp, std::filesystem::current_path());
-        l.diameter = opt.diameter;
+        // --diameter wins; else the file's own (a LAMMPS sphere-style file, an XYZ radius column).
+        l.diameter = opt.diameter > 0.0 ? opt.diameter : l.snap.diameter;
+        if (!(l.diameter > 0.0))
+            throw InputError(fmt::format("{} carries no grain diameter (no sphere-style diameter, no radius "
+                                         "column): give --diameter D (m)", opt.in.string()));
     }
     return l;
 }
@@ -126,15 +129,18 @@ void write_out(const AnalyzeOptions& opt, const Loaded& l, const analysis::Frame
     std::filesystem::path tmp = opt.out;
     tmp += ".tmp";
     try {
-        const h5::File f(tmp, h5::File::Mode::create_truncate);
-        const h5::Group root = f.root();
-        root.set_attr("format", "shearcell-analysis");
-        root.set_attr("format_version", 1);
-        root.set_attr("program_version", SHEARCELL_VERSION);
-        root.set_attr("source", opt.in.string());
-        root.set_attr("frame", l.frame);
-        root.set_attr("time", l.snap.time);
-        write_analysis(root.create_group("analysis"), a);
+        h5::File f(tmp, h5::File::Mode::create_truncate);
+        {  // every group closed before the file
+            const h5::Group root = f.root();
+            root.set_attr("format", "shearcell-analysis");
+            root.set_attr("format_version", 1);
+            root.set_attr("program_version", SHEARCELL_VERSION);
+            root.set_attr("source", opt.in.string());
+            root.set_attr("frame", l.frame);
+            root.set_attr("time", l.snap.time);
+            write_analysis(root.create_group("analysis"), a);
+        }
+        f.close();  // checked: a full disk is an error here, before anything is renamed
     } catch (...) {
         std::error_code ignored;
         std::filesystem::remove(tmp, ignored);  // a half-written file is of no use
@@ -146,8 +152,7 @@ void write_out(const AnalyzeOptions& opt, const Loaded& l, const analysis::Frame
         std::filesystem::remove(tmp, ec);
         throw InputError(fmt::format("{} exists; use --force to overwrite", opt.out.string()));
     }
-    std::filesystem::rename(tmp, opt.out, ec);
-    if (ec) throw InputError(fmt::format("cannot rename {} to {}: {}", tmp.string(), opt.out.string(), ec.message()));
+    publish(tmp, opt.out);
 }
 
 }  // namespace

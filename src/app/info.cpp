@@ -18,6 +18,7 @@
 #include <cmath>
 #include <numbers>
 #include <fmt/format.h>
+#include <unistd.h>
 #include <fmt/ranges.h>
 
 namespace shearcell {
@@ -50,15 +51,18 @@ void print_cell_estimate(const Config& cfg) {
     const double dt = 2.0 * std::numbers::pi / c.omega / static_cast<double>(c.steps_per_cycle);
     const double shear_steps = static_cast<double>(cycles) * static_cast<double>(c.steps_per_cycle);
     const double ramp_steps = c.ramp * cfg.material.mass / cfg.material.drag / dt;
-    // Bytes: x, v, a, f, list displacement (5 x 24), image 12, role, id, type 13,
-    // about 8 list pairs (4 + 1) and offsets: some 200 per grain with slack.
-    const double memory = cell_grains * 200.0 + poured * 200.0;
+    const double memory = estimated_memory(cfg);
     const double rows = 1.0 + static_cast<double>(cycles / c.sample_every) + static_cast<double>(c.phases.size());
     const double frames = 2.0 + (c.frame_every > 0 ? static_cast<double>(cycles / c.frame_every) : 0.0);
     const double frame_bytes = cell_grains * (3 * 8 + 3 * 8 + 3 * 8 + 8 + 8 + 1);
     const double file = rows * 20.0 * 8.0 + frames * frame_bytes;
     const int threads = default_threads();
-    const double rate = (threads > 1 ? 0.96 : 0.85) * quick_throughput(cfg.material, dt);
+    double rate = 0.0;
+    try {
+        rate = (threads > 1 ? 0.96 : 0.85) * quick_throughput(cfg.material, dt);
+    } catch (const BlowUpError& e) {  // info describes a config; a run would refuse it, info says why
+        fmt::print("  warning: the throughput benchmark at this dt ({:.4g} s) stopped: {}\n", dt, e.what());
+    }
     fmt::print("walls (scene.cell.deposit_margin = {} d):\n", c.deposit_margin);
     if (c.deposit_margin > 0.0)
         fmt::print("  poured into a container {:.4g} d wide, the cell cut {} d above its floor and inside its sides, "
@@ -78,12 +82,50 @@ void print_cell_estimate(const Config& cfg) {
     fmt::print("  run file                               ~{:.3g} MB ({:.0f} rows, {:.0f} frames); "
                "checkpoint.h5 and .prev.h5 about as much again each\n",
                file / 1e6, rows, frames);
-    fmt::print("  shear time at {:.3g} grain-steps/s     ~{:.3g} h ({:.3g} s per cycle on {} thread{})\n", rate,
-               cell_grains * shear_steps / rate / 3600.0,
-               cell_grains * static_cast<double>(c.steps_per_cycle) / rate, threads, threads > 1 ? "s" : "");
+    if (memory > physical_memory())
+        fmt::print("  warning: that is more than this machine's {:.3g} MB: `shearcell run` refuses it\n",
+                   physical_memory() / 1e6);
+    if (rate > 0.0)
+        fmt::print("  shear time at {:.3g} grain-steps/s     ~{:.3g} h ({:.3g} s per cycle on {} thread{})\n", rate,
+                   cell_grains * shear_steps / rate / 3600.0,
+                   cell_grains * static_cast<double>(c.steps_per_cycle) / rate, threads, threads > 1 ? "s" : "");
 }
 
 }  // namespace
+
+double physical_memory() {
+    return static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+}
+
+double estimated_memory(const Config& cfg) {
+    // Bytes per grain: x, v, a, f, the list's reference and displacement (6 x
+    // 24), image 12, role, id, type 13, about 8 list pairs (4 + 1) and
+    // offsets, the per-pair force buffer (8 x 32): some 500 with slack.
+    constexpr double per_grain = 500.0;
+    switch (cfg.scene.kind) {
+        case SceneKind::box: return per_grain * static_cast<double>(cfg.scene.box.grains);
+        case SceneKind::cell: {
+            const double d = cfg.material.diameter;
+            const CellGeometry geo = cell_geometry(cfg);
+            const double cell_grains = 0.64 * geo.lx() * geo.ly() * geo.lz() / (std::numbers::pi * d * d * d / 6.0);
+            // deposit_grains' count, in floating point (a huge edge would overflow its size_t).
+            const double margin = cfg.scene.cell.deposit_margin * d;
+            const double poured = 1.15 * 0.62 * (geo.lx() + 2.0 * margin) * (geo.ly() + 2.0 * margin) * geo.lz() /
+                                  (std::numbers::pi * d * d * d / 6.0);
+            return per_grain * (cell_grains + poured);
+        }
+        case SceneKind::import: return 0.0;  // the file's size is bounded by its reader
+    }
+    return 0.0;
+}
+
+void refuse_if_too_large(const Config& cfg) {
+    const double need = estimated_memory(cfg), have = physical_memory();
+    if (need > have)
+        throw InputError(fmt::format("{}: this scene needs about {:.3g} MB of memory, more than this machine's {:.3g} "
+                                     "MB (`shearcell info` gives the estimate)",
+                                     cfg.source.string(), need / 1e6, have / 1e6));
+}
 
 // `shearcell info RUN.h5`: what a run file says about its cell's walls.
 int info_run_file(const std::filesystem::path& file) {

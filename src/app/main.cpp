@@ -10,7 +10,9 @@
 #include "validation/study.hpp"
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
+#include <new>
 #include <fmt/format.h>
 
 int main(int argc, char** argv) {
@@ -18,6 +20,10 @@ int main(int argc, char** argv) {
     // A batch log (stdout redirected to a file) gets each line as it is
     // printed, not a block minutes later.
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    // A file-size limit (ulimit -f, a batch system's) makes a write fail with
+    // EFBIG, reported with the file's name like a full disk, instead of
+    // killing the process with SIGXFSZ.
+    std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{"shearcell: discrete-element simulation of cyclically sheared frictionless grains"};
     app.set_version_flag("--version", std::string("shearcell ") + SHEARCELL_VERSION);
     app.require_subcommand(1);
@@ -126,7 +132,13 @@ int main(int argc, char** argv) {
                       "else 1); the results do not depend on it")
             ->check(CLI::Range(1, 1024));
 
-    CLI11_PARSE(app, argc, argv);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        // --help and --version exit 0; every usage error exits 2, as bad input does.
+        const int code = app.exit(e);
+        return code == 0 ? 0 : 2;
+    }
     try {
         if (threads > 0) set_default_threads(threads);
         // Ctrl-C or a batch system's SIGTERM ends a run at a step boundary,
@@ -157,6 +169,10 @@ int main(int argc, char** argv) {
     } catch (const BlowUpError& e) {
         fmt::print(stderr, "shearcell: run stopped: {}\n", e.what());
         return 3;
+    } catch (const std::bad_alloc&) {
+        fmt::print(stderr, "shearcell: error: out of memory: the scene or the file is too large for this machine "
+                           "(`shearcell info CONFIG` estimates a run's memory)\n");
+        return 2;
     } catch (const std::exception& e) {
         fmt::print(stderr, "shearcell: error: {}\n", e.what());
         return 1;

@@ -116,6 +116,7 @@ int run_command(const RunOptions& opt) {
         throw InputError("run --resume DIR without a config: the checkpoint's config is used as it is, so --set "
                          "cannot change it");
     const Config cfg = opt.config.empty() ? checkpoint_config(opt.resume) : load_config(opt.config, opt.overrides);
+    refuse_if_too_large(cfg);
     const std::filesystem::path dir = !opt.resume.empty() ? opt.resume
                                       : opt.out.empty()   ? std::filesystem::path("out") / opt.config.stem()
                                                           : opt.out;
@@ -130,11 +131,25 @@ int run_command(const RunOptions& opt) {
     info.resolved_config = to_toml(cfg);
     info.diameter = cfg.material.diameter;
     info.set_columns(engine_columns());
-    // Opening the output first: a refusal to overwrite costs nothing.
+    // The refusal to overwrite first (it costs nothing), then the scene (bad
+    // input writes nothing), then the output.
+    if (!opt.force && std::filesystem::exists(dir / "run.h5"))
+        throw InputError(fmt::format("{} exists; use --force to overwrite", (dir / "run.h5").string()));
+    Scene scene = build_scene(cfg);
     RunOutput out(dir, info, opt.force);
     start_log(opt, dir);
 
-    Engine engine(build_scene(cfg), settings);
+    // A guard stop at step 0 (grains that start overlapping past the hard
+    // bound) is a failed run like any other: run.h5 marked "failed".
+    std::optional<Engine> built;
+    try {
+        built.emplace(std::move(scene), settings);
+    } catch (const BlowUpError& e) {
+        const auto path = out.finish(std::string("failed: ") + e.what());
+        fmt::print(stderr, "shearcell run: stopped before its first step; output: {}\n", path.string());
+        throw;
+    }
+    Engine& engine = *built;
     const std::size_t n = engine.grains().size();
     fmt::print("shearcell run: {}; {} steps of {:.4g} s; {} dynamics, {} integrator\n", engine.scene().description,
                cfg.time.steps, engine.dt(), to_string(cfg.scene.dynamics), to_string(cfg.integrator.method));

@@ -4,7 +4,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <system_error>
+#include <utility>
+#include <vector>
 
 namespace shearcell {
 
@@ -204,18 +208,38 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
                                      checkpoint_version));
     if (g.attr_int("complete") != 1) throw InputError(fmt::format("{}: /checkpoint is incomplete", file));
     CellCheckpoint c;
+    const auto refuse = [&](const std::string& what) {
+        throw InputError(fmt::format("{}: /checkpoint: {} (a damaged or edited checkpoint)", file, what));
+    };
     c.phase = g.attr_int("phase");
     c.phase_cycles = g.attr_int("phase_cycles");
     c.cycle = g.attr_int("cycle");
     c.rows = g.attr_int("rows");
     c.engine.step = g.attr_int("step");
     c.engine.builds = g.attr_int("builds");
-    each_double(c, [&](const char* name, double& v) { v = g.attr_double(name); });
+    for (const auto& [name, v] : {std::pair{"phase", c.phase}, {"phase_cycles", c.phase_cycles}, {"cycle", c.cycle},
+                                  {"rows", c.rows}, {"step", c.engine.step}, {"builds", c.engine.builds}})
+        if (v < 0) refuse(fmt::format("@{} = {} is negative", name, v));
+    each_double(c, [&](const char* name, double& v) {
+        v = g.attr_double(name);
+        if (!std::isfinite(v)) refuse(fmt::format("@{} is {}", name, v));
+    });
     c.wall_stats = get_stats(g);
     c.grains = read_grains(g.open_group("grains"));
+    for (const Eigen::Matrix3Xd* m : {&c.grains.x, &c.grains.v, &c.grains.a, &c.grains.f})
+        if (!m->allFinite()) refuse("a grain's position, velocity, acceleration or force is not finite");
+    {
+        std::vector<std::int64_t> ids(c.grains.id.begin(), c.grains.id.end());
+        std::sort(ids.begin(), ids.end());
+        for (std::size_t k = 0; k < ids.size(); ++k)
+            if (ids[k] != static_cast<std::int64_t>(k))
+                refuse(fmt::format("the grain ids are not 0 .. {} once each", ids.size() - 1));
+    }
     if (version >= 3) {
         c.engine.list_reference = matrix(g, "list_reference", c.grains.size());
         c.engine.list_displacement = matrix(g, "list_displacement", c.grains.size());
+        if (!c.engine.list_reference.allFinite() || !c.engine.list_displacement.allFinite())
+            refuse("the neighbour list's positions are not finite");
     }
     c.backstop_touched = g.read_ints("backstop_touched");
     c.overlaps.warnings = g.attr_int("overlap_warnings");

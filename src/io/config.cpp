@@ -2,6 +2,7 @@
 // the reader, the writer (to_toml) and the markdown key table are visitors over
 // that table, so a key cannot be parsed without also being dumped and documented.
 #include "shearcell/io/config.hpp"
+#include "shearcell/io/safe_file.hpp"
 #include "shearcell/io/toml_text.hpp"
 
 #include "shearcell/core/contact_model.hpp"
@@ -457,6 +458,7 @@ Config load_config(const std::filesystem::path& file, const std::vector<std::str
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
         throw InputError(file.string() + ": config file not found (or not a regular file)");
+    (void)checked_input_size(file, std::uintmax_t{16} << 20, "the config file");
     std::ifstream in(file, std::ios::binary);
     if (!in) throw InputError(file.string() + ": cannot open config file");
     std::ostringstream text;

@@ -1,12 +1,15 @@
 #include "shearcell/io/hdf5_file.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/safe_file.hpp"
 
 #include <fmt/format.h>
 #include <hdf5.h>
 
+#include <cstdlib>
 #include <optional>
 #include <type_traits>
+#include <unistd.h>
 #include <utility>
 
 namespace shearcell::h5 {
@@ -25,13 +28,33 @@ constexpr hid_t all = H5S_ALL;
 constexpr std::size_t variable_length = H5T_VARIABLE;
 #pragma GCC diagnostic pop
 
+// Set when an HDF5 call failed (a full disk, a damaged file): HDF5 may keep
+// a file it could not write open, and its library shutdown at exit then
+// crashes on it (HDF5 1.10.8: H5F__close_cb, H5G_close), so the shutdown is
+// skipped; the OS reclaims the rest. Our files are closed by their handles
+// before exit either way.
+bool a_close_failed = false;
+
+void shut_down() {
+    if (!a_close_failed) H5close();
+}
+
 // HDF5 prints its error stack to stderr by default; we report it in the
 // exception instead, so silence the printing once, before the first call.
+// The library's own exit handler is replaced by shut_down.
 void quiet_errors() {
     [[maybe_unused]] static const bool done = [] {
+        H5dont_atexit();  // before any other HDF5 call
+        std::atexit(shut_down);
         H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
         return true;
     }();
+}
+
+herr_t close_file(hid_t id) {
+    const herr_t rc = H5Fclose(id);
+    if (rc < 0) a_close_failed = true;
+    return rc;
 }
 
 herr_t collect(unsigned /*n*/, const H5E_error2_t* err, void* data) {
@@ -56,10 +79,21 @@ std::string stack_message() {
     return entries.front() + (entries.size() > 2 ? ": ...: " : ": ") + entries.back();
 }
 
+// The system's reason when HDF5's stack quotes one (": No space left on
+// device"), to put up front; empty otherwise.
+std::string system_reason(const std::string& hdf) {
+    const auto at = hdf.find("error message = '");
+    if (at == std::string::npos) return {};
+    const auto from = at + 17, to = hdf.find('\'', from);
+    return to == std::string::npos ? std::string() : ": " + hdf.substr(from, to - from);
+}
+
 // `object` is empty for errors about the file as a whole.
 [[noreturn]] void fail(const std::filesystem::path& file, const std::string& object, const std::string& what) {
+    a_close_failed = true;
     const std::string hdf = stack_message();
-    throw InputError(fmt::format("{}: {}{}{}", file.string(), object.empty() ? "" : object + ": ", what,
+    throw InputError(fmt::format("{}: {}{}{}{}", file.string(), object.empty() ? "" : object + ": ", what,
+                                 system_reason(hdf),
                                  hdf.empty() ? "" : " (HDF5: " + hdf + ")"));
 }
 
@@ -229,23 +263,35 @@ void write_array(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_
 
 // ---- Handle -----------------------------------------------------------------
 
+struct Handle::Owned {
+    Owned(std::int64_t i, Closer c) : id(i), closer(c) {}
+    ~Owned() {
+        if (id >= 0) closer(id);
+    }
+    Owned(const Owned&) = delete;
+    Owned& operator=(const Owned&) = delete;
+    std::int64_t id;
+    Closer closer;
+};
+
 Handle::Handle(std::int64_t id, Closer closer) {
-    std::int64_t* p = nullptr;
     try {
-        p = new std::int64_t(id);
+        id_ = std::make_shared<Owned>(id, closer);
     } catch (...) {
         closer(id);
         throw;
     }
-    // If the control block cannot be allocated, shared_ptr calls the deleter.
-    id_ = std::shared_ptr<std::int64_t>(p, [closer](std::int64_t* q) {
-        closer(*q);
-        delete q;
-    });
 }
 
-std::int64_t Handle::get() const { return id_ ? *id_ : H5I_INVALID_HID; }
-Handle::operator bool() const { return id_ != nullptr; }
+std::int64_t Handle::get() const { return id_ ? id_->id : H5I_INVALID_HID; }
+Handle::operator bool() const { return id_ != nullptr && id_->id >= 0; }
+std::int64_t Handle::release() {
+    if (!id_) return H5I_INVALID_HID;
+    const std::int64_t id = id_->id;
+    id_->id = H5I_INVALID_HID;
+    id_.reset();
+    return id;
+}
 
 // ---- Group ------------------------------------------------------------------
 
@@ -445,20 +491,37 @@ File::File(const std::filesystem::path& path, Mode mode) : path_(path) {
     quiet_errors();
     const Where w{path_, ""};
     if (mode == Mode::create_truncate) {
-        h_ = own(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, w, "cannot create file");
+        ::close(create_new_file(path));  // a regular file of ours: never through a planted link (io/safe_file.hpp)
+        h_ = own(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), close_file, w, "cannot create file");
     } else {
         std::error_code ec;
         if (!std::filesystem::exists(path, ec)) throw InputError(fmt::format("{}: no such file", path.string()));
+        (void)checked_input_size(path, UINTMAX_MAX, "the HDF5 file");  // not a FIFO or a device
         // H5Fopen(RDWR) on an empty file quietly turns it into a new HDF5 file;
         // checking the signature first refuses that and garbage alike.
         if (H5Fis_hdf5(path.c_str()) <= 0) fail(path_, "", "not a readable HDF5 file");
         const hid_t id = H5Fopen(path.c_str(), mode == Mode::read_only ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
         if (id < 0) fail(path_, "", "not a readable HDF5 file");
-        h_ = Handle(id, H5Fclose);
+        h_ = Handle(id, close_file);
     }
     root_ = Group(own(H5Gopen2(h_.get(), "/", H5P_DEFAULT), H5Gclose, {path_, "/"}, "cannot open root group"), path_, "/");
 }
 
 void File::flush() const { check(H5Fflush(h_.get(), H5F_SCOPE_GLOBAL), {path_, ""}, "cannot flush file"); }
+
+void File::close() {
+    if (!h_) return;
+    root_ = Group();
+    const hid_t id = h_.release();
+    const herr_t flushed = H5Fflush(id, H5F_SCOPE_GLOBAL);
+    std::string why = flushed < 0 ? stack_message() : std::string();
+    const herr_t closed = close_file(id);
+    if (closed < 0 && why.empty()) why = stack_message();
+    if (flushed < 0 || closed < 0) {
+        a_close_failed = true;
+        throw InputError(fmt::format("{}: cannot write the file to disk{}{}", path_.string(), system_reason(why),
+                                     why.empty() ? "" : " (HDF5: " + why + ")"));
+    }
+}
 
 }  // namespace shearcell::h5

@@ -121,6 +121,7 @@ struct Atom {
     std::array<double, 3> x;
     std::array<int, 3> image;
     std::size_t line;
+    double diameter = 0.0;  // m (sphere style)
 };
 
 Atom parse_atom(const Row& r, AtomStyle style, const Header& h, const Path& file) {
@@ -136,9 +137,13 @@ Atom parse_atom(const Row& r, AtomStyle style, const Header& h, const Path& file
     if (at.type < 1 || (h.atom_types && at.type > *h.atom_types))
         fail(file, r.line, fmt::format("atom type {} is outside 1..{}", at.type, h.atom_types.value_or(0)));
     if (style == AtomStyle::sphere) {
-        // The grains' size and mass come from [material]; these are only checked for sense.
-        (void)parse_double(r.words[2], file, r.line, "diameter");
-        (void)parse_double(r.words[3], file, r.line, "density");
+        // The grains' mass comes from [material]; the density is checked for
+        // sense, the diameter read (Snapshot::diameter).
+        at.diameter = parse_double(r.words[2], file, r.line, "diameter");
+        if (!(at.diameter > 0.0))
+            fail(file, r.line, fmt::format("diameter {} must be positive (a point particle is no grain)", at.diameter));
+        const double density = parse_double(r.words[3], file, r.line, "density");
+        if (!(density > 0.0)) fail(file, r.line, fmt::format("density {} must be positive", density));
     }
     const std::size_t xcol = base - 3;
     static constexpr std::array<const char*, 3> pos_name{"x", "y", "z"}, image_name{"ix", "iy", "iz"};
@@ -270,14 +275,26 @@ Snapshot read_lammps_data(const Path& file, const std::array<bool, 3>& requested
             if (seen_on[k] != 0)
                 fail(file, r.line, fmt::format("second velocity for atom-ID {} (the first is on line {})", tag, seen_on[k]));
             seen_on[k] = r.line;
-            static constexpr std::array<const char*, 3> vel_name{"vx", "vy", "vz"};
+            static constexpr std::array<const char*, 3> vel_name{"vx", "vy", "vz"}, omega_name{"wx", "wy", "wz"};
             for (std::size_t a = 0; a < 3; ++a)
                 g.v(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(k)) =
                     parse_double(r.words[1 + a], file, r.line, vel_name[a]);
+            // Angular velocities (sphere style) are read for sense only: frictionless grains do not couple to them.
+            if (r.words.size() == 7)
+                for (std::size_t a = 0; a < 3; ++a) (void)parse_double(r.words[4 + a], file, r.line, omega_name[a]);
         }
         snap.has_velocities = true;
     }
     snap.has_roles = typed_roles;
+    // shearcell's grains share one diameter: a sphere-style file gives it, once.
+    for (std::size_t k = 0; k < atoms.size(); ++k) {
+        if (atoms[k].diameter <= 0.0) break;  // atomic style
+        if (std::abs(atoms[k].diameter - atoms[0].diameter) > 1e-9 * atoms[0].diameter)
+            fail(file, atoms[k].line,
+                 fmt::format("diameter {} differs from atom-ID {}'s {} (line {}): shearcell's grains have one "
+                             "diameter", atoms[k].diameter, atoms[0].tag, atoms[0].diameter, atoms[0].line));
+        snap.diameter = atoms[0].diameter;
+    }
     textio::place_in_box(snap, file, line_of_grain);
     return snap;
 }

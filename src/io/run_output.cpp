@@ -2,13 +2,15 @@
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/threads.hpp"
+#include "shearcell/io/safe_file.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cerrno>
+#include <cstring>
 #include <ctime>
-#include <fstream>
 #include <fcntl.h>
 #include <unistd.h>
 #include <set>
@@ -222,24 +224,6 @@ std::string first_difference(const std::string& a, const std::string& b) {
     return "they differ";
 }
 
-// Data and metadata on the disk before a rename makes the file visible.
-void sync_file(const std::filesystem::path& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY);
-    if (fd < 0 || ::fsync(fd) != 0) {
-        if (fd >= 0) ::close(fd);
-        throw InputError(fmt::format("{}: cannot sync to disk", path.string()));
-    }
-    ::close(fd);
-}
-
-void sync_dir(const std::filesystem::path& dir) {
-    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-    if (fd >= 0) {
-        (void)::fsync(fd);  // best effort: some file systems refuse it on directories
-        ::close(fd);
-    }
-}
-
 }  // namespace
 
 RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info, const ResumeFrom& from)
@@ -263,6 +247,7 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
             throw InputError(fmt::format("{}: the checkpoint's time-series columns differ from this build's",
                                          from.checkpoint.string()));
     }
+    ::close(create_new_file(tmp_));  // our own regular file: the copy does not follow a planted link
     std::filesystem::copy_file(from.checkpoint, tmp_, std::filesystem::copy_options::overwrite_existing, ec);
     if (ec)
         throw InputError(fmt::format("cannot copy {} to {}: {}", from.checkpoint.string(), tmp_.string(),
@@ -292,13 +277,14 @@ void RunOutput::checkpoint(const std::function<void(const h5::Group&)>& write_st
     std::filesystem::path tmp = target;
     tmp += ".tmp";
     std::error_code ec;
+    ::close(create_new_file(tmp));  // a regular file of ours: the copy does not follow a planted link
     std::filesystem::copy_file(tmp_, tmp, std::filesystem::copy_options::overwrite_existing, ec);
     if (ec) throw InputError(fmt::format("cannot copy {} to {}: {}", tmp_.string(), tmp.string(), ec.message()));
     {
-        const h5::File ck(tmp, h5::File::Mode::read_write);
+        h5::File ck(tmp, h5::File::Mode::read_write);
         ck.root().set_attr("status", "checkpoint");
         write_state(ck.root());
-        ck.flush();
+        ck.close();  // checked: a full disk stops here, and checkpoint.h5 stays as it was
     }
     sync_file(tmp);
     if (std::filesystem::exists(target, ec)) {
@@ -315,7 +301,7 @@ void RunOutput::suspend(const std::string& status) {
     finished_ = true;
     write_pending();
     file_->root().set_attr("status", status);
-    file_->flush();
+    file_->close();
     file_.reset();
 }
 
@@ -431,19 +417,25 @@ std::filesystem::path RunOutput::finish(const std::string& status) {
     finished_ = true;  // whatever happens below, the destructor must not touch the file again
     write_pending();
     file_->root().set_attr("status", status);
-    file_->flush();
+    file_->close();  // checked: on a full disk this throws, naming run.h5.tmp, and run.h5 is not replaced
     file_.reset();
     std::error_code ec;
     // A run.h5 may have appeared while we ran (another process); keep the promise.
     if (!force_ && std::filesystem::exists(final_, ec))
         throw InputError(fmt::format("{} exists; use --force to overwrite (this run is in {})", final_.string(),
                                      tmp_.string()));
-    std::filesystem::rename(tmp_, final_, ec);
-    if (ec)
-        throw InputError(fmt::format("cannot rename {} to {}: {}", tmp_.string(), final_.string(), ec.message()));
-    // A run without frames (one that failed early) gets no sidecar; an old
-    // run.xdmf is left alone rather than deleted.
-    if (!frames_.empty()) write_xdmf();
+    // The sidecar first (it names run.h5, which follows): a kill between the
+    // two renames leaves run.h5.tmp and the checkpoints, so --resume finishes
+    // the run. A run without frames (one that failed early) gets no sidecar;
+    // an old run.xdmf is left alone rather than deleted.
+    std::string sidecar_error;
+    try {
+        if (!frames_.empty()) write_xdmf();
+    } catch (const InputError& e) {
+        sidecar_error = e.what();
+    }
+    publish(tmp_, final_);
+    if (!sidecar_error.empty()) throw InputError(fmt::format("{} ({} is complete)", sidecar_error, final_.string()));
     return final_;
 }
 
@@ -451,24 +443,26 @@ void RunOutput::write_xdmf() const {
     std::filesystem::path tmp = xdmf_;
     tmp += ".tmp";
     const std::string text = xdmf_text(frames_);
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out << text;
-        out.close();
-        if (!out) {
-            std::error_code ignored;
-            std::filesystem::remove(tmp, ignored);
-            throw InputError(fmt::format("{}: cannot write the XDMF sidecar ({} is complete)", tmp.string(),
-                                         final_.string()));
-        }
+    const int fd = create_new_file(tmp);
+    std::size_t done = 0;
+    while (done < text.size()) {
+        const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) break;
+        done += static_cast<std::size_t>(w);
     }
-    std::error_code ec;
-    std::filesystem::rename(tmp, xdmf_, ec);
-    if (ec) {
+    const int e = done < text.size() ? errno : 0;
+    if (::close(fd) != 0 || done < text.size()) {
         std::error_code ignored;
         std::filesystem::remove(tmp, ignored);
-        throw InputError(fmt::format("cannot rename {} to {}: {} ({} is complete)", tmp.string(), xdmf_.string(),
-                                     ec.message(), final_.string()));
+        throw InputError(fmt::format("{}: cannot write the XDMF sidecar: {}", tmp.string(), std::strerror(e ? e : errno)));
+    }
+    try {
+        publish(tmp, xdmf_);
+    } catch (...) {
+        std::error_code ignored;
+        std::filesystem::remove(tmp, ignored);
+        throw;
     }
 }
 

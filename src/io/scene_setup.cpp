@@ -21,13 +21,23 @@ Scene build_scene(const Config& cfg) {
             const BoxSceneConfig& b = cfg.scene.box;
             scene.grains.resize(static_cast<std::size_t>(b.grains));
             scene.box = cubic_box(scene.grains.size(), cfg.material.diameter, b.volume_fraction);
-            random_packing(scene.grains, scene.box, cfg.material, b.max_overlap, b.seed);
+            const PackingResult packed = random_packing(scene.grains, scene.box, cfg.material, b.max_overlap, b.seed);
+            if (packed.max_overlap > b.max_overlap)
+                throw InputError(fmt::format(
+                    "{}: scene.box.volume_fraction = {}: the random packing jammed with overlaps up to {:.3g} d, past "
+                    "scene.box.max_overlap = {} d (frictionless spheres cannot be placed much above random close "
+                    "packing, phi ~ 0.64, without overlap); lower the volume fraction or raise max_overlap",
+                    cfg.source.string(), b.volume_fraction, packed.max_overlap, b.max_overlap));
             random_velocities(scene.grains, b.initial_speed, b.seed);
             scene.description = fmt::format("periodic box, {} free grains, phi = {:.4g}", b.grains, b.volume_fraction);
             break;
         }
         case SceneKind::import: {
             Snapshot snap = import_configuration(cfg.scene.import, cfg.source.parent_path());
+            if (snap.diameter > 0.0 && std::abs(snap.diameter - cfg.material.diameter) > 1e-6 * cfg.material.diameter)
+                throw InputError(fmt::format("{}: the grains of {} have diameter {:.6g} m, material.diameter is {:.6g} m; "
+                                             "set material.diameter to the file's", cfg.source.string(),
+                                             cfg.scene.import.file.string(), snap.diameter, cfg.material.diameter));
             scene.grains = std::move(snap.grains);
             scene.box = snap.box;
             scene.description = fmt::format("imported from {}: {} free, {} fixed, {} driven grains",

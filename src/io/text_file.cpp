@@ -1,6 +1,7 @@
 #include "shearcell/io/text_file.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/safe_file.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <system_error>
 
 namespace shearcell::textio {
 
@@ -21,6 +23,9 @@ void fail(const std::filesystem::path& file, std::size_t line, std::string_view 
 }
 
 std::vector<std::string> read_lines(const std::filesystem::path& file) {
+    // A FIFO would block and /dev/zero never end: regular files only, of a
+    // size a grain file can have (10^7 grains of XYZ are about 1 GB).
+    (void)checked_input_size(file, std::uintmax_t{4} << 30, "the input file");
     std::ifstream in(file, std::ios::binary);
     if (!in) throw InputError(fmt::format("cannot open {}: {}", file.string(), std::strerror(errno)));
     std::vector<std::string> lines;
@@ -134,12 +139,21 @@ struct FileCloser {
 void write_atomically(const std::filesystem::path& file, const std::function<void(std::FILE*)>& body) {
     std::filesystem::path tmp = file;
     tmp += ".tmp";
-    std::unique_ptr<std::FILE, FileCloser> out(std::fopen(tmp.c_str(), "wb"));
-    if (!out) throw InputError(fmt::format("cannot write {}: {}", tmp.string(), std::strerror(errno)));
+    const int fd = create_new_file(tmp);  // exclusive, never through a planted link
+    std::unique_ptr<std::FILE, FileCloser> out(::fdopen(fd, "wb"));
+    if (!out) {
+        const int e = errno;
+        ::close(fd);
+        throw InputError(fmt::format("cannot write {}: {}", tmp.string(), std::strerror(e)));
+    }
     try {
-        body(out.get());
-        // fsync so that the rename never publishes a file whose data is still in flight.
-        if (std::fflush(out.get()) != 0 || std::ferror(out.get()) != 0 || ::fsync(fileno(out.get())) != 0)
+        try {
+            body(out.get());
+        } catch (const std::system_error& e) {  // fmt::print on a full disk: "cannot write to file"
+            throw InputError(fmt::format("cannot write {}: {}", tmp.string(), e.code().message()));
+        }
+        // Closed with its status checked; publish() fsyncs it before the rename.
+        if (std::fflush(out.get()) != 0 || std::ferror(out.get()) != 0)
             throw InputError(fmt::format("cannot write {}: {}", tmp.string(), std::strerror(errno)));
         if (std::fclose(out.release()) != 0)
             throw InputError(fmt::format("cannot write {}: {}", tmp.string(), std::strerror(errno)));
@@ -149,12 +163,12 @@ void write_atomically(const std::filesystem::path& file, const std::function<voi
         std::filesystem::remove(tmp, ignored);
         throw;
     }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) {
+    try {
+        publish(tmp, file);
+    } catch (...) {
         std::error_code ignored;
         std::filesystem::remove(tmp, ignored);
-        throw InputError(fmt::format("cannot write {}: {}", file.string(), ec.message()));
+        throw;
     }
 }
 

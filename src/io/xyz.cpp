@@ -101,7 +101,7 @@ std::array<bool, 3> parse_pbc(const std::string& value, const std::filesystem::p
 
 // The columns this reader uses; -1 where absent. Others are skipped.
 struct Layout {
-    int pos = -1, velo = -1, species = -1, type = -1, id = -1, role = -1;
+    int pos = -1, velo = -1, species = -1, type = -1, id = -1, role = -1, radius = -1;
     std::size_t width = 0;  // total number of columns per row
 };
 
@@ -130,7 +130,8 @@ Layout parse_properties(const std::string& value, const std::filesystem::path& f
             const char* type;  // lowercase, as `type` is
             std::int64_t count;
         };
-        static constexpr std::array<Known, 8> known{{{"pos", &Layout::pos, "r", 3},
+        static constexpr std::array<Known, 9> known{{{"pos", &Layout::pos, "r", 3},
+                                                     {"radius", &Layout::radius, "r", 1},
                                                      {"velo", &Layout::velo, "r", 3},
                                                      {"vel", &Layout::velo, "r", 3},
                                                      {"velocities", &Layout::velo, "r", 3},
@@ -242,6 +243,15 @@ Snapshot read_xyz(const std::filesystem::path& file) {
             if (role == static_cast<Role>(255))
                 fail(file, line, fmt::format("role '{}' is not free, fixed or driven", r));
             g.role[k] = role;
+        }
+        if (lay.radius >= 0) {
+            // shearcell's grains share one diameter: the column gives it, once.
+            const double r = parse_double(col(lay.radius), file, line, "radius");
+            if (!(r > 0.0)) fail(file, line, fmt::format("radius {} must be positive", r));
+            if (k == 0) snap.diameter = 2.0 * r;
+            if (std::abs(2.0 * r - snap.diameter) > 1e-9 * snap.diameter)
+                fail(file, line, fmt::format("radius {} differs from the first grain's {} (line 3): shearcell's "
+                                             "grains have one diameter", r, 0.5 * snap.diameter));
         }
         if (lay.id >= 0) {
             g.id[k] = parse_int(col(lay.id), file, line, "id");

@@ -444,7 +444,9 @@ private:
         out_.write_frame(name, copy, box, engine_->step_index(), engine_->time(), [&](const h5::Group& frame) {
             if (!why.empty()) frame.set_attr("stopped_by", why);
             if (a) {
-                const std::vector<std::int64_t> ids = frame.read_ints("id");
+                // The frame's rows are the grains in id order (RunOutput::write_frame).
+                std::vector<std::int64_t> ids(copy.id.begin(), copy.id.end());
+                std::sort(ids.begin(), ids.end());
                 write_analysis(frame.create_group("analysis"), *a, {.frame_ids = &ids});
             }
             if (cfg_.output.contacts) write_contacts(frame, *engine_);
@@ -531,7 +533,35 @@ private:
                         : std::make_unique<Engine>(std::move(scene), es_, drive_);
     }
 
+    // A checkpoint that does not fit this run's timeline (tampered with, or
+    // damaged in a way its format checks cannot see) is refused, naming the field.
+    void check_against_timeline(const CellCheckpoint& c) const {
+        const auto phases = static_cast<std::int64_t>(cc_.phases.size());
+        if (c.phase < 3 || c.phase > phases)
+            throw InputError(fmt::format("checkpoint: phase {} is outside this run's phases 3 .. {}", c.phase, phases));
+        std::int64_t cycles_before = 0;
+        for (std::int64_t p = 3; p < c.phase; ++p)
+            if (cc_.phases[static_cast<std::size_t>(p)].kind == PhaseKind::shear)
+                cycles_before += cycles_of(static_cast<std::size_t>(p));
+        const std::int64_t in_phase =
+            c.phase < phases && cc_.phases[static_cast<std::size_t>(c.phase)].kind == PhaseKind::shear
+                ? cycles_of(static_cast<std::size_t>(c.phase))
+                : 0;
+        if (c.phase_cycles < 0 || c.phase_cycles > in_phase)
+            throw InputError(fmt::format("checkpoint: {} cycles done in phase {}, which has {}", c.phase_cycles,
+                                         c.phase, in_phase));
+        if (c.cycle != cycles_before + c.phase_cycles)
+            throw InputError(fmt::format("checkpoint: cycle {} does not match phase {} after {} of its cycles (cycle "
+                                         "{} expected)",
+                                         c.cycle, c.phase, c.phase_cycles, cycles_before + c.phase_cycles));
+    }
+
+    [[nodiscard]] std::int64_t cycles_of(std::size_t phase) const {
+        return cc_.phases[phase].cycles < 0 ? cc_.cycles : cc_.phases[phase].cycles;
+    }
+
     void resume(const CellCheckpoint& c) {
+        check_against_timeline(c);
         if (static_cast<std::int64_t>(out_.rows()) != c.rows)
             throw InputError(fmt::format("checkpoint: {} time-series rows in the file, {} recorded at the checkpoint",
                                          out_.rows(), c.rows));

@@ -9,6 +9,7 @@
 namespace shearcell {
 
 struct Material;
+struct Config;
 
 struct RunOptions {
     std::filesystem::path config;
@@ -22,6 +23,12 @@ struct RunOptions {
 int run_command(const RunOptions& opt);
 
 int info_command(const std::filesystem::path& config, const std::vector<std::string>& overrides);
+
+// Bytes a run of `cfg` needs, roughly (info prints it), and this machine's
+// memory; a run that would need more is refused before it allocates.
+[[nodiscard]] double estimated_memory(const Config& cfg);
+[[nodiscard]] double physical_memory();
+void refuse_if_too_large(const Config& cfg);
 
 struct BenchOptions {
     std::int64_t grains = 5000;

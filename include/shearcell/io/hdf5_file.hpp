@@ -22,8 +22,11 @@ public:
     Handle(std::int64_t id, Closer closer);
     [[nodiscard]] std::int64_t get() const;
     explicit operator bool() const;
+    // The identifier, which this handle and its copies no longer close.
+    [[nodiscard]] std::int64_t release();
 private:
-    std::shared_ptr<std::int64_t> id_;
+    struct Owned;
+    std::shared_ptr<Owned> id_;
 };
 
 class File;
@@ -103,6 +106,11 @@ public:
     [[nodiscard]] Group root() const { return root_; }
     [[nodiscard]] const std::filesystem::path& path() const { return path_; }
     void flush() const;
+    // Flushes and closes the file, checking both: an InputError naming the
+    // file (with HDF5's reason: "No space left on device") if either fails.
+    // A writer calls it before it renames the file into place; the destructor
+    // closes too, but cannot report. Afterwards the File is closed for good.
+    void close();
 private:
     std::filesystem::path path_;
     Handle h_;

@@ -18,6 +18,8 @@ struct Snapshot {
     std::vector<std::string> type_label;  // one per grain, file order
     bool has_velocities = false;
     bool has_roles = false;               // grains.role came from the file (an XYZ `role` column)
+    double diameter = 0.0;                // m: the grains' diameter if the file gives it (LAMMPS sphere
+                                          // style, an XYZ radius column; one value for all), else 0
 };
 
 }  // namespace shearcell

@@ -96,7 +96,7 @@ set_tests_properties(cli.term_resume PROPERTIES PASS_REGULAR_EXPRESSION "term_re
 add_test(NAME cli.export_clients COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/export_clients.py
                                          $<TARGET_FILE:shearcell> ${CMAKE_CURRENT_BINARY_DIR}/tmp/export_clients)
 set_tests_properties(cli.export_clients PROPERTIES SKIP_RETURN_CODE 77
-  PASS_REGULAR_EXPRESSION "export_clients: LAMMPS reads the data file.*export_clients: ASE reads the XYZ export")
+  PASS_REGULAR_EXPRESSION "export_clients: LAMMPS reads the data file.*pair energy of the same spring equals.*export_clients: ASE reads the XYZ export")
 
 # ParaView (pvpython, Debian's python3-paraview, installed by scripts/test; without it
 # the test is skipped) opens run.xdmf and sees every frame with its points and

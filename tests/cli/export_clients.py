@@ -14,8 +14,10 @@ them; without one this exits 77, "skipped", after the other's checks):
   prints, and with pair gran/hooke (k_n = k, no damping, no friction: eq. 1)
   and the wall-wall types excluded, its sum of the pair forces over all
   contacts (compute pair/local force, run 0) equals the sum of shearcell's
-  contact forces of that frame (output.contacts) to 1e-10. (LAMMPS's granular
-  pair styles tally no energy, so the forces are compared, not the energy.)
+  contact forces of that frame (output.contacts) to 1e-10. LAMMPS's granular
+  pair styles tally no energy, so the energy is checked with the same spring
+  as a tabulated potential (pair_style table spline, E = k (d - r)^2 / 2): its
+  pair energy equals shearcell's spring energy of the frame to 1e-10.
 - ASE (python3-ase) reads the XYZ file, and what it sees is checked against
   run.h5: the grains, valid chemical symbols, positions relative to the box
   corner, the cell and its periodicity, velocities, roles and radii.
@@ -81,6 +83,31 @@ if shutil.which("lmp"):
     check(abs(lmp_sum - ours) <= 1e-10 * ours, f"LAMMPS pair forces sum to {lmp_sum} N, shearcell's to {ours} N")
     print(f"export_clients: LAMMPS reads the data file; its pair forces sum to shearcell's ({ours:.12g} N, "
           f"relative difference {abs(lmp_sum - ours) / ours:.1e})")
+    # The energy: gran/hooke tallies none, so the same spring, E = k (d - r)^2 / 2
+    # for r < d, as a tabulated pair potential (pair_style table, spline: a
+    # clamped cubic spline of a quadratic, so the table adds only rounding).
+    k, d, r_lo, n = 654.0, 3e-3, 1.5e-3, 2001
+    rows = []
+    for i in range(n):
+        r = r_lo + (d - r_lo) * i / (n - 1)
+        rows.append(f"{i + 1} {r:.17g} {0.5 * k * (d - r) ** 2:.17g} {k * (d - r):.17g}")
+    (work / "spring.table").write_text(f"SPRING\nN {n} R {r_lo:.17g} {d:.17g} FPRIME {-k:.17g} {-k:.17g}\n\n"
+                                       + "\n".join(rows) + "\n")
+    (work / "in.energy").write_text(
+        f"units si\natom_style sphere\n{boundary}\nread_data {lmp}\n"
+        f"pair_style table spline 100000\npair_coeff * * spring.table SPRING {d}\nneighbor 0.0003 bin\n"
+        "neigh_modify exclude type 2 2 exclude type 3 3 exclude type 2 3\n"
+        "fix still all nve/sphere\nthermo_style custom step pe\nthermo_modify format float %.17g norm no\nrun 0\n")
+    log = subprocess.run(["lmp", "-in", str(work / "in.energy"), "-log", "none", "-echo", "none"], check=True,
+                         capture_output=True, text=True, cwd=work).stdout
+    check("WARNING" not in log, f"LAMMPS warned: {[l for l in log.splitlines() if 'WARNING' in l]}")
+    lmp_pe = float(re.search(r"^\s*Step PotEng\s*\n\s*0\s+(\S+)", log, re.M).group(1))
+    with h5py.File(run, "r") as f:
+        spring = float((f["frames/final/contacts/normal_force"][()] ** 2).sum() / (2.0 * k))
+    check(abs(lmp_pe - spring) <= 1e-10 * spring,
+          f"LAMMPS pair energy {lmp_pe} J, shearcell's spring energy {spring} J")
+    print(f"export_clients: LAMMPS's pair energy of the same spring equals shearcell's spring energy "
+          f"({spring:.12g} J, relative difference {abs(lmp_pe - spring) / spring:.1e})")
 else:
     missing.append("LAMMPS (lmp)")
 

@@ -4,6 +4,7 @@
 #include "shearcell/io/safe_file.hpp"
 
 #include <fmt/format.h>
+#include <fcntl.h>
 #include <hdf5.h>
 
 #include <cstdlib>
@@ -183,6 +184,36 @@ void write_string_attr(hid_t loc, const std::string& object, const std::string& 
 
 // Reads a scalar string from an attribute (is_attr) or a dataset, whether it
 // was written variable-length (ours, h5py's default) or fixed-length.
+// What a dataset or attribute may claim, in bytes: no more than the file could
+// hold (64 times its size, room for compression), so a damaged dataspace is an
+// error, not an allocation of its claim.
+void check_claim(double bytes, const Where& w) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(w.file, ec);
+    const double limit = 64.0 * static_cast<double>(ec ? 0 : size) + double(1 << 20);
+    if (bytes > limit)
+        fail(w.file, w.object, fmt::format("claims {:.3g} bytes, more than a file of {} bytes can hold (damaged?)",
+                                           bytes, ec ? 0 : size));
+}
+
+// A variable-length string dataset's length, from its raw data in the file
+// (a 4-byte length, then the global-heap ID): checked before HDF5's read,
+// which allocates whatever length a damaged file claims. Only for contiguous
+// storage (the layout shearcell writes); otherwise there is nothing to check.
+void check_vlen_length(hid_t dataset, const Where& w) {
+    const haddr_t at = H5Dget_offset(dataset);
+    if (at == HADDR_UNDEF) {
+        H5Eclear2(H5E_DEFAULT);
+        return;
+    }
+    std::uint32_t length = 0;
+    const int fd = ::open(w.file.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    const ssize_t got = ::pread(fd, &length, sizeof length, static_cast<off_t>(at));
+    ::close(fd);
+    if (got == static_cast<ssize_t>(sizeof length)) check_claim(static_cast<double>(length), w);
+}
+
 std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     const Handle ft = own(is_attr ? H5Aget_type(obj) : H5Dget_type(obj), H5Tclose, w, "cannot read type");
     if (class_of(ft.get(), w) != H5T_STRING) fail(w.file, w.object, "is not a string");
@@ -191,6 +222,7 @@ std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     const htri_t vlen = H5Tis_variable_str(ft.get());
     check(vlen, w, "cannot read type");
     if (vlen > 0) {
+        if (!is_attr) check_vlen_length(obj, w);
         const Handle mt = vlen_utf8_type(w);
         char* p = nullptr;
         check(is_attr ? H5Aread(obj, mt.get(), &p) : H5Dread(obj, mt.get(), all, all, H5P_DEFAULT, &p), w,
@@ -200,6 +232,7 @@ std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
         return out;
     }
     const std::size_t size = H5Tget_size(ft.get());
+    check_claim(static_cast<double>(size), w);
     std::string out(size, '\0');
     check(is_attr ? H5Aread(obj, ft.get(), out.data()) : H5Dread(obj, ft.get(), all, all, H5P_DEFAULT, out.data()),
           w, "cannot read string");
@@ -216,7 +249,9 @@ std::vector<T> read_numbers(hid_t obj, bool is_attr, hid_t mem_type, bool need_i
     if (c != H5T_INTEGER && (need_integer || c != H5T_FLOAT))
         fail(w.file, w.object, need_integer ? "is not an integer array" : "is not a numeric array");
     const Handle space = own(is_attr ? H5Aget_space(obj) : H5Dget_space(obj), H5Sclose, w, "cannot read shape");
-    std::vector<T> out(points_of(space.get(), w));
+    const std::size_t points = points_of(space.get(), w);
+    check_claim(static_cast<double>(points) * static_cast<double>(sizeof(T)), w);
+    std::vector<T> out(points);
     if (out.empty()) return out;
     check(is_attr ? H5Aread(obj, mem_type, out.data()) : H5Dread(obj, mem_type, all, all, H5P_DEFAULT, out.data()),
           w, "cannot read");

@@ -147,13 +147,24 @@ void read_event_rows(const std::vector<double>& v, OverlapMonitor::Window& w, co
     if (v.size() != contact_kinds * event_fields)
         throw InputError(fmt::format("{}: /checkpoint/overlap_events holds {} values, expected {} x {}", file,
                                      v.size(), contact_kinds, event_fields));
+    for (const double x : v)
+        if (!std::isfinite(x))
+            throw InputError(fmt::format("{}: /checkpoint/overlap_events holds {} (a damaged or edited checkpoint)",
+                                         file, x));
+    // Ids and steps are stored as doubles: whole numbers from -1 (none) up to 2^53.
+    const auto whole = [&](double x, const char* what) {
+        if (!(x >= -1.0 && x <= 9007199254740992.0 && x == std::floor(x)))
+            throw InputError(fmt::format("{}: /checkpoint/overlap_events: {} {} is not a whole number in range "
+                                         "(a damaged or edited checkpoint)", file, what, x));
+        return static_cast<std::int64_t>(x);
+    };
     for (std::size_t k = 0; k < contact_kinds; ++k) {
         const double* r = v.data() + k * event_fields;
         OverlapEvent& e = w.by_kind[k];
         e.overlap = r[0];
-        e.id_i = static_cast<std::int64_t>(r[1]);
-        e.id_j = static_cast<std::int64_t>(r[2]);
-        e.step = static_cast<std::int64_t>(r[3]);
+        e.id_i = whole(r[1], "a grain id");
+        e.id_j = whole(r[2], "a grain id");
+        e.step = whole(r[3], "a step");
         e.place = Eigen::Vector3d(r + 4);
         e.x_i = Eigen::Vector3d(r + 7);
         e.x_j = Eigen::Vector3d(r + 10);

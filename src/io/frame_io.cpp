@@ -8,6 +8,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
 namespace shearcell {
 
 Snapshot read_run_frame(const std::filesystem::path& file, const std::string& name) {
@@ -22,6 +27,22 @@ Snapshot read_run_frame(const std::filesystem::path& file, const std::string& na
     const std::size_t n = id.size();
     if (type.size() != n || role.size() != n || x.size() != 3 * n || v.size() != 3 * n || image.size() != 3 * n)
         throw InputError(fmt::format("{}: frame '{}' has datasets of inconsistent lengths", file.string(), name));
+    // Every field checked: a damaged or edited file is refused, naming what is wrong.
+    const auto refuse = [&](const std::string& what) {
+        throw InputError(fmt::format("{}: frame '{}': {}", file.string(), name, what));
+    };
+    for (std::size_t k = 0; k < 3 * n; ++k) {
+        if (!std::isfinite(x[k]) || !std::isfinite(v[k]))
+            refuse(fmt::format("grain {} has a non-finite position or velocity", id[k / 3]));
+        if (image[k] < std::numeric_limits<int>::min() || image[k] > std::numeric_limits<int>::max())
+            refuse(fmt::format("grain {} has image count {}", id[k / 3], image[k]));
+    }
+    {
+        std::vector<std::int64_t> sorted = id;
+        std::sort(sorted.begin(), sorted.end());
+        if (const auto dup = std::adjacent_find(sorted.begin(), sorted.end()); dup != sorted.end())
+            refuse(fmt::format("grain id {} appears twice", *dup));
+    }
     Snapshot s;
     s.grains.resize(n);
     s.type_label.resize(n);
@@ -29,6 +50,8 @@ Snapshot read_run_frame(const std::filesystem::path& file, const std::string& na
     for (std::size_t k = 0; k < n; ++k) {
         const auto c = static_cast<Eigen::Index>(k);
         s.grains.id[k] = id[k];
+        if (type[k] < std::numeric_limits<int>::min() || type[k] > std::numeric_limits<int>::max())
+            refuse(fmt::format("grain {} has type {}", id[k], type[k]));
         s.grains.type[k] = static_cast<int>(type[k]);
         if (role[k] < 0 || role[k] > 2)
             throw InputError(fmt::format("{}: frame '{}': grain {} has role code {}", file.string(), name, id[k], role[k]));
@@ -47,11 +70,14 @@ Snapshot read_run_frame(const std::filesystem::path& file, const std::string& na
         throw InputError(fmt::format("{}: frame '{}': box attributes must have 3 entries", file.string(), name));
     for (int a = 0; a < 3; ++a) {
         const auto ua = static_cast<std::size_t>(a);
+        if (!(std::isfinite(lo[ua]) && std::isfinite(hi[ua]) && lo[ua] < hi[ua]))
+            refuse(fmt::format("box side {} is [{}, {}]", "xyz"[ua], lo[ua], hi[ua]));
         s.box.lo[a] = lo[ua];
         s.box.hi[a] = hi[ua];
         s.box.periodic[ua] = per[ua] != 0;
     }
     s.time = g.attr_double("time");
+    if (!std::isfinite(s.time)) refuse(fmt::format("time is {}", s.time));
     return s;
 }
 

@@ -43,9 +43,9 @@ void print_cell_estimate(const Config& cfg) {
     const double poured = static_cast<double>(deposit_grains(geo, c.deposit_margin * d));
     const double cell_grains = std::round(0.64 * box / grain);
     std::int64_t cycles = 0, relaxes = 0;
-    for (const CellPhase& p : c.phases) {
-        if (p.kind == PhaseKind::shear) cycles += p.cycles < 0 ? c.cycles : p.cycles;
-        if (p.kind == PhaseKind::relax) ++relaxes;
+    for (std::size_t p = 0; p < c.phases.size(); ++p) {
+        cycles += shear_cycles(c, p);
+        if (c.phases[p].kind == PhaseKind::relax) ++relaxes;
     }
     if (c.relax_each_cycle) relaxes += cycles;
     const double dt = 2.0 * std::numbers::pi / c.omega / static_cast<double>(c.steps_per_cycle);

@@ -1,6 +1,7 @@
 #include "shearcell/io/console.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/safe_file.hpp"
 
 #include <cerrno>
 #include <cstdio>
@@ -16,20 +17,6 @@
 namespace shearcell {
 
 namespace {
-
-// Writes all of [data, data + n) to fd, retrying short writes; false on an error.
-bool write_all(int fd, const char* data, std::size_t n) {
-    while (n > 0) {
-        const ssize_t w = ::write(fd, data, n);
-        if (w < 0) {
-            if (errno == EINTR) continue;
-            return false;
-        }
-        data += w;
-        n -= static_cast<std::size_t>(w);
-    }
-    return true;
-}
 
 // fds 1 and 2 are pipes; a thread copies each to the original fd and to the log.
 class OutputCopy {

@@ -1,6 +1,7 @@
 #include "shearcell/io/progress.hpp"
 
 #include "shearcell/io/console.hpp"
+#include "shearcell/io/safe_file.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
@@ -13,14 +14,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 void write_text(int fd, const std::string& s) {
-    const char* p = s.data();
-    std::size_t n = s.size();
-    while (n > 0) {
-        const ssize_t w = ::write(fd, p, n);
-        if (w <= 0) return;  // a terminal that went away: progress is not worth an error
-        p += w;
-        n -= static_cast<std::size_t>(w);
-    }
+    (void)write_all(fd, s.data(), s.size());  // a terminal that went away: progress is not worth an error
 }
 
 }  // namespace

@@ -444,15 +444,9 @@ void RunOutput::write_xdmf() const {
     tmp += ".tmp";
     const std::string text = xdmf_text(frames_);
     const int fd = create_new_file(tmp);
-    std::size_t done = 0;
-    while (done < text.size()) {
-        const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) break;
-        done += static_cast<std::size_t>(w);
-    }
-    const int e = done < text.size() ? errno : 0;
-    if (::close(fd) != 0 || done < text.size()) {
+    const bool written = write_all(fd, text.data(), text.size());
+    const int e = written ? 0 : errno;
+    if (::close(fd) != 0 || !written) {
         std::error_code ignored;
         std::filesystem::remove(tmp, ignored);
         throw InputError(fmt::format("{}: cannot write the XDMF sidecar: {}", tmp.string(), std::strerror(e ? e : errno)));

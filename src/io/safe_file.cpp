@@ -30,6 +30,17 @@ int create_new_file(const std::filesystem::path& path) {
     return fd;
 }
 
+bool write_all(int fd, const char* data, std::size_t size) {
+    while (size > 0) {
+        const ssize_t w = ::write(fd, data, size);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return false;
+        data += w;
+        size -= static_cast<std::size_t>(w);
+    }
+    return true;
+}
+
 void sync_file(const std::filesystem::path& path) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
     if (fd < 0 || ::fsync(fd) != 0) {

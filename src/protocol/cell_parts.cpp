@@ -4,6 +4,7 @@
 #include "shearcell/protocol/cell_parts.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/scene_setup.hpp"
 
 #include <cmath>
@@ -31,6 +32,28 @@ std::size_t deposit_grains(const CellGeometry& geo, double margin) {
     const double d = geo.d;
     return static_cast<std::size_t>(std::ceil(1.15 * 0.62 * (geo.lx() + 2.0 * margin) * (geo.ly() + 2.0 * margin) *
                                               geo.lz() / (std::numbers::pi * d * d * d / 6.0)));
+}
+
+std::int64_t shear_cycles(const CellSceneConfig& c, std::size_t phase) {
+    const CellPhase& p = c.phases[phase];
+    if (p.kind != PhaseKind::shear) return 0;
+    return p.cycles < 0 ? c.cycles : p.cycles;
+}
+
+void check_checkpoint_timeline(const CellSceneConfig& c, const CellCheckpoint& ck) {
+    const auto phases = static_cast<std::int64_t>(c.phases.size());
+    if (ck.phase < 3 || ck.phase > phases)
+        throw InputError(fmt::format("checkpoint: phase {} is outside this run's phases 3 .. {}", ck.phase, phases));
+    std::int64_t cycles_before = 0;
+    for (std::int64_t p = 3; p < ck.phase; ++p) cycles_before += shear_cycles(c, static_cast<std::size_t>(p));
+    const std::int64_t in_phase = ck.phase < phases ? shear_cycles(c, static_cast<std::size_t>(ck.phase)) : 0;
+    if (ck.phase_cycles < 0 || ck.phase_cycles > in_phase)
+        throw InputError(fmt::format("checkpoint: {} cycles done in phase {}, which has {}", ck.phase_cycles,
+                                     ck.phase, in_phase));
+    if (ck.cycle != cycles_before + ck.phase_cycles)
+        throw InputError(fmt::format("checkpoint: cycle {} does not match phase {} after {} of its cycles (cycle "
+                                     "{} expected)",
+                                     ck.cycle, ck.phase, ck.phase_cycles, cycles_before + ck.phase_cycles));
 }
 
 EngineSettings check_cell_config(const Config& cfg) {

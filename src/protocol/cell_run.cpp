@@ -104,7 +104,7 @@ private:
     bool run_phase(std::size_t phase, std::int64_t done) {
         const CellPhase& p = cc_.phases[phase];
         switch (p.kind) {
-            case PhaseKind::shear: return shear(phase, p.cycles < 0 ? cc_.cycles : p.cycles, done);
+            case PhaseKind::shear: return shear(phase, shear_cycles(cc_, phase), done);
             case PhaseKind::relax: return relax(phase);
             case PhaseKind::deposit:
             case PhaseKind::cut:
@@ -262,8 +262,7 @@ private:
     // Shear cycles in the phases after `phase` (for the cycle line's estimate of what is left).
     [[nodiscard]] std::int64_t shear_cycles_after(std::size_t phase) const {
         std::int64_t n = 0;
-        for (std::size_t p = phase + 1; p < cc_.phases.size(); ++p)
-            if (cc_.phases[p].kind == PhaseKind::shear) n += cc_.phases[p].cycles < 0 ? cc_.cycles : cc_.phases[p].cycles;
+        for (std::size_t p = phase + 1; p < cc_.phases.size(); ++p) n += shear_cycles(cc_, p);
         return n;
     }
 
@@ -533,35 +532,8 @@ private:
                         : std::make_unique<Engine>(std::move(scene), es_, drive_);
     }
 
-    // A checkpoint that does not fit this run's timeline (tampered with, or
-    // damaged in a way its format checks cannot see) is refused, naming the field.
-    void check_against_timeline(const CellCheckpoint& c) const {
-        const auto phases = static_cast<std::int64_t>(cc_.phases.size());
-        if (c.phase < 3 || c.phase > phases)
-            throw InputError(fmt::format("checkpoint: phase {} is outside this run's phases 3 .. {}", c.phase, phases));
-        std::int64_t cycles_before = 0;
-        for (std::int64_t p = 3; p < c.phase; ++p)
-            if (cc_.phases[static_cast<std::size_t>(p)].kind == PhaseKind::shear)
-                cycles_before += cycles_of(static_cast<std::size_t>(p));
-        const std::int64_t in_phase =
-            c.phase < phases && cc_.phases[static_cast<std::size_t>(c.phase)].kind == PhaseKind::shear
-                ? cycles_of(static_cast<std::size_t>(c.phase))
-                : 0;
-        if (c.phase_cycles < 0 || c.phase_cycles > in_phase)
-            throw InputError(fmt::format("checkpoint: {} cycles done in phase {}, which has {}", c.phase_cycles,
-                                         c.phase, in_phase));
-        if (c.cycle != cycles_before + c.phase_cycles)
-            throw InputError(fmt::format("checkpoint: cycle {} does not match phase {} after {} of its cycles (cycle "
-                                         "{} expected)",
-                                         c.cycle, c.phase, c.phase_cycles, cycles_before + c.phase_cycles));
-    }
-
-    [[nodiscard]] std::int64_t cycles_of(std::size_t phase) const {
-        return cc_.phases[phase].cycles < 0 ? cc_.cycles : cc_.phases[phase].cycles;
-    }
-
     void resume(const CellCheckpoint& c) {
-        check_against_timeline(c);
+        check_checkpoint_timeline(cc_, c);
         if (static_cast<std::int64_t>(out_.rows()) != c.rows)
             throw InputError(fmt::format("checkpoint: {} time-series rows in the file, {} recorded at the checkpoint",
                                          out_.rows(), c.rows));

@@ -65,6 +65,14 @@ for export in (lmp, xyz):
               f"analysis {key} of {export.name}: run.h5 {a[key]}, export {b[key]}")
 print(f"export_clients: analysis of the LAMMPS and XYZ exports = run.h5's (phi {a['phi_mean']:.6f}, {a['n_free']} free)")
 
+def lammps(script):
+    """LAMMPS's output of work/SCRIPT, refusing any warning."""
+    log = subprocess.run(["lmp", "-in", str(work / script), "-log", "none", "-echo", "none"], check=True,
+                         capture_output=True, text=True, cwd=work).stdout
+    check("WARNING" not in log, f"LAMMPS warned: {[l for l in log.splitlines() if 'WARNING' in l]}")
+    return log
+
+
 missing = []
 boundary = re.search(r"`(boundary [fp] [fp] [fp])`", told).group(1)
 if shutil.which("lmp"):
@@ -74,9 +82,7 @@ if shutil.which("lmp"):
         "neigh_modify exclude type 2 2 exclude type 3 3 exclude type 2 3\n"
         "compute p all pair/local dist force\ncompute s all reduce sum c_p[2]\n"
         "thermo_style custom step c_s\nthermo_modify format float %.17g\nrun 0\n")
-    log = subprocess.run(["lmp", "-in", str(work / "in.check"), "-log", "none", "-echo", "none"], check=True,
-                         capture_output=True, text=True, cwd=work).stdout
-    check("WARNING" not in log, f"LAMMPS warned: {[l for l in log.splitlines() if 'WARNING' in l]}")
+    log = lammps("in.check")
     lmp_sum = float(re.search(r"^\s*Step c_s\s*\n\s*0\s+(\S+)", log, re.M).group(1))
     with h5py.File(run, "r") as f:
         ours = f["frames/final/contacts/normal_force"][()].sum()
@@ -98,9 +104,7 @@ if shutil.which("lmp"):
         f"pair_style table spline 100000\npair_coeff * * spring.table SPRING {d}\nneighbor 0.0003 bin\n"
         "neigh_modify exclude type 2 2 exclude type 3 3 exclude type 2 3\n"
         "fix still all nve/sphere\nthermo_style custom step pe\nthermo_modify format float %.17g norm no\nrun 0\n")
-    log = subprocess.run(["lmp", "-in", str(work / "in.energy"), "-log", "none", "-echo", "none"], check=True,
-                         capture_output=True, text=True, cwd=work).stdout
-    check("WARNING" not in log, f"LAMMPS warned: {[l for l in log.splitlines() if 'WARNING' in l]}")
+    log = lammps("in.energy")
     lmp_pe = float(re.search(r"^\s*Step PotEng\s*\n\s*0\s+(\S+)", log, re.M).group(1))
     with h5py.File(run, "r") as f:
         spring = float((f["frames/final/contacts/normal_force"][()] ** 2).sum() / (2.0 * k))

@@ -5,6 +5,7 @@
 // following a link; it is closed with its status checked and fsynced; only
 // then is it renamed over NAME (and the directory fsynced). Every error is an
 // InputError naming the file.
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 
@@ -15,6 +16,10 @@ namespace shearcell {
 // stale NAME.tmp) is removed first; a symbolic link or anything else that is
 // not a regular file is refused, and left alone.
 [[nodiscard]] int create_new_file(const std::filesystem::path& path);
+
+// Writes all of [data, data + size) to fd, retrying short writes and EINTR;
+// false on an error (errno says which).
+[[nodiscard]] bool write_all(int fd, const char* data, std::size_t size);
 
 // fsync(2) the file; an InputError naming it when that fails.
 void sync_file(const std::filesystem::path& path);

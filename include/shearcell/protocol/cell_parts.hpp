@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 
 namespace shearcell {
@@ -28,6 +29,15 @@ namespace shearcell {
 // Checks what a cell run needs beyond the key ranges (InputError naming the
 // key); returns the engine settings with the cell's dt.
 [[nodiscard]] EngineSettings check_cell_config(const Config& cfg);
+
+// The shear cycles of scene.cell.phases[phase] (scene.cell.cycles for a bare
+// "shear"; 0 for a phase that is not shear).
+[[nodiscard]] std::int64_t shear_cycles(const CellSceneConfig& c, std::size_t phase);
+
+// Refuses (InputError, naming the field) a checkpoint that does not fit the
+// run's timeline: its phase, the cycles done in it, and its cycle count.
+struct CellCheckpoint;
+void check_checkpoint_timeline(const CellSceneConfig& c, const CellCheckpoint& ck);
 
 // The cut cell's drive with scene.cell's backstops and corners and the fluid
 // model, for grains of `mat` (its contact law); no shear and no load yet.

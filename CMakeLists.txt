@@ -92,6 +92,8 @@ add_library(shearcell_lib STATIC
   src/core/overlap_monitor.cpp
   src/core/planes.cpp
   src/core/contact_model.cpp
+  src/contact/wide_pass.cpp
+  src/contact/wide_pass_switch.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
   src/cell/kinematics.cpp
@@ -160,6 +162,16 @@ if(MPI_CXX_FOUND)
   target_sources(shearcell_lib PRIVATE src/app/ensemble_mpi.cpp)
   target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_MPI)
   target_link_libraries(shearcell_lib PRIVATE MPI::MPI_CXX)
+endif()
+# The contact law's four-pair AVX pass (include/shearcell/contact/wide_pass.hpp):
+# the one file built with -mavx, run only where the CPU has AVX, so the build
+# stays portable x86-64 and gives the same bits on every CPU.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-mavx SHEARCELL_HAS_MAVX)
+if(SHEARCELL_HAS_MAVX AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  set_source_files_properties(src/contact/wide_pass.cpp PROPERTIES COMPILE_OPTIONS -mavx)
+  target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_WIDE_PASS)
+  set(SHEARCELL_WIDE_PASS_BUILT ON)
 endif()
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)

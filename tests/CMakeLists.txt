@@ -66,6 +66,10 @@ set_tests_properties(cli.info_warns_large_dt PROPERTIES PASS_REGULAR_EXPRESSION 
 add_test(NAME cli.unknown_key_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set material.stifness=1 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_unknown; test $? -eq 2")
 add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --repeat 1)
+if(SHEARCELL_WIDE_PASS_BUILT)
+  add_test(NAME cli.wide_pass_symbols
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wide_pass_symbols.sh $<TARGET_FILE:shearcell_lib>)
+endif()
 set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
 # Above 10^4 grains the packing is tiled (k^3 relaxed copies, O(N)): 20000 = 8 x 2500.
 add_test(NAME cli.bench_tiled COMMAND shearcell bench --grains 20000 --steps 20 --repeat 1)

@@ -5,6 +5,7 @@
 
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/error.hpp"
+#include "shearcell/contact/wide_pass.hpp"
 #include "shearcell/core/threads.hpp"
 #include "shearcell/core/packing.hpp"
 
@@ -101,7 +102,8 @@ int bench_command(const BenchOptions& opt) {
     fmt::print("bench: packing relaxed in {} FIRE iterations{} ({:.2f} s), max overlap {:.2e} d\n",
                pack.fire_iterations, tiling, pack_s, pack.max_overlap);
     // Threaded: the contact-force pass, the drift and the kick; the list build runs on one.
-    fmt::print("bench: build {}; threads {} (contact forces, drift, kick)\n", SHEARCELL_BUILD_FLAGS, threads);
+    fmt::print("bench: build {}; threads {} (contact forces, drift, kick); contact law on {}\n",
+               SHEARCELL_BUILD_FLAGS, threads, pair_pass_name());
 
     // FIRE relaxes the packing only to 1e-2 d (it is slow near jamming). A quench
     // with 100x the paper's drag (overdamped: k / b = 5e3 1/s) then removes the

@@ -3,6 +3,7 @@
 #include "shearcell/core/error.hpp"
 
 #include <fmt/format.h>
+#include <limits>
 
 #include <algorithm>
 #include <cmath>
@@ -62,13 +63,21 @@ Grains read_grains(const h5::Group& g) {
                                     type = g.read_ints("type");
     if (image.size() != 3 * n || role.size() != n || type.size() != n)
         throw InputError(fmt::format("{}: {}: grain arrays of different lengths", g.file().string(), g.path()));
-    for (std::size_t k = 0; k < 3 * n; ++k) gr.image.data()[k] = static_cast<int>(image[k]);
+    // Image counts and types are ints in memory: a value past that range is a
+    // damaged file, not one to wrap around.
+    const auto as_int = [&](std::int64_t v, const char* what, std::size_t i) {
+        if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+            throw InputError(fmt::format("{}: {}/{}: grain {} has {} {}, past the range of an int",
+                                         g.file().string(), g.path(), what, id[i], what, v));
+        return static_cast<int>(v);
+    };
+    for (std::size_t k = 0; k < 3 * n; ++k) gr.image.data()[k] = as_int(image[k], "image", k / 3);
     for (std::size_t i = 0; i < n; ++i) {
         if (role[i] < 0 || role[i] > 2)
             throw InputError(fmt::format("{}: {}/role: {} is not a role", g.file().string(), g.path(), role[i]));
         gr.role[i] = static_cast<Role>(role[i]);
         gr.id[i] = id[i];
-        gr.type[i] = static_cast<int>(type[i]);
+        gr.type[i] = as_int(type[i], "type", i);
     }
     return gr;
 }

@@ -94,12 +94,18 @@ checkpoint_every = 1
 TOML
 "$bin" run cell.toml --halt-after-cycle 2 --out edited > /dev/null 2>&1
 cp -r edited edited2
+cp -r edited edited3
 /usr/bin/python3 -c "
 import h5py, sys
 with h5py.File('edited/checkpoint.h5', 'r+') as f: f['checkpoint'].attrs['step'] = -5
 with h5py.File('edited2/checkpoint.h5', 'r+') as f: f['checkpoint'].attrs['cycle'] = 10**9
+with h5py.File('edited3/checkpoint.h5', 'r+') as f:
+    f['checkpoint/grains/image'][0, 0] = 2**40
+    f['checkpoint/grains/type'][1] = -2**40
 "
 expect 0 "passed over .*@step = -5 is negative" "$bin" run --resume edited
+# An image count or type past an int (the first found names it) is a damaged file, not a wrapped value.
+expect 0 "passed over .*grains/image: grain [0-9]* has image 1099511627776, past the range of an int" "$bin" run --resume edited3
 expect 2 "checkpoint: cycle 1000000000 does not match phase 3 after 2 of its cycles" "$bin" run --resume edited2
 if [[ $fails -ne 0 ]]; then echo "hostile_inputs: $fails failed"; exit 1; fi
 echo "hostile_inputs: every case refused with its cause, or read"

@@ -1,8 +1,9 @@
-// The threaded contact-force pass (contact/pair_loop.hpp) gives the serial
-// loop's result to the bit, for any thread count: the forces are gathered per
+// The chunked contact-force pass (contact/pair_loop.hpp) gives the row-by-row
+// loop's result to the bit, for any thread count and either vector width: the forces are gathered per
 // grain in the serial loop's order, the energy is summed over rows in order.
 // A box run then repeats to the bit with 1, 2 and 3 threads (the cell run's
 // test is in tests/protocol/test_checkpoint.cpp).
+#include "shearcell/contact/hertz.hpp"
 #include "shearcell/contact/pair_loop.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/core/packing.hpp"
@@ -25,33 +26,56 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 
 }  // namespace
 
-TEST_CASE("threads: the threaded force pass equals the serial loop to the bit", "[threads][contact]") {
+// The row-by-row loop is the reference: the chunked pass (one thread or more)
+// evaluates the law on two pairs at a time (SSE2) or four (AVX, where the CPU
+// has it), and must give its forces, energy and largest overlap to the bit.
+template <class Law>
+void check_pass_against_row_loop(const Law& law, Scene& s, const VerletList& nl) {
+    Eigen::Matrix3Xd f1;
+    const ContactStats serial = compute_contacts(law, nl, s.grains.x, f1);
+    CHECK(serial.max_overlap > 1e-2);
+    const bool avx = wide_pass_enabled();
+    INFO("pair pass on this CPU: " << pair_pass_name());
+    for (const bool wide : {false, true}) {
+        enable_wide_pass(wide);
+        ContactBuffers buf;
+        for (const int threads : {1, 2, 3, 4}) {
+            Eigen::Matrix3Xd ft;
+            const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, threads);
+            INFO(threads << " threads, " << pair_pass_name());
+            CHECK(same_bits(f1, ft));
+            CHECK(same_bits(serial.energy, st.energy));
+            CHECK(same_bits(serial.max_overlap, st.max_overlap));
+        }
+        // Moved grains (no rebuild): the index is reused and the result still matches.
+        const Eigen::Matrix3Xd x0 = s.grains.x;
+        s.grains.x.array() += 1e-3 * s.material.diameter;
+        const ContactStats moved = compute_contacts(law, nl, s.grains.x, f1);
+        for (const int threads : {1, 2}) {
+            Eigen::Matrix3Xd ft;
+            const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, threads);
+            CHECK(same_bits(f1, ft));
+            CHECK(same_bits(moved.energy, st.energy));
+        }
+        s.grains.x = x0;
+        (void)compute_contacts(law, nl, s.grains.x, f1);
+    }
+    enable_wide_pass(avx);
+}
+
+TEST_CASE("threads: the chunked force pass equals the row-by-row loop to the bit", "[threads][contact]") {
     // A compressed random packing (overlaps up to 5e-2 d, every grain in
     // contact), some pairs across periodic faces, and some grains fixed.
     Scene s = dense_packing(400, 0.64, 5e-2, 3);
     for (std::size_t i = 0; i < 20; ++i) s.grains.role[i] = Role::fixed;
     VerletList nl(s.material.diameter, 0.1 * s.material.diameter);
     nl.build(s.grains, s.box);
-    const LinearSpring law{s.material.stiffness, s.material.diameter};
-    Eigen::Matrix3Xd f1;
-    const ContactStats serial = compute_contacts(law, nl, s.grains.x, f1);
-    CHECK(serial.max_overlap > 1e-2);
-    ContactBuffers buf;
-    for (const int threads : {2, 3, 4}) {
-        Eigen::Matrix3Xd ft;
-        const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, threads);
-        INFO(threads << " threads");
-        CHECK(same_bits(f1, ft));
-        CHECK(same_bits(serial.energy, st.energy));
-        CHECK(same_bits(serial.max_overlap, st.max_overlap));
+    SECTION("linear spring") {
+        check_pass_against_row_loop(LinearSpring{s.material.stiffness, s.material.diameter}, s, nl);
     }
-    // Moved grains (no rebuild): the index is reused and the result still matches.
-    s.grains.x.array() += 1e-3 * s.material.diameter;
-    const ContactStats moved = compute_contacts(law, nl, s.grains.x, f1);
-    Eigen::Matrix3Xd ft;
-    const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, 2);
-    CHECK(same_bits(f1, ft));
-    CHECK(same_bits(moved.energy, st.energy));
+    SECTION("Hertz") {
+        check_pass_against_row_loop(HertzContact{1e6, s.material.diameter, 1e-2}, s, nl);
+    }
 }
 
 TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threads", "[threads][engine]") {

@@ -10,17 +10,22 @@
 // A law acts along the centre line of a pair at distance r (m) with the
 // dimensionless overlap delta = 1 - r/d; it is purely repulsive and
 // frictionless: F_ij = F(r) r̂_ij, r̂_ij from j to i, zero for r >= d.
+#include "shearcell/contact/simd.hpp"
+
 #include <concepts>
 #include <string_view>
 
 namespace shearcell {
 
-// What a contact law reports for one pair at squared distance r2.
-struct PairForce {
-    double f_over_r;  // |F| / r, N/m: the force on i is f_over_r * (x_i - x_j)
-    double energy;    // J
-    double overlap;   // dimensionless, delta = 1 - r/d (0 when apart)
+// What a contact law reports for one pair at squared distance r2; T is double,
+// or simd::D2 for two pairs at once (the pair loop's fast path).
+template <class T>
+struct BasicPairForce {
+    T f_over_r;  // |F| / r, N/m: the force on i is f_over_r * (x_i - x_j)
+    T energy;    // J
+    T overlap;   // dimensionless, delta = 1 - r/d (0 when apart)
 };
+using PairForce = BasicPairForce<double>;
 
 // The pair's stiffness block, -dF_i/dx_i for a touching pair (r < d), in N/m:
 //     K = normal [r̂ r̂^T + ratio (I - r̂ r̂^T)],
@@ -51,6 +56,14 @@ concept ContactLaw = requires(const L law, double r2, double r, double h) {
     { law(r2) } -> std::same_as<PairForce>;                 // any r2 > 0: zero force beyond the cutoff
     { law.stiffness(r) } -> std::same_as<PairStiffness>;    // 0 < r < d
     { law.plane(h) } -> std::same_as<PlaneForce>;           // h < d/2
+};
+
+// A law whose operator() is a template over its number type (written with
+// simd::sqrt and simd::abs) is also evaluated two pairs at a time; the pair
+// loop then takes that path, with the same bits. A law that is not still works.
+template <class L>
+concept PairedContactLaw = ContactLaw<L> && requires(const L law, simd::D2 r2) {
+    { law(r2) } -> std::same_as<BasicPairForce<simd::D2>>;
 };
 
 }  // namespace shearcell

@@ -29,13 +29,14 @@ struct HertzContact {
     [[nodiscard]] double scale_stiffness() const { return 1.5 * k_h * std::sqrt(delta_ref * d); }
 
     // Branch-free like LinearSpring: the overlap length clamps to 0 beyond contact.
-    [[nodiscard]] PairForce operator()(double r2) const {
-        const double r = std::sqrt(r2);
-        const double raw = d - r;
-        const double len = 0.5 * (raw + std::abs(raw));  // m, overlap length
-        const double root = std::sqrt(len);
-        const double force = k_h * len * root;           // N
-        return {force / r, 0.4 * force * len, len / d};
+    template <class T>
+    [[nodiscard]] BasicPairForce<T> operator()(T r2) const {
+        const T r = simd::sqrt(r2);
+        const T raw = d - r;
+        const T len = T(0.5) * (raw + simd::abs(raw));  // m, overlap length
+        const T root = simd::sqrt(len);
+        const T force = k_h * len * root;               // N
+        return {force / r, T(0.4) * force * len, len / d};
     }
 
     // normal = (3/2) k_h (d - r)^{1/2}; ratio = -(F/r)/normal = -(2/3)(d - r)/r.
@@ -51,6 +52,6 @@ struct HertzContact {
     }
 };
 
-static_assert(ContactLaw<HertzContact>);
+static_assert(PairedContactLaw<HertzContact>);
 
 }  // namespace shearcell

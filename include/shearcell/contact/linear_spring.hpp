@@ -33,12 +33,14 @@ struct LinearSpring {
     // pairs do not touch. The force, F/r = k d delta / r = k (d/r - 1), is
     // computed from 1/r in two operations, apart from the overlap, so the
     // dependency chain behind the square root and the division stays short.
-    [[nodiscard]] PairForce operator()(double r2) const {
-        const double inv_r = 1.0 / std::sqrt(r2);
-        const double t = half_kd * inv_r - half_k;     // k (d/r - 1) / 2
-        const double raw = 1.0 - r2 * inv_r * inv_d;  // 1 - r/d
-        const double delta = 0.5 * (raw + std::abs(raw));
-        return {t + std::abs(t), half_kd2 * delta * delta, delta};
+    // T is double, or simd::D2 for two pairs (contact_law.hpp).
+    template <class T>
+    [[nodiscard]] BasicPairForce<T> operator()(T r2) const {
+        const T inv_r = T(1.0) / simd::sqrt(r2);
+        const T t = half_kd * inv_r - half_k;     // k (d/r - 1) / 2
+        const T raw = T(1.0) - r2 * inv_r * inv_d;  // 1 - r/d
+        const T delta = T(0.5) * (raw + simd::abs(raw));
+        return {t + simd::abs(t), half_kd2 * delta * delta, delta};
     }
 
     // K = k [r̂ r̂^T + (1 - d/r)(I - r̂ r̂^T)].
@@ -51,6 +53,6 @@ struct LinearSpring {
     }
 };
 
-static_assert(ContactLaw<LinearSpring>);
+static_assert(PairedContactLaw<LinearSpring>);
 
 }  // namespace shearcell

@@ -3,6 +3,7 @@
 // is applied pair by pair (f_i += F, f_j -= F), so the total internal force is
 // zero to rounding. Wall-wall pairs are not in the list, so they cost nothing here.
 #include "shearcell/contact/contact_law.hpp"
+#include "shearcell/contact/wide_pass.hpp"
 #include "shearcell/core/box.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
@@ -95,10 +96,74 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl,
     return st;
 }
 
-// The buffers of the threaded pass (rebuilt with the list): each pair's force,
-// stored by its partner grain (grain g's entries are contiguous, in ascending
-// pair order), and each row's sum.
+namespace detail {
+// One chunk of rows' pairs, pair k of the chunk at k - k0: first the
+// separations, then what the law gives. Small enough to stay in the L1 cache.
+struct PairScratch {
+    std::int64_t k0 = 0;
+    std::vector<double> dx, dy, dz, fx, fy, fz, energy, overlap;
+
+    // Rows [r0, r1): the separations row by row (the image shift of every pair
+    // subtracted: code 13, the pairs inside the box, is the zero shift, and
+    // x - 0 is x to the bit), then the law over the chunk's pairs as one flat
+    // loop, two pairs at a time for a PairedContactLaw: no row boundary and no
+    // loop-carried sum in it, so the square roots and divisions of
+    // neighbouring pairs overlap.
+    template <class Law>
+    void evaluate(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1) {
+        const Law lw = law;  // a local copy: the stores below cannot alias it, so its constants stay in registers
+        k0 = nl.begin(r0);
+        const auto m = static_cast<std::size_t>(nl.end(r1 - 1) - k0);
+        if (dx.size() < m)
+            for (auto* v : {&dx, &dy, &dz, &fx, &fy, &fz, &energy, &overlap}) v->resize(m);
+        double *const sx = dx.data(), *const sy = dy.data(), *const sz = dz.data();
+        double *const ox = fx.data(), *const oy = fy.data(), *const oz = fz.data();
+        double *const ou = energy.data(), *const ov = overlap.data();
+        const std::uint32_t* nb = nl.neighbors();
+        const std::uint8_t* codes = nl.codes();
+        const double* shift = nl.shift_table();
+        for (std::size_t i = r0; i < r1; ++i) {
+            const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
+            for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+                const std::size_t j = nb[k], q = static_cast<std::size_t>(k - k0);
+                const double* sh = shift + 3 * codes[k];
+                sx[q] = xi - xp[3 * j] - sh[0];
+                sy[q] = yi - xp[3 * j + 1] - sh[1];
+                sz[q] = zi - xp[3 * j + 2] - sh[2];
+            }
+        }
+        std::size_t q = 0;
+        if constexpr (PairedContactLaw<Law>) {
+            q = evaluate_wide(lw, PairArrays{sx, sy, sz, ox, oy, oz, ou, ov}, m);
+            for (; q + 1 < m; q += 2) {
+                const simd::D2 x = simd::D2::load(sx + q), y = simd::D2::load(sy + q), z = simd::D2::load(sz + q);
+                const BasicPairForce<simd::D2> p = lw(x * x + y * y + z * z);
+                (p.f_over_r * x).store(ox + q);
+                (p.f_over_r * y).store(oy + q);
+                (p.f_over_r * z).store(oz + q);
+                p.energy.store(ou + q);
+                p.overlap.store(ov + q);
+            }
+        }
+        for (; q < m; ++q) {
+            const PairForce p = lw(sx[q] * sx[q] + sy[q] * sy[q] + sz[q] * sz[q]);
+            ox[q] = p.f_over_r * sx[q];
+            oy[q] = p.f_over_r * sy[q];
+            oz[q] = p.f_over_r * sz[q];
+            ou[q] = p.energy;
+            ov[q] = p.overlap;
+        }
+    }
+};
+}  // namespace detail
+
+// The buffers of the buffered pass: one scratch per thread, and for more than
+// one thread (rebuilt with the list) each pair's force stored by its partner
+// grain (grain g's entries are contiguous, in ascending pair order) and each
+// row's sum.
 struct ContactBuffers {
+    static constexpr std::size_t chunk_rows = 64;  // rows per PairScratch
+    std::vector<detail::PairScratch> scratch;  // one per thread
     std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain
     std::vector<double> row_force;            // 3 per grain: the sum over its own row
     std::vector<double> row_energy, row_overlap;
@@ -134,64 +199,100 @@ struct ContactBuffers {
     }
 };
 
-// compute_contacts on `threads` threads, with the same result to the bit for
-// every thread count, the serial loop's included: the pair forces are computed
-// row by row into a buffer (rows in parallel), then each grain gathers its
-// forces in the order the serial loop adds them (the partners' rows before
-// its own, its own row's sum, the rows after), and the energy is summed over
-// rows in order. Needs OpenMP; without it this runs on one thread.
+// compute_contacts in chunks of rows (PairScratch: the law as one flat loop),
+// on `threads` threads, with the same result to the bit for every thread
+// count and as the row-by-row loop above. One thread adds each chunk's forces
+// in that loop's order. More threads compute the pair forces chunk by chunk
+// into a buffer (chunks in parallel), then each grain gathers its forces in
+// the order the serial loop adds them (the partners' rows before its own, its
+// own row's sum, the rows after), and the energy is summed over rows in order.
+// Needs OpenMP for more than one thread; without it this runs on one.
 template <ContactLaw Law>
 ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
                               Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
-    if (threads <= 1) return compute_contacts(law, nl, x, f);
     const Law lw = law;
+    threads = std::max(threads, 1);
     const auto n = static_cast<std::int64_t>(x.cols());
+    const auto chunks = (n + static_cast<std::int64_t>(ContactBuffers::chunk_rows) - 1) /
+                        static_cast<std::int64_t>(ContactBuffers::chunk_rows);
+    const auto rows_of = [&](std::int64_t c) {
+        const auto r0 = static_cast<std::size_t>(c) * ContactBuffers::chunk_rows;
+        return std::pair{r0, std::min(r0 + ContactBuffers::chunk_rows, static_cast<std::size_t>(n))};
+    };
+    if (buf.scratch.size() < static_cast<std::size_t>(threads)) buf.scratch.resize(static_cast<std::size_t>(threads));
+    const double* xp = x.data();
+    const std::uint32_t* nb = nl.neighbors();
+    if (threads == 1) {
+        f.setZero(3, x.cols());
+        double* fp = f.data();
+        detail::PairScratch& s = buf.scratch[0];
+        double energy = 0.0, max_overlap = 0.0;
+        for (std::int64_t c = 0; c < chunks; ++c) {
+            const auto [r0, r1] = rows_of(c);
+            s.evaluate(lw, nl, xp, r0, r1);
+            for (std::size_t i = r0; i < r1; ++i) {
+                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0;
+                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+                    const std::size_t j = nb[k], q = static_cast<std::size_t>(k - s.k0);
+                    fxi += s.fx[q];
+                    fyi += s.fy[q];
+                    fzi += s.fz[q];
+                    fp[3 * j] -= s.fx[q];
+                    fp[3 * j + 1] -= s.fy[q];
+                    fp[3 * j + 2] -= s.fz[q];
+                    e += s.energy[q];
+                    max_overlap = max_overlap > s.overlap[q] ? max_overlap : s.overlap[q];
+                }
+                fp[3 * i] += fxi;
+                fp[3 * i + 1] += fyi;
+                fp[3 * i + 2] += fzi;
+                energy += e;
+            }
+        }
+        ContactStats st;
+        st.energy = energy;
+        st.max_overlap = max_overlap;
+        return st;
+    }
     if (buf.build != nl.builds() || buf.row_energy.size() != static_cast<std::size_t>(n) ||
         buf.partner_force.size() != 3 * nl.pairs())
         buf.index(nl, static_cast<std::size_t>(n));
     f.resize(3, x.cols());
-    const double* xp = x.data();
     double* fp = f.data();
-    const std::uint32_t* nb = nl.neighbors();
-    const std::uint8_t* codes = nl.codes();
-    const double* shift = nl.shift_table();
     double* pf = buf.partner_force.data();
     const std::int64_t* slot = buf.pair_slot.data();
     double* rf = buf.row_force.data();
 #pragma omp parallel num_threads(threads)
     {
+#ifdef _OPENMP
+        detail::PairScratch& s = buf.scratch[static_cast<std::size_t>(omp_get_thread_num())];
+#else
+        detail::PairScratch& s = buf.scratch[0];
+#endif
 #pragma omp for schedule(static)
-        for (std::int64_t i = 0; i < n; ++i) {
-            const auto ui = static_cast<std::size_t>(i);
-            const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
-            double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
-            const std::int64_t kshift = nl.shifted(ui), kend = nl.end(ui);
-            for (std::int64_t k = nl.begin(ui); k < kend; ++k) {
-                const std::size_t j = nb[k];
-                double dx = xi - xp[3 * j], dy = yi - xp[3 * j + 1], dz = zi - xp[3 * j + 2];
-                if (k >= kshift) {
-                    const double* sh = shift + 3 * codes[k];
-                    dx = xi - xp[3 * j] - sh[0];
-                    dy = yi - xp[3 * j + 1] - sh[1];
-                    dz = zi - xp[3 * j + 2] - sh[2];
+        for (std::int64_t c = 0; c < chunks; ++c) {
+            const auto [r0, r1] = rows_of(c);
+            s.evaluate(lw, nl, xp, r0, r1);
+            for (std::size_t i = r0; i < r1; ++i) {
+                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
+                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+                    const auto q = static_cast<std::size_t>(k - s.k0);
+                    double* dst = pf + 3 * slot[k];
+                    dst[0] = s.fx[q];
+                    dst[1] = s.fy[q];
+                    dst[2] = s.fz[q];
+                    fxi += s.fx[q];
+                    fyi += s.fy[q];
+                    fzi += s.fz[q];
+                    e += s.energy[q];
+                    mo = mo > s.overlap[q] ? mo : s.overlap[q];
                 }
-                const PairForce p = lw(dx * dx + dy * dy + dz * dz);
-                const double fx = p.f_over_r * dx, fy = p.f_over_r * dy, fz = p.f_over_r * dz;
-                double* dst = pf + 3 * slot[k];
-                dst[0] = fx;
-                dst[1] = fy;
-                dst[2] = fz;
-                fxi += fx;
-                fyi += fy;
-                fzi += fz;
-                e += p.energy;
-                mo = mo > p.overlap ? mo : p.overlap;
+                rf[3 * i] = fxi;
+                rf[3 * i + 1] = fyi;
+                rf[3 * i + 2] = fzi;
+                buf.row_energy[i] = e;
+                buf.row_overlap[i] = mo;
             }
-            rf[3 * i] = fxi;
-            rf[3 * i + 1] = fyi;
-            rf[3 * i + 2] = fzi;
-            buf.row_energy[ui] = e;
-            buf.row_overlap[ui] = mo;
         }
 #pragma omp for schedule(static)
         for (std::int64_t g = 0; g < n; ++g) {

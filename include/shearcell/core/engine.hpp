@@ -207,7 +207,7 @@ private:
     EnergyLedger ledger_;
     ContactStats contacts_;              // from the force loop: energy, max overlap
     int threads_ = 1;                    // of the contact-force pass (settings.threads resolved)
-    ContactBuffers contact_buffers_;     // the threaded force pass's (threads_ > 1)
+    ContactBuffers contact_buffers_;     // the chunked force pass's scratch (and its index, threads_ > 1)
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;
     KickResult last_kick_{};

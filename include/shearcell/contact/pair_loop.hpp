@@ -155,15 +155,22 @@ struct PairScratch {
         }
     }
 };
+
+// The calling thread's scratch, allocated by that thread on its first use and
+// kept: scratch held in ContactBuffers (allocated, or copied with an Engine,
+// by one thread) cost the two-thread pass a fifth of its speed against this.
+inline PairScratch& thread_scratch() {
+    static thread_local PairScratch s;
+    return s;
+}
 }  // namespace detail
 
-// The buffers of the buffered pass: one scratch per thread, and for more than
-// one thread (rebuilt with the list) each pair's force stored by its partner
+// The buffers of the buffered pass for more than one thread (rebuilt with the
+// list): each pair's force stored by its partner
 // grain (grain g's entries are contiguous, in ascending pair order) and each
 // row's sum.
 struct ContactBuffers {
     static constexpr std::size_t chunk_rows = 64;  // rows per PairScratch
-    std::vector<detail::PairScratch> scratch;  // one per thread
     std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain
     std::vector<double> row_force;            // 3 per grain: the sum over its own row
     std::vector<double> row_energy, row_overlap;
@@ -219,13 +226,12 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
         const auto r0 = static_cast<std::size_t>(c) * ContactBuffers::chunk_rows;
         return std::pair{r0, std::min(r0 + ContactBuffers::chunk_rows, static_cast<std::size_t>(n))};
     };
-    if (buf.scratch.size() < static_cast<std::size_t>(threads)) buf.scratch.resize(static_cast<std::size_t>(threads));
     const double* xp = x.data();
     const std::uint32_t* nb = nl.neighbors();
     if (threads == 1) {
         f.setZero(3, x.cols());
         double* fp = f.data();
-        detail::PairScratch& s = buf.scratch[0];
+        detail::PairScratch& s = detail::thread_scratch();
         double energy = 0.0, max_overlap = 0.0;
         for (std::int64_t c = 0; c < chunks; ++c) {
             const auto [r0, r1] = rows_of(c);
@@ -264,11 +270,7 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
     double* rf = buf.row_force.data();
 #pragma omp parallel num_threads(threads)
     {
-#ifdef _OPENMP
-        detail::PairScratch& s = buf.scratch[static_cast<std::size_t>(omp_get_thread_num())];
-#else
-        detail::PairScratch& s = buf.scratch[0];
-#endif
+        detail::PairScratch& s = detail::thread_scratch();
 #pragma omp for schedule(static)
         for (std::int64_t c = 0; c < chunks; ++c) {
             const auto [r0, r1] = rows_of(c);

@@ -156,9 +156,8 @@ struct PairScratch {
     }
 };
 
-// The calling thread's scratch, allocated by that thread on its first use and
-// kept: scratch held in ContactBuffers (allocated, or copied with an Engine,
-// by one thread) cost the two-thread pass a fifth of its speed against this.
+// The calling thread's scratch, allocated on its first use and kept (about
+// 19 KB), so the per-step pass allocates nothing.
 inline PairScratch& thread_scratch() {
     static thread_local PairScratch s;
     return s;
@@ -206,14 +205,17 @@ struct ContactBuffers {
     }
 };
 
-// compute_contacts in chunks of rows (PairScratch: the law as one flat loop),
-// on `threads` threads, with the same result to the bit for every thread
-// count and as the row-by-row loop above. One thread adds each chunk's forces
-// in that loop's order. More threads compute the pair forces chunk by chunk
-// into a buffer (chunks in parallel), then each grain gathers its forces in
-// the order the serial loop adds them (the partners' rows before its own, its
-// own row's sum, the rows after), and the energy is summed over rows in order.
-// Needs OpenMP for more than one thread; without it this runs on one.
+// compute_contacts with the same result to the bit as the row-by-row loop
+// above, on `threads` threads. One thread works in chunks of rows
+// (PairScratch: the law as one flat loop, on vector registers) and adds each
+// chunk's forces in the row loop's order. More threads compute the pair forces
+// row by row into a buffer (rows in parallel), then each grain gathers its
+// forces in the order the serial loop adds them (the partners' rows before its
+// own, its own row's sum, the rows after), and the energy is summed over rows
+// in order. (The chunked form on two threads was slower than this in bench,
+// 2.55e7 against 2.87e7 grain-steps/s at N = 5000, and in the L = 13 cell;
+// notes/performance.md.) Needs OpenMP for more than one thread; without it
+// this runs on one.
 template <ContactLaw Law>
 ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
                               Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
@@ -270,31 +272,42 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
     double* rf = buf.row_force.data();
 #pragma omp parallel num_threads(threads)
     {
-        detail::PairScratch& s = detail::thread_scratch();
+        const double* xq = x.data();
+        const std::uint32_t* nbq = nl.neighbors();
+        const std::uint8_t* codes = nl.codes();
+        const double* shift = nl.shift_table();
 #pragma omp for schedule(static)
-        for (std::int64_t c = 0; c < chunks; ++c) {
-            const auto [r0, r1] = rows_of(c);
-            s.evaluate(lw, nl, xp, r0, r1);
-            for (std::size_t i = r0; i < r1; ++i) {
-                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
-                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
-                    const auto q = static_cast<std::size_t>(k - s.k0);
-                    double* dst = pf + 3 * slot[k];
-                    dst[0] = s.fx[q];
-                    dst[1] = s.fy[q];
-                    dst[2] = s.fz[q];
-                    fxi += s.fx[q];
-                    fyi += s.fy[q];
-                    fzi += s.fz[q];
-                    e += s.energy[q];
-                    mo = mo > s.overlap[q] ? mo : s.overlap[q];
+        for (std::int64_t i = 0; i < n; ++i) {
+            const auto ui = static_cast<std::size_t>(i);
+            const double xi = xq[3 * i], yi = xq[3 * i + 1], zi = xq[3 * i + 2];
+            double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
+            const std::int64_t kshift = nl.shifted(ui), kend = nl.end(ui);
+            for (std::int64_t k = nl.begin(ui); k < kend; ++k) {
+                const std::size_t j = nbq[k];
+                double dx = xi - xq[3 * j], dy = yi - xq[3 * j + 1], dz = zi - xq[3 * j + 2];
+                if (k >= kshift) {
+                    const double* sh = shift + 3 * codes[k];
+                    dx = xi - xq[3 * j] - sh[0];
+                    dy = yi - xq[3 * j + 1] - sh[1];
+                    dz = zi - xq[3 * j + 2] - sh[2];
                 }
-                rf[3 * i] = fxi;
-                rf[3 * i + 1] = fyi;
-                rf[3 * i + 2] = fzi;
-                buf.row_energy[i] = e;
-                buf.row_overlap[i] = mo;
+                const PairForce p = lw(dx * dx + dy * dy + dz * dz);
+                const double fx = p.f_over_r * dx, fy = p.f_over_r * dy, fz = p.f_over_r * dz;
+                double* dst = pf + 3 * slot[k];
+                dst[0] = fx;
+                dst[1] = fy;
+                dst[2] = fz;
+                fxi += fx;
+                fyi += fy;
+                fzi += fz;
+                e += p.energy;
+                mo = mo > p.overlap ? mo : p.overlap;
             }
+            rf[3 * i] = fxi;
+            rf[3 * i + 1] = fyi;
+            rf[3 * i + 2] = fzi;
+            buf.row_energy[ui] = e;
+            buf.row_overlap[ui] = mo;
         }
 #pragma omp for schedule(static)
         for (std::int64_t g = 0; g < n; ++g) {

@@ -106,7 +106,8 @@ struct PairScratch {
     // Rows [r0, r1): the separations row by row (the image shift of every pair
     // subtracted: code 13, the pairs inside the box, is the zero shift, and
     // x - 0 is x to the bit), then the law over the chunk's pairs as one flat
-    // loop, two pairs at a time for a PairedContactLaw: no row boundary and no
+    // loop, four pairs at a time (AVX, wide_pass.hpp) or two (SSE2) for a
+    // PairedContactLaw: no row boundary and no
     // loop-carried sum in it, so the square roots and divisions of
     // neighbouring pairs overlap.
     template <class Law>
@@ -165,9 +166,8 @@ inline PairScratch& thread_scratch() {
 }  // namespace detail
 
 // The buffers of the buffered pass for more than one thread (rebuilt with the
-// list): each pair's force stored by its partner
-// grain (grain g's entries are contiguous, in ascending pair order) and each
-// row's sum.
+// list): each pair's force stored by its partner grain (grain g's entries are
+// contiguous, in ascending pair order) and each row's sum.
 struct ContactBuffers {
     static constexpr std::size_t chunk_rows = 64;  // rows per PairScratch
     std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain

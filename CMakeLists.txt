@@ -130,6 +130,7 @@ add_library(shearcell_lib STATIC
   src/io/frame_io.cpp
   src/io/scene_setup.cpp
   src/io/hdf5_file.cpp
+  src/io/hdf5_raw.cpp
   src/io/run_output.cpp
   src/io/checkpoint.cpp
   src/io/implicit_stats_io.cpp

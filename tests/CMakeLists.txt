@@ -44,7 +44,9 @@ add_executable(shearcell_tests
   analysis/test_distribution.cpp
 )
 target_include_directories(shearcell_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(shearcell_tests PRIVATE shearcell_validation shearcell_lib shearcell_options Catch2::Catch2)
+# HDF5 itself: test_hdf5.cpp writes files in HDF5's latest format with the C API.
+target_link_libraries(shearcell_tests PRIVATE shearcell_validation shearcell_lib shearcell_options Catch2::Catch2
+                      HDF5::HDF5)
 target_compile_definitions(shearcell_tests PRIVATE
   SHEARCELL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   SHEARCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

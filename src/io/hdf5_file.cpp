@@ -2,6 +2,7 @@
 
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/safe_file.hpp"
+#include "hdf5_raw.hpp"
 
 #include <fmt/format.h>
 #include <fcntl.h>
@@ -214,7 +215,16 @@ void check_vlen_length(hid_t dataset, const Where& w) {
     if (got == static_cast<ssize_t>(sizeof length)) check_claim(static_cast<double>(length), w);
 }
 
-std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
+// The attribute a string is read from: its name and the object that holds it.
+struct AttrName {
+    hid_t loc;
+    const std::string& object;
+    const std::string& name;
+};
+
+// A string from the attribute `attr` or, where that is null, the dataset `obj`.
+std::string read_string_from(hid_t obj, const AttrName* attr, const Where& w) {
+    const bool is_attr = attr != nullptr;
     const Handle ft = own(is_attr ? H5Aget_type(obj) : H5Dget_type(obj), H5Tclose, w, "cannot read type");
     if (class_of(ft.get(), w) != H5T_STRING) fail(w.file, w.object, "is not a string");
     const Handle space = own(is_attr ? H5Aget_space(obj) : H5Dget_space(obj), H5Sclose, w, "cannot read shape");
@@ -223,6 +233,8 @@ std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     check(vlen, w, "cannot read type");
     if (vlen > 0) {
         if (!is_attr) check_vlen_length(obj, w);
+        else if (const auto length = raw::vlen_attr_length(attr->loc, attr->object, attr->name, w.file))
+            check_claim(static_cast<double>(*length), w);
         const Handle mt = vlen_utf8_type(w);
         char* p = nullptr;
         check(is_attr ? H5Aread(obj, mt.get(), &p) : H5Dread(obj, mt.get(), all, all, H5P_DEFAULT, &p), w,
@@ -431,7 +443,8 @@ void Group::set_attr_of(const std::string& object, const std::string& name, cons
 std::string Group::attr_string_of(const std::string& object, const std::string& name) const {
     const Where w{file_, child(object) + "@" + name};
     const Handle a = open_attr(id(), object, name, w);
-    return read_string_from(a.get(), true, w);
+    const AttrName attr{id(), object, name};
+    return read_string_from(a.get(), &attr, w);
 }
 
 void Group::write_string(const std::string& name, const std::string& text) const {
@@ -448,7 +461,7 @@ void Group::write_string(const std::string& name, const std::string& text) const
 std::string Group::read_string(const std::string& name) const {
     const Where w{file_, child(name)};
     const Handle d = open_dataset(id(), name, w);
-    return read_string_from(d.get(), false, w);
+    return read_string_from(d.get(), nullptr, w);
 }
 
 void Group::write(const std::string& name, const std::vector<double>& data, std::size_t rows, std::size_t cols) const {

@@ -9,6 +9,7 @@
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
+#include <hdf5.h>
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -329,4 +330,138 @@ TEST_CASE("A killed run leaves a readable run.h5.tmp", "[io][hdf5]") {
     const auto ts = f.root().open_group("timeseries");
     CHECK(ts.shape("time") == std::vector<std::size_t>{shearcell::RunOutput::flush_every_rows});
     CHECK(ts.read_doubles("time")[63] == 63.0);
+}
+
+namespace {
+
+// The positions of the variable-length descriptors (a 4-byte length, then a
+// global-heap collection address and an index) whose length is `length` and
+// whose address points at a collection ("GCOL"): HDF5's file format, section
+// III.E. Addresses are 8 bytes (HDF5's default).
+std::vector<std::size_t> vlen_descriptors(const std::string& bytes, std::uint32_t length) {
+    std::vector<std::size_t> at;
+    for (std::size_t i = 0; i + 12 <= bytes.size(); ++i) {
+        std::uint32_t n = 0;
+        std::uint64_t heap = 0;
+        std::memcpy(&n, bytes.data() + i, 4);
+        std::memcpy(&heap, bytes.data() + i + 4, 8);
+        if (n == length && heap + 4 <= bytes.size() && bytes.compare(heap, 4, "GCOL") == 0) at.push_back(i);
+    }
+    return at;
+}
+
+}  // namespace
+
+// HDF5's metadata checksum (Jenkins' lookup3), exported by libhdf5 but not in
+// its public headers: a hostile file carries valid checksums, so the damaged
+// version-2 header below is given one.
+extern "C" std::uint32_t H5_checksum_metadata(const void* data, std::size_t len, std::uint32_t initval);
+
+namespace {
+
+// Recomputes the checksum of every version-2 object header's first chunk
+// ("OHDR", flags, optional times and attribute limits, the chunk's size, its
+// messages, the checksum: HDF5's file format, section IV.A.1.b).
+void rechecksum_headers(std::string& bytes) {
+    for (std::size_t h = bytes.find("OHDR"); h != std::string::npos; h = bytes.find("OHDR", h + 4)) {
+        const auto flags = static_cast<unsigned char>(bytes[h + 5]);
+        const std::size_t at = h + 6 + ((flags & 0x20U) ? 16 : 0) + ((flags & 0x10U) ? 4 : 0);
+        const std::size_t width = std::size_t{1} << (flags & 0x03U);
+        std::uint64_t size = 0;
+        std::memcpy(&size, bytes.data() + at, width);
+        const std::size_t end = at + width + size;
+        REQUIRE(end + 4 <= bytes.size());
+        const std::uint32_t sum = H5_checksum_metadata(bytes.data() + h, end - h, 0);
+        std::memcpy(bytes.data() + end, &sum, 4);
+    }
+}
+
+// A copy of `good` whose descriptor of length `length` claims 1 GiB instead.
+fs::path claim_a_gigabyte(const fs::path& good, std::uint32_t length, const std::string& name) {
+    std::string bytes = shearcell::test::file_bytes(good);
+    const std::vector<std::size_t> at = vlen_descriptors(bytes, length);
+    REQUIRE(at.size() == 1);
+    const std::uint32_t huge = 1U << 30;
+    std::memcpy(bytes.data() + at.front(), &huge, 4);
+    rechecksum_headers(bytes);
+    const fs::path bad = good.parent_path() / name;
+    write_bytes(bad, bytes);
+    return bad;
+}
+
+}  // namespace
+
+// A damaged length in a variable-length string's raw data made HDF5 allocate
+// and zero what it claims (found by fuzzing, notes/reliability.md): the
+// length is checked against the file's size first, for datasets and for
+// attributes (found in the object header, its continuation blocks included),
+// in object headers of version 1 (our files, h5py's default) and 2 (HDF5's
+// latest format, h5py's track_order).
+TEST_CASE("h5 layer: a variable-length string claiming more than the file holds is refused", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_vlen_claims");
+    const std::string label(37, 'L'), text(41, 'T'), unit(43, 'U');
+    const fs::path good = dir / "good.h5";
+    {
+        File f(good, File::Mode::create_truncate);
+        // Enough attributes before "label" that it lands in a continuation block.
+        for (int i = 0; i < 24; ++i) f.root().set_attr("a" + std::to_string(i), std::string(20, 'x'));
+        f.root().set_attr("label", label);
+        f.root().write_string("text", text);
+        f.root().write("col", std::vector<double>{1.0, 2.0}, 2, 1);
+        f.root().set_attr_of("col", "unit", unit);
+    }
+    {
+        const File f(good, File::Mode::read_only);
+        CHECK(f.root().attr_string("label") == label);
+        CHECK(f.root().read_string("text") == text);
+        CHECK(f.root().attr_string_of("col", "unit") == unit);
+    }
+    const auto refused = [](const fs::path& p, const auto& read, const std::string& object) {
+        const std::string msg = input_error([&] {
+            const File f(p, File::Mode::read_only);
+            (void)read(f.root());
+        });
+        INFO(msg);
+        CHECK(msg.find(p.string()) != std::string::npos);
+        CHECK(msg.find(object) != std::string::npos);
+        CHECK(msg.find("claims 1.07e+09 bytes") != std::string::npos);
+    };
+    using shearcell::h5::Group;
+    refused(claim_a_gigabyte(good, 37, "label.h5"), [](const Group& g) { return g.attr_string("label"); }, "@label");
+    refused(claim_a_gigabyte(good, 41, "text.h5"), [](const Group& g) { return g.read_string("text"); }, "/text");
+    refused(claim_a_gigabyte(good, 43, "unit.h5"), [](const Group& g) { return g.attr_string_of("col", "unit"); },
+            "col@unit");
+    // The other strings of a damaged file still read.
+    {
+        const File f(dir / "label.h5", File::Mode::read_only);
+        CHECK(f.root().attr_string_of("col", "unit") == unit);
+    }
+
+    // Version-2 object headers (HDF5's latest format), written with the C API.
+    const fs::path latest = dir / "latest.h5";
+    {
+        const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+        REQUIRE(H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) >= 0);
+        const hid_t file = H5Fcreate(latest.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+        REQUIRE(file >= 0);
+        const hid_t type = H5Tcopy(H5T_C_S1);
+        H5Tset_size(type, H5T_VARIABLE);
+        const hid_t space = H5Screate(H5S_SCALAR);
+        const hid_t attr = H5Acreate2(file, "label", type, space, H5P_DEFAULT, H5P_DEFAULT);
+        const char* p = label.c_str();
+        REQUIRE(H5Awrite(attr, type, &p) >= 0);
+        H5Aclose(attr);
+        H5Sclose(space);
+        H5Tclose(type);
+        H5Fclose(file);
+        H5Pclose(fapl);
+    }
+    REQUIRE(shearcell::test::file_bytes(latest).find("OHDR") != std::string::npos);
+    REQUIRE(shearcell::test::file_bytes(good).find("OHDR") == std::string::npos);
+    {
+        const File f(latest, File::Mode::read_only);
+        CHECK(f.root().attr_string("label") == label);
+    }
+    refused(claim_a_gigabyte(latest, 37, "latest_label.h5"), [](const Group& g) { return g.attr_string("label"); },
+            "@label");
 }

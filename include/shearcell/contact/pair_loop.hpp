@@ -100,6 +100,7 @@ namespace detail {
 // One chunk of rows' pairs, pair k of the chunk at k - k0: first the
 // separations, then what the law gives. Small enough to stay in the L1 cache.
 struct PairScratch {
+    static constexpr std::size_t rows = 64;  // rows per chunk: about 300 pairs, 19 KB of scratch
     std::int64_t k0 = 0;
     std::vector<double> dx, dy, dz, fx, fy, fz, energy, overlap;
 
@@ -169,7 +170,6 @@ inline PairScratch& thread_scratch() {
 // list): each pair's force stored by its partner grain (grain g's entries are
 // contiguous, in ascending pair order) and each row's sum.
 struct ContactBuffers {
-    static constexpr std::size_t chunk_rows = 64;  // rows per PairScratch
     std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain
     std::vector<double> row_force;            // 3 per grain: the sum over its own row
     std::vector<double> row_energy, row_overlap;
@@ -222,21 +222,16 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
     const Law lw = law;
     threads = std::max(threads, 1);
     const auto n = static_cast<std::int64_t>(x.cols());
-    const auto chunks = (n + static_cast<std::int64_t>(ContactBuffers::chunk_rows) - 1) /
-                        static_cast<std::int64_t>(ContactBuffers::chunk_rows);
-    const auto rows_of = [&](std::int64_t c) {
-        const auto r0 = static_cast<std::size_t>(c) * ContactBuffers::chunk_rows;
-        return std::pair{r0, std::min(r0 + ContactBuffers::chunk_rows, static_cast<std::size_t>(n))};
-    };
-    const double* xp = x.data();
-    const std::uint32_t* nb = nl.neighbors();
     if (threads == 1) {
         f.setZero(3, x.cols());
+        const double* xp = x.data();
         double* fp = f.data();
+        const std::uint32_t* nb = nl.neighbors();
         detail::PairScratch& s = detail::thread_scratch();
         double energy = 0.0, max_overlap = 0.0;
-        for (std::int64_t c = 0; c < chunks; ++c) {
-            const auto [r0, r1] = rows_of(c);
+        const auto rows = static_cast<std::size_t>(n);
+        for (std::size_t r0 = 0; r0 < rows; r0 += detail::PairScratch::rows) {
+            const std::size_t r1 = std::min(r0 + detail::PairScratch::rows, rows);
             s.evaluate(lw, nl, xp, r0, r1);
             for (std::size_t i = r0; i < r1; ++i) {
                 double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0;

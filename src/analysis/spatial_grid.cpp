@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <numbers>
 
 namespace shearcell::analysis {
 
@@ -57,19 +58,27 @@ void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& ou
                                      "the minimum image would not be unique",
                                      radius, max_radius()));
     // The cell range per axis, as a first cell and a count (wrapped on
-    // periodic axes): every cell once when the span covers the axis.
+    // periodic axes): every cell once when s cells either side of the grain's
+    // own cover the axis; otherwise the cells that [x - r, x + r] reaches, a
+    // part of those 2 s + 1 in the same order (so the grains come in the same
+    // order as from the whole span, and the sums over them round alike), about
+    // (2 r / h + 1)^3 cells instead of (2 s + 1)^3.
     std::array<int, 3> first{}, count{};
     for (int a = 0; a < 3; ++a) {
         const auto au = static_cast<std::size_t>(a);
         const int n = n_[au];
         const int s = static_cast<int>(std::ceil(radius / h_[a]));
         const int c = cell_[i][au];
+        const double u = ((*x_)(a, static_cast<Eigen::Index>(i)) - box_.lo[a]) / h_[a];
+        const double reach = radius / h_[a] + 1e-9;  // the margin, in cells, far above rounding
+        const int lo = std::max(c - s, static_cast<int>(std::floor(u - reach)));
+        const int hi = std::min(c + s, static_cast<int>(std::floor(u + reach)));
         if (box_.periodic[au]) {
-            first[au] = 2 * s + 1 >= n ? 0 : c - s;
-            count[au] = std::min(n, 2 * s + 1);
+            first[au] = 2 * s + 1 >= n ? 0 : lo;
+            count[au] = 2 * s + 1 >= n ? n : hi - lo + 1;
         } else {
-            first[au] = std::max(0, c - s);
-            count[au] = std::min(n - 1, c + s) - first[au] + 1;
+            first[au] = std::max(0, lo);
+            count[au] = std::min(n - 1, hi) - first[au] + 1;
         }
     }
     const auto cell_at = [&](int a, int k) {
@@ -104,7 +113,10 @@ void SpatialGrid::nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& o
 
 bool SpatialGrid::try_nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const {
     const double limit = max_radius();
-    double radius = std::min(limit, 1.5 * h_.maxCoeff());
+    // A first radius whose sphere holds about 1.5 k grains at the frame's mean
+    // density, then growing by 2^(1/3) (twice the volume) until k are found.
+    const double per_grain = h_.prod() * static_cast<double>(start_.size() - 1) / static_cast<double>(size());
+    double radius = std::min(limit, std::cbrt(1.5 * static_cast<double>(k) * per_grain * 3.0 / (4.0 * std::numbers::pi)));
     const auto closer = [](const Neighbor& a, const Neighbor& b) {
         return a.r2 < b.r2 || (a.r2 == b.r2 && a.index < b.index);
     };
@@ -116,7 +128,7 @@ bool SpatialGrid::try_nearest(std::size_t i, std::size_t k, std::vector<Neighbor
             return true;
         }
         if (radius >= limit || out.size() + 1 >= size()) return false;
-        radius = std::min(limit, 2.0 * radius);
+        radius = std::min(limit, std::cbrt(2.0) * radius);
     }
 }
 

@@ -3,6 +3,7 @@
 #include "shearcell/analysis/voronoi.hpp"
 
 #include "shearcell/core/error.hpp"
+#include "shearcell/core/threads.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -48,41 +49,87 @@ VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int
         }
     const double area_unit = length_scale * length_scale, volume_unit = area_unit * length_scale;
 
+    // The cells are independent: each thread computes them with its own
+    // voro_compute (the search state voro++'s container keeps in one; built
+    // as the container builds its own) and its own cell, over fixed blocks of
+    // the free grains, each block into its own buffers, which are joined in
+    // block order. So the result is the same for every thread count.
+    struct Block {
+        std::vector<double> volume;
+        std::vector<int> faces;
+        std::vector<std::size_t> count;  // faces kept per grain (not on an open side)
+        std::vector<std::uint32_t> neighbor;
+        std::vector<double> area;
+        std::vector<Eigen::Vector3d> normal;
+        std::int64_t failed = -1;  // a grain whose cell voro++ could not compute
+    };
+    constexpr std::size_t block_size = 256;
+    const std::size_t n_free = free_grains.size();
+    if (static_cast<std::size_t>(order.op - order.o) != 2 * n_free)
+        throw InputError(fmt::format("analysis: voro++ computed {} of {} free grains' cells (a grain outside the box?)",
+                                     (order.op - order.o) / 2, n_free));
+    std::vector<Block> blocks_out((n_free + block_size - 1) / block_size);
+    const auto n_blocks = static_cast<std::int64_t>(blocks_out.size());
+    bool out_of_order = false;
+#pragma omp parallel num_threads(default_threads())
+    {
+        voro::voro_compute<voro::container> vc(*con, box.periodic[0] ? 2 * blocks[0] + 1 : blocks[0],
+                                               box.periodic[1] ? 2 * blocks[1] + 1 : blocks[1],
+                                               box.periodic[2] ? 2 * blocks[2] + 1 : blocks[2]);
+        voro::voronoicell_neighbor cell;
+        std::vector<int> nb;
+        std::vector<double> areas, normals;
+#pragma omp for schedule(dynamic, 1)
+        for (std::int64_t b = 0; b < n_blocks; ++b) {
+            Block& o = blocks_out[static_cast<std::size_t>(b)];
+            const std::size_t k0 = static_cast<std::size_t>(b) * block_size, k1 = std::min(k0 + block_size, n_free);
+            for (std::size_t k = k0; k < k1 && o.failed < 0; ++k) {
+                const int ijk = order.o[2 * k], q = order.o[2 * k + 1];
+                if (static_cast<std::uint32_t>(con->id[ijk][q]) != free_grains[k]) {
+#pragma omp atomic write
+                    out_of_order = true;
+                    break;
+                }
+                const int kz = ijk / con->nxy, rest = ijk - con->nxy * kz, ky = rest / con->nx, kx = rest - ky * con->nx;
+                if (!vc.compute_cell(cell, ijk, q, kx, ky, kz)) {
+                    o.failed = static_cast<std::int64_t>(k);
+                    break;
+                }
+                o.volume.push_back(cell.volume() * volume_unit);
+                cell.neighbors(nb);
+                cell.face_areas(areas);
+                cell.normals(normals);
+                o.faces.push_back(static_cast<int>(nb.size()));
+                std::size_t kept = 0;
+                for (std::size_t f = 0; f < nb.size(); ++f) {
+                    if (nb[f] < 0) continue;  // a face on the box's open side (voro++ wall ids are negative)
+                    o.neighbor.push_back(static_cast<std::uint32_t>(nb[f]));
+                    o.area.push_back(areas[f] * area_unit);
+                    o.normal.emplace_back(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
+                    ++kept;
+                }
+                o.count.push_back(kept);
+            }
+        }
+    }
+    if (out_of_order) throw std::logic_error("analysis: voro++ returned the cells out of order");
     VoronoiCells out;
     out.grain = free_grains;
-    out.volume.reserve(free_grains.size());
-    out.faces.reserve(free_grains.size());
-    out.offset.reserve(free_grains.size() + 1);
+    out.volume.reserve(n_free);
+    out.faces.reserve(n_free);
+    out.offset.reserve(n_free + 1);
     out.offset.push_back(0);
-    voro::voronoicell_neighbor cell;
-    voro::c_loop_order loop(*con, order);
-    std::vector<int> nb;
-    std::vector<double> areas, normals;
-    std::size_t k = 0;
-    if (loop.start()) do {
-            const int pid = loop.pid();
-            if (k >= free_grains.size() || static_cast<std::uint32_t>(pid) != free_grains[k])
-                throw std::logic_error("analysis: voro++ returned the cells out of order");
-            if (!con->compute_cell(cell, loop))
-                throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",
-                                             id[static_cast<std::size_t>(pid)]));
-            out.volume.push_back(cell.volume() * volume_unit);
-            cell.neighbors(nb);
-            cell.face_areas(areas);
-            cell.normals(normals);
-            out.faces.push_back(static_cast<int>(nb.size()));
-            for (std::size_t f = 0; f < nb.size(); ++f) {
-                if (nb[f] < 0) continue;  // a face on the box's open side (voro++ wall ids are negative)
-                out.neighbor.push_back(static_cast<std::uint32_t>(nb[f]));
-                out.area.push_back(areas[f] * area_unit);
-                out.normal.emplace_back(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
-            }
-            out.offset.push_back(out.neighbor.size());
-            ++k;
-        } while (loop.inc());
-    if (k != free_grains.size())
-        throw InputError(fmt::format("analysis: voro++ computed {} of {} free grains' cells (a grain outside the box?)",
-                                     k, free_grains.size()));
+    for (const Block& o : blocks_out) {
+        if (o.failed >= 0)
+            throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",
+                                         id[free_grains[static_cast<std::size_t>(o.failed)]]));
+        out.volume.insert(out.volume.end(), o.volume.begin(), o.volume.end());
+        out.faces.insert(out.faces.end(), o.faces.begin(), o.faces.end());
+        out.neighbor.insert(out.neighbor.end(), o.neighbor.begin(), o.neighbor.end());
+        out.area.insert(out.area.end(), o.area.begin(), o.area.end());
+        out.normal.insert(out.normal.end(), o.normal.begin(), o.normal.end());
+        for (const std::size_t c : o.count) out.offset.push_back(out.offset.back() + c);
+    }
     return out;
 }
 

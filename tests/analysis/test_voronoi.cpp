@@ -7,8 +7,10 @@
 
 #include "shearcell/analysis/frame_analysis.hpp"
 #include "shearcell/analysis/voronoi.hpp"
+#include "shearcell/core/threads.hpp"
 
 #include <catch2/catch.hpp>
+#include <cstring>
 #include <map>
 #include <numbers>
 
@@ -33,6 +35,10 @@ Grains random_points(std::size_t n, const Box& box, std::uint64_t seed) {
     for (Eigen::Index i = 0; i < g.cols(); ++i)
         for (int a = 0; a < 3; ++a) g.x(a, i) = box.lo[a] + rng.uniform() * box.length()[a];
     return g;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 Box box_of(const Eigen::Vector3d& hi, std::array<bool, 3> periodic) {
@@ -191,4 +197,37 @@ TEST_CASE("Bad frames give errors that name the grain", "[analysis]") {
         CHECK_THAT(test::input_error([&] { (void)analyze_frame(l.grains, l.box, bad); }),
                    Catch::Contains("min_neighbors"));
     }
+}
+
+TEST_CASE("The cells and the per-grain analysis are the same to the bit for every thread count", "[analysis][threads]") {
+    // More grains than one block of the threaded tessellation (256), for
+    // each kind of box.
+    const int before = default_threads();
+    for (const auto periodic : {std::array<bool, 3>{true, true, true}, std::array<bool, 3>{false, false, true}}) {
+        const Box box = box_of(Eigen::Vector3d(12.0 * d, 10.0 * d, 11.0 * d), periodic);
+        const Grains g = random_points(1300, box, 5);
+        std::vector<std::uint32_t> all(g.size());
+        std::iota(all.begin(), all.end(), 0u);
+        set_default_threads(1);
+        const VoronoiCells one = voronoi_cells(g.x, g.id, box, all, d);
+        const FrameAnalysis a1 = analyze_frame(g, box, options());
+        for (const int t : {2, 3}) {
+            set_default_threads(t);
+            const VoronoiCells many = voronoi_cells(g.x, g.id, box, all, d);
+            const FrameAnalysis at = analyze_frame(g, box, options());
+            INFO("threads " << t);
+            CHECK(same_bits(one.volume, many.volume));
+            CHECK(same_bits(one.area, many.area));
+            CHECK(one.neighbor == many.neighbor);
+            CHECK(one.offset == many.offset);
+            CHECK(one.faces == many.faces);
+            REQUIRE(one.normal.size() == many.normal.size());
+            CHECK(std::memcmp(one.normal.data(), many.normal.data(), one.normal.size() * sizeof(Eigen::Vector3d)) == 0);
+            CHECK(same_bits(a1.phi_local, at.phi_local));
+            CHECK(same_bits(a1.q6, at.q6));
+            CHECK(a1.structure == at.structure);
+            CHECK(a1.crystallite == at.crystallite);
+        }
+    }
+    set_default_threads(before);
 }

@@ -34,16 +34,20 @@ public:
     RawFile(const RawFile&) = delete;
     RawFile& operator=(const RawFile&) = delete;
     [[nodiscard]] bool ok() const { return fd_ >= 0; }
-    // [at, at + n) of the file; nullopt when it is not all there.
-    [[nodiscard]] std::optional<Bytes> read(std::uint64_t at, std::uint64_t n) const {
+    // [at, at + n) of the file; nullopt when it is not all there, or (short)
+    // as much of it as there is, if any.
+    [[nodiscard]] std::optional<Bytes> read(std::uint64_t at, std::uint64_t n, bool short_ok = false) const {
         if (n > max_chunk_bytes || at > (std::uint64_t{1} << 62)) return std::nullopt;
         Bytes b(n);
         std::size_t got = 0;
         while (got < n) {
             const ssize_t r = ::pread(fd_, b.data() + got, n - got, static_cast<off_t>(at + got));
-            if (r <= 0) return std::nullopt;
+            if (r < 0 || (r == 0 && !short_ok)) return std::nullopt;
+            if (r == 0) break;
             got += static_cast<std::size_t>(r);
         }
+        if (got == 0) return std::nullopt;
+        b.resize(got);
         return b;
     }
 
@@ -113,13 +117,15 @@ std::optional<std::uint32_t> vlen_attr_length(std::int64_t loc, const std::strin
     const std::optional<Bytes> head = f.read(start, 4);
     if (!head) return std::nullopt;
     if (std::memcmp(head->data(), "OHDR", 4) == 0) {
-        const std::optional<Bytes> p = f.read(start, 4 + 1 + 1 + 16 + 4 + 8);
-        if (!p || (*p)[4] != 2) return std::nullopt;
+        // The prefix: at most 34 bytes (a small header may end the file sooner).
+        const std::optional<Bytes> p = f.read(start, 4 + 1 + 1 + 16 + 4 + 8, true);
+        if (!p || p->size() < 7 || (*p)[4] != 2) return std::nullopt;
         const unsigned flags = (*p)[5];
         v2 = true;
         creation_order = (flags & 0x04U) != 0;
         std::size_t at = 6 + ((flags & 0x20U) ? 16 : 0) + ((flags & 0x10U) ? 4 : 0);
         const std::size_t width = std::size_t{1} << (flags & 0x03U);
+        if (at + width > p->size()) return std::nullopt;
         const std::uint64_t size = le(p->data() + at, width);
         at += width;
         pending.emplace_back(start + at, size);

@@ -5,9 +5,9 @@
 #include "hdf5_raw.hpp"
 
 #include <fmt/format.h>
-#include <fcntl.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <optional>
 #include <type_traits>
@@ -158,8 +158,26 @@ Handle open_dataset(hid_t loc, const std::string& name, const Where& w) {
     return own(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, w, "cannot open dataset");
 }
 
+// What a dataset or attribute may claim, in bytes: no more than the file could
+// hold (64 times its size, room for compression), so a damaged dataspace is an
+// error, not an allocation of its claim.
+void check_claim(double bytes, const Where& w) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(w.file, ec);
+    const double limit = 64.0 * static_cast<double>(ec ? 0 : size) + double(1 << 20);
+    if (bytes > limit)
+        fail(w.file, w.object, fmt::format("claims {:.3g} bytes, more than a file of {} bytes can hold (damaged?)",
+                                           bytes, ec ? 0 : size));
+}
+
 // Attributes: `object` is "." for the group itself or a member's relative name.
+// The object's attribute messages are checked in the file first (io/hdf5_raw):
+// HDF5 1.10 reads past its buffers decoding a damaged one, and allocates what
+// a variable-length value's damaged length claims.
 Handle open_attr(hid_t loc, const std::string& object, const std::string& name, const Where& w) {
+    const raw::Check c = raw::check_attribute(loc, object, name, w.file);
+    if (!c.damage.empty()) fail(w.file, w.object, c.damage);
+    if (c.length) check_claim(static_cast<double>(*c.length), w);
     return own(H5Aopen_by_name(loc, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, w,
                "cannot open attribute");
 }
@@ -183,48 +201,25 @@ void write_string_attr(hid_t loc, const std::string& object, const std::string& 
     write_attr(loc, object, name, t.get(), t.get(), s.get(), &p, w);
 }
 
-// Reads a scalar string from an attribute (is_attr) or a dataset, whether it
-// was written variable-length (ours, h5py's default) or fixed-length.
-// What a dataset or attribute may claim, in bytes: no more than the file could
-// hold (64 times its size, room for compression), so a damaged dataspace is an
-// error, not an allocation of its claim.
-void check_claim(double bytes, const Where& w) {
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(w.file, ec);
-    const double limit = 64.0 * static_cast<double>(ec ? 0 : size) + double(1 << 20);
-    if (bytes > limit)
-        fail(w.file, w.object, fmt::format("claims {:.3g} bytes, more than a file of {} bytes can hold (damaged?)",
-                                           bytes, ec ? 0 : size));
-}
-
-// A variable-length string dataset's length, from its raw data in the file
-// (a 4-byte length, then the global-heap ID): checked before HDF5's read,
-// which allocates whatever length a damaged file claims. Only for contiguous
-// storage (the layout shearcell writes); otherwise there is nothing to check.
-void check_vlen_length(hid_t dataset, const Where& w) {
+// A variable-length string dataset's raw data in the file (a 4-byte length,
+// then the global-heap ID), checked before HDF5's read, which allocates
+// whatever length a damaged file claims and copies whatever its heap object
+// claims. Only for contiguous storage (the layout shearcell writes); otherwise
+// there is nothing to check.
+void check_vlen_dataset(hid_t dataset, const Where& w) {
     const haddr_t at = H5Dget_offset(dataset);
     if (at == HADDR_UNDEF) {
         H5Eclear2(H5E_DEFAULT);
         return;
     }
-    std::uint32_t length = 0;
-    const int fd = ::open(w.file.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return;
-    const ssize_t got = ::pread(fd, &length, sizeof length, static_cast<off_t>(at));
-    ::close(fd);
-    if (got == static_cast<ssize_t>(sizeof length)) check_claim(static_cast<double>(length), w);
+    const raw::Check c = raw::check_vlen_at(dataset, at, w.file);
+    if (!c.damage.empty()) fail(w.file, w.object, c.damage);
+    if (c.length) check_claim(static_cast<double>(*c.length), w);
 }
 
-// The attribute a string is read from: its name and the object that holds it.
-struct AttrName {
-    hid_t loc;
-    const std::string& object;
-    const std::string& name;
-};
-
-// A string from the attribute `attr` or, where that is null, the dataset `obj`.
-std::string read_string_from(hid_t obj, const AttrName* attr, const Where& w) {
-    const bool is_attr = attr != nullptr;
+// Reads a scalar string from an attribute (is_attr) or a dataset, whether it
+// was written variable-length (ours, h5py's default) or fixed-length.
+std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     const Handle ft = own(is_attr ? H5Aget_type(obj) : H5Dget_type(obj), H5Tclose, w, "cannot read type");
     if (class_of(ft.get(), w) != H5T_STRING) fail(w.file, w.object, "is not a string");
     const Handle space = own(is_attr ? H5Aget_space(obj) : H5Dget_space(obj), H5Sclose, w, "cannot read shape");
@@ -232,9 +227,7 @@ std::string read_string_from(hid_t obj, const AttrName* attr, const Where& w) {
     const htri_t vlen = H5Tis_variable_str(ft.get());
     check(vlen, w, "cannot read type");
     if (vlen > 0) {
-        if (!is_attr) check_vlen_length(obj, w);
-        else if (const auto length = raw::vlen_attr_length(attr->loc, attr->object, attr->name, w.file))
-            check_claim(static_cast<double>(*length), w);
+        if (!is_attr) check_vlen_dataset(obj, w);  // an attribute's was checked by open_attr
         const Handle mt = vlen_utf8_type(w);
         char* p = nullptr;
         check(is_attr ? H5Aread(obj, mt.get(), &p) : H5Dread(obj, mt.get(), all, all, H5P_DEFAULT, &p), w,
@@ -262,7 +255,12 @@ std::vector<T> read_numbers(hid_t obj, bool is_attr, hid_t mem_type, bool need_i
         fail(w.file, w.object, need_integer ? "is not an integer array" : "is not a numeric array");
     const Handle space = own(is_attr ? H5Aget_space(obj) : H5Dget_space(obj), H5Sclose, w, "cannot read shape");
     const std::size_t points = points_of(space.get(), w);
-    check_claim(static_cast<double>(points) * static_cast<double>(sizeof(T)), w);
+    // HDF5 converts through a buffer sized by the stored element, which a
+    // damaged type can make gigabytes: no integer or float is over 16 bytes.
+    const std::size_t stored = H5Tget_size(ft.get());
+    if (stored == 0 || stored > 16)
+        fail(w.file, w.object, fmt::format("has {}-byte numbers (damaged?)", stored));
+    check_claim(static_cast<double>(points) * static_cast<double>(std::max(sizeof(T), stored)), w);
     std::vector<T> out(points);
     if (out.empty()) return out;
     check(is_attr ? H5Aread(obj, mem_type, out.data()) : H5Dread(obj, mem_type, all, all, H5P_DEFAULT, out.data()),
@@ -443,8 +441,7 @@ void Group::set_attr_of(const std::string& object, const std::string& name, cons
 std::string Group::attr_string_of(const std::string& object, const std::string& name) const {
     const Where w{file_, child(object) + "@" + name};
     const Handle a = open_attr(id(), object, name, w);
-    const AttrName attr{id(), object, name};
-    return read_string_from(a.get(), &attr, w);
+    return read_string_from(a.get(), true, w);
 }
 
 void Group::write_string(const std::string& name, const std::string& text) const {
@@ -461,7 +458,7 @@ void Group::write_string(const std::string& name, const std::string& text) const
 std::string Group::read_string(const std::string& name) const {
     const Where w{file_, child(name)};
     const Handle d = open_dataset(id(), name, w);
-    return read_string_from(d.get(), nullptr, w);
+    return read_string_from(d.get(), false, w);
 }
 
 void Group::write(const std::string& name, const std::vector<double>& data, std::size_t rows, std::size_t cols) const {

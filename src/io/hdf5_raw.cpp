@@ -1,10 +1,12 @@
 #include "hdf5_raw.hpp"
 
+#include <fmt/format.h>
 #include <hdf5.h>
 
 #include <cstring>
 #include <deque>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <utility>
 #include <vector>
@@ -27,13 +29,17 @@ std::uint64_t le(const unsigned char* p, std::size_t n) {
 
 class RawFile {
 public:
-    explicit RawFile(const std::filesystem::path& path) : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC)) {}
+    explicit RawFile(const std::filesystem::path& path) : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC)) {
+        struct stat st {};
+        if (fd_ >= 0 && ::fstat(fd_, &st) == 0) size_ = static_cast<std::uint64_t>(st.st_size);
+    }
     ~RawFile() {
         if (fd_ >= 0) ::close(fd_);
     }
     RawFile(const RawFile&) = delete;
     RawFile& operator=(const RawFile&) = delete;
     [[nodiscard]] bool ok() const { return fd_ >= 0; }
+    [[nodiscard]] std::uint64_t size() const { return size_; }
     // [at, at + n) of the file; nullopt when it is not all there, or (short)
     // as much of it as there is, if any.
     [[nodiscard]] std::optional<Bytes> read(std::uint64_t at, std::uint64_t n, bool short_ok = false) const {
@@ -53,6 +59,7 @@ public:
 
 private:
     int fd_;
+    std::uint64_t size_ = 0;
 };
 
 // The file's base address and the sizes of its addresses and lengths (the superblock's).
@@ -76,38 +83,138 @@ std::optional<Layout> layout_of(hid_t loc) {
     return l;
 }
 
-// The attribute message's data, if it is the attribute `name` (the message
-// formats of versions 1 to 3): the first 4 bytes of its raw value.
-std::optional<std::uint32_t> attribute_length(const unsigned char* d, std::size_t size, const std::string& name) {
-    if (size < 8) return std::nullopt;
+// The global-heap collection a variable-length descriptor names, walked as
+// HDF5 1.10 decodes it (H5HG__cache_heap_deserialize): "GCOL", version 1, the
+// collection's size, then objects of an index, a reference count, a size and
+// the data padded to 8 bytes, where index 0 is free space whose size counts
+// its own header (section III.E). HDF5 loops forever on a free-space object
+// smaller than its header and copies past the collection for an object that
+// overruns it; the named object must be there and no larger than the stored
+// length, which HDF5 allocates before it copies the object's size in.
+std::string heap_damage(const RawFile& f, const Layout& l, const unsigned char* desc) {
+    const std::uint64_t length = le(desc, 4), addr = le(desc + 4, l.sizeof_addr);
+    const std::uint64_t index = le(desc + 4 + l.sizeof_addr, 4);
+    if (length == 0) return {};  // nothing is read from the heap
+    const std::size_t head = 8 + l.sizeof_size;
+    const std::uint64_t at = l.base + addr;
+    const std::optional<Bytes> h = f.read(at, head);
+    if (!h || std::memcmp(h->data(), "GCOL", 4) != 0 || (*h)[4] != 1)
+        return fmt::format("its variable-length value names a global heap collection at {} that is not there", addr);
+    const std::uint64_t size = le(h->data() + 8, l.sizeof_size);
+    if (size < head || at + size > f.size())
+        return fmt::format("the global heap collection at {} claims {} bytes, past the end of the file", addr, size);
+    const std::optional<Bytes> c = f.read(at, size);
+    if (!c) return {};  // larger than this walk reads: unchecked
+    const std::size_t object_head = 8 + l.sizeof_size;
+    bool found = false;
+    for (std::size_t pos = head; pos < c->size();) {
+        if (pos + object_head > c->size()) break;  // a tail too small for a header: free space
+        const unsigned char* o = c->data() + pos;
+        const std::uint64_t i = le(o, 2), bytes = le(o + 8, l.sizeof_size);
+        if (i == 0 && bytes < object_head)
+            return fmt::format("the free space of the global heap collection at {} claims {} bytes, less than its "
+                               "own header",
+                               addr, bytes);
+        if (bytes > c->size() - pos - (i == 0 ? 0 : object_head))
+            return fmt::format("global heap object {} of the collection at {} claims {} bytes, past the collection",
+                               i, addr, bytes);
+        if (i != 0 && i == index) {
+            if (bytes > length)
+                return fmt::format("global heap object {} holds {} bytes, more than the stored length {}", i, bytes,
+                                   length);
+            found = true;
+        }
+        pos += i == 0 ? bytes : object_head + (bytes + 7) / 8 * 8;
+    }
+    if (!found)
+        return fmt::format("its variable-length value names global heap object {}, which the collection at {} lacks",
+                           index, addr);
+    return {};
+}
+
+// One attribute message (versions 1 to 3: section IV.A.2.m).
+struct Attribute {
+    std::string damage;  // the message is not whole
+    bool named = false;  // it is the attribute asked for
+    bool vlen = false;
+    const unsigned char* data = nullptr;  // its raw value, `data_size` bytes
+    std::size_t data_size = 0;
+};
+
+// Elements of a dataspace message (versions 1 and 2), or nullopt.
+std::optional<std::uint64_t> points_of(const unsigned char* s, std::size_t size, const Layout& l) {
+    if (size < 4) return std::nullopt;
+    const unsigned version = s[0], rank = s[1];
+    std::size_t at = 0;
+    if (version == 1) at = 8;
+    else if (version == 2) {
+        if (s[3] == 0) return 1;  // scalar
+        if (s[3] == 2) return 0;  // null
+        at = 4;
+    } else {
+        return std::nullopt;
+    }
+    if (rank > 32 || at + rank * l.sizeof_size > size) return std::nullopt;
+    std::uint64_t n = 1;
+    for (unsigned r = 0; r < rank; ++r) {
+        const std::uint64_t dim = le(s + at + r * l.sizeof_size, l.sizeof_size);
+        if (dim != 0 && n > (std::uint64_t{1} << 62) / dim) return std::nullopt;
+        n *= dim;
+    }
+    return n;
+}
+
+Attribute parse_attribute(const unsigned char* d, std::size_t size, unsigned message_flags, const std::string& name,
+                          const Layout& l) {
+    Attribute a;
+    if ((message_flags & 0x02U) != 0) return a;  // stored in the shared-message table: not walked
+    const char* whole = "its parts overrun the message";
+    if (size < 8) return {whole};
     const unsigned version = d[0];
+    const unsigned flags = version == 1 ? 0 : d[1];  // bit 0: shared datatype, bit 1: shared dataspace
     const std::size_t name_size = le(d + 2, 2), type_size = le(d + 4, 2), space_size = le(d + 6, 2);
     const auto pad8 = [&](std::size_t n) { return version == 1 ? (n + 7) / 8 * 8 : n; };
     std::size_t at = 0;
     if (version == 1 || version == 2) at = 8;
     else if (version == 3) at = 9;  // the name's character set
-    else return std::nullopt;
-    if (name_size != name.size() + 1 || at + name_size > size) return std::nullopt;
-    if (std::memcmp(d + at, name.data(), name.size()) != 0) return std::nullopt;
-    at += pad8(name_size) + pad8(type_size) + pad8(space_size);
-    if (at + 4 > size) return std::nullopt;
-    return static_cast<std::uint32_t>(le(d + at, 4));
+    else return {fmt::format("its version {} is not one HDF5 writes", version)};
+    if (name_size == 0 || at + pad8(name_size) + pad8(type_size) + pad8(space_size) > size) return {whole};
+    const unsigned char* nm = d + at;
+    if (nm[name_size - 1] != 0) return {"its name is not terminated"};
+    a.named = name_size == name.size() + 1 && std::memcmp(nm, name.data(), name.size()) == 0;
+    const unsigned char* type = nm + pad8(name_size);
+    const unsigned char* space = type + pad8(type_size);
+    a.data = space + pad8(space_size);
+    a.data_size = size - static_cast<std::size_t>(a.data - d);
+    if ((flags & 0x03U) != 0 || type_size < 8) return a;  // a shared type or space: its sizes are elsewhere
+    a.vlen = (type[0] & 0x0FU) == 9;
+    const std::uint64_t element = le(type + 4, 4);
+    // HDF5 allocates the value by this size and copies a variable-length
+    // value by the descriptor's size (a length, a heap address, an index).
+    if (a.vlen && element != 4 + l.sizeof_addr + 4)
+        return {fmt::format("its variable-length type gives {} bytes per value, not {}", element,
+                            4 + l.sizeof_addr + 4)};
+    const std::optional<std::uint64_t> points = points_of(space, space_size, l);
+    if (points && element != 0 && *points > a.data_size / element)
+        return {fmt::format("its value claims {} x {} bytes, more than its message holds ({})", *points, element,
+                            a.data_size)};
+    return a;
 }
 
 }  // namespace
 
-std::optional<std::uint32_t> vlen_attr_length(std::int64_t loc, const std::string& object, const std::string& name,
-                                              const std::filesystem::path& file) {
+Check check_attribute(std::int64_t loc, const std::string& object, const std::string& name,
+                      const std::filesystem::path& file) {
     H5O_info_t info{};
     if (H5Oget_info_by_name2(loc, object.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
         H5Eclear2(H5E_DEFAULT);
-        return std::nullopt;
+        return {};
     }
     const std::optional<Layout> l = layout_of(loc);
     const RawFile f(file);
     if (!l || !f.ok() || info.addr == HADDR_UNDEF) {
         H5Eclear2(H5E_DEFAULT);
-        return std::nullopt;
+        return {};
     }
     const std::uint64_t start = l->base + info.addr;
 
@@ -115,37 +222,39 @@ std::optional<std::uint32_t> vlen_attr_length(std::int64_t loc, const std::strin
     std::deque<std::pair<std::uint64_t, std::uint64_t>> pending;  // continuation blocks: address, length
     bool v2 = false, creation_order = false;
     const std::optional<Bytes> head = f.read(start, 4);
-    if (!head) return std::nullopt;
+    if (!head) return {};
     if (std::memcmp(head->data(), "OHDR", 4) == 0) {
         // The prefix: at most 34 bytes (a small header may end the file sooner).
         const std::optional<Bytes> p = f.read(start, 4 + 1 + 1 + 16 + 4 + 8, true);
-        if (!p || p->size() < 7 || (*p)[4] != 2) return std::nullopt;
+        if (!p || p->size() < 7 || (*p)[4] != 2) return {};
         const unsigned flags = (*p)[5];
         v2 = true;
         creation_order = (flags & 0x04U) != 0;
         std::size_t at = 6 + ((flags & 0x20U) ? 16 : 0) + ((flags & 0x10U) ? 4 : 0);
         const std::size_t width = std::size_t{1} << (flags & 0x03U);
-        if (at + width > p->size()) return std::nullopt;
+        if (at + width > p->size()) return {};
         const std::uint64_t size = le(p->data() + at, width);
         at += width;
         pending.emplace_back(start + at, size);
     } else if ((*head)[0] == 1) {
         const std::optional<Bytes> p = f.read(start, 16);
-        if (!p) return std::nullopt;
+        if (!p) return {};
         pending.emplace_back(start + 16, le(p->data() + 8, 4));
     } else {
-        return std::nullopt;
+        return {};
     }
 
+    Check out;
     bool first_block = true;
+    int number = 0;  // attribute messages met
     for (int n = 0; n < max_chunks && !pending.empty(); ++n) {
         const auto [at, length] = pending.front();
         pending.pop_front();
         const std::optional<Bytes> b = f.read(at, length);
-        if (!b) return std::nullopt;
+        if (!b) return out;
         std::size_t pos = 0, end = b->size();
         if (v2 && !first_block) {  // "OCHK", the messages, a checksum
-            if (end < 8 || std::memcmp(b->data(), "OCHK", 4) != 0) return std::nullopt;
+            if (end < 8 || std::memcmp(b->data(), "OCHK", 4) != 0) return out;
             pos = 4;
             end -= 4;
         }
@@ -161,12 +270,39 @@ std::optional<std::uint32_t> vlen_attr_length(std::int64_t loc, const std::strin
             if (type == 0x10 && size >= l->sizeof_addr + l->sizeof_size)
                 pending.emplace_back(l->base + le(b->data() + data, l->sizeof_addr),
                                      le(b->data() + data + l->sizeof_addr, l->sizeof_size));
-            if (type == 0x0C && (flags & 0x02U) == 0)
-                if (const auto len = attribute_length(b->data() + data, size, name)) return len;
+            if (type == 0x0C) {
+                ++number;
+                const Attribute a = parse_attribute(b->data() + data, size, flags, name, *l);
+                if (!a.damage.empty())
+                    return {fmt::format("is damaged: attribute message {} of the object's header: {}", number,
+                                        a.damage),
+                            std::nullopt};
+                if (a.named && a.vlen && a.data_size >= 4 + l->sizeof_addr + 4) {
+                    out.length = static_cast<std::uint32_t>(le(a.data, 4));
+                    const std::string heap = heap_damage(f, *l, a.data);
+                    if (!heap.empty()) return {"is damaged: " + heap, std::nullopt};
+                }
+            }
             pos = data + size;
         }
     }
-    return std::nullopt;
+    return out;
+}
+
+Check check_vlen_at(std::int64_t loc, std::uint64_t at, const std::filesystem::path& file) {
+    const std::optional<Layout> l = layout_of(loc);
+    const RawFile f(file);
+    if (!l || !f.ok()) {
+        H5Eclear2(H5E_DEFAULT);
+        return {};
+    }
+    const std::optional<Bytes> d = f.read(at, 4 + l->sizeof_addr + 4);
+    if (!d) return {};
+    Check out;
+    out.length = static_cast<std::uint32_t>(le(d->data(), 4));
+    const std::string heap = heap_damage(f, *l, d->data());
+    if (!heap.empty()) out.damage = "is damaged: " + heap;
+    return out;
 }
 
 }  // namespace shearcell::h5::raw

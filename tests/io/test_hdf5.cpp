@@ -465,3 +465,83 @@ TEST_CASE("h5 layer: a variable-length string claiming more than the file holds 
     refused(claim_a_gigabyte(latest, 37, "latest_label.h5"), [](const Group& g) { return g.attr_string("label"); },
             "@label");
 }
+
+// Damage that made HDF5 1.10 itself read past its buffers (the run-file
+// fuzzer's findings of 2026-12-18, notes/reliability.md): an attribute name
+// without its NUL, a global-heap object larger than the value's stored
+// length, a value naming a heap object that is not there. Each is refused
+// with the damage named, before HDF5 decodes it.
+TEST_CASE("h5 layer: a damaged attribute message or global heap object is refused before HDF5 reads it",
+          "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_damaged_heap");
+    const std::string label(37, 'L'), text(41, 'T');
+    const fs::path good = dir / "good.h5";
+    {
+        File f(good, File::Mode::create_truncate);
+        f.root().set_attr("other", std::string(3, 'o'));
+        f.root().set_attr("label", label);
+        f.root().write_string("text", text);
+    }
+    const std::string bytes = shearcell::test::file_bytes(good);
+    const auto damaged = [&](const std::string& name, const auto& edit) {
+        std::string b = bytes;
+        edit(b);
+        const fs::path p = dir / name;
+        write_bytes(p, b);
+        return p;
+    };
+    const auto refused = [](const fs::path& p, const auto& read, const std::string& what) {
+        const std::string msg = input_error([&] {
+            const File f(p, File::Mode::read_only);
+            (void)read(f.root());
+        });
+        INFO(msg);
+        CHECK(msg.find(p.string()) != std::string::npos);
+        CHECK(msg.find(what) != std::string::npos);
+    };
+    using shearcell::h5::Group;
+    const auto read_label = [](const Group& g) { return g.attr_string("label"); };
+    const auto read_other = [](const Group& g) { return g.attr_string("other"); };
+    const auto read_text = [](const Group& g) { return g.read_string("text"); };
+
+    // The name "label" loses its NUL: every attribute of the group is refused
+    // (HDF5 decodes them all to find one).
+    const fs::path unterminated = damaged("unterminated.h5", [](std::string& b) {
+        const std::size_t at = b.find(std::string("label\0", 6));
+        REQUIRE(at != std::string::npos);
+        b[at + 5] = 'X';
+    });
+    refused(unterminated, read_other, "attribute message 2 of the object's header: its name is not terminated");
+
+    // The heap object holding the label claims 40 bytes, the stored length 37;
+    // then its index is one the collection lacks.
+    const std::size_t label_at = bytes.find(label);
+    REQUIRE(label_at != std::string::npos);
+    REQUIRE(label_at >= 16);
+    const fs::path larger = damaged("larger.h5", [&](std::string& b) {
+        const std::uint64_t forty = 40;
+        std::memcpy(b.data() + label_at - 8, &forty, 8);  // the object's size, just before its data
+    });
+    refused(larger, read_label, "holds 40 bytes, more than the stored length 37");
+    const std::vector<std::size_t> label_desc = vlen_descriptors(bytes, 37);
+    REQUIRE(label_desc.size() == 1);
+    const fs::path missing = damaged("missing.h5", [&](std::string& b) {
+        const std::uint32_t index = 999;
+        std::memcpy(b.data() + label_desc.front() + 12, &index, 4);
+    });
+    refused(missing, read_label, "names global heap object 999, which the collection");
+    // The same for a dataset's value.
+    const std::vector<std::size_t> text_desc = vlen_descriptors(bytes, 41);
+    REQUIRE(text_desc.size() == 1);
+    const fs::path missing_text = damaged("missing_text.h5", [&](std::string& b) {
+        const std::uint32_t index = 999;
+        std::memcpy(b.data() + text_desc.front() + 12, &index, 4);
+    });
+    refused(missing_text, read_text, "names global heap object 999");
+    // Undamaged parts still read.
+    {
+        const File f(larger, File::Mode::read_only);
+        CHECK(f.root().attr_string("other") == "ooo");
+        CHECK(f.root().read_string("text") == text);
+    }
+}

@@ -77,8 +77,11 @@ void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& ou
             first[au] = 2 * s + 1 >= n ? 0 : lo;
             count[au] = 2 * s + 1 >= n ? n : hi - lo + 1;
         } else {
-            first[au] = std::max(0, lo);
-            count[au] = std::min(n - 1, hi) - first[au] + 1;
+            // A grain past an open side is binned into the edge cell
+            // (clamped), so the range is clamped the same way: [lo, hi] can
+            // lie wholly outside the box for such a grain.
+            first[au] = std::clamp(lo, 0, n - 1);
+            count[au] = std::clamp(hi, 0, n - 1) - first[au] + 1;
         }
     }
     const auto cell_at = [&](int a, int k) {

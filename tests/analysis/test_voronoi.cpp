@@ -6,10 +6,12 @@
 #include "support/tolerance.hpp"
 
 #include "shearcell/analysis/frame_analysis.hpp"
+#include "shearcell/analysis/spatial_grid.hpp"
 #include "shearcell/analysis/voronoi.hpp"
 #include "shearcell/core/threads.hpp"
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <numbers>
@@ -230,4 +232,57 @@ TEST_CASE("The cells and the per-grain analysis are the same to the bit for ever
         }
     }
     set_default_threads(before);
+}
+
+TEST_CASE("The grid's range and nearest searches agree with brute force", "[analysis]") {
+    // Random points, some of them past the open sides (binned into the edge
+    // cells), for radii from under a cell to several cells.
+    for (const auto periodic : {std::array<bool, 3>{true, true, true}, std::array<bool, 3>{false, true, false}}) {
+        // k-nearest reaches at most half a periodic length: 16 d on y keeps the
+        // outliers' 14 nearest within it.
+        const Box box = box_of(Eigen::Vector3d(9.0 * d, 16.0 * d, 10.0 * d), periodic);
+        Grains g = random_points(1400, box, 23);
+        if (!periodic[0])
+            for (Eigen::Index i = 0; i < 12; ++i) {  // a cluster below the box on x and z, one above on x
+                g.x(0, i) = -(1.5 + 0.01 * static_cast<double>(i)) * d;
+                g.x(2, i) = (i < 6 ? -2.0 : 11.0) * d;
+                g.x(0, 12 + i) = (9.5 + 0.02 * static_cast<double>(i)) * d;
+            }
+        const SpatialGrid grid(g.x, box, std::cbrt(box.volume() / static_cast<double>(g.size())));
+        std::vector<Neighbor> found;
+        std::size_t mismatches = 0;
+        for (const double radius : {0.4 * d, 1.0 * d, 1.7 * d, 3.1 * d}) {
+            for (std::size_t i = 0; i < g.size(); ++i) {
+                grid.within(i, radius, found);
+                std::vector<std::uint32_t> got;
+                for (const auto& nb : found) got.push_back(nb.index);
+                std::sort(got.begin(), got.end());
+                std::vector<std::uint32_t> want;
+                for (std::size_t j = 0; j < g.size(); ++j) {
+                    const Eigen::Vector3d dr = box.min_image(Eigen::Vector3d(g.x.col(static_cast<Eigen::Index>(j)) -
+                                                                            g.x.col(static_cast<Eigen::Index>(i))));
+                    if (j != i && dr.squaredNorm() <= radius * radius) want.push_back(static_cast<std::uint32_t>(j));
+                }
+                mismatches += got == want ? 0 : 1;
+            }
+        }
+        CHECK(mismatches == 0);
+        for (const std::size_t k : {1, 12, 14}) {
+            std::size_t wrong = 0;
+            for (std::size_t i = 0; i < g.size(); ++i) {
+                grid.nearest(i, k, found);
+                std::vector<std::pair<double, std::uint32_t>> all;
+                for (std::size_t j = 0; j < g.size(); ++j)
+                    if (j != i)
+                        all.emplace_back(box.min_image(Eigen::Vector3d(g.x.col(static_cast<Eigen::Index>(j)) -
+                                                                      g.x.col(static_cast<Eigen::Index>(i))))
+                                             .squaredNorm(),
+                                         static_cast<std::uint32_t>(j));
+                std::sort(all.begin(), all.end());
+                for (std::size_t q = 0; q < k; ++q) wrong += found[q].index == all[q].second ? 0 : 1;
+            }
+            INFO("k = " << k);
+            CHECK(wrong == 0);
+        }
+    }
 }

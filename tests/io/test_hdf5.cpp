@@ -376,6 +376,19 @@ void rechecksum_headers(std::string& bytes) {
     }
 }
 
+// The message with which reading `p` by `read(root group)` is refused; it
+// must name the file.
+template <class Read>
+std::string refusal(const fs::path& p, const Read& read) {
+    const std::string msg = input_error([&] {
+        const File f(p, File::Mode::read_only);
+        (void)read(f.root());
+    });
+    INFO(msg);
+    CHECK(msg.find(p.string()) != std::string::npos);
+    return msg;
+}
+
 // A copy of `good` whose descriptor of length `length` claims 1 GiB instead.
 fs::path claim_a_gigabyte(const fs::path& good, std::uint32_t length, const std::string& name) {
     std::string bytes = shearcell::test::file_bytes(good);
@@ -417,12 +430,7 @@ TEST_CASE("h5 layer: a variable-length string claiming more than the file holds 
         CHECK(f.root().attr_string_of("col", "unit") == unit);
     }
     const auto refused = [](const fs::path& p, const auto& read, const std::string& object) {
-        const std::string msg = input_error([&] {
-            const File f(p, File::Mode::read_only);
-            (void)read(f.root());
-        });
-        INFO(msg);
-        CHECK(msg.find(p.string()) != std::string::npos);
+        const std::string msg = refusal(p, read);
         CHECK(msg.find(object) != std::string::npos);
         CHECK(msg.find("claims 1.07e+09 bytes") != std::string::npos);
     };
@@ -491,13 +499,7 @@ TEST_CASE("h5 layer: a damaged attribute message or global heap object is refuse
         return p;
     };
     const auto refused = [](const fs::path& p, const auto& read, const std::string& what) {
-        const std::string msg = input_error([&] {
-            const File f(p, File::Mode::read_only);
-            (void)read(f.root());
-        });
-        INFO(msg);
-        CHECK(msg.find(p.string()) != std::string::npos);
-        CHECK(msg.find(what) != std::string::npos);
+        CHECK(refusal(p, read).find(what) != std::string::npos);
     };
     using shearcell::h5::Group;
     const auto read_label = [](const Group& g) { return g.attr_string("label"); };

@@ -154,7 +154,14 @@ H5T_class_t class_of(hid_t type, const Where& w) {
     return c;
 }
 
+// The object headers on the way to `path` (io/hdf5_raw), before HDF5 reads them.
+void check_headers(hid_t loc, const std::string& path, const Where& w) {
+    const raw::Check c = raw::check_link(loc, path, w.file);
+    if (!c.damage.empty()) fail(w.file, w.object, c.damage);
+}
+
 Handle open_dataset(hid_t loc, const std::string& name, const Where& w) {
+    check_headers(loc, name, w);
     return own(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, w, "cannot open dataset");
 }
 
@@ -201,18 +208,11 @@ void write_string_attr(hid_t loc, const std::string& object, const std::string& 
     write_attr(loc, object, name, t.get(), t.get(), s.get(), &p, w);
 }
 
-// A variable-length string dataset's raw data in the file (a 4-byte length,
-// then the global-heap ID), checked before HDF5's read, which allocates
-// whatever length a damaged file claims and copies whatever its heap object
-// claims. Only for contiguous storage (the layout shearcell writes); otherwise
-// there is nothing to check.
+// A variable-length string dataset's type and raw data in the file (io/hdf5_raw),
+// checked before HDF5's read, which converts through a buffer as large as a
+// damaged length and type claim and copies whatever its heap object claims.
 void check_vlen_dataset(hid_t dataset, const Where& w) {
-    const haddr_t at = H5Dget_offset(dataset);
-    if (at == HADDR_UNDEF) {
-        H5Eclear2(H5E_DEFAULT);
-        return;
-    }
-    const raw::Check c = raw::check_vlen_at(dataset, at, w.file);
+    const raw::Check c = raw::check_vlen_dataset(dataset, w.file);
     if (!c.damage.empty()) fail(w.file, w.object, c.damage);
     if (c.length) check_claim(static_cast<double>(*c.length), w);
 }
@@ -358,6 +358,7 @@ Group Group::create_group(const std::string& name) const {
 
 Group Group::open_group(const std::string& name) const {
     const Where w{file_, child(name)};
+    check_headers(id(), name, w);
     Handle g = own(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), H5Gclose, w, "cannot open group");
     return {std::move(g), file_, w.object};
 }
@@ -374,6 +375,7 @@ bool Group::exists(const std::string& name) const {
         check(there, w, "cannot query link");
         if (there == 0) return false;
         if (slash == std::string::npos) return true;
+        check_headers(id(), prefix, w);  // H5Lexists traverses it next
         pos = slash + 1;
     }
 }
@@ -545,6 +547,7 @@ File::File(const std::filesystem::path& path, Mode mode) : path_(path) {
         // H5Fopen(RDWR) on an empty file quietly turns it into a new HDF5 file;
         // checking the signature first refuses that and garbage alike.
         if (H5Fis_hdf5(path.c_str()) <= 0) fail(path_, "", "not a readable HDF5 file");
+        if (const raw::Check c = raw::check_root(path); !c.damage.empty()) fail(path_, "/", c.damage);
         const hid_t id = H5Fopen(path.c_str(), mode == Mode::read_only ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
         if (id < 0) fail(path_, "", "not a readable HDF5 file");
         h_ = Handle(id, close_file);

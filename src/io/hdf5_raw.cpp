@@ -141,6 +141,15 @@ struct Attribute {
     std::size_t data_size = 0;
 };
 
+// A variable-length string's datatype message (section IV.A.2.d): its
+// characters, the base type after the vlen type's 8 bytes, are one byte
+// each; HDF5 converts through a buffer of the length times their size.
+std::string string_type_damage(const unsigned char* type, std::size_t size) {
+    const bool vlen_string = size >= 16 && (type[0] & 0x0FU) == 9 && (type[1] & 0x0FU) == 1;
+    if (!vlen_string || le(type + 12, 4) == 1) return {};
+    return fmt::format("its variable-length string has {}-byte characters, not 1", le(type + 12, 4));
+}
+
 // Elements of a dataspace message (versions 1 and 2), or nullopt.
 std::optional<std::uint64_t> points_of(const unsigned char* s, std::size_t size, const Layout& l) {
     if (size < 4) return std::nullopt;
@@ -194,6 +203,7 @@ Attribute parse_attribute(const unsigned char* d, std::size_t size, unsigned mes
     if (a.vlen && element != 4 + l.sizeof_addr + 4)
         return {fmt::format("its variable-length type gives {} bytes per value, not {}", element,
                             4 + l.sizeof_addr + 4)};
+    if (std::string damage = string_type_damage(type, type_size); !damage.empty()) return {std::move(damage)};
     const std::optional<std::uint64_t> points = points_of(space, space_size, l);
     if (points && element != 0 && *points > a.data_size / element)
         return {fmt::format("its value claims {} x {} bytes, more than its message holds ({})", *points, element,
@@ -201,25 +211,34 @@ Attribute parse_attribute(const unsigned char* d, std::size_t size, unsigned mes
     return a;
 }
 
-}  // namespace
+// The local heap that a group's symbol-table message names (section III.D:
+// "HEAP", a version, 3 reserved bytes, the data segment's size, the free
+// list's offset, the data segment's address): HDF5 allocates the data
+// segment as large as the heap claims before it reads it.
+std::string local_heap_damage(const RawFile& f, const Layout& l, const unsigned char* m, std::size_t size) {
+    if (size < 2 * l.sizeof_addr) return "is damaged: a group's symbol-table message is too short";
+    const std::uint64_t heap = le(m + l.sizeof_addr, l.sizeof_addr);
+    const std::optional<Bytes> h = f.read(l.base + heap, 8 + 2 * l.sizeof_size + l.sizeof_addr);
+    if (!h || std::memcmp(h->data(), "HEAP", 4) != 0) return {};  // HDF5 refuses it on its own
+    const std::uint64_t bytes = le(h->data() + 8, l.sizeof_size);
+    const std::uint64_t data = le(h->data() + 8 + 2 * l.sizeof_size, l.sizeof_addr);
+    if (bytes > f.size() || l.base + data > f.size() - bytes)
+        return fmt::format("is damaged: the local heap at {} claims {} bytes at {}, past the end of the file ({} "
+                           "bytes)",
+                           heap, bytes, data, f.size());
+    return {};
+}
 
-Check check_attribute(std::int64_t loc, const std::string& object, const std::string& name,
-                      const std::filesystem::path& file) {
-    H5O_info_t info{};
-    if (H5Oget_info_by_name2(loc, object.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
-        H5Eclear2(H5E_DEFAULT);
-        return {};
-    }
-    const std::optional<Layout> l = layout_of(loc);
-    const RawFile f(file);
-    if (!l || !f.ok() || info.addr == HADDR_UNDEF) {
-        H5Eclear2(H5E_DEFAULT);
-        return {};
-    }
-    const std::uint64_t start = l->base + info.addr;
-
-    // The first chunk, after the header's prefix.
-    std::deque<std::pair<std::uint64_t, std::uint64_t>> pending;  // continuation blocks: address, length
+// The object header at the absolute offset `start`, walked chunk by chunk
+// (versions 1 and 2, continuation blocks included: the HDF5 file format,
+// sections IV.A.1.a and IV.A.1.b), calling on_message(type, flags, bytes,
+// size) for each message; returns the damage found (HDF5 allocates a chunk's
+// claimed size before it reads it, and decodes a continuation's address and
+// length from whatever follows a message too short for them). A chunk too
+// large for this walk to read is not walked: nothing found.
+template <class OnMessage>
+std::string walk_header(const RawFile& f, const Layout& l, std::uint64_t start, OnMessage&& on_message) {
+    std::deque<std::pair<std::uint64_t, std::uint64_t>> pending;  // chunks: address, length
     bool v2 = false, creation_order = false;
     const std::optional<Bytes> head = f.read(start, 4);
     if (!head) return {};
@@ -244,17 +263,19 @@ Check check_attribute(std::int64_t loc, const std::string& object, const std::st
         return {};
     }
 
-    Check out;
     bool first_block = true;
-    int number = 0;  // attribute messages met
     for (int n = 0; n < max_chunks && !pending.empty(); ++n) {
         const auto [at, length] = pending.front();
         pending.pop_front();
+        if (at > f.size() || length > f.size() - at)
+            return fmt::format("is damaged: its object header at {} claims a {}-byte chunk at {}, past the end of "
+                               "the file ({} bytes)",
+                               start - l.base, length, at - l.base, f.size());
         const std::optional<Bytes> b = f.read(at, length);
-        if (!b) return out;
+        if (!b) return {};
         std::size_t pos = 0, end = b->size();
         if (v2 && !first_block) {  // "OCHK", the messages, a checksum
-            if (end < 8 || std::memcmp(b->data(), "OCHK", 4) != 0) return out;
+            if (end < 8 || std::memcmp(b->data(), "OCHK", 4) != 0) return {};
             pos = 4;
             end -= 4;
         }
@@ -267,40 +288,167 @@ Check check_attribute(std::int64_t loc, const std::string& object, const std::st
             const unsigned flags = v2 ? m[3] : m[4];
             const std::size_t data = pos + message_head;
             if (data + size > end) break;  // a version-2 chunk's gap, or damage
-            if (type == 0x10 && size >= l->sizeof_addr + l->sizeof_size)
-                pending.emplace_back(l->base + le(b->data() + data, l->sizeof_addr),
-                                     le(b->data() + data + l->sizeof_addr, l->sizeof_size));
-            if (type == 0x0C) {
-                ++number;
-                const Attribute a = parse_attribute(b->data() + data, size, flags, name, *l);
-                if (!a.damage.empty())
-                    return {fmt::format("is damaged: attribute message {} of the object's header: {}", number,
-                                        a.damage),
-                            std::nullopt};
-                if (a.named && a.vlen && a.data_size >= 4 + l->sizeof_addr + 4) {
-                    out.length = static_cast<std::uint32_t>(le(a.data, 4));
-                    const std::string heap = heap_damage(f, *l, a.data);
-                    if (!heap.empty()) return {"is damaged: " + heap, std::nullopt};
-                }
+            if (type == 0x10) {
+                if (size < l.sizeof_addr + l.sizeof_size)
+                    return fmt::format("is damaged: a continuation message of its object header at {} holds {} "
+                                       "bytes, less than an address and a length",
+                                       start - l.base, size);
+                pending.emplace_back(l.base + le(b->data() + data, l.sizeof_addr),
+                                     le(b->data() + data + l.sizeof_addr, l.sizeof_size));
             }
+            if (type == 0x11) {  // a symbol table: a B-tree and the local heap of the group's names
+                std::string damage = local_heap_damage(f, l, b->data() + data, size);
+                if (!damage.empty()) return damage;
+            }
+            std::string damage = on_message(type, flags, b->data() + data, size);
+            if (!damage.empty()) return damage;
             pos = data + size;
         }
     }
-    return out;
+    return {};
 }
 
-Check check_vlen_at(std::int64_t loc, std::uint64_t at, const std::filesystem::path& file) {
+// The layout of a file not yet open: the first superblock (at 0, 512, 1024,
+// ...: section II.A), its sizes, and the address of the root group's object
+// header (versions 0 and 1: in the root's symbol-table entry; 2 and 3: a field).
+struct Superblock {
+    Layout layout;
+    std::uint64_t root = 0;
+};
+
+std::optional<Superblock> superblock_of(const RawFile& f) {
+    static constexpr unsigned char signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+    for (std::uint64_t at = 0; at + 64 <= f.size(); at = at == 0 ? 512 : 2 * at) {
+        const std::optional<Bytes> b = f.read(at, 96, true);
+        if (!b || b->size() < 16 || std::memcmp(b->data(), signature, 8) != 0) continue;
+        const unsigned char* p = b->data();
+        Superblock s;
+        s.layout.base = at;
+        const unsigned version = p[8];
+        std::size_t fields = 0;  // the base address, then three more addresses, then the root
+        if (version <= 1) {
+            s.layout.sizeof_addr = p[13];
+            s.layout.sizeof_size = p[14];
+            fields = version == 0 ? 24 : 28;
+        } else if (version <= 3) {
+            s.layout.sizeof_addr = p[9];
+            s.layout.sizeof_size = p[10];
+            fields = 12;
+        } else {
+            return std::nullopt;
+        }
+        const std::size_t a = s.layout.sizeof_addr;
+        if (a < 2 || a > 8 || s.layout.sizeof_size < 2 || s.layout.sizeof_size > 8) return std::nullopt;
+        // Versions 0 and 1: four addresses, then the entry's link-name offset.
+        const std::size_t root = version <= 1 ? fields + 4 * a + s.layout.sizeof_size : fields + 3 * a;
+        if (root + a > b->size()) return std::nullopt;
+        s.root = le(p + root, a);
+        return s;
+    }
+    return std::nullopt;
+}
+
+}  // namespace
+
+Check check_root(const std::filesystem::path& file) {
+    const RawFile f(file);
+    if (!f.ok()) return {};
+    const std::optional<Superblock> s = superblock_of(f);
+    if (!s) return {};
+    return {walk_header(f, s->layout, s->layout.base + s->root,
+                        [](unsigned, unsigned, const unsigned char*, std::size_t) { return std::string(); }),
+            std::nullopt};
+}
+
+Check check_link(std::int64_t loc, const std::string& path, const std::filesystem::path& file) {
     const std::optional<Layout> l = layout_of(loc);
     const RawFile f(file);
     if (!l || !f.ok()) {
         H5Eclear2(H5E_DEFAULT);
         return {};
     }
-    const std::optional<Bytes> d = f.read(at, 4 + l->sizeof_addr + 4);
-    if (!d) return {};
+    for (std::size_t pos = 0;;) {  // each object on the way, before HDF5 traverses it
+        const std::size_t slash = path.find('/', pos);
+        const std::string prefix = path.substr(0, slash);
+        H5L_info_t link{};
+        if (H5Lget_info(loc, prefix.c_str(), &link, H5P_DEFAULT) < 0 || link.type != H5L_TYPE_HARD ||
+            link.u.address == HADDR_UNDEF) {
+            H5Eclear2(H5E_DEFAULT);
+            return {};  // a missing link is HDF5's to report; soft and external links are not followed here
+        }
+        std::string damage = walk_header(f, *l, l->base + link.u.address,
+                                         [](unsigned, unsigned, const unsigned char*, std::size_t) { return std::string(); });
+        if (!damage.empty()) return {std::move(damage), std::nullopt};
+        if (slash == std::string::npos) return {};
+        pos = slash + 1;
+    }
+}
+
+Check check_attribute(std::int64_t loc, const std::string& object, const std::string& name,
+                      const std::filesystem::path& file) {
+    if (object != ".") {  // H5Oget_info reads the member's header
+        Check member = check_link(loc, object, file);
+        if (!member.damage.empty()) return member;
+    }
+    H5O_info_t info{};
+    if (H5Oget_info_by_name2(loc, object.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+        H5Eclear2(H5E_DEFAULT);
+        return {};
+    }
+    const std::optional<Layout> l = layout_of(loc);
+    const RawFile f(file);
+    if (!l || !f.ok() || info.addr == HADDR_UNDEF) {
+        H5Eclear2(H5E_DEFAULT);
+        return {};
+    }
     Check out;
-    out.length = static_cast<std::uint32_t>(le(d->data(), 4));
-    const std::string heap = heap_damage(f, *l, d->data());
+    int number = 0;  // attribute messages met
+    out.damage = walk_header(f, *l, l->base + info.addr,
+                             [&](unsigned type, unsigned flags, const unsigned char* m, std::size_t size) {
+                                 if (type != 0x0C) return std::string();
+                                 ++number;
+                                 const Attribute a = parse_attribute(m, size, flags, name, *l);
+                                 if (!a.damage.empty())
+                                     return fmt::format("is damaged: attribute message {} of the object's header: {}",
+                                                        number, a.damage);
+                                 if (a.named && a.vlen && a.data_size >= 4 + l->sizeof_addr + 4) {
+                                     out.length = static_cast<std::uint32_t>(le(a.data, 4));
+                                     const std::string heap = heap_damage(f, *l, a.data);
+                                     if (!heap.empty()) return "is damaged: " + heap;
+                                 }
+                                 return std::string();
+                             });
+    if (!out.damage.empty()) out.length.reset();
+    return out;
+}
+
+Check check_vlen_dataset(std::int64_t dataset, const std::filesystem::path& file) {
+    H5O_info_t info{};
+    const std::optional<Layout> l = layout_of(dataset);
+    const RawFile f(file);
+    if (!l || !f.ok() || H5Oget_info2(dataset, &info, H5O_INFO_BASIC) < 0 || info.addr == HADDR_UNDEF) {
+        H5Eclear2(H5E_DEFAULT);
+        return {};
+    }
+    // The datatype message, and the raw data's place from the layout message
+    // (version 3, section IV.A.2.i): inside it when compact, at an address
+    // when contiguous. Chunked strings are not walked.
+    const std::size_t descriptor = 4 + l->sizeof_addr + 4;
+    std::optional<Bytes> raw;
+    std::string damage = walk_header(f, *l, l->base + info.addr,
+                                     [&](unsigned type, unsigned, const unsigned char* m, std::size_t size) {
+                                         if (type == 0x03) return string_type_damage(m, size);
+                                         if (type != 0x08 || size < 2 || m[0] != 3) return std::string();
+                                         if (m[1] == 0 && size >= 4 + descriptor) raw = Bytes(m + 4, m + 4 + descriptor);
+                                         if (m[1] == 1 && size >= 2 + l->sizeof_addr)
+                                             raw = f.read(l->base + le(m + 2, l->sizeof_addr), descriptor);
+                                         return std::string();
+                                     });
+    if (!damage.empty()) return {std::move(damage), std::nullopt};
+    if (!raw) return {};
+    Check out;
+    out.length = static_cast<std::uint32_t>(le(raw->data(), 4));
+    const std::string heap = heap_damage(f, *l, raw->data());
     if (!heap.empty()) out.damage = "is damaged: " + heap;
     return out;
 }

@@ -16,6 +16,15 @@ struct Check {
     std::optional<std::uint32_t> length;  // the stored length of a variable-length value
 };
 
+// Before H5Fopen: the root group's object header (found through the
+// superblock), whose chunks HDF5 allocates as large as they claim to be
+// before it finds that they pass the end of the file.
+[[nodiscard]] Check check_root(const std::filesystem::path& file);
+
+// Before HDF5 opens `path` below `loc` (a relative path): the object header
+// of each hard link on the way, as check_root.
+[[nodiscard]] Check check_link(std::int64_t loc, const std::string& path, const std::filesystem::path& file);
+
 // Before the attribute `name` of the object `object` ("." for `loc` itself)
 // is opened: HDF5 decodes every attribute message of the object's header to
 // find it, so each must be whole (its name, datatype and dataspace inside the
@@ -27,9 +36,11 @@ struct Check {
 [[nodiscard]] Check check_attribute(std::int64_t loc, const std::string& object, const std::string& name,
                                     const std::filesystem::path& file);
 
-// The variable-length value whose raw descriptor (a 4-byte length, a global
-// heap address and an index) lies at the absolute file offset `at`, as a
-// contiguous dataset's raw data do: its length, and its heap object as above.
-[[nodiscard]] Check check_vlen_at(std::int64_t loc, std::uint64_t at, const std::filesystem::path& file);
+// Before a scalar variable-length string dataset is read: its characters one
+// byte each, and its value's stored length and heap object as above, from
+// the raw data's descriptor (a 4-byte length, a global heap address and an
+// index), found through the header's layout message (compact or contiguous;
+// chunked storage is not walked).
+[[nodiscard]] Check check_vlen_dataset(std::int64_t dataset, const std::filesystem::path& file);
 
 }  // namespace shearcell::h5::raw

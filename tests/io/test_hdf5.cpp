@@ -547,3 +547,99 @@ TEST_CASE("h5 layer: a damaged attribute message or global heap object is refuse
         CHECK(f.root().read_string("text") == text);
     }
 }
+
+// More of the run-file fuzzer's findings in HDF5 1.10 (notes/reliability.md):
+// it allocates an object header's chunk as large as the header claims before
+// it finds the chunk past the end of the file (4-8 GB at H5Fopen); it decodes
+// a continuation's address and length from whatever follows a continuation
+// message too short to hold them; and it converts a string through a buffer
+// of its length times its characters' size, which a damaged base type makes
+// megabytes per character; and it allocates a group's local heap as large as
+// the heap claims. Each is refused with the damage named.
+TEST_CASE("h5 layer: a damaged object header or string type is refused before HDF5 reads it", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_damaged_header");
+    const std::string label(37, 'L'), text(41, 'T');
+    const fs::path good = dir / "good.h5";
+    {
+        File f(good, File::Mode::create_truncate);
+        // Enough attributes that the root's header has a continuation block.
+        for (int i = 0; i < 24; ++i) f.root().set_attr("a" + std::to_string(i), std::string(20, 'x'));
+        f.root().set_attr("label", label);
+        f.root().write_string("text", text);
+        f.root().create_group("g").set_attr("n", 3.0);
+        f.root().set_attr_of("g", "unit", "m");
+    }
+    const std::string bytes = shearcell::test::file_bytes(good);
+    std::uint64_t group_at = 0;  // the address of g's object header
+    {
+        const File f(good, File::Mode::read_only);
+        CHECK(f.root().attr_string("label") == label);
+        CHECK(f.root().read_string("text") == text);
+        CHECK(f.root().open_group("g").attr_double("n") == 3.0);
+        H5L_info_t link{};
+        REQUIRE(H5Lget_info(f.root().id(), "g", &link, H5P_DEFAULT) >= 0);
+        group_at = link.u.address;
+    }
+    const auto damaged = [&](const std::string& name, const auto& edit) {
+        std::string b = bytes;
+        edit(b);
+        const fs::path p = dir / name;
+        write_bytes(p, b);
+        return p;
+    };
+    using shearcell::h5::Group;
+    const auto nothing = [](const Group&) { return 0; };
+
+    // Our files have a version-0 superblock, whose root entry holds the root
+    // header's address at byte 64; version-1 headers give their first
+    // chunk's size at byte 8 (the file format, sections II.A and IV.A.1.a).
+    REQUIRE(bytes[8] == 0);
+    std::uint64_t root_at = 0;
+    std::memcpy(&root_at, bytes.data() + 64, 8);
+    REQUIRE(bytes.at(root_at) == 1);
+    const std::uint32_t huge = 1U << 31;
+    const fs::path root = damaged("root.h5", [&](std::string& b) { std::memcpy(b.data() + root_at + 8, &huge, 4); });
+    CHECK(refusal(root, nothing).find("claims a 2147483648-byte chunk") != std::string::npos);
+    REQUIRE(bytes.at(group_at) == 1);
+    const fs::path group = damaged("group.h5", [&](std::string& b) { std::memcpy(b.data() + group_at + 8, &huge, 4); });
+    CHECK(refusal(group, [](const Group& g) { return g.open_group("g").attr_double("n"); })
+              .find("claims a 2147483648-byte chunk") != std::string::npos);
+    CHECK(refusal(group, [](const Group& g) { return g.attr_string_of("g", "unit"); })
+              .find("claims a 2147483648-byte chunk") != std::string::npos);
+
+    // Every group's local heap (its members' names: "HEAP", a version, 3
+    // reserved bytes, then the data segment's size, section III.D) claims 2 GB.
+    const fs::path heaps = damaged("heaps.h5", [&](std::string& b) {
+        const std::uint64_t claim = huge;
+        int n = 0;
+        for (std::size_t at = b.find("HEAP"); at != std::string::npos; at = b.find("HEAP", at + 4), ++n)
+            std::memcpy(b.data() + at + 8, &claim, 8);
+        REQUIRE(n >= 2);  // the root's and g's
+    });
+    CHECK(refusal(heaps, nothing).find("the local heap at") != std::string::npos);
+
+    // The root's continuation message (type 0x10, 16 bytes of an address and
+    // a length, in a version-1 message header) says it holds none.
+    std::uint32_t chunk = 0;
+    std::memcpy(&chunk, bytes.data() + root_at + 8, 4);
+    const std::size_t cont = bytes.find(std::string("\x10\0\x10\0", 4), root_at + 16);
+    REQUIRE(cont < root_at + 16 + chunk);
+    const fs::path short_cont = damaged("continuation.h5", [&](std::string& b) { b[cont + 2] = 0; });
+    CHECK(refusal(short_cont, nothing).find("a continuation message of its object header") != std::string::npos);
+
+    // The strings' datatype: a variable-length (class 9, version 1) string of
+    // 16 bytes per value, whose base type's size (bytes 12-15) is 1.
+    const std::string vlen_string("\x19\x01", 2);
+    std::vector<std::size_t> types;
+    for (std::size_t at = bytes.find(vlen_string); at != std::string::npos; at = bytes.find(vlen_string, at + 1))
+        if (bytes.compare(at + 4, 4, std::string("\x10\0\0\0", 4)) == 0 && bytes[at + 12] == 1) types.push_back(at);
+    REQUIRE(types.size() >= 2);  // the attributes' and the dataset's
+    const fs::path wide = damaged("wide.h5", [&](std::string& b) {
+        const std::uint32_t mega = 1U << 20;
+        for (const std::size_t at : types) std::memcpy(b.data() + at + 12, &mega, 4);
+    });
+    CHECK(refusal(wide, [](const Group& g) { return g.attr_string("label"); }).find("1048576-byte characters") !=
+          std::string::npos);
+    CHECK(refusal(wide, [](const Group& g) { return g.read_string("text"); }).find("1048576-byte characters") !=
+          std::string::npos);
+}

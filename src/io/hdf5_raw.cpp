@@ -68,14 +68,18 @@ struct Layout {
     std::size_t sizeof_addr = 8, sizeof_size = 8;
 };
 
+// Only for a file open read-only: one open for writing is one of ours (new,
+// or a copy of a checkpoint already read read-only), and its bytes on disk
+// lag what HDF5 holds in memory until it is flushed.
 std::optional<Layout> layout_of(hid_t loc) {
     const hid_t file = H5Iget_file_id(loc);
     if (file < 0) return std::nullopt;
+    unsigned intent = 0;
     const hid_t fcpl = H5Fget_create_plist(file);
     Layout l;
     hsize_t userblock = 0;
-    const bool ok = fcpl >= 0 && H5Pget_userblock(fcpl, &userblock) >= 0 &&
-                    H5Pget_sizes(fcpl, &l.sizeof_addr, &l.sizeof_size) >= 0;
+    const bool ok = fcpl >= 0 && H5Fget_intent(file, &intent) >= 0 && (intent & H5F_ACC_RDWR) == 0 &&
+                    H5Pget_userblock(fcpl, &userblock) >= 0 && H5Pget_sizes(fcpl, &l.sizeof_addr, &l.sizeof_size) >= 0;
     if (fcpl >= 0) H5Pclose(fcpl);
     H5Fclose(file);
     if (!ok || l.sizeof_addr < 2 || l.sizeof_addr > 8 || l.sizeof_size < 2 || l.sizeof_size > 8) return std::nullopt;

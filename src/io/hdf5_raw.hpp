@@ -4,6 +4,8 @@
 // buffers (found by fuzzing; notes/reliability.md). Where a layout is one
 // these walks do not follow (a shared or densely stored attribute, a header
 // or heap they cannot parse) they report nothing, and HDF5 reads as before.
+// They check files open read-only; a file open for writing is one of ours,
+// whose bytes on disk lag HDF5's until it is flushed.
 #include <cstdint>
 #include <filesystem>
 #include <optional>

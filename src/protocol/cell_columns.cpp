@@ -12,6 +12,10 @@ namespace {
 using S = CellRowSample;
 
 double ledger(const S& s, double EnergyLedger::*field) { return s.engine.ledger().*field; }
+double residual_per_drag(const S& s) {
+    const double drag = s.engine.ledger().drag_dissipated - s.drag_before;
+    return drag > 0.0 ? (s.engine.ledger().residual() - s.residual_before) / drag : 0.0;
+}
 double peak_of(const S& s, ContactKind kind) { return s.overlaps.by_kind[static_cast<std::size_t>(kind)].overlap; }
 
 // A summary value of the row's analysis by name. A mean over no defined grain
@@ -47,6 +51,10 @@ std::vector<CellColumn> cell_columns(const Config& cfg) {
          "kinetic energy removed by FIRE in relax phases (scene.cell.relax_method = \"fire\"); a sink of the ledger",
          [](const S& s) { return ledger(s, &EnergyLedger::quenched); }},
         {"ledger_residual", "J", "as for box runs, quenched included", [](const S& s) { return s.engine.ledger().residual(); }},
+        {"residual_per_drag", "1",
+         "the ledger residual's change since the previous row over the drag dissipated in that interval: the "
+         "discretization error of the interval's energy balance, relative (0 where nothing was dissipated, b = 0)",
+         [](const S& s) { return residual_per_drag(s); }},
         {"max_overlap", "d", "largest delta over contacts between grains at the row's time (a cycle end, theta = 0)",
          [](const S& s) { return s.engine.contacts().max_overlap; }},
         {"mean_overlap", "d", "mean delta over contacts, at the row's time", [](const S& s) { return s.engine.contacts().mean_overlap(); }},

@@ -91,6 +91,11 @@ private:
             fmt::print("containment: all {} free grains inside the cell at every row\n", n_free);
         else
             fmt::print("containment: only {} of {} free grains inside the cell at some row\n", fewest_inside_, n_free);
+        const EnergyLedger& l = engine_->ledger();
+        fmt::print("ledger: residual {:.3g} J against {:.3g} J dissipated by drag since the cut ({:.3g}); the largest "
+                   "residual_per_drag of a row after the first cycle{}: {:.3g}\n",
+                   l.residual(), l.drag_dissipated, l.drag_dissipated > 0.0 ? l.residual() / l.drag_dissipated : 0.0,
+                   control_.resume ? " run by this process" : "", worst_residual_per_drag_);
         fmt::print("backstops: {}\n", !cc_.backstops ? std::string("off")
                                     : fmt::format("{} free grains ever touched one", drive_->backstop_touched().size()));
         fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
@@ -405,8 +410,16 @@ private:
         if (cfg_.analysis.enabled) summary = analysis::summary(analyze());
         const CellRowSample sample{*engine_, *drive_, q, cycle >= 0.0 ? cycle : static_cast<double>(cycle_),
                                    occupied_fraction(*engine_, geo_, *kin_, q), w, ws, inside,
-                                   cfg_.analysis.enabled ? &summary : nullptr, rate};
+                                   cfg_.analysis.enabled ? &summary : nullptr, rate, row_ledger_.residual,
+                                   row_ledger_.drag};
         out_.append_row(sample_row(columns_, sample));
+        const EnergyLedger& l = engine_->ledger();
+        if (shearing_ || cycle_ > 0) {  // the shear cycles' balance, for the summary line
+            const double drag = l.drag_dissipated - row_ledger_.drag;
+            const double rel = drag > 0.0 ? std::abs(l.residual() - row_ledger_.residual) / drag : 0.0;
+            worst_residual_per_drag_ = std::max(worst_residual_per_drag_, rel);
+        }
+        row_ledger_ = {l.residual(), l.drag_dissipated};
     }
 
     // The analysis of the current state, computed once per step index (rows
@@ -552,6 +565,10 @@ private:
         monitor_.restore(c.overlaps);
         last_sample_step_ = c.engine.step;
         cycle_ = c.cycle;
+        if (c.rows > 0) {  // residual_per_drag goes on from the checkpoint's last row
+            const h5::Group ts = out_.root().open_group("timeseries");
+            row_ledger_ = {ts.read_doubles("ledger_residual").back(), ts.read_doubles("drag_dissipated").back()};
+        }
         fmt::print("resume: cycle {}, step {} (t = {:.6g} s), phase {} of {}\n", cycle_, engine_->step_index(),
                    engine_->time(), c.phase + 1, cc_.phases.size());
     }
@@ -601,6 +618,11 @@ private:
     std::int64_t sample_steps_;            // steps between the monitor's samples
     std::int64_t last_sample_step_ = -1;   // the step of its last sample
     OverlapMonitor::Window last_row_;      // the figures of the last row
+    struct RowLedger {
+        double residual = 0.0, drag = 0.0;  // J
+    };
+    RowLedger row_ledger_;                 // the ledger at the last row (residual_per_drag)
+    double worst_residual_per_drag_ = 0.0; // the largest |residual_per_drag| of this process's shear rows
     bool shearing_ = false;                // within a shear cycle (for a failure's cycle)
     std::int64_t cycle_start_step_ = 0;    // the step that cycle began at
 };

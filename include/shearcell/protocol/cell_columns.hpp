@@ -27,6 +27,9 @@ struct CellRowSample {
     std::size_t free_inside;                          // free grains within the walls' outer faces
     const std::vector<analysis::SummaryValue>* analysis;  // analysis::summary of the row's state; null without analysis
     double grain_steps_per_s;                         // 1/s, throughput of the last cycle
+    // The ledger's residual and drag dissipation at the previous row (0 for the
+    // first: the ledger starts at the cut cell), J.
+    double residual_before = 0.0, drag_before = 0.0;
 };
 
 using CellColumn = Observable<CellRowSample>;

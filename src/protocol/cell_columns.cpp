@@ -123,6 +123,21 @@ std::vector<CellColumn> cell_columns(const Config& cfg) {
                          [name](const S& s) { return summary_value(s, name); }});
         }
     }
+    if (cfg.scene.cell.error_check_every > 0) {
+        c.push_back({"error_cycle", "1",
+                     "(scene.cell.error_check_every) the cycle whose start the last error check reran (0: none yet)",
+                     [](const S& s) { return s.error_check.cycle; }});
+        c.push_back({"error_dx", "d",
+                     "its estimate of the position error at 1/60 cycle: max over free grains of |x(dt) - x(dt/2)| "
+                     "x 4/3 (Richardson, order 2)",
+                     [](const S& s) { return s.error_check.dx; }});
+        c.push_back({"error_dphi", "1", "the same for phi_occupied: |phi(dt) - phi(dt/2)| x 4/3",
+                     [](const S& s) { return s.error_check.dphi; }});
+        c.push_back({"error_order", "1",
+                     "log2 of max|x(dt) - x(dt/2)| / max|x(dt/2) - x(dt/4)|: about 2 when dt is in the asymptotic "
+                     "range, so that error_dx can be trusted",
+                     [](const S& s) { return s.error_check.order; }});
+    }
     c.push_back({"grain_steps_per_s", "1/s", "throughput of the last cycle (0 in a failed run's last row)",
                  [](const S& s) { return s.grain_steps_per_s; }});
     return c;

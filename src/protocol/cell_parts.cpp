@@ -75,6 +75,10 @@ EngineSettings check_cell_config(const Config& cfg) {
                                      "\"cvode-bdf\": the bottom wall is then a state of the whole implicit system; "
                                      "leave it at \"cvode-bdf\"",
                                      cfg.source.string(), to_string(cfg.scene.cell.wall_method)));
+    if (cfg.integrator.method == IntegratorMethod::cvode_bdf && cfg.scene.cell.error_check_every > 0)
+        throw InputError(fmt::format("{}: scene.cell.error_check_every needs integrator.method = \"verlet\": "
+                                     "cvode-bdf chooses its own steps within time.dt, to its tolerances",
+                                     cfg.source.string()));
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
     (void)cell_geometry(cfg);

@@ -28,6 +28,7 @@
 #include <fmt/format.h>
 #include <numbers>
 #include <memory>
+#include <numeric>
 #include <optional>
 
 namespace shearcell {
@@ -96,6 +97,11 @@ private:
                    "residual_per_drag of a row after the first cycle{}: {:.3g}\n",
                    l.residual(), l.drag_dissipated, l.drag_dissipated > 0.0 ? l.residual() / l.drag_dissipated : 0.0,
                    control_.resume ? " run by this process" : "", worst_residual_per_drag_);
+        if (cc_.error_check_every > 0)
+            fmt::print("error checks: {}{}, at 1/60 cycle from a cycle's start: positions up to {:.3g} d, "
+                       "phi_occupied up to {:.3g} (the last observed order {:.2f}; error_* columns)\n",
+                       error_checks_, control_.resume ? " by this process" : "", worst_error_dx_, worst_error_dphi_,
+                       error_check_.order);
         fmt::print("backstops: {}\n", !cc_.backstops ? std::string("off")
                                     : fmt::format("{} free grains ever touched one", drive_->backstop_touched().size()));
         fmt::print("cell run: {:.1f} s in all\n", std::chrono::duration<double>(Clock::now() - t0).count());
@@ -214,6 +220,7 @@ private:
             shearing_ = true;
             cycle_start_step_ = engine_->step_index();
             cycles_left_ = cycles - c + 1 + shear_cycles_after(phase);
+            if (cc_.error_check_every > 0 && (cycle_ + 1) % cc_.error_check_every == 0) error_check();
             advance(cc_.steps_per_cycle, where("shear"));
             ++cycle_;
             shearing_ = false;
@@ -279,6 +286,63 @@ private:
         fmt::print("relax: at rest at step {}\n", engine_->step_index());
         row(0.0);
         return end_of_phase(phase + 1);
+    }
+
+    // The discretization error at this cycle's start (scene.cell.error_check_every):
+    // copies of the state, each with its own drive and a fresh wall as at every
+    // cycle's start (so the copy at dt repeats the run's own steps), stepped
+    // over 1/60 cycle (the timestep study's horizon, short of the chaotic
+    // divergence) at dt, dt/2 and dt/4. The run itself is not touched.
+    void error_check() {
+        const std::int64_t horizon = std::max<std::int64_t>(1, cc_.steps_per_cycle / 60);
+        struct End {
+            Eigen::Matrix3Xd x;  // m, in the copy's grain order
+            std::vector<std::int64_t> id;
+            double phi = 0.0;
+        };
+        const auto copy_run = [&](int halvings) {
+            const std::shared_ptr<CellDrive> drive = make_cell_drive(cfg_, cut_, *kin_, cfg_.material);
+            drive->set_shear(drive_->shear(), drive_->shear_start());
+            drive->set_load(make_wall(drive_->wall()->time(), drive_->wall()->state()), BottomLoad{ramp_, weight_});
+            EngineSettings es = es_;
+            es.dt = std::ldexp(es_.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
+            EngineState state = engine_->state();
+            state.step <<= halvings;
+            Engine e(cell_scene(cfg_, geo_, *kin_, engine_->grains()), es, drive, state);
+            e.run(horizon << halvings);
+            return End{e.grains().x, e.grains().id, occupied_fraction(e, geo_, *kin_, drive->state(e.time()))};
+        };
+        const End a = copy_run(0), b = copy_run(1), c = copy_run(2);
+        const Grains& g = engine_->grains();
+        const double d = cfg_.material.diameter;
+        // The copies' grains in one order: by id (a list build may reorder them).
+        const auto by_id = [&](const End& e) {
+            std::vector<Eigen::Index> at(e.id.size());
+            std::iota(at.begin(), at.end(), Eigen::Index{0});
+            std::sort(at.begin(), at.end(), [&](Eigen::Index i, Eigen::Index j) { return e.id[i] < e.id[j]; });
+            Eigen::Matrix3Xd x(3, static_cast<Eigen::Index>(at.size()));
+            for (std::size_t k = 0; k < at.size(); ++k) x.col(static_cast<Eigen::Index>(k)) = e.x.col(at[k]);
+            return x;
+        };
+        const Eigen::Matrix3Xd xa = by_id(a), xb = by_id(b), xc = by_id(c);
+        std::vector<std::int64_t> ids = a.id;
+        std::sort(ids.begin(), ids.end());
+        std::vector<bool> free_by_rank(ids.size(), false);
+        for (std::size_t i = 0; i < g.id.size(); ++i)
+            if (g.role[i] == Role::free)
+                free_by_rank[static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), g.id[i]) - ids.begin())] =
+                    true;
+        double ab = 0.0, bc = 0.0;
+        for (Eigen::Index k = 0; k < xa.cols(); ++k) {
+            if (!free_by_rank[static_cast<std::size_t>(k)]) continue;
+            ab = std::max(ab, (xa.col(k) - xb.col(k)).norm());
+            bc = std::max(bc, (xb.col(k) - xc.col(k)).norm());
+        }
+        error_check_ = {static_cast<double>(cycle_ + 1), 4.0 / 3.0 * ab / d, 4.0 / 3.0 * std::abs(a.phi - b.phi),
+                        ab > 0.0 && bc > 0.0 ? std::log2(ab / bc) : 0.0};
+        worst_error_dx_ = std::max(worst_error_dx_, error_check_.dx);
+        worst_error_dphi_ = std::max(worst_error_dphi_, error_check_.dphi);
+        ++error_checks_;
     }
 
     // Steps n times, the overlap monitor sampling every sample_steps_ steps and at the end.
@@ -411,7 +475,7 @@ private:
         const CellRowSample sample{*engine_, *drive_, q, cycle >= 0.0 ? cycle : static_cast<double>(cycle_),
                                    occupied_fraction(*engine_, geo_, *kin_, q), w, ws, inside,
                                    cfg_.analysis.enabled ? &summary : nullptr, rate, row_ledger_.residual,
-                                   row_ledger_.drag};
+                                   row_ledger_.drag, error_check_};
         out_.append_row(sample_row(columns_, sample));
         const EnergyLedger& l = engine_->ledger();
         if (shearing_ || cycle_ > 0) {  // the shear cycles' balance, for the summary line
@@ -568,6 +632,9 @@ private:
         if (c.rows > 0) {  // residual_per_drag goes on from the checkpoint's last row
             const h5::Group ts = out_.root().open_group("timeseries");
             row_ledger_ = {ts.read_doubles("ledger_residual").back(), ts.read_doubles("drag_dissipated").back()};
+            if (cc_.error_check_every > 0)  // the last check's figures go on into the next rows
+                error_check_ = {ts.read_doubles("error_cycle").back(), ts.read_doubles("error_dx").back(),
+                                ts.read_doubles("error_dphi").back(), ts.read_doubles("error_order").back()};
         }
         fmt::print("resume: cycle {}, step {} (t = {:.6g} s), phase {} of {}\n", cycle_, engine_->step_index(),
                    engine_->time(), c.phase + 1, cc_.phases.size());
@@ -623,6 +690,9 @@ private:
     };
     RowLedger row_ledger_;                 // the ledger at the last row (residual_per_drag)
     double worst_residual_per_drag_ = 0.0; // the largest |residual_per_drag| of this process's shear rows
+    ErrorCheck error_check_;               // the last error check (scene.cell.error_check_every)
+    int error_checks_ = 0;                 // checks made by this process
+    double worst_error_dx_ = 0.0, worst_error_dphi_ = 0.0;  // their largest estimates
     bool shearing_ = false;                // within a shear cycle (for a failure's cycle)
     std::int64_t cycle_start_step_ = 0;    // the step that cycle began at
 };

@@ -5,6 +5,7 @@
 // the energy study's order 2.01 with the paper's drag), so the column is a
 // relative error that a production run carries in every row.
 #include "shearcell/app/commands.hpp"
+#include "shearcell/io/hdf5_file.hpp"
 #include "support/run_files.hpp"
 #include "support/tolerance.hpp"
 
@@ -55,4 +56,50 @@ TEST_CASE("a cell run's residual_per_drag is each interval's residual over its d
     INFO("residual_per_drag " << a["residual_per_drag"][1] << " at dt, " << b["residual_per_drag"][1] << " at dt/2");
     CHECK(ratio > 2.5);
     CHECK(ratio < 10.0);
+}
+
+// scene.cell.error_check_every: copies of a cycle's start stepped over 1/60
+// cycle at dt, dt/2 and dt/4. The run itself must not change (every column
+// and frame the same to the bit), and the copies must show the scheme's
+// order 2 (the timestep study's 2.02 at this horizon), or the Richardson
+// estimate error_dx = (4/3) |x(dt) - x(dt/2)| is not the error of x(dt).
+TEST_CASE("a cell run's error checks leave the run unchanged and see order 2", "[protocol][cell][ledger]") {
+    const fs::path dir = test::scratch_dir("cell_error_check");
+    const std::string base = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 4.0\nseed = 1\namplitude = 0.1\n"
+                             "omega = 31.41592653589793\nsteps_per_cycle = 4560\ncycles = 3\ncheckpoint_every = 0\n"
+                             "frame_every = 3\n";
+    RunOptions plain, checked;
+    plain.config = test::write_file(dir / "plain.toml", base + "[analysis]\nenabled = false\n");
+    plain.out = dir / "plain";
+    checked.config = test::write_file(dir / "checked.toml", base + "error_check_every = 1\n[analysis]\nenabled = false\n");
+    checked.out = dir / "checked";
+    REQUIRE(run_command(plain) == 0);
+    REQUIRE(run_command(checked) == 0);
+    const test::Series a = test::read_series(plain.out / "run.h5"), b = test::read_series(checked.out / "run.h5");
+    REQUIRE(a.rows() == 4);
+    REQUIRE(b.rows() == 4);
+    for (const std::string& n : a.names) {
+        if (n == "grain_steps_per_s") continue;
+        INFO(n);
+        CHECK(a[n] == b[n]);
+    }
+    {
+        const h5::File fa(plain.out / "run.h5", h5::File::Mode::read_only);
+        const h5::File fb(checked.out / "run.h5", h5::File::Mode::read_only);
+        for (const char* d : {"frames/cycle_3/position", "frames/cycle_3/velocity", "frames/final/position"}) {
+            INFO(d);
+            CHECK(fa.root().read_doubles(d) == fb.root().read_doubles(d));
+        }
+    }
+    CHECK(b["error_cycle"] == std::vector<double>{0, 1, 2, 3});
+    for (std::size_t r = 1; r < b.rows(); ++r) {
+        INFO("row " << r << ": error_dx " << b["error_dx"][r] << " d, order " << b["error_order"][r]);
+        CHECK(b["error_order"][r] > 1.8);
+        CHECK(b["error_order"][r] < 2.2);
+        // At the paper's dt the position error at this horizon is far below the
+        // overlap scale P d / k = 4.4e-3 d (the timestep study: 6.2e-4 d, L = 8 d).
+        CHECK(b["error_dx"][r] > 0.0);
+        CHECK(b["error_dx"][r] < 1e-3);
+        CHECK(b["error_dphi"][r] < 1e-5);
+    }
 }

@@ -29,7 +29,10 @@ using Catch::Matchers::Contains;
 namespace {
 
 // Four cycles at A = 0.1 with a checkpoint after each, frames every 2.
-const std::string four_cycles = test::small_cell + "amplitude = 0.1\ncycles = 4\ncheckpoint_every = 1\nframe_every = 2\n";
+// Error checks every second cycle: the rows after a resume carry the last
+// check's figures from before it (the columns compared below).
+const std::string four_cycles =
+    test::small_cell + "amplitude = 0.1\ncycles = 4\ncheckpoint_every = 1\nframe_every = 2\nerror_check_every = 2\n";
 
 RunOptions options(const fs::path& config, const fs::path& out) {
     RunOptions o;

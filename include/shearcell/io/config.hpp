@@ -94,6 +94,7 @@ struct CellSceneConfig {
     std::int64_t frame_every = 0;         // cycles between frames "cycle_N" (0: only the final frame)
     std::int64_t sample_every = 1;        // cycles between time-series rows (and at each phase's end)
     std::int64_t checkpoint_every = 10;   // cycles between checkpoints (and at each phase's end); 0: none
+    std::int64_t error_check_every = 0;   // cycles between error checks at dt/2 and dt/4 (cell_run.cpp); 0: none
     PhaseList phases{{PhaseKind::deposit, -1}, {PhaseKind::cut, -1}, {PhaseKind::compress, -1}, {PhaseKind::shear, -1}};
     bool relax_each_cycle = false;
     RelaxMethod relax_method = RelaxMethod::damped;        // the paper's second protocol: bring the grains to rest after each cycle

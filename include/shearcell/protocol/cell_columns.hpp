@@ -15,6 +15,15 @@
 
 namespace shearcell {
 
+// The last error check of a cell run (scene.cell.error_check_every): the
+// state at a cycle's start stepped over 1/60 cycle at dt, dt/2 and dt/4.
+struct ErrorCheck {
+    double cycle = 0.0;  // the cycle whose start was checked (0: none yet)
+    double dx = 0.0;     // d: max over free grains of |x(dt) - x(dt/2)| x 4/3, the error of x(dt) (Richardson)
+    double dphi = 0.0;   // the same for phi_occupied
+    double order = 0.0;  // log2 of max|x(dt) - x(dt/2)| / max|x(dt/2) - x(dt/4)|: 2 in the asymptotic range
+};
+
 // What one cell-run row is read from, at a cycle or phase end (or a failure).
 struct CellRowSample {
     const Engine& engine;
@@ -30,6 +39,7 @@ struct CellRowSample {
     // The ledger's residual and drag dissipation at the previous row (0 for the
     // first: the ledger starts at the cut cell), J.
     double residual_before = 0.0, drag_before = 0.0;
+    ErrorCheck error_check{};                         // the last one (columns only with scene.cell.error_check_every)
 };
 
 using CellColumn = Observable<CellRowSample>;

@@ -81,6 +81,7 @@ find_package(MPI COMPONENTS CXX)
 add_library(shearcell_lib STATIC
   src/core/grains.cpp
   src/core/derived.cpp
+  src/core/auto_dt.cpp
   src/core/threads.cpp
   src/core/interrupt.cpp
   src/core/packing.cpp

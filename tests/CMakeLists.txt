@@ -19,6 +19,7 @@ add_executable(shearcell_tests
   core/test_observables.cpp
   core/test_body_forces.cpp
   core/test_threads.cpp
+  core/test_auto_dt.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
   cell/test_roughness.cpp

@@ -12,6 +12,8 @@
 #include "cell_fixture.hpp"
 #include "study.hpp"
 
+#include "shearcell/core/auto_dt.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -480,6 +482,56 @@ StudyResult study_timestep(const StudyContext& ctx) {
         p_imp, i_max[best], imp_rtols[best], i_max[best] / ref_err, ref_err,
         i_max[best] / (ref_err + imp_rtols[best] * edge), imp_rtols[best] * edge);
 
+    // time.dt = "auto" (core/auto_dt.hpp) on this cell: the chooser reads the
+    // contact network at t = 0, picks dt for a target at t_h, and the run at
+    // that dt (rounded down so that t_h is a whole number of steps) is
+    // measured against the reference, as the dt series are. The model's
+    // constant C is what this study measured on its full-mode cell (auto_dt.cpp);
+    // the C this cell gives at dt0 is reported beside it.
+    NetworkFrequency net;
+    {
+        CellSimOptions o = base;
+        o.dt = plan.dt0;
+        net = network_frequency(*shear_from(cell, o).engine);
+    }
+    const double measured_c = mod.rms[0] / predicted_error(net, plan.dt0, t_h) * auto_dt_error_constant();
+    std::vector<std::vector<std::string>> a_rows;
+    double auto_worst = 0.0;  // the largest |log2(error / target)|
+    Json auto_runs = Json::array();
+    for (const double target : {1e-4, 1e-5, 1e-6}) {
+        const AutoDt a = choose_dt(net, target, t_h);
+        const auto steps = static_cast<std::int64_t>(std::ceil(t_h / a.dt - 1e-9));
+        CellSimOptions o = base;
+        o.dt = t_h / static_cast<double>(steps);
+        CellSim sim = shear_from(cell, o);
+        sim.engine->run(steps);
+        const Eigen::Matrix3Xd x = sim.positions_by_id();
+        double err = 0.0;  // rms over the free grains, as the target
+        for (const std::int64_t id : ids) err += (x.col(id) - href.x.col(id)).squaredNorm() / (d * d);
+        err = std::sqrt(err / static_cast<double>(ids.size()));
+        auto_worst = std::max(auto_worst, std::abs(std::log2(err / target)));
+        a_rows.push_back({g3(target), g3(a.dt), fmt::format("{}", steps), g3(a.predicted_error), g3(err),
+                          fmt::format("{:.2f}", err / target), fmt::format("{:.3f}", a.omega_dt),
+                          a.stability_limited ? "stability" : "error"});
+        Json j = Json::object();
+        j.set("target", target).set("dt", a.dt).set("steps", steps).set("predicted", a.predicted_error).set("error", err);
+        auto_runs.push(std::move(j));
+    }
+    r.markdown += fmt::format(
+        "\n**time.dt = \"auto\"** (core/auto_dt.hpp). The chooser reads this cell's contact network at t = 0: "
+        "omega_max = {:.4g} 1/s (power iteration, {} iterations; omega_0 = sqrt(2k/m) = {:.4g} 1/s), {} contacts "
+        "with a free grain, mean overlap {:.3g} d. Its model of the rms position error of the free grains at t_h is "
+        "C delta_mean (omega_max dt)^2 (omega_max t_h) with C = {:.4g}; at dt0 this cell gives C = {:.4g} (the "
+        "modified scheme's rms error {:.3g} d). For each target, the chosen dt (rounded down to a whole number of "
+        "steps to t_h) is run and measured against the reference:\n\n{}\n",
+        net.omega_max, net.iterations, net.omega_0, net.contacts, net.mean_overlap, auto_dt_error_constant(),
+        measured_c, mod.rms[0],
+        md_table({"target (d, rms)", "chosen dt (s)", "steps to t_h", "predicted (d)", "measured (d)", "measured / target",
+                  "omega_max dt", "limited by"},
+                 a_rows));
+    r.json.set("auto_dt", std::move(auto_runs)).set("auto_dt_measured_c", measured_c);
+    r.json.set("network_omega_max", net.omega_max).set("network_mean_overlap", net.mean_overlap);
+
     const std::string why = "velocity-Verlet is second order for forces that are Lipschitz in x (the linear spring "
                             "with its kink at contact is); the trapezoidal drag is second order; the wall splitting "
                             "(linear interpolation of the grains over a step) is second order. 0.3 allows the "
@@ -498,6 +550,12 @@ StudyResult study_timestep(const StudyContext& ctx) {
                         "reference's (the k = kmax error / 16, order 2) and CVODE's (rtol |x|, |x| ~ L = edge d, in "
                         "d, a local error per step); 10 allows the growth of local errors over the horizon, e^(lambda "
                         "t_h) = {:.2g} at the measured divergence rate lambda", std::exp(lam * t_h)));
+    r.check("auto_dt_meets_target", "time.dt = \"auto\": the largest |log2(measured error / target)| over the "
+            "targets 1e-4, 1e-5, 1e-6 d at t_h",
+            auto_worst, 0.0, 1.0, "<= 1",
+            "the chosen dt meets its error target within a factor of two either way (issue 21); the model's C is "
+            "this study's full-mode measurement, so the quick mode's smaller cell and other packing test how it "
+            "carries over");
     if (q)
         r.check("cpu_time", "quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
                 "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "

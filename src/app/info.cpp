@@ -12,6 +12,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/scene_setup.hpp"
 #include "shearcell/io/wall_roughness_io.hpp"
 #include "shearcell/protocol/cell_run.hpp"
 
@@ -20,6 +21,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 #include <fmt/ranges.h>
+#include <optional>
 
 namespace shearcell {
 
@@ -167,6 +169,13 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
         cfg.time.steps = c.steps_per_cycle * c.cycles;
         shear = {c.pressure, c.amplitude, c.omega};
     }
+    std::optional<AutoDtChoice> auto_dt;
+    if (cfg.time.dt.automatic) {
+        // The step a run would take: from the scene's contact network at its start.
+        EngineSettings s = engine_settings(cfg);  // refuses "auto" where it has no meaning
+        auto_dt = resolve_auto_dt(cfg, build_scene(cfg), s);
+        cfg.time.dt.value = s.dt;
+    }
     const DerivedNumbers dn = derive(m, cfg.forces.gravity, cfg.time.dt, shear);
     fmt::print("config: {}\n", config.string());
     if (m.contact == HertzContact::name)
@@ -177,8 +186,9 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
     else
         fmt::print("  grains: m = {:.4g} kg, d = {:.4g} m, k = {:.4g} N/m, b = {:.4g} kg/s; g = {:.4g} m/s^2\n",
                    m.mass, m.diameter, m.stiffness, m.drag, cfg.forces.gravity);
-    fmt::print("  time step dt = {:.4g} s, {} steps ({:.4g} s simulated)\n", cfg.time.dt, cfg.time.steps,
+    fmt::print("  time step dt = {:.4g} s, {} steps ({:.4g} s simulated)\n", cfg.time.dt.value, cfg.time.steps,
                cfg.time.dt * static_cast<double>(cfg.time.steps));
+    if (auto_dt) fmt::print("  {}\n", auto_dt_text(cfg, *auto_dt));
     fmt::print("  threads {} (the contact forces; OMP_NUM_THREADS or run --threads; the results do not depend on it)\n",
                default_threads());
     fmt::print("derived numbers:\n");

@@ -125,7 +125,7 @@ int run_command(const RunOptions& opt) {
         throw InputError(fmt::format("{}: --resume and --halt-after-cycle are for cell runs (scene.kind = \"cell\"); "
                                      "box and import runs are short and write no checkpoints",
                                      opt.config.string()));
-    const EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
+    EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
 
     RunOutputInfo info;
     info.resolved_config = to_toml(cfg);
@@ -136,8 +136,15 @@ int run_command(const RunOptions& opt) {
     if (!opt.force && std::filesystem::exists(dir / "run.h5"))
         throw InputError(fmt::format("{} exists; use --force to overwrite", (dir / "run.h5").string()));
     Scene scene = build_scene(cfg);
+    std::optional<AutoDtChoice> auto_dt;
+    if (cfg.time.dt.automatic) auto_dt = resolve_auto_dt(cfg, scene, settings);
     RunOutput out(dir, info, opt.force);
     start_log(opt, dir);
+    if (auto_dt) {
+        fmt::print("{}\n", auto_dt_text(cfg, *auto_dt));
+        out.root().set_attr("dt_auto", auto_dt->choice.dt);
+        out.root().set_attr("dt_auto_predicted_error", auto_dt->choice.predicted_error);
+    }
 
     // A guard stop at step 0 (grains that start overlapping past the hard
     // bound) is a failed run like any other: run.h5 marked "failed".

@@ -58,6 +58,10 @@ constexpr std::string_view kOverrideSource = "--set";
 // ---- field <-> TOML node, shared by the writer and the markdown table ------
 
 toml::value<double> to_node(double x) { return toml::value<double>{x}; }
+// time.dt: its number, or "auto".
+std::string toml_text_of(const TimeStep& t) {
+    return t.automatic ? std::string("\"auto\"") : toml_text(toml::value<double>{t.value});
+}
 template <Integer I>
 toml::value<std::int64_t> to_node(I x) {
     // TOML integers are int64; seeds above 2^63 cannot be written.
@@ -83,6 +87,13 @@ toml::array to_node(const PhaseList& phases) {
     for (const CellPhase& p : phases) a.push_back(phase_text(p));
     return a;
 }
+
+// A field's value as TOML text (the writer's and the markdown table's).
+template <class T>
+std::string value_text(const T& field) {
+    return toml_text(to_node(field));
+}
+std::string value_text(const TimeStep& t) { return toml_text_of(t); }
 
 bool is_bare_key(std::string_view s) {
     return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
@@ -221,6 +232,16 @@ private:
         check(key, n, x, r);
         out = x;
     }
+    void read(const toml::node& n, TimeStep& out, std::string_view key, Range r) const {
+        if (const auto* s = n.as_string()) {
+            if (s->get() != "auto") fail(key, n, "expected a number (s) or \"auto\"");
+            out.automatic = true;
+            return;
+        }
+        double x = 0.0;
+        read(n, x, key, r);
+        out = x;
+    }
     template <Integer I>
     void read(const toml::node& n, I& out, std::string_view key, Range r) const {
         const auto* i = n.as_integer();
@@ -326,7 +347,7 @@ struct Writer {
             section = sec;
             text += "\n[" + section + "]\n";
         }
-        text += std::string(key.substr(dot + 1)) + " = " + toml_text(to_node(field)) + "\n";
+        text += std::string(key.substr(dot + 1)) + " = " + value_text(field) + "\n";
     }
 };
 
@@ -341,12 +362,13 @@ public:
                     std::string_view meaning) {
         const auto [type, allowed] = kind(field, range);
         text += "| `" + std::string(key) + "` | " + type + " | " + (unit.empty() ? "-" : std::string(unit)) +
-                " | `" + toml_text(to_node(field)) + "` | " + allowed + " | " + std::string(meaning) + " |\n";
+                " | `" + value_text(field) + "` | " + allowed + " | " + std::string(meaning) + " |\n";
     }
 
 private:
     using Pair = std::pair<std::string, std::string>;
     static Pair kind(double, Range r) { return {"float", r.text()}; }
+    static Pair kind(const TimeStep&, Range r) { return {"float or \"auto\"", r.text() + " or \"auto\""}; }
     template <Integer I>
     static Pair kind(I, Range r) { return {"integer", r.text()}; }
     static Pair kind(bool, Range) { return {"boolean", "true, false"}; }

@@ -279,8 +279,14 @@ void describe(Config& c, V& v) {
 
     v(c.time.dt, "time.dt", "s", gt(0),
       "time step of box and import scenes (a cell's is its cycle over scene.cell.steps_per_cycle); "
-      "default: the paper's 2 s period over 45600 steps");
+      "default: the paper's 2 s period over 45600 steps. \"auto\": chosen at the start from the initial "
+      "contact network for time.error_target (velocity-Verlet, inertial; notes/validation, auto dt)");
     v(c.time.steps, "time.steps", "", ge(0), "number of steps to run (box and import scenes)");
+    v(c.time.error_target, "time.error_target", "d", gt(0).lt(1),
+      "time.dt = \"auto\": the rms position error of the free grains at the horizon below, in d");
+    v(c.time.error_horizon, "time.error_horizon", "t_c", gt(0).le(1e6),
+      "time.dt = \"auto\": the horizon of that error, in binary collision times t_c = pi / sqrt(2k/m) "
+      "(short of a packing's chaotic divergence: the timestep study's 3.33 ms is 8.6 t_c)");
 
     v(c.neighbor.skin, "neighbor.skin", "d", gt(0).le(1), "Verlet list radius is d (1 + skin)");
 

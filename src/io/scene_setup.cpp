@@ -7,6 +7,7 @@
 #include "shearcell/core/error.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 namespace shearcell {
@@ -56,6 +57,23 @@ Scene build_scene(const Config& cfg) {
 EngineSettings engine_settings(const Config& cfg) {
     const std::string file = cfg.source.string();
     const bool overdamped = cfg.scene.dynamics == Dynamics::overdamped;
+    if (cfg.time.dt.automatic) {
+        if (cfg.scene.kind == SceneKind::cell)
+            throw InputError(fmt::format("{}: time.dt = \"auto\" is for box and import scenes: a cell's dt is its "
+                                         "cycle over scene.cell.steps_per_cycle (its error: "
+                                         "scene.cell.error_check_every)",
+                                         file));
+        if (overdamped || cfg.integrator.method != IntegratorMethod::verlet)
+            throw InputError(fmt::format("{}: time.dt = \"auto\" chooses a velocity-Verlet step for inertial "
+                                         "grains (integrator.method = \"verlet\", scene.dynamics = \"inertial\"); "
+                                         "cvode-bdf chooses its own steps",
+                                         file));
+        EngineSettings s{0.0, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap,
+                         cfg.guard.energy_growth};
+        // Until resolve_auto_dt: a tenth of a binary collision, stable for any packing.
+        s.dt = 0.1 * std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg.material) / cfg.material.mass);
+        return s;
+    }
     if (overdamped && !(cfg.material.drag > 0.0))
         throw InputError(fmt::format("{}: scene.dynamics = \"overdamped\" needs material.drag > 0 (b dx/dt = F)", file));
     EngineSettings s{cfg.time.dt, cfg.neighbor.skin * cfg.material.diameter, cfg.guard.hard_overlap,
@@ -89,6 +107,30 @@ EngineSettings engine_settings(const Config& cfg) {
             "(k = {:.4g} N/m, m = {:.4g} kg); a dense packing needs dt well below it (the paper: {:.4g} s)",
             cfg.source.string(), cfg.time.dt, limit, k, cfg.material.mass, 2.0 / 45600.0));
     return s;
+}
+
+AutoDtChoice resolve_auto_dt(const Config& cfg, const Scene& scene, EngineSettings& s) {
+    AutoDtChoice out;
+    {
+        const Engine probe(scene, s);  // the scene's neighbour list and contacts at t = 0
+        out.network = network_frequency(probe);
+    }
+    const double t_c = std::numbers::pi / out.network.omega_0;
+    out.horizon = cfg.time.error_horizon * t_c;
+    out.choice = choose_dt(out.network, cfg.time.error_target, out.horizon);
+    s.dt = out.choice.dt;
+    return out;
+}
+
+std::string auto_dt_text(const Config& cfg, const AutoDtChoice& a) {
+    const double t_c = std::numbers::pi / a.network.omega_0;
+    return fmt::format(
+        "time.dt = \"auto\": dt = {:.4g} s ({:.3g} steps per t_c): predicted rms position error {:.3g} d at {:.3g} t_c "
+        "(target {:.3g} d{}); the network's omega_max {:.4g} 1/s ({} contacts, mean overlap {:.3g} d), "
+        "omega dt = {:.3f}, {:.2f} of the stability limit 2",
+        a.choice.dt, t_c / a.choice.dt, a.choice.predicted_error, cfg.time.error_horizon, cfg.time.error_target,
+        a.choice.stability_limited ? ", met with room: dt is held at the stability margin" : "",
+        a.network.omega_max, a.network.contacts, a.network.mean_overlap, a.choice.omega_dt, a.choice.omega_dt / 2.0);
 }
 
 }  // namespace shearcell

@@ -79,6 +79,7 @@ EngineSettings check_cell_config(const Config& cfg) {
         throw InputError(fmt::format("{}: scene.cell.error_check_every needs integrator.method = \"verlet\": "
                                      "cvode-bdf chooses its own steps within time.dt, to its tolerances",
                                      cfg.source.string()));
+    if (cfg.time.dt.automatic) (void)engine_settings(cfg);  // refuses it for a cell, saying why
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
     (void)cell_geometry(cfg);

@@ -1,6 +1,8 @@
 // The config layer: defaults are the paper's Table I, every error kind names
 // the file, the key and the value, overrides work, and to_toml is lossless.
 #include "shearcell/io/config.hpp"
+#include "shearcell/io/scene_setup.hpp"
+#include "shearcell/protocol/cell_parts.hpp"
 
 #include "shearcell/core/error.hpp"
 #include "support/tolerance.hpp"
@@ -364,4 +366,31 @@ TEST_CASE("a stiffness given for the other contact law is refused, not ignored",
     CHECK(parse("[material]\ncontact = \"hertz\"\nhertz_stiffness = 1e5\nhertz_overlap = 0.02\n").material.hertz_stiffness ==
           1e5);
     CHECK(parse("[material]\nstiffness = 1000.0\n").material.stiffness == 1000.0);
+}
+
+// time.dt = "auto" (core/auto_dt.hpp): a number or the one word, kept through
+// to_toml, and refused where it has no meaning, naming why.
+TEST_CASE("time.dt takes a number or \"auto\", and \"auto\" only where it can be chosen", "[config]") {
+    const Config a = parse("[time]\ndt = \"auto\"\nerror_target = 1e-5\nerror_horizon = 20\n");
+    CHECK(a.time.dt.automatic);
+    CHECK(a.time.error_target == 1e-5);
+    CHECK(a.time.error_horizon == 20.0);
+    const Config back = parse(to_toml(a));
+    CHECK(back.time.dt.automatic);
+    CHECK(back.time.error_target == 1e-5);
+    CHECK_FALSE(parse("[time]\ndt = 1e-5\n").time.dt.automatic);
+    CHECK(parse("[time]\ndt = \"auto\"\n", {"time.dt=2e-5"}).time.dt == 2e-5);
+    CHECK_FALSE(parse("[time]\ndt = \"auto\"\n", {"time.dt=2e-5"}).time.dt.automatic);
+    CHECK_THROWS_WITH(parse("[time]\ndt = \"fast\"\n"), Contains("time.dt") && Contains("or \"auto\""));
+    CHECK_THROWS_WITH(parse("[time]\nerror_target = 0\n"), Contains("time.error_target"));
+    // Where dt is not a free Verlet step: a cell (its cycle over steps_per_cycle),
+    // cvode-bdf (its own steps) and overdamped grains (forward Euler).
+    CHECK_THROWS_WITH(engine_settings(parse("[scene]\nkind = \"cell\"\n[time]\ndt = \"auto\"\n")),
+                      Contains("a cell's dt is its cycle"));
+    CHECK_THROWS_WITH(check_cell_config(parse("[scene]\nkind = \"cell\"\n[time]\ndt = \"auto\"\n")),
+                      Contains("a cell's dt is its cycle"));
+    CHECK_THROWS_WITH(engine_settings(parse("[integrator]\nmethod = \"cvode-bdf\"\n[time]\ndt = \"auto\"\n")),
+                      Contains("velocity-Verlet step"));
+    CHECK_THROWS_WITH(engine_settings(parse("[scene]\ndynamics = \"overdamped\"\n[time]\ndt = \"auto\"\n")),
+                      Contains("velocity-Verlet step"));
 }

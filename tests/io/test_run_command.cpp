@@ -8,6 +8,7 @@
 #include "shearcell/io/config.hpp"
 #include "shearcell/io/frame_io.hpp"
 #include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/scene_setup.hpp"
 #include "shearcell/io/lammps_data.hpp"
 #include "shearcell/io/xyz.hpp"
 #include "support/messages.hpp"
@@ -449,4 +450,25 @@ TEST_CASE("a relax phase with FIRE reaches rest sooner than damped dynamics, wit
     }
     INFO("relax took " << relax_time[0] << " s damped, " << relax_time[1] << " s with FIRE");
     CHECK(relax_time[1] < 0.5 * relax_time[0]);
+}
+
+// time.dt = "auto": the run takes the step the chooser gives for the scene's
+// network at t = 0 (core/auto_dt.hpp), records it, and runs at it.
+TEST_CASE("a box run with time.dt = \"auto\" runs at the chosen step and records it", "[app][run][auto_dt]") {
+    const fs::path dir = test::scratch_dir("run_command_auto_dt");
+    const fs::path cfg = write_file(dir / "tiny.toml", tiny_box);
+    const std::vector<std::string> set{"time.dt=\"auto\"", "time.error_target=1e-6"};
+    REQUIRE(run_command(options(cfg, dir / "out", set)) == 0);
+    const Config c = load_config(cfg, set);
+    EngineSettings s = engine_settings(c);
+    const AutoDtChoice expected = resolve_auto_dt(c, build_scene(c), s);
+    REQUIRE(expected.network.contacts > 0);
+    const h5::File f(dir / "out" / "run.h5", h5::File::Mode::read_only);
+    CHECK(f.root().attr_double("dt_auto") == expected.choice.dt);
+    CHECK(f.root().attr_double("dt_auto_predicted_error") == Approx(1e-6).epsilon(1e-12));
+    CHECK(parse_config(f.root().read_string("config"), "run.h5:/config").time.dt.automatic);
+    const Series series = read_series(dir / "out" / "run.h5");
+    CHECK(series["time"].back() == 200.0 * expected.choice.dt);
+    // A target this fine asks for a step below the paper's.
+    CHECK(expected.choice.dt < 2.0 / 45600.0);
 }

@@ -115,9 +115,28 @@ struct ForcesConfig {
     Fluid fluid;
 };
 
+// time.dt: a step in s, or "auto" (core/auto_dt.hpp: chosen from
+// time.error_target at the run's start). Reads as the step it holds, so
+// code that only runs a given dt needs nothing else.
+struct TimeStep {
+    double value = 2.0 / 45600.0;  // s: the paper's period 2 pi / omega = 2 s over 45600 steps
+    bool automatic = false;
+    TimeStep() = default;
+    explicit TimeStep(double s) : value(s) {}
+    TimeStep& operator=(double s) {
+        value = s;
+        automatic = false;
+        return *this;
+    }
+    operator double() const { return value; }  // NOLINT
+    bool operator==(const TimeStep&) const = default;
+};
+
 struct TimeConfig {
-    double dt = 2.0 / 45600.0;            // s: the paper's period 2 pi / omega = 2 s over 45600 steps
+    TimeStep dt;
     std::int64_t steps = 1000;
+    double error_target = 1e-4;           // d: time.dt = "auto": the rms position error of the free grains at the horizon
+    double error_horizon = 10.0;          // binary collision times t_c = pi / sqrt(2k/m): that horizon
 };
 
 struct NeighborConfig {

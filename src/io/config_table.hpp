@@ -253,7 +253,7 @@ void describe(Config& c, V& v) {
       "a checkpoint (DIR/checkpoint.h5) every this many cycles and at the end of every phase after compress; "
       "0: none. Each forces a neighbour-list rebuild, so it is part of the trajectory");
     v(cl.error_check_every, "scene.cell.error_check_every", "cycles", ge(0),
-      "every this many cycles, the cycle's start is rerun over 1/60 cycle at dt, dt/2 and dt/4 (copies of the "
+      "every this many cycles, the cycle's start is rerun over 10 binary collision times at dt, dt/2 and dt/4 (copies of the "
       "state; the run itself is unchanged): the rows' error_* columns estimate the discretization error of "
       "the positions and of phi_occupied. 0: none; integrator.method = \"verlet\" only");
     v(cl.frame_every, "scene.cell.frame_every", "cycles", ge(0),

@@ -128,13 +128,16 @@ std::vector<CellColumn> cell_columns(const Config& cfg) {
                      "(scene.cell.error_check_every) the cycle whose start the last error check reran (0: none yet)",
                      [](const S& s) { return s.error_check.cycle; }});
         c.push_back({"error_dx", "d",
-                     "its estimate of the position error at 1/60 cycle: max over free grains of |x(dt) - x(dt/2)| "
-                     "x 4/3 (Richardson, order 2)",
+                     "its estimate of the position error 10 binary collision times t_c on: max over free grains of "
+                     "|x(dt) - x(dt/2)| x 4/3 (Richardson, order 2)",
                      [](const S& s) { return s.error_check.dx; }});
+        c.push_back({"error_dx_rms", "d", "the same, rms over the free grains (what time.dt = \"auto\" targets)",
+                     [](const S& s) { return s.error_check.dx_rms; }});
         c.push_back({"error_dphi", "1", "the same for phi_occupied: |phi(dt) - phi(dt/2)| x 4/3",
                      [](const S& s) { return s.error_check.dphi; }});
         c.push_back({"error_order", "1",
-                     "log2 of max|x(dt) - x(dt/2)| / max|x(dt/2) - x(dt/4)|: about 2 when dt is in the asymptotic "
+                     "log2 of rms|x(dt) - x(dt/2)| / rms|x(dt/2) - x(dt/4)| over the free grains: about 2 when dt is "
+                     "in the asymptotic "
                      "range, so that error_dx can be trusted",
                      [](const S& s) { return s.error_check.order; }});
     }

@@ -98,7 +98,7 @@ private:
                    l.residual(), l.drag_dissipated, l.drag_dissipated > 0.0 ? l.residual() / l.drag_dissipated : 0.0,
                    control_.resume ? " run by this process" : "", worst_residual_per_drag_);
         if (cc_.error_check_every > 0)
-            fmt::print("error checks: {}{}, at 1/60 cycle from a cycle's start: positions up to {:.3g} d, "
+            fmt::print("error checks: {}{}, at 10 t_c from a cycle's start: positions up to {:.3g} d, "
                        "phi_occupied up to {:.3g} (the last observed order {:.2f}; error_* columns)\n",
                        error_checks_, control_.resume ? " by this process" : "", worst_error_dx_, worst_error_dphi_,
                        error_check_.order);
@@ -291,10 +291,12 @@ private:
     // The discretization error at this cycle's start (scene.cell.error_check_every):
     // copies of the state, each with its own drive and a fresh wall as at every
     // cycle's start (so the copy at dt repeats the run's own steps), stepped
-    // over 1/60 cycle (the timestep study's horizon, short of the chaotic
-    // divergence) at dt, dt/2 and dt/4. The run itself is not touched.
+    // over 10 binary collision times t_c (the timestep study's horizon, 8.6
+    // t_c, short of the chaotic divergence: an e-folding time of about 7 t_c)
+    // at dt, dt/2 and dt/4. The run itself is not touched.
     void error_check() {
-        const std::int64_t horizon = std::max<std::int64_t>(1, cc_.steps_per_cycle / 60);
+        const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg_.material) / cfg_.material.mass);
+        const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / es_.dt));
         struct End {
             Eigen::Matrix3Xd x;  // m, in the copy's grain order
             std::vector<std::int64_t> id;
@@ -332,14 +334,22 @@ private:
             if (g.role[i] == Role::free)
                 free_by_rank[static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), g.id[i]) - ids.begin())] =
                     true;
-        double ab = 0.0, bc = 0.0;
+        // Differences across the periodic axis by the nearest image: a grain
+        // near that face may have wrapped in one copy and not in another.
+        const Box& box = engine_->box();
+        double ab = 0.0, ab2 = 0.0, bc2 = 0.0;
         for (Eigen::Index k = 0; k < xa.cols(); ++k) {
             if (!free_by_rank[static_cast<std::size_t>(k)]) continue;
-            ab = std::max(ab, (xa.col(k) - xb.col(k)).norm());
-            bc = std::max(bc, (xb.col(k) - xc.col(k)).norm());
+            const double e_ab = box.min_image(Eigen::Vector3d(xa.col(k) - xb.col(k))).norm();
+            ab = std::max(ab, e_ab);
+            ab2 += e_ab * e_ab;
+            bc2 += box.min_image(Eigen::Vector3d(xb.col(k) - xc.col(k))).squaredNorm();
         }
-        error_check_ = {static_cast<double>(cycle_ + 1), 4.0 / 3.0 * ab / d, 4.0 / 3.0 * std::abs(a.phi - b.phi),
-                        ab > 0.0 && bc > 0.0 ? std::log2(ab / bc) : 0.0};
+        const double n_free = static_cast<double>(std::count(free_by_rank.begin(), free_by_rank.end(), true));
+        const double rms_ab = n_free > 0 ? std::sqrt(ab2 / n_free) : 0.0, rms_bc = n_free > 0 ? std::sqrt(bc2 / n_free) : 0.0;
+        error_check_ = {static_cast<double>(cycle_ + 1), 4.0 / 3.0 * ab / d, 4.0 / 3.0 * rms_ab / d,
+                        4.0 / 3.0 * std::abs(a.phi - b.phi),
+                        rms_ab > 0.0 && rms_bc > 0.0 ? std::log2(rms_ab / rms_bc) : 0.0};
         worst_error_dx_ = std::max(worst_error_dx_, error_check_.dx);
         worst_error_dphi_ = std::max(worst_error_dphi_, error_check_.dphi);
         ++error_checks_;
@@ -634,7 +644,8 @@ private:
             row_ledger_ = {ts.read_doubles("ledger_residual").back(), ts.read_doubles("drag_dissipated").back()};
             if (cc_.error_check_every > 0)  // the last check's figures go on into the next rows
                 error_check_ = {ts.read_doubles("error_cycle").back(), ts.read_doubles("error_dx").back(),
-                                ts.read_doubles("error_dphi").back(), ts.read_doubles("error_order").back()};
+                                ts.read_doubles("error_dx_rms").back(), ts.read_doubles("error_dphi").back(),
+                                ts.read_doubles("error_order").back()};
         }
         fmt::print("resume: cycle {}, step {} (t = {:.6g} s), phase {} of {}\n", cycle_, engine_->step_index(),
                    engine_->time(), c.phase + 1, cc_.phases.size());
@@ -690,6 +701,7 @@ private:
     };
     RowLedger row_ledger_;                 // the ledger at the last row (residual_per_drag)
     double worst_residual_per_drag_ = 0.0; // the largest |residual_per_drag| of this process's shear rows
+    static constexpr double error_check_horizon = 10.0;  // t_c: the error checks' horizon
     ErrorCheck error_check_;               // the last error check (scene.cell.error_check_every)
     int error_checks_ = 0;                 // checks made by this process
     double worst_error_dx_ = 0.0, worst_error_dphi_ = 0.0;  // their largest estimates

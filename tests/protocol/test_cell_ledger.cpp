@@ -58,8 +58,8 @@ TEST_CASE("a cell run's residual_per_drag is each interval's residual over its d
     CHECK(ratio < 10.0);
 }
 
-// scene.cell.error_check_every: copies of a cycle's start stepped over 1/60
-// cycle at dt, dt/2 and dt/4. The run itself must not change (every column
+// scene.cell.error_check_every: copies of a cycle's start stepped over 10
+// binary collision times at dt, dt/2 and dt/4. The run itself must not change (every column
 // and frame the same to the bit), and the copies must show the scheme's
 // order 2 (the timestep study's 2.02 at this horizon), or the Richardson
 // estimate error_dx = (4/3) |x(dt) - x(dt/2)| is not the error of x(dt).
@@ -94,12 +94,15 @@ TEST_CASE("a cell run's error checks leave the run unchanged and see order 2", "
     CHECK(b["error_cycle"] == std::vector<double>{0, 1, 2, 3});
     for (std::size_t r = 1; r < b.rows(); ++r) {
         INFO("row " << r << ": error_dx " << b["error_dx"][r] << " d, order " << b["error_order"][r]);
-        CHECK(b["error_order"][r] > 1.8);
-        CHECK(b["error_order"][r] < 2.2);
+        // 2 +- 0.3, the timestep study's bound for its fitted orders.
+        CHECK(b["error_order"][r] > 1.7);
+        CHECK(b["error_order"][r] < 2.3);
         // At the paper's dt the position error at this horizon is far below the
         // overlap scale P d / k = 4.4e-3 d (the timestep study: 6.2e-4 d, L = 8 d).
         CHECK(b["error_dx"][r] > 0.0);
         CHECK(b["error_dx"][r] < 1e-3);
+        CHECK(b["error_dx_rms"][r] > 0.0);
+        CHECK(b["error_dx_rms"][r] <= b["error_dx"][r]);
         CHECK(b["error_dphi"][r] < 1e-5);
     }
 }

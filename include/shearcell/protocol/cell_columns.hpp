@@ -16,12 +16,14 @@
 namespace shearcell {
 
 // The last error check of a cell run (scene.cell.error_check_every): the
-// state at a cycle's start stepped over 1/60 cycle at dt, dt/2 and dt/4.
+// state at a cycle's start stepped over 10 binary collision times at dt, dt/2
+// and dt/4.
 struct ErrorCheck {
-    double cycle = 0.0;  // the cycle whose start was checked (0: none yet)
-    double dx = 0.0;     // d: max over free grains of |x(dt) - x(dt/2)| x 4/3, the error of x(dt) (Richardson)
-    double dphi = 0.0;   // the same for phi_occupied
-    double order = 0.0;  // log2 of max|x(dt) - x(dt/2)| / max|x(dt/2) - x(dt/4)|: 2 in the asymptotic range
+    double cycle = 0.0;   // the cycle whose start was checked (0: none yet)
+    double dx = 0.0;      // d: max over free grains of |x(dt) - x(dt/2)| x 4/3, the error of x(dt) (Richardson)
+    double dx_rms = 0.0;  // d: the rms over free grains of the same
+    double dphi = 0.0;    // the same for phi_occupied
+    double order = 0.0;   // log2 of rms|x(dt) - x(dt/2)| / rms|x(dt/2) - x(dt/4)|: 2 in the asymptotic range
 };
 
 // What one cell-run row is read from, at a cycle or phase end (or a failure).

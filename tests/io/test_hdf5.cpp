@@ -389,6 +389,14 @@ std::string refusal(const fs::path& p, const Read& read) {
     return msg;
 }
 
+// `bytes` changed by `edit(std::string&)`, written to `p`.
+template <class Edit>
+fs::path damaged_copy(std::string bytes, const fs::path& p, const Edit& edit) {
+    edit(bytes);
+    write_bytes(p, bytes);
+    return p;
+}
+
 // A copy of `good` whose descriptor of length `length` claims 1 GiB instead.
 fs::path claim_a_gigabyte(const fs::path& good, std::uint32_t length, const std::string& name) {
     std::string bytes = shearcell::test::file_bytes(good);
@@ -491,13 +499,7 @@ TEST_CASE("h5 layer: a damaged attribute message or global heap object is refuse
         f.root().write_string("text", text);
     }
     const std::string bytes = shearcell::test::file_bytes(good);
-    const auto damaged = [&](const std::string& name, const auto& edit) {
-        std::string b = bytes;
-        edit(b);
-        const fs::path p = dir / name;
-        write_bytes(p, b);
-        return p;
-    };
+    const auto damaged = [&](const std::string& name, const auto& edit) { return damaged_copy(bytes, dir / name, edit); };
     const auto refused = [](const fs::path& p, const auto& read, const std::string& what) {
         CHECK(refusal(p, read).find(what) != std::string::npos);
     };
@@ -580,13 +582,7 @@ TEST_CASE("h5 layer: a damaged object header or string type is refused before HD
         REQUIRE(H5Lget_info(f.root().id(), "g", &link, H5P_DEFAULT) >= 0);
         group_at = link.u.address;
     }
-    const auto damaged = [&](const std::string& name, const auto& edit) {
-        std::string b = bytes;
-        edit(b);
-        const fs::path p = dir / name;
-        write_bytes(p, b);
-        return p;
-    };
+    const auto damaged = [&](const std::string& name, const auto& edit) { return damaged_copy(bytes, dir / name, edit); };
     using shearcell::h5::Group;
     const auto nothing = [](const Group&) { return 0; };
 

@@ -7,6 +7,9 @@
 #include "shearcell/io/checkpoint.hpp"
 #include "shearcell/io/scene_setup.hpp"
 
+#include <algorithm>
+#include <numeric>
+#include <vector>
 #include <cmath>
 #include <utility>
 #include <fmt/format.h>
@@ -147,6 +150,68 @@ RestCriterion RestCriterion::of(const Config& cfg) {
 
 double load_residual(const CellDrive& drive, double load, double weight, double t) {
     return std::abs(drive.bottom_contact_force() + (load - weight) * std::cos(drive.state(t).theta)) / load;
+}
+
+ErrorCheck check_discretization(const CellCopySource& src, double cycle) {
+const Config& cfg_ = src.cfg;
+const EngineSettings& es_ = src.es;
+const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg_.material) / cfg_.material.mass);
+const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / es_.dt));
+    struct End {
+        Eigen::Matrix3Xd x;  // m, in the copy's grain order
+        std::vector<std::int64_t> id;
+        double phi = 0.0;
+    };
+    const auto copy_run = [&](int halvings) {
+        const std::shared_ptr<CellDrive> drive = make_cell_drive(cfg_, src.cut, src.kin, cfg_.material);
+        drive->set_shear(src.drive.shear(), src.drive.shear_start());
+        drive->set_load(make_cell_wall(es_.method, cfg_.scene.cell.wall_method,
+                                       cell_wall_settings(cfg_, src.cut, src.kin), src.drive.wall()->time(),
+                                       src.drive.wall()->state()),
+                        BottomLoad{src.ramp, src.weight});
+        EngineSettings es = es_;
+        es.dt = std::ldexp(es_.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
+        EngineState state = src.engine.state();
+        state.step <<= halvings;
+        Engine e(cell_scene(cfg_, src.geo, src.kin, src.engine.grains()), es, drive, state);
+        e.run(horizon << halvings);
+        return End{e.grains().x, e.grains().id, occupied_fraction(e, src.geo, src.kin, drive->state(e.time()))};
+    };
+    const End a = copy_run(0), b = copy_run(1), c = copy_run(2);
+    const Grains& g = src.engine.grains();
+    const double d = cfg_.material.diameter;
+    // The copies' grains in one order: by id (a list build may reorder them).
+    const auto by_id = [&](const End& e) {
+        std::vector<Eigen::Index> at(e.id.size());
+        std::iota(at.begin(), at.end(), Eigen::Index{0});
+        std::sort(at.begin(), at.end(), [&](Eigen::Index i, Eigen::Index j) { return e.id[i] < e.id[j]; });
+        Eigen::Matrix3Xd x(3, static_cast<Eigen::Index>(at.size()));
+        for (std::size_t k = 0; k < at.size(); ++k) x.col(static_cast<Eigen::Index>(k)) = e.x.col(at[k]);
+        return x;
+    };
+    const Eigen::Matrix3Xd xa = by_id(a), xb = by_id(b), xc = by_id(c);
+    std::vector<std::int64_t> ids = a.id;
+    std::sort(ids.begin(), ids.end());
+    std::vector<bool> free_by_rank(ids.size(), false);
+    for (std::size_t i = 0; i < g.id.size(); ++i)
+        if (g.role[i] == Role::free)
+            free_by_rank[static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), g.id[i]) - ids.begin())] =
+                true;
+    // Differences across the periodic axis by the nearest image: a grain
+    // near that face may have wrapped in one copy and not in another.
+    const Box& box = src.engine.box();
+    double ab = 0.0, ab2 = 0.0, bc2 = 0.0;
+    for (Eigen::Index k = 0; k < xa.cols(); ++k) {
+        if (!free_by_rank[static_cast<std::size_t>(k)]) continue;
+        const double e_ab = box.min_image(Eigen::Vector3d(xa.col(k) - xb.col(k))).norm();
+        ab = std::max(ab, e_ab);
+        ab2 += e_ab * e_ab;
+        bc2 += box.min_image(Eigen::Vector3d(xb.col(k) - xc.col(k))).squaredNorm();
+    }
+    const double n_free = static_cast<double>(std::count(free_by_rank.begin(), free_by_rank.end(), true));
+    const double rms_ab = n_free > 0 ? std::sqrt(ab2 / n_free) : 0.0, rms_bc = n_free > 0 ? std::sqrt(bc2 / n_free) : 0.0;
+    return {cycle, 4.0 / 3.0 * ab / d, 4.0 / 3.0 * rms_ab / d, 4.0 / 3.0 * std::abs(a.phi - b.phi),
+            rms_ab > 0.0 && rms_bc > 0.0 ? std::log2(rms_ab / rms_bc) : 0.0};
 }
 
 }  // namespace shearcell

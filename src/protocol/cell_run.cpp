@@ -288,68 +288,11 @@ private:
         return end_of_phase(phase + 1);
     }
 
-    // The discretization error at this cycle's start (scene.cell.error_check_every):
-    // copies of the state, each with its own drive and a fresh wall as at every
-    // cycle's start (so the copy at dt repeats the run's own steps), stepped
-    // over 10 binary collision times t_c (the timestep study's horizon, 8.6
-    // t_c, short of the chaotic divergence: an e-folding time of about 7 t_c)
-    // at dt, dt/2 and dt/4. The run itself is not touched.
+    // The discretization error at this cycle's start (scene.cell.error_check_every,
+    // protocol/cell_parts.hpp check_discretization): copies only, the run untouched.
     void error_check() {
-        const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg_.material) / cfg_.material.mass);
-        const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / es_.dt));
-        struct End {
-            Eigen::Matrix3Xd x;  // m, in the copy's grain order
-            std::vector<std::int64_t> id;
-            double phi = 0.0;
-        };
-        const auto copy_run = [&](int halvings) {
-            const std::shared_ptr<CellDrive> drive = make_cell_drive(cfg_, cut_, *kin_, cfg_.material);
-            drive->set_shear(drive_->shear(), drive_->shear_start());
-            drive->set_load(make_wall(drive_->wall()->time(), drive_->wall()->state()), BottomLoad{ramp_, weight_});
-            EngineSettings es = es_;
-            es.dt = std::ldexp(es_.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
-            EngineState state = engine_->state();
-            state.step <<= halvings;
-            Engine e(cell_scene(cfg_, geo_, *kin_, engine_->grains()), es, drive, state);
-            e.run(horizon << halvings);
-            return End{e.grains().x, e.grains().id, occupied_fraction(e, geo_, *kin_, drive->state(e.time()))};
-        };
-        const End a = copy_run(0), b = copy_run(1), c = copy_run(2);
-        const Grains& g = engine_->grains();
-        const double d = cfg_.material.diameter;
-        // The copies' grains in one order: by id (a list build may reorder them).
-        const auto by_id = [&](const End& e) {
-            std::vector<Eigen::Index> at(e.id.size());
-            std::iota(at.begin(), at.end(), Eigen::Index{0});
-            std::sort(at.begin(), at.end(), [&](Eigen::Index i, Eigen::Index j) { return e.id[i] < e.id[j]; });
-            Eigen::Matrix3Xd x(3, static_cast<Eigen::Index>(at.size()));
-            for (std::size_t k = 0; k < at.size(); ++k) x.col(static_cast<Eigen::Index>(k)) = e.x.col(at[k]);
-            return x;
-        };
-        const Eigen::Matrix3Xd xa = by_id(a), xb = by_id(b), xc = by_id(c);
-        std::vector<std::int64_t> ids = a.id;
-        std::sort(ids.begin(), ids.end());
-        std::vector<bool> free_by_rank(ids.size(), false);
-        for (std::size_t i = 0; i < g.id.size(); ++i)
-            if (g.role[i] == Role::free)
-                free_by_rank[static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), g.id[i]) - ids.begin())] =
-                    true;
-        // Differences across the periodic axis by the nearest image: a grain
-        // near that face may have wrapped in one copy and not in another.
-        const Box& box = engine_->box();
-        double ab = 0.0, ab2 = 0.0, bc2 = 0.0;
-        for (Eigen::Index k = 0; k < xa.cols(); ++k) {
-            if (!free_by_rank[static_cast<std::size_t>(k)]) continue;
-            const double e_ab = box.min_image(Eigen::Vector3d(xa.col(k) - xb.col(k))).norm();
-            ab = std::max(ab, e_ab);
-            ab2 += e_ab * e_ab;
-            bc2 += box.min_image(Eigen::Vector3d(xb.col(k) - xc.col(k))).squaredNorm();
-        }
-        const double n_free = static_cast<double>(std::count(free_by_rank.begin(), free_by_rank.end(), true));
-        const double rms_ab = n_free > 0 ? std::sqrt(ab2 / n_free) : 0.0, rms_bc = n_free > 0 ? std::sqrt(bc2 / n_free) : 0.0;
-        error_check_ = {static_cast<double>(cycle_ + 1), 4.0 / 3.0 * ab / d, 4.0 / 3.0 * rms_ab / d,
-                        4.0 / 3.0 * std::abs(a.phi - b.phi),
-                        rms_ab > 0.0 && rms_bc > 0.0 ? std::log2(rms_ab / rms_bc) : 0.0};
+        error_check_ = check_discretization({cfg_, cut_, *kin_, geo_, *drive_, *engine_, es_, ramp_, weight_},
+                                            static_cast<double>(cycle_ + 1));
         worst_error_dx_ = std::max(worst_error_dx_, error_check_.dx);
         worst_error_dphi_ = std::max(worst_error_dphi_, error_check_.dphi);
         ++error_checks_;
@@ -701,7 +644,6 @@ private:
     };
     RowLedger row_ledger_;                 // the ledger at the last row (residual_per_drag)
     double worst_residual_per_drag_ = 0.0; // the largest |residual_per_drag| of this process's shear rows
-    static constexpr double error_check_horizon = 10.0;  // t_c: the error checks' horizon
     ErrorCheck error_check_;               // the last error check (scene.cell.error_check_every)
     int error_checks_ = 0;                 // checks made by this process
     double worst_error_dx_ = 0.0, worst_error_dphi_ = 0.0;  // their largest estimates

@@ -8,6 +8,7 @@
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/io/config.hpp"
+#include "shearcell/protocol/cell_columns.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
 #include <cmath>
@@ -85,5 +86,25 @@ struct RestCriterion {
 
 // The wall's force residual |Q_c + (load - weight) cos theta| / load at t.
 [[nodiscard]] double load_residual(const CellDrive& drive, double load, double weight, double t);
+
+// The discretization error at a cycle's start (scene.cell.error_check_every):
+// copies of the state, each with its own drive and a fresh wall as at every
+// cycle's start (so the copy at dt repeats the run's own steps), stepped over
+// error_check_horizon binary collision times t_c (the timestep study's horizon
+// is 8.6 t_c, short of the chaotic divergence: an e-folding time of about 7
+// t_c) at dt, dt/2 and dt/4. The run itself is not touched.
+inline constexpr double error_check_horizon = 10.0;  // t_c
+struct CellCopySource {
+    const Config& cfg;
+    const CutCell& cut;
+    const CellKinematics& kin;
+    const CellGeometry& geo;
+    const CellDrive& drive;
+    const Engine& engine;
+    const EngineSettings& es;
+    LoadRamp ramp;
+    double weight;  // N, m_b g
+};
+[[nodiscard]] ErrorCheck check_discretization(const CellCopySource& src, double cycle);
 
 }  // namespace shearcell

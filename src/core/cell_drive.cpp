@@ -353,14 +353,25 @@ private:
 
 void CellDrive::check_containment(const Grains& g, const CellState& q, double t) const {
     const CellPose pose(q);
+    std::vector<ContainmentError::Escape> out;
     for (Eigen::Index i = 0; i < g.cols(); ++i) {
         if (g.role[static_cast<std::size_t>(i)] != Role::free || kin_.contains(g.x.col(i), pose)) continue;
-        throw BlowUpError(fmt::format(
-            "t = {:.6g} s: free grain {} at ({:.6g}, {:.6g}, {:.6g}) m has left the shear cell (beyond the walls' "
-            "outer faces at theta = {:.4g} rad, s = {:.6g} m); the random walls have a hole, make them thicker "
-            "(cell wall thickness) or the load smaller",
-            t, g.id[static_cast<std::size_t>(i)], g.x(0, i), g.x(1, i), g.x(2, i), q.theta, q.s));
+        out.push_back({g.id[static_cast<std::size_t>(i)], {g.x(0, i), g.x(1, i), g.x(2, i)}});
     }
+    if (out.empty()) return;
+    constexpr std::size_t listed = 8;
+    std::string grains;
+    for (std::size_t k = 0; k < std::min(out.size(), listed); ++k)
+        grains += fmt::format("{}{} at ({:.6g}, {:.6g}, {:.6g}) m", k == 0 ? "" : ", ", out[k].id, out[k].x[0],
+                              out[k].x[1], out[k].x[2]);
+    if (out.size() > listed) grains += fmt::format(" and {} more", out.size() - listed);
+    const std::string what = fmt::format(
+        "t = {:.6g} s: {} left the shear cell (beyond the walls' outer faces at theta = {:.4g} rad, s = {:.6g} "
+        "m): free grain{} {}; the random walls have a hole, make them thicker (cell wall thickness) or the load "
+        "smaller, or turn the backstops on",
+        t, out.size() == 1 ? "one free grain has" : fmt::format("{} free grains have", out.size()), q.theta, q.s,
+        out.size() == 1 ? "" : "s", grains);
+    throw ContainmentError(what, t, std::move(out));
 }
 
 void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {

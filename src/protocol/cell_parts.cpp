@@ -214,4 +214,20 @@ const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon 
             rms_ab > 0.0 && rms_bc > 0.0 ? std::log2(rms_ab / rms_bc) : 0.0};
 }
 
+void write_escapes(const h5::Group& root, const ContainmentError& e, double cycle, std::int64_t step) {
+    const h5::Group g = (root.exists("cell") ? root.open_group("cell") : root.create_group("cell")).create_group("escaped");
+    std::vector<std::int64_t> ids;
+    std::vector<double> x;
+    for (const ContainmentError::Escape& s : e.escaped()) {
+        ids.push_back(s.id);
+        x.insert(x.end(), s.x.begin(), s.x.end());
+    }
+    g.write("id", ids, ids.size(), 1);
+    g.write("position", x, ids.size(), 3);
+    g.set_attr_of("position", "unit", "m");
+    g.set_attr("time", e.time());
+    g.set_attr("cycle", cycle);
+    g.set_attr("step", step);
+}
+
 }  // namespace shearcell

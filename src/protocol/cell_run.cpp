@@ -62,6 +62,11 @@ public:
     CellRunEnd run() {
         try {
             return run_timeline();
+        } catch (const ContainmentError& e) {
+            const std::string why = fmt::format("{}: {}", progress_text(), e.what());
+            record_failure(why);
+            record_escapes(e);
+            throw ContainmentError(why, e.time(), e.escaped());
         } catch (const BlowUpError& e) {
             record_failure(e.what());
             throw;
@@ -139,16 +144,32 @@ private:
         try {
             monitor_.sample(*engine_, *drive_, where("failed"), false);  // the guard reports it
             last_sample_step_ = engine_->step_index();
-            const double at = static_cast<double>(cycle_) +
-                              (shearing_ ? static_cast<double>(engine_->step_index() - cycle_start_step_) /
-                                               static_cast<double>(cc_.steps_per_cycle)
-                                         : 0.0);
-            row(0.0, at);
+            row(0.0, cycle_position());
             frame("failed", why);
             fmt::print(stderr, "shearcell run: the state at the failure is the frame \"failed\" (step {})\n",
                        engine_->step_index());
         } catch (const std::exception& ex) {
             fmt::print(stderr, "shearcell run: could not write the failed state: {}\n", ex.what());
+        }
+    }
+    // The cycles run, with the part of the current one: 6.43 is 0.43 into cycle 7.
+    [[nodiscard]] double cycle_position() const {
+        const double part = shearing_ ? static_cast<double>(engine_->step_index() - cycle_start_step_) /
+                                            static_cast<double>(cc_.steps_per_cycle)
+                                      : 0.0;
+        return static_cast<double>(cycle_) + part;
+    }
+    // Where the timeline is, for a guard's message.
+    [[nodiscard]] std::string progress_text() const {
+        if (shearing_) return fmt::format("cycle {} ({:.2f} of it run)", cycle_ + 1, cycle_position() - cycle_);
+        return cycle_ == 0 ? std::string("compress (before the first cycle)")
+                           : fmt::format("at rest after cycle {}", cycle_);
+    }
+    void record_escapes(const ContainmentError& e) {
+        try {
+            write_escapes(out_.root(), e, cycle_position(), engine_ ? engine_->step_index() : std::int64_t{0});
+        } catch (const std::exception& ex) {
+            fmt::print(stderr, "shearcell run: could not write the escaped grains: {}\n", ex.what());
         }
     }
     // ---- phases ------------------------------------------------------------

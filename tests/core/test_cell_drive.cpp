@@ -10,7 +10,9 @@
 #include "shearcell/core/error.hpp"
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 #include <memory>
 #include <numbers>
 
@@ -161,9 +163,33 @@ TEST_CASE("a free grain outside the walls' outer faces stops the run naming it",
     scene.grains = c.cut.grains;
     scene.box = c.geo.box();
     scene.material = mat;
-    CHECK_THROWS_AS(Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive), BlowUpError);
     CHECK_THROWS_WITH(Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive),
-                      Catch::Matchers::Contains("has left the shear cell") && Catch::Matchers::Contains("free grain"));
+                      Catch::Matchers::Contains("left the shear cell") && Catch::Matchers::Contains("free grains"));
+    // Every free grain below the raised face is listed, each once, with its
+    // position, and no other grain is.
+    const Grains& g = c.cut.grains;
+    const CellState q = drive->state(0.0);
+    std::vector<std::int64_t> outside;
+    for (Eigen::Index i = 0; i < g.cols(); ++i)
+        if (g.role[static_cast<std::size_t>(i)] == Role::free && !kin.contains(g.x.col(i), q))
+            outside.push_back(g.id[static_cast<std::size_t>(i)]);
+    REQUIRE(outside.size() > 1);
+    try {
+        Engine(scene, EngineSettings{2.0 / 45600.0, 0.1 * mat.diameter, 0.2, 0.5}, drive);
+        FAIL("no containment error");
+    } catch (const ContainmentError& e) {
+        std::vector<std::int64_t> listed;
+        for (const ContainmentError::Escape& s : e.escaped()) {
+            listed.push_back(s.id);
+            const auto i = static_cast<Eigen::Index>(std::find(g.id.begin(), g.id.end(), s.id) - g.id.begin());
+            REQUIRE(i < g.cols());
+            CHECK(Eigen::Vector3d(s.x[0], s.x[1], s.x[2]) == Eigen::Vector3d(g.x.col(i)));
+        }
+        std::sort(listed.begin(), listed.end());
+        std::sort(outside.begin(), outside.end());
+        CHECK(listed == outside);
+        CHECK_THAT(e.what(), Catch::Matchers::Contains(fmt::format("{} free grains have left", outside.size())));
+    }
 }
 
 // With b = 0 (and g = 0) the modified scheme is velocity-Verlet, and the driven

@@ -7,6 +7,8 @@
 #include "shearcell/cell/kinematics.hpp"
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
+#include "shearcell/core/error.hpp"
+#include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/config.hpp"
 #include "shearcell/protocol/cell_columns.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
@@ -106,5 +108,9 @@ struct CellCopySource {
     double weight;  // N, m_b g
 };
 [[nodiscard]] ErrorCheck check_discretization(const CellCopySource& src, double cycle);
+
+// The containment guard's list of escaped grains into root's /cell/escaped
+// (notes/output-format.md), at `cycle` (fractional) and `step`.
+void write_escapes(const h5::Group& root, const ContainmentError& e, double cycle, std::int64_t step);
 
 }  // namespace shearcell

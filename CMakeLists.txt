@@ -201,6 +201,7 @@ add_library(shearcell_validation STATIC
   validation/quasistatic_runs.cpp
   validation/quasistatic_limit.cpp
   validation/study_containment.cpp
+  validation/study_hardsphere.cpp
   validation/study_extreme.cpp
 )
 target_include_directories(shearcell_validation PUBLIC ${PROJECT_SOURCE_DIR})

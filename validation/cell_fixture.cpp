@@ -207,7 +207,8 @@ VoronoiPhi voronoi_phi(const CellSim& sim, const CompressedCell& c) {
     const double v0 = std::numbers::pi * o.diameter * o.diameter * o.diameter / 6.0;
     double nominal = 0.0;
     for (const double v : a.cell_volume) nominal += v0 / v;
-    return {a.phi_mean, a.cell_volume.empty() ? 0.0 : nominal / static_cast<double>(a.cell_volume.size())};
+    return {a.phi_mean, a.cell_volume.empty() ? 0.0 : nominal / static_cast<double>(a.cell_volume.size()),
+            a.crystalline_fraction};
 }
 
 namespace {

@@ -96,8 +96,10 @@ struct CellSample {
 // `phi` with the spec's grain volume (pi d^3/6)(1 - delta_max)^3, and
 // `nominal` with pi d^3/6, so a change of the cells alone (compaction) shows
 // apart from the overlap's correction to the grain volume.
+// `crystalline`: the frame's crystalline fraction (ten Wolde bonds) from the
+// same analysis.
 struct VoronoiPhi {
-    double phi = 0.0, nominal = 0.0;
+    double phi = 0.0, nominal = 0.0, crystalline = 0.0;
 };
 [[nodiscard]] VoronoiPhi voronoi_phi(const CellSim& sim, const CompressedCell& c);
 

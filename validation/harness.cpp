@@ -34,6 +34,7 @@ const std::vector<Study>& studies() {
     static const std::vector<Study> list{
         {"timestep", "Time-step convergence and work-precision", &study_timestep},
         {"stiffness", "Stiffness and the hard-sphere limit", &study_stiffness},
+        {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", &study_hardsphere},
         {"energy", "Energy ledger", &study_energy},
         {"overlap", "Overlap bounds", &study_overlap},
         {"quasistatic", "Quasistatic convergence", &study_quasistatic},

@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 namespace shearcell::validation {
 
@@ -106,6 +107,96 @@ CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, con
                     "the number of contacts; the study does not separate them. Either falls more slowly than 1/k, so the time "
                     "average over the cycles falls more slowly than the static overlaps.\n\n",
                     out.slope, kx.size(), out.ratio_lo, out.ratio_hi);
+    return out;
+}
+
+OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& scan, const StiffnessSizes& sz,
+                     double k_paper) {
+    OmegaPart out;
+    const Material mat;
+    const double d = mat.diameter;
+    std::vector<const KRun*> all;
+    for (const KRun& k : main)
+        if (std::find(sz.omega_k.begin(), sz.omega_k.end(), k.factor) != sz.omega_k.end()) all.push_back(&k);
+    for (const KRun& k : scan) all.push_back(&k);
+    std::sort(all.begin(), all.end(),
+              [](const KRun* a, const KRun* b) { return a->factor != b->factor ? a->factor < b->factor : a->omega < b->omega; });
+    std::vector<std::vector<std::string>> rows;
+    std::vector<double> pk, pw, pv;  // near-hinge largest overlaps: k, omega, value
+    for (const KRun* k : all) {
+        const double ex = k->zero_mean_overlap - k->rest_cycles.mean_overlap;
+        const double v = std::sqrt(2.0 * k->zero_kinetic / mat.mass);
+        const double scale = v / (d * std::sqrt(2.0 * k->factor * k_paper / mat.mass));
+        const CellSample& m = k->shear_max;
+        const bool near = m.max_partner != Role::free && m.max_hinge_distance < 1.5;
+        ++out.runs;
+        if (near) {
+            ++out.pinch_runs;
+            pk.push_back(k->factor);
+            pw.push_back(k->omega);
+            pv.push_back(k->shear_max_overlap);
+        }
+        rows.push_back({g4(k->factor), fmt::format("{:.4g}", k->omega / sz.omega), g4(k->zero_mean_overlap),
+                        g4(k->rest_cycles.mean_overlap), g4(ex), g4(v / (sz.amplitude * k->omega * sz.edge * d)),
+                        g4(scale), fmt::format("{:.3f}", ex / scale), g4(k->shear_max_overlap),
+                        role_name(m.max_partner), fmt::format("{:.2f}", m.max_hinge_distance)});
+    }
+    // Slopes against omega at each k (every omega that ran), and of the near-hinge
+    // largest overlap against k at fixed omega and against omega at fixed k (pooled).
+    std::string per_k;
+    for (const double f : sz.omega_k) {
+        std::vector<double> w, e;
+        for (const KRun* k : all)
+            if (k->factor == f && k->zero_mean_overlap - k->rest_cycles.mean_overlap > 0.0) {
+                w.push_back(k->omega);
+                e.push_back(k->zero_mean_overlap - k->rest_cycles.mean_overlap);
+            }
+        const double sl = w.size() >= 2 ? loglog_slope(w, e) : std::nan("");
+        out.excess_omega_slope.push_back(sl);
+        per_k += fmt::format("{}omega^{:.2f} at {} k_paper", per_k.empty() ? "" : ", ", sl, f);
+    }
+    // Pooled slopes by a two-variable least squares: log v = a + b log k + c log omega.
+    out.pinch_k_slope = out.pinch_omega_slope = std::nan("");
+    if (pv.size() >= 3) {
+        Eigen::MatrixXd a(static_cast<Eigen::Index>(pv.size()), 3);
+        Eigen::VectorXd b(static_cast<Eigen::Index>(pv.size()));
+        for (std::size_t i = 0; i < pv.size(); ++i) {
+            const auto r = static_cast<Eigen::Index>(i);
+            a(r, 0) = 1.0;
+            a(r, 1) = std::log(pk[i]);
+            a(r, 2) = std::log(pw[i]);
+            b(r) = std::log(pv[i]);
+        }
+        const Eigen::VectorXd c = a.colPivHouseholderQr().solve(b);
+        const bool k_varies = std::adjacent_find(pk.begin(), pk.end(), std::not_equal_to<>()) != pk.end();
+        const bool w_varies = std::adjacent_find(pw.begin(), pw.end(), std::not_equal_to<>()) != pw.end();
+        if (k_varies && w_varies) {
+            out.pinch_k_slope = c(1);
+            out.pinch_omega_slope = c(2);
+        }
+    }
+    out.markdown = fmt::format(
+        "**The moving packing against omega (seed {}).** The same cycles at omega x {{{}}} (dt kept, so the steps "
+        "per cycle change), at k = {{{}}} k_paper: at theta = 0 the excess of the mean overlap over the relaxed "
+        "packing, the grains' rms speed there over the walls' speed scale A omega L, the binary-collision overlap "
+        "at that speed v_rms / (d sqrt(2k/m)) (∝ v k^-1/2), and the largest overlap over the cycles with its partner "
+        "and its free grain's distance from the nearer hinge line (d). A collisional excess grows with the speed "
+        "the walls set, so as omega at fixed k, and falls as k^-1/2.\n\n{}\n"
+        "The excess goes as {} (against omega at fixed k). The largest overlap over the cycles sits within 1.5 d "
+        "of a hinge line in {} of these {} runs (the pinch where a sidewall turns next to its corner block, fixed "
+        "with the top){}.\n\n",
+        sz.seeds.front(), fmt::join(sz.omega_factors, ", "), fmt::join(sz.omega_k, ", "),
+        md_table({"k/k_paper", "omega / omega_study", "mean, theta = 0", "relaxed after", "excess", "v_rms / (A omega L)",
+                  "collision overlap at v_rms", "excess / collision overlap", "max over the cycles", "its partner",
+                  "hinge distance (d)"},
+                 rows),
+        per_k, out.pinch_runs, out.runs,
+        std::isfinite(out.pinch_k_slope)
+            ? fmt::format("; those largest overlaps go as k^{:.2f} omega^{:.2f} (least squares over them): a pinch "
+                          "set by geometry alone would be independent of both (0, 0), a collisional one k^-1/2 "
+                          "omega^1, a static one k^-1 omega^0",
+                          out.pinch_k_slope, out.pinch_omega_slope)
+            : std::string("; too few of them, at too few k and omega, for their dependence on k and omega"));
     return out;
 }
 

@@ -21,11 +21,16 @@ struct StiffnessSizes {
     int cycles = 1;
     std::vector<double> factors{0.1, 0.3, 1.0, 3.0, 10.0, 30.0};  // k / k_paper
     std::vector<std::uint64_t> seeds{1};
+    // The omega scan of the moving packing's overlap: seed 1 at these k / k_paper,
+    // at omega times each of omega_factors (dt kept: steps per cycle / factor).
+    std::vector<double> omega_k{1.0, 3.0};
+    std::vector<double> omega_factors{0.5, 2.0};
 };
 
 // One k, one seed.
 struct KRun {
     double factor = 1.0;  // k / k_paper
+    double omega = 0.0;   // rad/s
     std::int64_t steps_per_cycle = 0;
     double dt = 0.0;                // s
     double steps_per_collision = 0.0;
@@ -68,6 +73,21 @@ struct CollisionalPart {
 };
 [[nodiscard]] CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs,
                                                const std::vector<std::uint64_t>& seeds, double k_paper);
+
+// The moving packing against omega and k (seed 1): the excess of the mean
+// overlap at theta = 0 over the relaxed packing, against the binary-collision
+// overlap at the grains' rms speed there (∝ v k^-1/2), and the largest overlap
+// over the cycles, where it sits (its partner, its distance from the nearer
+// hinge line) and how it changes with k and omega. `main` is seed 1's scan at
+// the study's omega; `scan` the runs at the other omegas.
+struct OmegaPart {
+    std::string markdown;
+    std::vector<double> excess_omega_slope;  // per k of sz.omega_k: log-log slope of the excess against omega
+    double pinch_k_slope = 0.0, pinch_omega_slope = 0.0;  // of the largest overlap near a hinge (within 1.5 d)
+    int pinch_runs = 0, runs = 0;                         // runs whose largest overlap is near a hinge, of all
+};
+[[nodiscard]] OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& scan,
+                                   const StiffnessSizes& sz, double k_paper);
 
 // Least squares y = sum_j c_j x^j (j <= degree); returns c_0 and its standard
 // error from the residuals (NaN without a degree of freedom left).

@@ -73,6 +73,7 @@ struct Study {
 
 StudyResult study_timestep(const StudyContext&);
 StudyResult study_stiffness(const StudyContext&);
+StudyResult study_hardsphere(const StudyContext&);
 StudyResult study_energy(const StudyContext&);
 StudyResult study_overlap(const StudyContext&);
 StudyResult study_quasistatic(const StudyContext&);

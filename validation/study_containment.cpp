@@ -67,7 +67,7 @@ StudyResult study_containment(const StudyContext& ctx) {
     StudyResult r;
     const bool q = ctx.quick();
     const double edge = q ? 5.0 : 8.0, d = 3e-3;
-    const int cycles = q ? 10 : 30;
+    const int cycles = q ? 5 : 30;  // quick: the escapes and the backstop contacts come within the first cycle
     const std::vector<std::uint64_t> seeds = q ? std::vector<std::uint64_t>{1, 2} : std::vector<std::uint64_t>{1, 2, 3};
     const std::vector<double> thicknesses{0.8, 0.9, 1.0, 1.25, 1.5};
     std::vector<std::vector<std::string>> rows;

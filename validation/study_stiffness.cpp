@@ -68,6 +68,7 @@ std::int64_t steps_at(const StiffnessSizes& sz, double factor) {
 KRun run_k(const CompressedCell& c, const StiffnessSizes& sz, double factor, double f_dep) {
     KRun r;
     r.factor = factor;
+    r.omega = sz.omega;
     r.steps_per_cycle = steps_at(sz, factor);
     r.dt = 2.0 * std::numbers::pi / sz.omega / static_cast<double>(r.steps_per_cycle);
     const Material& mat = c.cfg.material;
@@ -125,7 +126,7 @@ KRun run_k(const CompressedCell& c, const StiffnessSizes& sz, double factor, dou
         e.run(side == 0 ? quarter : half);
         r.arrive[side] = sample(sim, c);
         r.quench_steps[side] = hold_until_rest(sim, c, 4.0 * drag_time, 10.0 * period);
-        r.quenched[side] = sample(sim, c);
+        r.quenched[side] = sample_contacts(sim, c);  // with where its largest overlap sits
         // On from the turning point: theta = A sin(omega (t - t0)) = A at t0 = now - T/4.
         sim.drive->set_shear(ShearDrive{sz.amplitude, sz.omega}, e.time() - 0.25 * period);
         sim.drive->reinit_wall(e.time());
@@ -146,6 +147,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         // Up to 300 k_paper: the static overlaps of the sheared packing reach the -1 law only above a few
         // k_paper (its ratio to the rest value levels off there), and the collisional part shows as k^-1/2.
         sz.factors = {0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0};
+        sz.omega_k = {1.0, 10.0, 100.0};
     }
     const double d = Material{}.diameter;
     const double k_paper = Material{}.stiffness;
@@ -154,6 +156,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     std::vector<std::vector<std::string>> stopped;  // seed, factor, the guard's message
     double deposit_seconds = 0.0;
     std::size_t n_free = 0;
+    std::vector<KRun> omega_runs;  // seed 1: the omega scan (stiffness_parts.hpp, StiffnessSizes::omega_k)
     for (const std::uint64_t seed : sz.seeds) {
         const auto t0 = std::chrono::steady_clock::now();
         // The deposit at the stiffest k of the scan (see the header comment).
@@ -181,6 +184,22 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             std::fflush(stdout);
         }
         runs.push_back(std::move(per));
+        if (seed != sz.seeds.front()) continue;
+        for (const double w : sz.omega_factors)
+            for (const double f : sz.omega_k) {
+                StiffnessSizes at = sz;
+                at.omega = sz.omega * w;
+                at.base_steps = std::llround(static_cast<double>(sz.base_steps) / w);  // the same dt
+                try {
+                    omega_runs.push_back(run_k(c, at, f, f_dep));
+                } catch (const BlowUpError& err) {
+                    stopped.push_back({fmt::format("{} (omega x {})", seed, w), g4(f), err.what()});
+                    continue;
+                }
+                fmt::print("stiffness: seed {} k = {} k_paper, omega x {}: mean overlap at theta = 0 {:.3g}, {:.1f} s\n",
+                           seed, f, w, omega_runs.back().zero_mean_overlap, omega_runs.back().seconds);
+                std::fflush(stdout);
+            }
     }
     n_free /= sz.seeds.size();
 
@@ -264,24 +283,57 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         if (kx[i] == f_next) { q_lo += std::log(turn_q[i]); ++n_lo; }
     }
     const double slope_quenched_top = (q_hi / n_hi - q_lo / n_lo) / std::log(f_top / f_next);
-    // The quenched turning points over the stiff range, k >= 3 k_paper. The window was chosen from seed 1's
-    // full run, where their ratio to the rest value is flat from 3 k_paper on (1.37 to 1.50); in seeds 2 and 3
-    // it still grows there, and the text says so per seed.
-    constexpr double k_stiff = 3.0;
-    std::vector<double> kq, turn_q_stiff;
-    for (std::size_t i = 0; i < kx.size(); ++i)
-        if (kx[i] >= k_stiff) {
-            kq.push_back(kx[i]);
-            turn_q_stiff.push_back(turn_q[i]);
+    // The quenched turning points over the stiff range, where their ratio to the
+    // rest value has levelled off. The window is chosen on seed 1 (the smallest k
+    // of the scan from which seed 1's ratio stays within 10 % of its value at the
+    // stiffest k, and at least the two stiffest k) and the slopes are taken over
+    // the other seeds, so the window is not tested on the seed it was read from
+    // (with one seed, the quick mode, over seed 1 itself: the text says so).
+    const auto quenched_ratio = [](const KRun& k) {
+        return 0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap) / k.rest0.mean_overlap;
+    };
+    double k_stiff = f_next;
+    {
+        double top = 0.0;
+        for (const KRun& k : runs[0]) top = k.factor == f_top ? quenched_ratio(k) : top;
+        for (auto it = runs[0].rbegin(); top > 0.0 && it != runs[0].rend(); ++it) {
+            if (std::abs(quenched_ratio(*it) / top - 1.0) >= 0.1) break;
+            k_stiff = std::min(k_stiff, it->factor);
         }
+    }
+    const bool held_out = runs.size() > 1;
+    std::vector<double> kq, turn_q_stiff, turn_qmax_stiff;
+    for (std::size_t s = held_out ? 1 : 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            if (k.factor >= k_stiff) {
+                kq.push_back(k.factor);
+                turn_q_stiff.push_back(0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap));
+                turn_qmax_stiff.push_back(std::max(k.quenched[0].max_overlap, k.quenched[1].max_overlap));
+            }
     const double slope_quenched_stiff = loglog_slope(kq, turn_q_stiff);
+    const double slope_quenched_max_stiff = loglog_slope(kq, turn_qmax_stiff);
+    // Where the quenched states' largest overlap sits, every run.
+    std::vector<std::vector<std::string>> qrows;
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            for (int side = 0; side < 2; ++side) {
+                const CellSample& q = k.quenched[side];
+                qrows.push_back({fmt::format("{}", sz.seeds[s]), g4(k.factor), side == 0 ? "+A" : "-A",
+                                 g4(q.mean_overlap), g4(q.max_overlap), g3(q.max_overlap * k.factor),
+                                 role_name(q.max_partner), fmt::format("{:.2f}", q.max_hinge_distance)});
+            }
+    const std::string window_seeds =
+        held_out ? fmt::format("seeds {} (the window read from seed {})",
+                               fmt::join(std::vector<std::uint64_t>(sz.seeds.begin() + 1, sz.seeds.end()), ", "),
+                               sz.seeds.front())
+                 : fmt::format("seed {} (one seed: the window is read from the seed it is tested on)", sz.seeds.front());
     // Per seed: quenched / rest at k_stiff and at the stiffest k. Levelled off: within 10 %.
     std::string q_ratio_text;
     int levelled = 0, with_both = 0;
     for (std::size_t s = 0; s < runs.size(); ++s) {
         double a = 0.0, b = 0.0;
         for (const KRun& k : runs[s]) {
-            const double ratio = 0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap) / k.rest0.mean_overlap;
+            const double ratio = quenched_ratio(k);
             if (k.factor == k_stiff) a = ratio;
             if (k.factor == f_top) b = ratio;
         }
@@ -487,9 +539,9 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "quenched there). Its ratio to the rest value grows with k at the soft end, where the tilt is taken up "
         "elastically (a force ∝ k times the imposed strain), and should level off where rearrangements cap it at "
         "what the load can hold (∝ P, k-independent). From {} to {} k_paper the quenched/rest ratio goes {}: "
-        "within 10 % (levelled off) in {} of {} seeds. Over k >= {} k_paper (a window "
-        "chosen from seed 1's full run, where the ratio is flat from there on) the quenched turning points fall "
-        "as k^{:.4f}, pooled over seeds. (2) A part that falls more slowly than 1/k, in the moving packing at theta = 0 (next "
+        "within 10 % (levelled off) in {} of {} seeds. Over k >= {} k_paper (the window read from seed {}: "
+        "from there on its ratio is within 10 % of the stiffest k's) the quenched turning points fall as "
+        "k^{:.4f} (mean overlap) and k^{:.4f} (max), pooled over {}. (2) A part that falls more slowly than 1/k, in the moving packing at theta = 0 (next "
         "paragraph): collisions at the speed the walls set (∝ k^-1/2) and overlap next to the hinges that does "
         "not depend on k. The time average over the cycles, k^{:.3f}, mixes the two. The largest overlap over the cycles sits on a free grain next to a hinge "
         "(table below): where a sidewall turns about its hinge line next to the fixed top, the gap between "
@@ -507,8 +559,17 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                                   "leave a static excess at the rest geometry too, growing with k",
                                   rl_first, f_first, rl_top, f_top),
         k_stiff, f_top, q_ratio_text.empty() ? std::string("(not measured)") : q_ratio_text, levelled, with_both,
-        k_stiff, slope_quenched_stiff, slope_mean_sh);
+        k_stiff, sz.seeds.front(), slope_quenched_stiff, slope_quenched_max_stiff, window_seeds, slope_mean_sh);
+    r.markdown += fmt::format(
+        "The quenched turning points' largest overlap, where it sits (its partner: free, fixed = the top, driven = "
+        "a sidewall or the bottom; its free grain's distance from the nearer hinge line, d), and the overlap "
+        "times k / k_paper, which a static force set by the load keeps constant:\n\n{}\n",
+        md_table({"seed", "k/k_paper", "turning point", "mean (d)", "max (d)", "max x k/k_paper", "its partner",
+                  "hinge distance (d)"},
+                 qrows));
     r.markdown += coll.markdown;
+    const OmegaPart wpart = omega_part(runs[0], omega_runs, sz, k_paper);
+    r.markdown += wpart.markdown;
     r.markdown += where_the_overlap_sits(runs, sz.seeds);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
                   "k_paper/k through k >= k_paper (+- its standard error from the fit residuals), a quadratic "
@@ -524,26 +585,26 @@ StudyResult study_stiffness(const StudyContext& ctx) {
             "force balance under the fixed load fixes the contact forces, delta = F/(k d); the tolerance covers "
             "the change of the contact network with k (more contacts at larger overlap, z - z_c ~ delta^1/2), "
             "a few percent over the scan");
-    r.check("mean_overlap_cycles_slope", "log-log slope of the mean overlap over the cycles (time average) against k", slope_mean_sh, -1.1, -0.9,
-            "-1 +- 0.1",
-            "the law at rest, delta = F/(k d) with F set by the load, holds during the cycles if the contact forces "
-            "there are set by the load and the geometry alone, as in the hard-sphere limit; the tolerance as at "
-            "rest. The text takes the cycle apart (theta = 0, the turning points quenched, the relaxed state after "
-            "it) to show what a failure is made of");
     r.check("max_overlap_rest_slope", "log-log slope of the max overlap at rest (after compress) against k", slope_max0, -1.1, -0.9,
             "-1 +- 0.1",
             "the largest contact force at rest is set by the load and the packing's force network, so it too is "
             "k-independent in the hard-sphere limit and its overlap falls as 1/k; one contact out of thousands, so "
             "the scatter about the line is larger than the mean's, and the tolerance is the mean's");
-    r.check("max_overlap_cycles_slope", "log-log slope of the max overlap over the cycles against k", slope_max_sh, -1.1, -0.9, "-1 +- 0.1",
-            "as at rest, if the largest force during the cycles were set by the load; the table of the largest "
-            "overlaps shows where it is not (a grain caught next to a hinge)");
-    r.check("quenched_overlap_slope", fmt::format("log-log slope of the mean overlap at the turning points, quenched, for k >= {} k_paper", k_stiff),
-            slope_quenched_stiff, -1.1, -0.9, "-1 +- 0.1",
-            "the static state the tilted walls hold: once rearrangements cap its contact forces at what the load "
-            "can hold (where its ratio to the rest value levels off: see the text, per seed), they are k-independent and the overlap "
-            "falls as 1/k; the range starts where that ratio stops growing in seed 1's full run, the tolerance as "
-            "at rest");
+    // The decision of issue 21: 1/k is asserted where a load holds the packing
+    // (at rest, and the turning points quenched); the moving packing's overlap
+    // is reported with its k and omega dependence (the text), not asserted.
+    const std::string quench_reason = fmt::format(
+        "the static state the tilted walls hold: once rearrangements cap its contact forces at what the load can "
+        "hold (where its ratio to the rest value levels off), they are k-independent and the overlap falls as 1/k; "
+        "the window (k >= {} k_paper) is read from seed {} and the slope taken over {}; the tolerance as at rest",
+        k_stiff, sz.seeds.front(), window_seeds);
+    r.check("quenched_mean_overlap_slope_heldout",
+            fmt::format("log-log slope of the mean overlap at the turning points, quenched, k >= {} k_paper", k_stiff),
+            slope_quenched_stiff, -1.1, -0.9, "-1 +- 0.1", quench_reason);
+    r.check("quenched_max_overlap_slope_heldout",
+            fmt::format("log-log slope of the max overlap at the turning points, quenched, k >= {} k_paper", k_stiff),
+            slope_quenched_max_stiff, -1.1, -0.9, "-1 +- 0.1",
+            quench_reason + "; the largest of two quenched states, so its scatter is larger than the mean's");
     r.check("phi_bias_k_paper", "phi (Voronoi) at k_paper minus its k -> inf limit, after compress, seed 1", phi_dev_compress, -1e-3,
             1e-3, "abs <= 1e-3",
             "the paper quotes phi to three decimals (random close packing 0.64 against the onset 0.646), so its "
@@ -562,6 +623,11 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.json.set("slope_mean_turning_quenched", slope_quenched).set("slope_mean_turning_quenched_two_stiffest", slope_quenched_top);
     r.json.set("slope_mean_turning_quenched_stiff", slope_quenched_stiff).set("k_stiff", k_stiff);
     r.json.set("slope_collisional_excess_theta0", coll.slope);
+    r.json.set("omega_k", sz.omega_k).set("omega_factors", sz.omega_factors);
+    r.json.set("slope_excess_omega", wpart.excess_omega_slope);
+    r.json.set("pinch_slope_k", wpart.pinch_k_slope).set("pinch_slope_omega", wpart.pinch_omega_slope);
+    r.json.set("pinch_runs", wpart.pinch_runs).set("omega_part_runs", wpart.runs);
+    r.json.set("slope_max_turning_quenched_stiff", slope_quenched_max_stiff).set("quenched_window_held_out", held_out);
     r.json.set("observables", std::move(jobs));
     return r;
 }

@@ -6,6 +6,7 @@ add_executable(shearcell_tests
   support/main.cpp
   support/tolerance.cpp
   support/test_tolerance.cpp
+  support/test_validation_json.cpp
   core/test_contact.cpp
   contact/test_hertz.cpp
   core/test_single_grain.cpp
@@ -179,3 +180,9 @@ set_tests_properties(validation.implicit_study_quick PROPERTIES PASS_REGULAR_EXP
 add_test(NAME validation.quick
          COMMAND sh -c "SHEARCELL=$<TARGET_FILE:shearcell> bash ${PROJECT_SOURCE_DIR}/validation/run --quick --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation && test -s ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/report.md && ls ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/timestep_positions.png")
 set_tests_properties(validation.quick PROPERTIES TIMEOUT 900)
+# The staged studies again from their runs files (validate --reanalyze): the
+# same sections and results, with nothing run.
+add_test(NAME validation.reanalyze
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/reanalyze.sh $<TARGET_FILE:shearcell>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation ${PROJECT_SOURCE_DIR}/validation/known_failures.txt)
+set_tests_properties(validation.reanalyze PROPERTIES DEPENDS validation.quick)

@@ -34,11 +34,12 @@ const std::vector<Study>& studies() {
     static const std::vector<Study> list{
         {"timestep", "Time-step convergence and work-precision", &study_timestep},
         {"stiffness", "Stiffness and the hard-sphere limit", &study_stiffness},
-        {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", &study_hardsphere},
+        {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", nullptr, &hardsphere_runs,
+         &hardsphere_analysis},
         {"energy", "Energy ledger", &study_energy},
         {"overlap", "Overlap bounds", &study_overlap},
         {"quasistatic", "Quasistatic convergence", &study_quasistatic},
-        {"containment", "Containment", &study_containment},
+        {"containment", "Containment", nullptr, &containment_runs, &containment_analysis},
         {"extreme", "Stiff and extreme cases", &study_extreme},
     };
     return list;
@@ -188,18 +189,48 @@ int run_harness(const HarnessOptions& opt) {
             throw InputError(fmt::format("validate: no study '{}' (studies: {})", n, all));
         }
     }
+    if (opt.reanalyze)
+        for (const Study* s : chosen) {
+            if (!s->staged())
+                throw InputError(fmt::format("validate --reanalyze: study '{}' is not staged (it has no runs file to "
+                                             "analyse again); run it without --reanalyze",
+                                             s->name));
+            if (!std::filesystem::is_regular_file(opt.out / (std::string(s->name) + ".runs.json")))
+                throw InputError(fmt::format("validate --reanalyze: no {} (run the study into that directory first)",
+                                             (opt.out / (std::string(s->name) + ".runs.json")).string()));
+        }
     std::filesystem::create_directories(opt.out);
-    const char* mode = opt.mode == Mode::quick ? "quick" : "full";
     int failed = 0;
     for (const Study* s : chosen) {
         StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name, opt.jobs};
-        std::filesystem::remove_all(ctx.work);
-        std::filesystem::create_directories(ctx.work);
-        fmt::print("validate: {} ({})\n", s->name, s->title);
+        const std::filesystem::path runs_file = opt.out / (std::string(s->name) + ".runs.json");
+        fmt::print("validate: {} ({}){}\n", s->name, s->title, opt.reanalyze ? ", analysing its runs file again" : "");
         std::fflush(stdout);
         const auto t0 = std::chrono::steady_clock::now();
-        StudyResult r = s->run(ctx);
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        StudyResult r;
+        double secs = 0.0;
+        if (opt.reanalyze) {
+            std::ifstream in(runs_file);
+            const Json runs = Json::parse(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
+            ctx.mode = runs.at("mode").str() == "full" ? Mode::full : Mode::quick;
+            r = s->analyze(runs, ctx);
+            secs = runs.at("seconds").num();  // the runs' time, not the analysis's
+        } else {
+            std::filesystem::remove_all(ctx.work);
+            std::filesystem::create_directories(ctx.work);
+            if (s->staged()) {
+                Json runs = s->runs(ctx);
+                runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full");
+                runs.set("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                write_text(runs_file, runs.dump() + "\n");
+                r = s->analyze(Json::parse(runs.dump()), ctx);  // from the text, as --reanalyze reads it
+                secs = runs.at("seconds").num();                // the runs' time, as --reanalyze reports it
+            } else {
+                r = s->run(ctx);
+                secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            }
+        }
+        const char* mode = ctx.quick() ? "quick" : "full";
         r.name = s->name;
         r.title = s->title;
         Json plots = Json::array();

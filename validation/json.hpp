@@ -1,9 +1,11 @@
 #pragma once
-// A small JSON writer for the studies' machine-readable results: objects keep
-// their insertion order, numbers are written with 17 significant digits, and a
-// non-finite number becomes null (JSON has no NaN).
+// A small JSON writer and reader for the studies' machine-readable results:
+// objects keep their insertion order, numbers are written with 17 significant
+// digits (so a number read back is the same double), and a non-finite number
+// becomes null (JSON has no NaN; `num()` of a null is NaN).
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -30,6 +32,18 @@ public:
     Json& push(Json value);
 
     [[nodiscard]] std::string dump(int indent = 0) const;
+
+    // Reading (a staged study's runs file). parse throws std::runtime_error
+    // naming the offset of the first thing it cannot read; the accessors throw
+    // std::runtime_error naming the member or the kind they did not find.
+    [[nodiscard]] static Json parse(std::string_view text);
+    [[nodiscard]] const Json& at(const std::string& key) const;  // object member
+    [[nodiscard]] const Json& operator[](std::size_t i) const;   // array item
+    [[nodiscard]] std::size_t size() const;                      // array items or object members
+    [[nodiscard]] double num() const;                            // number; null: NaN
+    [[nodiscard]] const std::string& str() const;
+    [[nodiscard]] bool flag() const;
+    [[nodiscard]] std::vector<double> nums() const;  // array of numbers (or nulls)
 
 private:
     enum class Kind { null, number, string, boolean, object, array } kind_ = Kind::null;

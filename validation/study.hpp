@@ -9,6 +9,13 @@
 //   - markdown: the study's section of report.md.
 // Adding a study: write validation/study_NAME.cpp with a StudyResult
 // study_NAME(const StudyContext&), declare it below and list it in studies().
+//
+// A staged study (hardsphere, containment) is two functions instead: its runs,
+// which return everything measured as JSON (written to DIR/NAME.runs.json), and
+// its analysis, which turns that into criteria, figures and text. `shearcell
+// validate --reanalyze` then rebuilds a study's section from the runs file of an
+// earlier run into the same DIR without running anything again (a changed
+// analysis or criterion on hours of full-mode runs).
 #include "json.hpp"
 
 #include <filesystem>
@@ -65,19 +72,26 @@ struct StudyResult {
 };
 
 using StudyFn = StudyResult (*)(const StudyContext&);
+using StudyRunsFn = Json (*)(const StudyContext&);
+using StudyAnalysisFn = StudyResult (*)(const Json& runs, const StudyContext&);
 struct Study {
     const char* name;
     const char* title;
-    StudyFn run;
+    StudyFn run = nullptr;  // a study in one piece, or:
+    StudyRunsFn runs = nullptr;           // a staged study's runs
+    StudyAnalysisFn analyze = nullptr;    // and its analysis of them
+    [[nodiscard]] bool staged() const { return runs != nullptr; }
 };
 
 StudyResult study_timestep(const StudyContext&);
 StudyResult study_stiffness(const StudyContext&);
-StudyResult study_hardsphere(const StudyContext&);
+Json hardsphere_runs(const StudyContext&);
+StudyResult hardsphere_analysis(const Json& runs, const StudyContext&);
 StudyResult study_energy(const StudyContext&);
 StudyResult study_overlap(const StudyContext&);
 StudyResult study_quasistatic(const StudyContext&);
-StudyResult study_containment(const StudyContext&);
+Json containment_runs(const StudyContext&);
+StudyResult containment_analysis(const Json& runs, const StudyContext&);
 StudyResult study_extreme(const StudyContext&);
 
 // In report order.
@@ -99,6 +113,10 @@ struct HarnessOptions {
     std::filesystem::path out = "validation-report";
     std::filesystem::path known_failures;  // empty: every failure counts
     int jobs = 1;                          // StudyContext::jobs
+    // Staged studies only: analyse DIR/NAME.runs.json of an earlier run (its
+    // mode, not `mode`) instead of running; InputError for a study in one piece
+    // or a missing runs file.
+    bool reanalyze = false;
 };
 int run_harness(const HarnessOptions& opt);
 

@@ -63,20 +63,19 @@ EscapeRecord read_escapes(const h5::File& f, double d) {
 
 }  // namespace
 
-StudyResult study_containment(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: every thickness, with and without backstops, every seed; what
+// each run's outcome, time series and escape record say.
+Json containment_runs(const StudyContext& ctx) {
     const bool q = ctx.quick();
     const double edge = q ? 5.0 : 8.0, d = 3e-3;
     const int cycles = q ? 5 : 30;  // quick: the escapes and the backstop contacts come within the first cycle
-    const std::vector<std::uint64_t> seeds = q ? std::vector<std::uint64_t>{1, 2} : std::vector<std::uint64_t>{1, 2, 3};
+    const std::vector<double> seeds = q ? std::vector<double>{1, 2} : std::vector<double>{1, 2, 3};
     const std::vector<double> thicknesses{0.8, 0.9, 1.0, 1.25, 1.5};
-    std::vector<std::vector<std::string>> rows;
-    Json runs = Json::array();
-    int silent_losses = 0, escapes_with_backstops = 0, backstop_runs = 0, backstop_reached = 0;
-    int guard_stops = 0, unrecorded = 0, spec_escapes = 0;
+    Json out = Json::object(), runs = Json::array();
+    out.set("edge", edge).set("cycles", cycles).set("seeds", seeds).set("thicknesses", thicknesses);
     for (const double t : thicknesses)
         for (const bool backstops : {true, false})
-            for (const std::uint64_t seed : seeds) {
+            for (const double seed : seeds) {
                 const std::filesystem::path dir = ctx.work / fmt::format("t{}_{}_{}", t, backstops ? "bs" : "open", seed);
                 std::filesystem::create_directories(dir);
                 std::ofstream(dir / "c.toml") << fmt::format(
@@ -115,33 +114,55 @@ StudyResult study_containment(const StudyContext& ctx) {
                     }
                     if (guard) esc = read_escapes(f, d);
                 }
-                const bool contained = outcome == "completed" && first == last && first > 0.0;
-                if (!contained && !guard) ++silent_losses;
-                if (backstops && !contained) ++escapes_with_backstops;
-                if (guard) {
-                    ++guard_stops;
-                    if (!esc.consistent || esc.grains == 0 || message.find(" left the shear cell") == std::string::npos)
-                        ++unrecorded;
-                    if (t >= 1.0) ++spec_escapes;
-                }
-                backstop_runs += backstops ? 1 : 0;
-                backstop_reached += backstops && touched > 0.0 ? 1 : 0;
-                const std::string where =
-                    guard ? fmt::format("{} grain{}, cycle {:.2f}, first at x = {:.2f} d, y = {:.2f} d{}", esc.grains,
-                                        esc.grains == 1 ? "" : "s", esc.cycle, esc.x, esc.y,
-                                        esc.consistent ? "" : " (record does not match the frame)")
-                          : std::string("-");
-                rows.push_back({fmt::format("{} d", t), backstops ? "on" : "off", fmt::format("{}", seed), outcome,
-                                fmt::format("{:.0f} -> {:.0f}", first, last), fmt::format("{:.0f}", touched), where,
-                                message.empty() ? "-" : message.substr(0, 160)});
                 Json j = Json::object();
-                j.set("thickness", t).set("backstops", backstops).set("seed", static_cast<std::int64_t>(seed));
+                j.set("thickness", t).set("backstops", backstops).set("seed", seed).set("guard", guard);
                 j.set("outcome", outcome).set("message", message).set("free_first", first).set("free_last", last);
                 j.set("backstop_touched", touched).set("rows", rows_n);
-                j.set("escaped", static_cast<std::int64_t>(esc.grains)).set("escape_cycle", esc.cycle);
-                j.set("escape_record_consistent", esc.consistent);
+                j.set("escaped", static_cast<double>(esc.grains)).set("escape_cycle", esc.cycle);
+                j.set("escape_x", esc.x).set("escape_y", esc.y).set("escape_record_consistent", esc.consistent);
                 runs.push(std::move(j));
             }
+    out.set("runs", std::move(runs));
+    return out;
+}
+
+// The analysis: the table and the criteria from the runs alone.
+StudyResult containment_analysis(const Json& in, const StudyContext&) {
+    StudyResult r;
+    const double edge = in.at("edge").num();
+    const int cycles = static_cast<int>(in.at("cycles").num());
+    const std::vector<double> seeds = in.at("seeds").nums();
+    std::vector<std::vector<std::string>> rows;
+    int silent_losses = 0, escapes_with_backstops = 0, backstop_runs = 0, backstop_reached = 0;
+    int guard_stops = 0, unrecorded = 0, spec_escapes = 0;
+    const Json& runs = in.at("runs");
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+        const Json& j = runs[i];
+        const double t = j.at("thickness").num(), first = j.at("free_first").num(), last = j.at("free_last").num();
+        const double touched = j.at("backstop_touched").num(), grains = j.at("escaped").num();
+        const bool backstops = j.at("backstops").flag(), guard = j.at("guard").flag();
+        const bool consistent = j.at("escape_record_consistent").flag();
+        const std::string& outcome = j.at("outcome").str();
+        const std::string& message = j.at("message").str();
+        const bool contained = outcome == "completed" && first == last && first > 0.0;
+        if (!contained && !guard) ++silent_losses;
+        if (backstops && !contained) ++escapes_with_backstops;
+        if (guard) {
+            ++guard_stops;
+            if (!consistent || grains == 0.0 || message.find(" left the shear cell") == std::string::npos) ++unrecorded;
+            if (t >= 1.0) ++spec_escapes;
+        }
+        backstop_runs += backstops ? 1 : 0;
+        backstop_reached += backstops && touched > 0.0 ? 1 : 0;
+        const std::string where =
+            guard ? fmt::format("{:.0f} grain{}, cycle {:.2f}, first at x = {:.2f} d, y = {:.2f} d{}", grains,
+                                grains == 1.0 ? "" : "s", j.at("escape_cycle").num(), j.at("escape_x").num(),
+                                j.at("escape_y").num(), consistent ? "" : " (record does not match the frame)")
+                  : std::string("-");
+        rows.push_back({fmt::format("{} d", t), backstops ? "on" : "off", fmt::format("{}", j.at("seed").num()), outcome,
+                        fmt::format("{:.0f} -> {:.0f}", first, last), fmt::format("{:.0f}", touched), where,
+                        message.empty() ? "-" : message.substr(0, 160)});
+    }
     r.markdown = fmt::format(
         "Cells of L = {} d at A = 0.10, {} cycles each (omega = 10 pi, the paper's dt), for the wall thicknesses "
         "of spec section 3 (1, 1.25, 1.5 d) and two thinner, porous ones (0.8, 0.9 d) that let grains through, with "
@@ -177,7 +198,6 @@ StudyResult study_containment(const StudyContext& ctx) {
             std::numeric_limits<double>::infinity(), ">= 1", "the porous walls bring grains to the planes, so holding them is shown, not assumed");
     r.json.set("backstop_runs", backstop_runs).set("backstop_reached", backstop_reached);
     r.json.set("guard_stops", guard_stops).set("guard_stops_spec_thickness", spec_escapes);
-    r.json.set("runs", std::move(runs));
     return r;
 }
 

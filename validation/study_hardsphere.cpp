@@ -160,8 +160,8 @@ Limit limit_of(const Observable& ob, const std::vector<std::vector<HardRun>>& ru
 
 }  // namespace
 
-StudyResult study_hardsphere(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: every seed at every k, what was read at each cycle end.
+Json hardsphere_runs(const StudyContext& ctx) {
     HardSizes sz;
     if (!ctx.quick()) {
         sz.edge = 8.0;
@@ -170,27 +170,56 @@ StudyResult study_hardsphere(const StudyContext& ctx) {
     }
     if (sz.factors.front() != 1.0) throw std::logic_error("hardsphere: the first factor must be the paper's k");
     const double f_dep = sz.factors.back();
-    std::vector<std::vector<HardRun>> runs;  // [seed][factor]
-    double seconds = 0.0;
+    Json out = Json::object(), list = Json::array();
+    std::vector<double> seeds;
+    for (const std::uint64_t s : sz.seeds) seeds.push_back(static_cast<double>(s));
+    out.set("edge", sz.edge).set("cycles", sz.cycles).set("factors", sz.factors).set("seeds", seeds);
     std::size_t n_free = 0;
-    const auto t_all = std::chrono::steady_clock::now();
     for (const std::uint64_t seed : sz.seeds) {
         Config cfg = cell_config(sz.edge, amplitude, omega, steps_at(f_dep), seed);
         cfg.material.stiffness *= f_dep;
         const CompressedCell c = compressed_cell(cfg, ctx.work / fmt::format("seed{}", seed));
         for (const Role role : c.state.grains.role) n_free += role == Role::free ? 1 : 0;
-        std::vector<HardRun> per;
         for (const double f : sz.factors) {
-            per.push_back(run_at(c, f, f_dep, sz.cycles));  // a guard's stop fails the study: nothing is left out
-            const HardRun& h = per.back();
+            const HardRun h = run_at(c, f, f_dep, sz.cycles);  // a guard's stop fails the study: nothing is left out
             fmt::print("hardsphere: seed {} k = {} k_paper: phi {:.5f} -> {:.5f}, crystalline {:.4f}, {:.1f} s\n", seed,
                        f, h.phi.front(), h.phi.back(), h.crystalline.back(), h.seconds);
             std::fflush(stdout);
+            Json j = Json::object();
+            j.set("seed", static_cast<std::int64_t>(seed)).set("factor", f).set("phi", h.phi).set("nominal", h.nominal);
+            j.set("crystalline", h.crystalline).set("seconds", h.seconds);
+            list.push(std::move(j));
         }
-        runs.push_back(std::move(per));
     }
-    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
-    n_free /= sz.seeds.size();
+    out.set("free_grains", static_cast<double>(n_free) / static_cast<double>(sz.seeds.size()));
+    out.set("runs", std::move(list));
+    return out;
+}
+
+// The analysis: the limits, the biases and the criteria from the runs alone.
+StudyResult hardsphere_analysis(const Json& in, const StudyContext& ctx) {
+    StudyResult r;
+    HardSizes sz;
+    sz.edge = in.at("edge").num();
+    sz.cycles = static_cast<int>(in.at("cycles").num());
+    sz.factors = in.at("factors").nums();
+    sz.seeds.clear();
+    for (const double s : in.at("seeds").nums()) sz.seeds.push_back(static_cast<std::uint64_t>(s));
+    const double n_free = in.at("free_grains").num();
+    const double seconds = in.at("seconds").num();
+    std::vector<std::vector<HardRun>> runs(sz.seeds.size(), std::vector<HardRun>(sz.factors.size()));  // [seed][factor]
+    const Json& list = in.at("runs");
+    if (list.size() != sz.seeds.size() * sz.factors.size())
+        throw std::runtime_error("hardsphere: the runs file does not hold every seed at every k");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const Json& j = list[i];
+        const auto s = static_cast<std::size_t>(std::find(sz.seeds.begin(), sz.seeds.end(),
+                                                          static_cast<std::uint64_t>(j.at("seed").num())) - sz.seeds.begin());
+        const auto k = static_cast<std::size_t>(std::find(sz.factors.begin(), sz.factors.end(), j.at("factor").num()) -
+                                                sz.factors.begin());
+        if (s >= sz.seeds.size() || k >= sz.factors.size()) throw std::runtime_error("hardsphere: a run of no listed seed or k");
+        runs[s][k] = {j.at("phi").nums(), j.at("nominal").nums(), j.at("crystalline").nums(), j.at("seconds").num()};
+    }
 
     const std::vector<Observable> obs{
         {"phi_compressed", "phi (Voronoi) after compress", [](const HardRun& h) { return h.phi.front(); }},
@@ -247,7 +276,7 @@ StudyResult study_hardsphere(const StudyContext& ctx) {
         "read after compress (cycle 0) and at every cycle end (and with the nominal grain volume pi d^3/6, the cells "
         "alone: the spec's volume takes about 3 delta_max off every grain, which softens with k too); the compaction per cycle is the least-squares slope "
         "of phi over cycles 0..{}; the crystalline fraction is the ten Wolde one at the last cycle's end. {:.0f} s "
-        "in all.\n\n{}\n"
+        "in all (the runs).\n\n{}\n"
         "Each seed's values are fitted against x = k_paper/k and against x = sqrt(k_paper/k), X = X_inf + b x; the "
         "law whose fit to the seed means leaves the smaller rms residual is used (both residuals given). The bias "
         "at k_paper is b, the fitted X(k_paper) - X_inf, per seed; mean +- standard error over the seeds. The "

@@ -124,6 +124,9 @@ int main(int argc, char** argv) {
                         "the results do not depend on it")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
+    val_cmd->add_flag("--reanalyze", val.reanalyze,
+                      "Staged studies (hardsphere, containment): rebuild their sections from DIR/NAME.runs.json of an "
+                      "earlier run, in its mode, without running again");
 
     int threads = 0;
     for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd, ens_cmd})

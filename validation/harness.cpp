@@ -209,18 +209,21 @@ int run_harness(const HarnessOptions& opt) {
         const auto t0 = std::chrono::steady_clock::now();
         StudyResult r;
         double secs = 0.0;
+        std::string stamp = utc_now();  // the section's date: when it was run (and, reanalysed, when analysed)
         if (opt.reanalyze) {
             std::ifstream in(runs_file);
             const Json runs = Json::parse(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
             ctx.mode = runs.at("mode").str() == "full" ? Mode::full : Mode::quick;
             r = s->analyze(runs, ctx);
             secs = runs.at("seconds").num();  // the runs' time, not the analysis's
+            stamp = fmt::format("runs of {}, analysed again {}",
+                                runs.contains("date") ? runs.at("date").str() : std::string("an earlier run"), stamp);
         } else {
             std::filesystem::remove_all(ctx.work);
             std::filesystem::create_directories(ctx.work);
             if (s->staged()) {
                 Json runs = s->runs(ctx);
-                runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full");
+                runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full").set("date", stamp);
                 runs.set("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
                 write_text(runs_file, runs.dump() + "\n");
                 r = s->analyze(Json::parse(runs.dump()), ctx);  // from the text, as --reanalyze reads it
@@ -260,7 +263,7 @@ int run_harness(const HarnessOptions& opt) {
         // The study's section, and its line of the summary: report.md is put
         // together from every study's files in DIR, so studies can be rerun one
         // at a time.
-        std::string section = fmt::format("## {}\n\n_{} mode, {}, {:.0f} s._\n\n{}\n", r.title, mode, utc_now(), secs,
+        std::string section = fmt::format("## {}\n\n_{} mode, {}, {:.0f} s._\n\n{}\n", r.title, mode, stamp, secs,
                                           r.markdown);
         if (!crit_rows.empty())
             section += "Criteria:\n\n" + md_table({"criterion", "measured", "bound", "result", "why this bound"}, crit_rows) + "\n";

@@ -217,6 +217,12 @@ const Json& Json::operator[](std::size_t i) const {
         throw std::runtime_error(fmt::format("JSON: no array item {}", i));
     return members_[i].second;
 }
+bool Json::contains(const std::string& key) const {
+    if (kind_ != Kind::object) return false;
+    for (const auto& m : members_)
+        if (m.first == key) return true;
+    return false;
+}
 std::size_t Json::size() const { return members_.size(); }
 double Json::num() const {
     if (kind_ == Kind::null) return std::nan("");

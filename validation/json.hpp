@@ -38,6 +38,7 @@ public:
     // std::runtime_error naming the member or the kind they did not find.
     [[nodiscard]] static Json parse(std::string_view text);
     [[nodiscard]] const Json& at(const std::string& key) const;  // object member
+    [[nodiscard]] bool contains(const std::string& key) const;   // an object with that member
     [[nodiscard]] const Json& operator[](std::size_t i) const;   // array item
     [[nodiscard]] std::size_t size() const;                      // array items or object members
     [[nodiscard]] double num() const;                            // number; null: NaN

@@ -110,6 +110,43 @@ CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs, con
     return out;
 }
 
+QuenchedWindow quenched_window(const std::vector<std::vector<KRun>>& runs, const std::vector<std::uint64_t>& seeds,
+                               double f_next, double f_top) {
+    QuenchedWindow w;
+    w.k_from = f_next;
+    double top = 0.0;
+    for (const KRun& k : runs[0]) top = k.factor == f_top ? k.quenched_ratio() : top;
+    for (auto it = runs[0].rbegin(); top > 0.0 && it != runs[0].rend(); ++it) {
+        if (std::abs(it->quenched_ratio() / top - 1.0) >= 0.1) break;
+        w.k_from = std::min(w.k_from, it->factor);
+    }
+    w.held_out = runs.size() > 1;
+    std::vector<double> kq, mean, max;
+    for (std::size_t s = w.held_out ? 1 : 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            if (k.factor >= w.k_from) {
+                kq.push_back(k.factor);
+                mean.push_back(k.quenched_mean());
+                max.push_back(std::max(k.quenched[0].max_overlap, k.quenched[1].max_overlap));
+            }
+    w.slope_mean = loglog_slope(kq, mean);
+    w.slope_max = loglog_slope(kq, max);
+    w.seeds_text = w.held_out ? fmt::format("seeds {} (the window read from seed {})",
+                                            fmt::join(std::vector<std::uint64_t>(seeds.begin() + 1, seeds.end()), ", "),
+                                            seeds.front())
+                              : fmt::format("seed {} (one seed: the window is read from the seed it is tested on)",
+                                            seeds.front());
+    for (std::size_t s = 0; s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            for (int side = 0; side < 2; ++side) {
+                const CellSample& q = k.quenched[side];
+                w.rows.push_back({fmt::format("{}", seeds[s]), g4(k.factor), side == 0 ? "+A" : "-A", g4(q.mean_overlap),
+                                  g4(q.max_overlap), g3(q.max_overlap * k.factor), role_name(q.max_partner),
+                                  fmt::format("{:.2f}", q.max_hinge_distance)});
+            }
+    return w;
+}
+
 OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& scan, const StiffnessSizes& sz,
                      double k_paper) {
     OmegaPart out;

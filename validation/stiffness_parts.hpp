@@ -51,6 +51,9 @@ struct KRun {
     std::int64_t quench_steps[2] = {0, 0};
     std::int64_t settle0 = 0, settle1 = 0;  // steps to rest
     double seconds = 0.0;
+    // The mean overlap of the two quenched turning points, and over the rest value.
+    [[nodiscard]] double quenched_mean() const { return 0.5 * (quenched[0].mean_overlap + quenched[1].mean_overlap); }
+    [[nodiscard]] double quenched_ratio() const { return quenched_mean() / rest0.mean_overlap; }
 };
 
 inline std::string g4(double v) { return fmt::format("{:.4g}", v); }
@@ -73,6 +76,24 @@ struct CollisionalPart {
 };
 [[nodiscard]] CollisionalPart collisional_part(const std::vector<std::vector<KRun>>& runs,
                                                const std::vector<std::uint64_t>& seeds, double k_paper);
+
+// The quenched turning points over the stiff range, where their ratio to the
+// rest value has levelled off. The window is read from the first seed (the
+// smallest k of the scan from which its ratio stays within 10 % of its value at
+// the stiffest k `f_top`, and at least from `f_next`, the second stiffest) and
+// the slopes of the mean and the max overlap are taken over the other seeds,
+// so the window is not tested on the seed it was read from (with one seed, the
+// quick mode, over that seed itself: `held_out` false, and `seeds_text` says so).
+// `rows`: where every quenched state's largest overlap sits.
+struct QuenchedWindow {
+    double k_from = 0.0;  // k / k_paper
+    bool held_out = false;
+    double slope_mean = 0.0, slope_max = 0.0;
+    std::string seeds_text;
+    std::vector<std::vector<std::string>> rows;
+};
+[[nodiscard]] QuenchedWindow quenched_window(const std::vector<std::vector<KRun>>& runs,
+                                             const std::vector<std::uint64_t>& seeds, double f_next, double f_top);
 
 // The moving packing against omega and k (seed 1): the excess of the mean
 // overlap at theta = 0 over the relaxed packing, against the binary-collision

@@ -243,7 +243,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         for (const KRun& k : runs[s]) {
             const double turn = 0.5 * (k.turn_mean_overlap[0] + k.turn_mean_overlap[1]);
             const double arrive = 0.5 * (k.arrive[0].mean_overlap + k.arrive[1].mean_overlap);
-            const double quenched = 0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap);
+            const double quenched = k.quenched_mean();
             const double rest = k.rest0.mean_overlap;
             zero_sh.push_back(k.zero_mean_overlap);
             turn_sh.push_back(turn);
@@ -283,57 +283,18 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         if (kx[i] == f_next) { q_lo += std::log(turn_q[i]); ++n_lo; }
     }
     const double slope_quenched_top = (q_hi / n_hi - q_lo / n_lo) / std::log(f_top / f_next);
-    // The quenched turning points over the stiff range, where their ratio to the
-    // rest value has levelled off. The window is chosen on seed 1 (the smallest k
-    // of the scan from which seed 1's ratio stays within 10 % of its value at the
-    // stiffest k, and at least the two stiffest k) and the slopes are taken over
-    // the other seeds, so the window is not tested on the seed it was read from
-    // (with one seed, the quick mode, over seed 1 itself: the text says so).
-    const auto quenched_ratio = [](const KRun& k) {
-        return 0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap) / k.rest0.mean_overlap;
-    };
-    double k_stiff = f_next;
-    {
-        double top = 0.0;
-        for (const KRun& k : runs[0]) top = k.factor == f_top ? quenched_ratio(k) : top;
-        for (auto it = runs[0].rbegin(); top > 0.0 && it != runs[0].rend(); ++it) {
-            if (std::abs(quenched_ratio(*it) / top - 1.0) >= 0.1) break;
-            k_stiff = std::min(k_stiff, it->factor);
-        }
-    }
-    const bool held_out = runs.size() > 1;
-    std::vector<double> kq, turn_q_stiff, turn_qmax_stiff;
-    for (std::size_t s = held_out ? 1 : 0; s < runs.size(); ++s)
-        for (const KRun& k : runs[s])
-            if (k.factor >= k_stiff) {
-                kq.push_back(k.factor);
-                turn_q_stiff.push_back(0.5 * (k.quenched[0].mean_overlap + k.quenched[1].mean_overlap));
-                turn_qmax_stiff.push_back(std::max(k.quenched[0].max_overlap, k.quenched[1].max_overlap));
-            }
-    const double slope_quenched_stiff = loglog_slope(kq, turn_q_stiff);
-    const double slope_quenched_max_stiff = loglog_slope(kq, turn_qmax_stiff);
-    // Where the quenched states' largest overlap sits, every run.
-    std::vector<std::vector<std::string>> qrows;
-    for (std::size_t s = 0; s < runs.size(); ++s)
-        for (const KRun& k : runs[s])
-            for (int side = 0; side < 2; ++side) {
-                const CellSample& q = k.quenched[side];
-                qrows.push_back({fmt::format("{}", sz.seeds[s]), g4(k.factor), side == 0 ? "+A" : "-A",
-                                 g4(q.mean_overlap), g4(q.max_overlap), g3(q.max_overlap * k.factor),
-                                 role_name(q.max_partner), fmt::format("{:.2f}", q.max_hinge_distance)});
-            }
-    const std::string window_seeds =
-        held_out ? fmt::format("seeds {} (the window read from seed {})",
-                               fmt::join(std::vector<std::uint64_t>(sz.seeds.begin() + 1, sz.seeds.end()), ", "),
-                               sz.seeds.front())
-                 : fmt::format("seed {} (one seed: the window is read from the seed it is tested on)", sz.seeds.front());
+    const QuenchedWindow qw = quenched_window(runs, sz.seeds, f_next, f_top);
+    const double k_stiff = qw.k_from;
+    const bool held_out = qw.held_out;
+    const double slope_quenched_stiff = qw.slope_mean, slope_quenched_max_stiff = qw.slope_max;
+    const std::string& window_seeds = qw.seeds_text;
     // Per seed: quenched / rest at k_stiff and at the stiffest k. Levelled off: within 10 %.
     std::string q_ratio_text;
     int levelled = 0, with_both = 0;
     for (std::size_t s = 0; s < runs.size(); ++s) {
         double a = 0.0, b = 0.0;
         for (const KRun& k : runs[s]) {
-            const double ratio = quenched_ratio(k);
+            const double ratio = k.quenched_ratio();
             if (k.factor == k_stiff) a = ratio;
             if (k.factor == f_top) b = ratio;
         }
@@ -566,7 +527,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         "times k / k_paper, which a static force set by the load keeps constant:\n\n{}\n",
         md_table({"seed", "k/k_paper", "turning point", "mean (d)", "max (d)", "max x k/k_paper", "its partner",
                   "hinge distance (d)"},
-                 qrows));
+                 qw.rows));
     r.markdown += coll.markdown;
     const OmegaPart wpart = omega_part(runs[0], omega_runs, sz, k_paper);
     r.markdown += wpart.markdown;

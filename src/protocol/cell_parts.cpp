@@ -8,12 +8,12 @@
 #include "shearcell/io/scene_setup.hpp"
 
 #include <algorithm>
-#include <numeric>
-#include <vector>
 #include <cmath>
-#include <utility>
 #include <fmt/format.h>
 #include <numbers>
+#include <numeric>
+#include <utility>
+#include <vector>
 
 namespace shearcell {
 
@@ -153,33 +153,32 @@ double load_residual(const CellDrive& drive, double load, double weight, double 
 }
 
 ErrorCheck check_discretization(const CellCopySource& src, double cycle) {
-const Config& cfg_ = src.cfg;
-const EngineSettings& es_ = src.es;
-const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg_.material) / cfg_.material.mass);
-const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / es_.dt));
+    const Config& cfg = src.cfg;
+    const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg.material) / cfg.material.mass);
+    const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / src.es.dt));
     struct End {
         Eigen::Matrix3Xd x;  // m, in the copy's grain order
         std::vector<std::int64_t> id;
         double phi = 0.0;
     };
     const auto copy_run = [&](int halvings) {
-        const std::shared_ptr<CellDrive> drive = make_cell_drive(cfg_, src.cut, src.kin, cfg_.material);
+        const std::shared_ptr<CellDrive> drive = make_cell_drive(cfg, src.cut, src.kin, cfg.material);
         drive->set_shear(src.drive.shear(), src.drive.shear_start());
-        drive->set_load(make_cell_wall(es_.method, cfg_.scene.cell.wall_method,
-                                       cell_wall_settings(cfg_, src.cut, src.kin), src.drive.wall()->time(),
+        drive->set_load(make_cell_wall(src.es.method, cfg.scene.cell.wall_method,
+                                       cell_wall_settings(cfg, src.cut, src.kin), src.drive.wall()->time(),
                                        src.drive.wall()->state()),
                         BottomLoad{src.ramp, src.weight});
-        EngineSettings es = es_;
-        es.dt = std::ldexp(es_.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
+        EngineSettings es = src.es;
+        es.dt = std::ldexp(src.es.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
         EngineState state = src.engine.state();
         state.step <<= halvings;
-        Engine e(cell_scene(cfg_, src.geo, src.kin, src.engine.grains()), es, drive, state);
+        Engine e(cell_scene(cfg, src.geo, src.kin, src.engine.grains()), es, drive, state);
         e.run(horizon << halvings);
         return End{e.grains().x, e.grains().id, occupied_fraction(e, src.geo, src.kin, drive->state(e.time()))};
     };
     const End a = copy_run(0), b = copy_run(1), c = copy_run(2);
     const Grains& g = src.engine.grains();
-    const double d = cfg_.material.diameter;
+    const double d = cfg.material.diameter;
     // The copies' grains in one order: by id (a list build may reorder them).
     const auto by_id = [&](const End& e) {
         std::vector<Eigen::Index> at(e.id.size());

@@ -25,7 +25,7 @@ public:
 
 // Free grains found outside the shear cell (CellDrive's containment guard):
 // every one found at that check, with its position. The cell protocol adds the
-// cycle to the message and writes the list to the run file's /containment.
+// cycle to the message and writes the list to the run file's /cell/escaped.
 class ContainmentError : public BlowUpError {
 public:
     struct Escape {

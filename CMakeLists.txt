@@ -193,6 +193,7 @@ add_library(shearcell_validation STATIC
   validation/study_timestep.cpp
   validation/study_stiffness.cpp
   validation/stiffness_parts.cpp
+  validation/stiffness_runs.cpp
   validation/study_energy.cpp
   validation/contact_events.cpp
   validation/study_overlap.cpp

@@ -7,6 +7,7 @@ add_executable(shearcell_tests
   support/tolerance.cpp
   support/test_tolerance.cpp
   support/test_validation_json.cpp
+  support/test_stiffness_runs.cpp
   core/test_contact.cpp
   contact/test_hertz.cpp
   core/test_single_grain.cpp

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <tuple>
 
 namespace shearcell::validation {
 
@@ -147,17 +148,21 @@ QuenchedWindow quenched_window(const std::vector<std::vector<KRun>>& runs, const
     return w;
 }
 
-OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& scan, const StiffnessSizes& sz,
-                     double k_paper) {
+OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vector<KRun>& scan,
+                     const StiffnessSizes& sz, double k_paper) {
     OmegaPart out;
     const Material mat;
     const double d = mat.diameter;
+    const std::vector<std::uint64_t> seeds(sz.seeds.begin(),
+                                           sz.seeds.begin() + static_cast<std::ptrdiff_t>(std::min(sz.omega_seeds, sz.seeds.size())));
     std::vector<const KRun*> all;
-    for (const KRun& k : main)
-        if (std::find(sz.omega_k.begin(), sz.omega_k.end(), k.factor) != sz.omega_k.end()) all.push_back(&k);
+    for (std::size_t s = 0; s < seeds.size() && s < runs.size(); ++s)
+        for (const KRun& k : runs[s])
+            if (std::find(sz.omega_k.begin(), sz.omega_k.end(), k.factor) != sz.omega_k.end()) all.push_back(&k);
     for (const KRun& k : scan) all.push_back(&k);
-    std::sort(all.begin(), all.end(),
-              [](const KRun* a, const KRun* b) { return a->factor != b->factor ? a->factor < b->factor : a->omega < b->omega; });
+    std::sort(all.begin(), all.end(), [](const KRun* a, const KRun* b) {
+        return std::tie(a->seed, a->factor, a->omega) < std::tie(b->seed, b->factor, b->omega);
+    });
     std::vector<std::vector<std::string>> rows;
     std::vector<double> pk, pw, pv;  // near-hinge largest overlaps: k, omega, value
     for (const KRun* k : all) {
@@ -173,24 +178,41 @@ OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& sca
             pw.push_back(k->omega);
             pv.push_back(k->shear_max_overlap);
         }
-        rows.push_back({g4(k->factor), fmt::format("{:.4g}", k->omega / sz.omega), g4(k->zero_mean_overlap),
-                        g4(k->rest_cycles.mean_overlap), g4(ex), g4(v / (sz.amplitude * k->omega * sz.edge * d)),
-                        g4(scale), fmt::format("{:.3f}", ex / scale), g4(k->shear_max_overlap),
-                        role_name(m.max_partner), fmt::format("{:.2f}", m.max_hinge_distance)});
+        rows.push_back({fmt::format("{}", k->seed), g4(k->factor), fmt::format("{:.4g}", k->omega / sz.omega),
+                        g4(k->zero_mean_overlap), g4(k->rest_cycles.mean_overlap), g4(ex),
+                        g4(v / (sz.amplitude * k->omega * sz.edge * d)), g4(scale), fmt::format("{:.3f}", ex / scale),
+                        g4(k->shear_max_overlap), role_name(m.max_partner), fmt::format("{:.2f}", m.max_hinge_distance)});
     }
-    // Slopes against omega at each k (every omega that ran), and of the near-hinge
-    // largest overlap against k at fixed omega and against omega at fixed k (pooled).
+    // Slopes against omega at each k, seed by seed (every omega that ran), then
+    // their mean and spread over the seeds; and of the near-hinge largest
+    // overlap against k at fixed omega and against omega at fixed k (pooled).
     std::string per_k;
     for (const double f : sz.omega_k) {
-        std::vector<double> w, e;
-        for (const KRun* k : all)
-            if (k->factor == f && k->zero_mean_overlap - k->rest_cycles.mean_overlap > 0.0) {
-                w.push_back(k->omega);
-                e.push_back(k->zero_mean_overlap - k->rest_cycles.mean_overlap);
+        std::vector<double> slopes;
+        for (const std::uint64_t seed : seeds) {
+            std::vector<double> w, e;
+            for (const KRun* k : all)
+                if (k->seed == seed && k->factor == f && k->zero_mean_overlap - k->rest_cycles.mean_overlap > 0.0) {
+                    w.push_back(k->omega);
+                    e.push_back(k->zero_mean_overlap - k->rest_cycles.mean_overlap);
+                }
+            if (w.size() >= 2) slopes.push_back(loglog_slope(w, e));
+        }
+        double mean = std::nan(""), sd = std::nan("");
+        if (!slopes.empty()) {
+            mean = 0.0;
+            for (const double x : slopes) mean += x / static_cast<double>(slopes.size());
+            if (slopes.size() > 1) {
+                sd = 0.0;
+                for (const double x : slopes) sd += (x - mean) * (x - mean) / static_cast<double>(slopes.size() - 1);
+                sd = std::sqrt(sd);
             }
-        const double sl = w.size() >= 2 ? loglog_slope(w, e) : std::nan("");
-        out.excess_omega_slope.push_back(sl);
-        per_k += fmt::format("{}omega^{:.2f} at {} k_paper", per_k.empty() ? "" : ", ", sl, f);
+        }
+        out.excess_omega_slope.push_back(mean);
+        out.excess_omega_slope_sd.push_back(sd);
+        per_k += fmt::format("{}omega^{:.2f}{} at {} k_paper{}", per_k.empty() ? "" : ", ", mean,
+                             slopes.size() > 1 ? fmt::format(" +- {:.2f}", sd) : std::string(), f,
+                             slopes.size() > 1 ? fmt::format(" (seeds: {:.2f})", fmt::join(slopes, ", ")) : std::string());
     }
     // Pooled slopes by a two-variable least squares: log v = a + b log k + c log omega.
     out.pinch_k_slope = out.pinch_omega_slope = std::nan("");
@@ -213,17 +235,17 @@ OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& sca
         }
     }
     out.markdown = fmt::format(
-        "**The moving packing against omega (seed {}).** The same cycles at omega x {{{}}} (dt kept, so the steps "
+        "**The moving packing against omega (seed{} {}).** The same cycles at omega x {{{}}} (dt kept, so the steps "
         "per cycle change), at k = {{{}}} k_paper: at theta = 0 the excess of the mean overlap over the relaxed "
         "packing, the grains' rms speed there over the walls' speed scale A omega L, the binary-collision overlap "
         "at that speed v_rms / (d sqrt(2k/m)) (∝ v k^-1/2), and the largest overlap over the cycles with its partner "
         "and its free grain's distance from the nearer hinge line (d). A collisional excess grows with the speed "
         "the walls set, so as omega at fixed k, and falls as k^-1/2.\n\n{}\n"
-        "The excess goes as {} (against omega at fixed k). The largest overlap over the cycles sits within 1.5 d "
+        "The excess goes as {} (against omega at fixed k; the mean +- the standard deviation of the seeds' slopes). The largest overlap over the cycles sits within 1.5 d "
         "of a hinge line in {} of these {} runs (the pinch where a sidewall turns next to its corner block, fixed "
         "with the top){}.\n\n",
-        sz.seeds.front(), fmt::join(sz.omega_factors, ", "), fmt::join(sz.omega_k, ", "),
-        md_table({"k/k_paper", "omega / omega_study", "mean, theta = 0", "relaxed after", "excess", "v_rms / (A omega L)",
+        seeds.size() > 1 ? "s" : "", fmt::join(seeds, ", "), fmt::join(sz.omega_factors, ", "), fmt::join(sz.omega_k, ", "),
+        md_table({"seed", "k/k_paper", "omega / omega_study", "mean, theta = 0", "relaxed after", "excess", "v_rms / (A omega L)",
                   "collision overlap at v_rms", "excess / collision overlap", "max over the cycles", "its partner",
                   "hinge distance (d)"},
                  rows),

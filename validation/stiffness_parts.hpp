@@ -2,6 +2,7 @@
 // The stiffness study's data (study_stiffness.cpp) and the parts of its
 // report that take the overlap apart (stiffness_parts.cpp).
 #include "cell_fixture.hpp"
+#include "json.hpp"
 
 #include <cstdint>
 #include <fmt/format.h>
@@ -21,14 +22,18 @@ struct StiffnessSizes {
     int cycles = 1;
     std::vector<double> factors{0.1, 0.3, 1.0, 3.0, 10.0, 30.0};  // k / k_paper
     std::vector<std::uint64_t> seeds{1};
-    // The omega scan of the moving packing's overlap: seed 1 at these k / k_paper,
-    // at omega times each of omega_factors (dt kept: steps per cycle / factor).
+    // The omega scan of the moving packing's overlap: the first `omega_seeds`
+    // seeds at these k / k_paper, at omega times each of omega_factors (dt kept:
+    // steps per cycle / factor).
     std::vector<double> omega_k{1.0, 3.0};
     std::vector<double> omega_factors{0.5, 2.0};
+    std::size_t omega_seeds = 1;
 };
+[[nodiscard]] StiffnessSizes stiffness_sizes(bool quick);
 
 // One k, one seed.
 struct KRun {
+    std::uint64_t seed = 1;
     double factor = 1.0;  // k / k_paper
     double omega = 0.0;   // rad/s
     std::int64_t steps_per_cycle = 0;
@@ -55,6 +60,13 @@ struct KRun {
     [[nodiscard]] double quenched_mean() const { return 0.5 * (quenched[0].mean_overlap + quenched[1].mean_overlap); }
     [[nodiscard]] double quenched_ratio() const { return quenched_mean() / rest0.mean_overlap; }
 };
+
+// The runs file (DIR/stiffness.runs.json): the sizes and a run with every
+// sample as JSON and back, each number to the bit (Json writes 17 digits).
+[[nodiscard]] Json sizes_json(const StiffnessSizes& sz);
+[[nodiscard]] StiffnessSizes sizes_from_json(const Json& j);
+[[nodiscard]] Json krun_json(const KRun& k);
+[[nodiscard]] KRun krun_from_json(const Json& j);
 
 inline std::string g4(double v) { return fmt::format("{:.4g}", v); }
 
@@ -95,19 +107,22 @@ struct QuenchedWindow {
 [[nodiscard]] QuenchedWindow quenched_window(const std::vector<std::vector<KRun>>& runs,
                                              const std::vector<std::uint64_t>& seeds, double f_next, double f_top);
 
-// The moving packing against omega and k (seed 1): the excess of the mean
-// overlap at theta = 0 over the relaxed packing, against the binary-collision
-// overlap at the grains' rms speed there (∝ v k^-1/2), and the largest overlap
-// over the cycles, where it sits (its partner, its distance from the nearer
-// hinge line) and how it changes with k and omega. `main` is seed 1's scan at
-// the study's omega; `scan` the runs at the other omegas.
+// The moving packing against omega and k, seed by seed (the first
+// sz.omega_seeds seeds): the excess of the mean overlap at theta = 0 over the
+// relaxed packing, against the binary-collision overlap at the grains' rms
+// speed there (∝ v k^-1/2), and the largest overlap over the cycles, where it
+// sits (its partner, its distance from the nearer hinge line) and how it
+// changes with k and omega. `runs`: the main scan at the study's omega, by
+// seed; `scan`: the runs at the other omegas (KRun::seed says whose).
 struct OmegaPart {
     std::string markdown;
-    std::vector<double> excess_omega_slope;  // per k of sz.omega_k: log-log slope of the excess against omega
+    // Per k of sz.omega_k: the log-log slope of the excess against omega, mean
+    // over the seeds and its standard deviation (NaN with one seed).
+    std::vector<double> excess_omega_slope, excess_omega_slope_sd;
     double pinch_k_slope = 0.0, pinch_omega_slope = 0.0;  // of the largest overlap near a hinge (within 1.5 d)
     int pinch_runs = 0, runs = 0;                         // runs whose largest overlap is near a hinge, of all
 };
-[[nodiscard]] OmegaPart omega_part(const std::vector<KRun>& main, const std::vector<KRun>& scan,
+[[nodiscard]] OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vector<KRun>& scan,
                                    const StiffnessSizes& sz, double k_paper);
 
 // Least squares y = sum_j c_j x^j (j <= degree); returns c_0 and its standard

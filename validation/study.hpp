@@ -10,7 +10,7 @@
 // Adding a study: write validation/study_NAME.cpp with a StudyResult
 // study_NAME(const StudyContext&), declare it below and list it in studies().
 //
-// A staged study (hardsphere, containment) is two functions instead: its runs,
+// A staged study (stiffness, hardsphere, containment) is two functions instead: its runs,
 // which return everything measured as JSON (written to DIR/NAME.runs.json), and
 // its analysis, which turns that into criteria, figures and text. `shearcell
 // validate --reanalyze` then rebuilds a study's section from the runs file of an
@@ -84,7 +84,8 @@ struct Study {
 };
 
 StudyResult study_timestep(const StudyContext&);
-StudyResult study_stiffness(const StudyContext&);
+Json stiffness_runs(const StudyContext&);
+StudyResult stiffness_analysis(const Json& runs, const StudyContext&);
 Json hardsphere_runs(const StudyContext&);
 StudyResult hardsphere_analysis(const Json& runs, const StudyContext&);
 StudyResult study_energy(const StudyContext&);

@@ -137,27 +137,38 @@ KRun run_k(const CompressedCell& c, const StiffnessSizes& sz, double factor, dou
 
 }  // namespace
 
-StudyResult study_stiffness(const StudyContext& ctx) {
-    StudyResult r;
+StiffnessSizes stiffness_sizes(bool quick) {
     StiffnessSizes sz;
-    if (!ctx.quick()) {
+    if (!quick) {
         sz.edge = 8.0;
         sz.cycles = 3;
         sz.seeds = {1, 2, 3};
         // Up to 300 k_paper: the static overlaps of the sheared packing reach the -1 law only above a few
         // k_paper (its ratio to the rest value levels off there), and the collisional part shows as k^-1/2.
         sz.factors = {0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0};
-        sz.omega_k = {1.0, 10.0, 100.0};
+        // The omega scan on every seed at k_paper and 10 k_paper (issue 21: over at least three seeds; at
+        // 100 k_paper, seed 1 alone in the run of 2026-12-18, it cost as much as a seed's whole k scan).
+        sz.omega_k = {1.0, 10.0};
+        sz.omega_seeds = 3;
     }
-    const double d = Material{}.diameter;
-    const double k_paper = Material{}.stiffness;
+    return sz;
+}
 
-    std::vector<std::vector<KRun>> runs;  // [seed][factor]: the runs that completed
-    std::vector<std::vector<std::string>> stopped;  // seed, factor, the guard's message
+// The runs: per seed the deposit at the stiffest k, then every k of the scan,
+// then (the first omega_seeds seeds) the omega scan; a run a guard stopped is
+// kept as its message.
+Json stiffness_runs(const StudyContext& ctx) {
+    const StiffnessSizes sz = stiffness_sizes(ctx.quick());
+    Json runs = Json::array(), omega_runs = Json::array(), stopped = Json::array();
     double deposit_seconds = 0.0;
     std::size_t n_free = 0;
-    std::vector<KRun> omega_runs;  // seed 1: the omega scan (stiffness_parts.hpp, StiffnessSizes::omega_k)
-    for (const std::uint64_t seed : sz.seeds) {
+    const auto stop = [&stopped](const std::string& seed, double f, const BlowUpError& err) {
+        Json j = Json::object();
+        j.set("seed", seed).set("factor", f).set("message", err.what());
+        stopped.push(std::move(j));
+    };
+    for (std::size_t si = 0; si < sz.seeds.size(); ++si) {
+        const std::uint64_t seed = sz.seeds[si];
         const auto t0 = std::chrono::steady_clock::now();
         // The deposit at the stiffest k of the scan (see the header comment).
         const double f_dep = sz.factors.back();
@@ -166,42 +177,74 @@ StudyResult study_stiffness(const StudyContext& ctx) {
         const CompressedCell c = compressed_cell(cfg, ctx.work / fmt::format("seed{}", seed));
         deposit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         for (const Role role : c.state.grains.role) n_free += role == Role::free ? 1 : 0;
-        std::vector<KRun> per;
+        Json per = Json::array();
         for (const double f : sz.factors) {
+            KRun k;
             try {
-                per.push_back(run_k(c, sz, f, f_dep));
+                k = run_k(c, sz, f, f_dep);
             } catch (const BlowUpError& err) {
                 // A guard stopped it (at the softest k the overlaps come near the hard bound): it is
                 // reported, and left out of the slopes and fits.
-                stopped.push_back({fmt::format("{}", seed), g4(f), err.what()});  // md_table escapes it
+                stop(fmt::format("{}", seed), f, err);
                 fmt::print("stiffness: seed {} k = {} k_paper: stopped: {}\n", seed, f, err.what());
                 continue;
             }
-            const KRun& k = per.back();
+            k.seed = seed;
             fmt::print("stiffness: seed {} k = {} k_paper: {} steps/cycle, phi {:.5f} -> {:.5f}, mean overlap {:.3g}, "
                        "{} contacts, {:.1f} s\n", seed, f, k.steps_per_cycle, k.phi0.phi, k.phi_rest.phi, k.rest0.mean_overlap,
                        k.rest0.contacts, k.seconds);
             std::fflush(stdout);
+            per.push(krun_json(k));
         }
-        runs.push_back(std::move(per));
-        if (seed != sz.seeds.front()) continue;
+        runs.push(std::move(per));
+        if (si >= sz.omega_seeds) continue;
         for (const double w : sz.omega_factors)
             for (const double f : sz.omega_k) {
                 StiffnessSizes at = sz;
                 at.omega = sz.omega * w;
                 at.base_steps = std::llround(static_cast<double>(sz.base_steps) / w);  // the same dt
+                KRun k;
                 try {
-                    omega_runs.push_back(run_k(c, at, f, f_dep));
+                    k = run_k(c, at, f, f_dep);
                 } catch (const BlowUpError& err) {
-                    stopped.push_back({fmt::format("{} (omega x {})", seed, w), g4(f), err.what()});
+                    stop(fmt::format("{} (omega x {})", seed, w), f, err);
                     continue;
                 }
+                k.seed = seed;
                 fmt::print("stiffness: seed {} k = {} k_paper, omega x {}: mean overlap at theta = 0 {:.3g}, {:.1f} s\n",
-                           seed, f, w, omega_runs.back().zero_mean_overlap, omega_runs.back().seconds);
+                           seed, f, w, k.zero_mean_overlap, k.seconds);
                 std::fflush(stdout);
+                omega_runs.push(krun_json(k));
             }
     }
-    n_free /= sz.seeds.size();
+    Json out = Json::object();
+    out.set("sizes", sizes_json(sz)).set("free_grains", static_cast<double>(n_free) / static_cast<double>(sz.seeds.size()));
+    out.set("deposit_seconds", deposit_seconds).set("runs", std::move(runs)).set("omega_runs", std::move(omega_runs));
+    out.set("stopped", std::move(stopped));
+    return out;
+}
+
+// The analysis: the slopes, fits, tables, figures and criteria from the runs alone.
+StudyResult stiffness_analysis(const Json& in, const StudyContext& ctx) {
+    StudyResult r;
+    const StiffnessSizes sz = sizes_from_json(in.at("sizes"));
+    const double d = Material{}.diameter;
+    const double k_paper = Material{}.stiffness;
+    const auto n_free = static_cast<std::size_t>(in.at("free_grains").num());
+    const double deposit_seconds = in.at("deposit_seconds").num();
+    std::vector<std::vector<KRun>> runs;  // [seed][factor]: the runs that completed
+    for (std::size_t s = 0; s < in.at("runs").size(); ++s) {
+        std::vector<KRun> per;
+        for (std::size_t i = 0; i < in.at("runs")[s].size(); ++i) per.push_back(krun_from_json(in.at("runs")[s][i]));
+        runs.push_back(std::move(per));
+    }
+    std::vector<KRun> omega_runs;  // the omega scan (StiffnessSizes::omega_k, omega_seeds)
+    for (std::size_t i = 0; i < in.at("omega_runs").size(); ++i) omega_runs.push_back(krun_from_json(in.at("omega_runs")[i]));
+    std::vector<std::vector<std::string>> stopped;  // seed, factor, the guard's message
+    for (std::size_t i = 0; i < in.at("stopped").size(); ++i) {
+        const Json& j = in.at("stopped")[i];
+        stopped.push_back({j.at("seed").str(), g4(j.at("factor").num()), j.at("message").str()});  // md_table escapes it
+    }
 
     // ---- overlaps against k --------------------------------------------------------
     std::vector<double> kx, mean0, max0, mean_sh, max_sh, ke_sh;  // pooled over seeds
@@ -529,7 +572,7 @@ StudyResult study_stiffness(const StudyContext& ctx) {
                   "hinge distance (d)"},
                  qw.rows));
     r.markdown += coll.markdown;
-    const OmegaPart wpart = omega_part(runs[0], omega_runs, sz, k_paper);
+    const OmegaPart wpart = omega_part(runs, omega_runs, sz, k_paper);
     r.markdown += wpart.markdown;
     r.markdown += where_the_overlap_sits(runs, sz.seeds);
     r.markdown += "Observables at the paper's k and extrapolated to k -> inf: the limit from a straight line in "
@@ -585,7 +628,8 @@ StudyResult study_stiffness(const StudyContext& ctx) {
     r.json.set("slope_mean_turning_quenched_stiff", slope_quenched_stiff).set("k_stiff", k_stiff);
     r.json.set("slope_collisional_excess_theta0", coll.slope);
     r.json.set("omega_k", sz.omega_k).set("omega_factors", sz.omega_factors);
-    r.json.set("slope_excess_omega", wpart.excess_omega_slope);
+    r.json.set("slope_excess_omega", wpart.excess_omega_slope).set("slope_excess_omega_sd", wpart.excess_omega_slope_sd);
+    r.json.set("omega_seeds", static_cast<std::int64_t>(sz.omega_seeds));
     r.json.set("pinch_slope_k", wpart.pinch_k_slope).set("pinch_slope_omega", wpart.pinch_omega_slope);
     r.json.set("pinch_runs", wpart.pinch_runs).set("omega_part_runs", wpart.runs);
     r.json.set("slope_max_turning_quenched_stiff", slope_quenched_max_stiff).set("quenched_window_held_out", held_out);

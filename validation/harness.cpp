@@ -38,7 +38,7 @@ const std::vector<Study>& studies() {
          &hardsphere_analysis},
         {"energy", "Energy ledger", &study_energy},
         {"overlap", "Overlap bounds", &study_overlap},
-        {"quasistatic", "Quasistatic convergence", &study_quasistatic},
+        {"quasistatic", "Quasistatic convergence", nullptr, &quasistatic_runs, &quasistatic_analysis},
         {"containment", "Containment", nullptr, &containment_runs, &containment_analysis},
         {"extreme", "Stiff and extreme cases", &study_extreme},
     };

@@ -71,10 +71,17 @@ struct SeedRuns {
                                 const std::filesystem::path& work);
 // Every seed of sz, in order: in this process with jobs = 1, else in up to
 // `jobs` child processes at a time (fork; each writes its SeedRuns to
-// work/seedN/runs.txt, which this process reads back). The runs are the same
+// work/seedN/runs.json, which this process reads back). The runs are the same
 // either way: a seed's runs depend on nothing but the seed.
 [[nodiscard]] std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Variant>& variants,
                                               const std::filesystem::path& work, int jobs);
+
+// The runs file (DIR/quasistatic.runs.json; a child process's seed file): a
+// seed's runs, and the study's sizes with its variants, as JSON and back.
+[[nodiscard]] Json seed_runs_json(const SeedRuns& s);
+[[nodiscard]] SeedRuns seed_runs_from_json(const Json& j, std::size_t variants);  // InputError: another variant count
+[[nodiscard]] Json quasistatic_setup_json(const QuasistaticSizes& sz, const std::vector<Variant>& variants);
+void quasistatic_setup_from_json(const Json& j, QuasistaticSizes& sz, std::vector<Variant>& variants);
 
 struct Stats {
     double mean = 0.0, sd = 0.0, se = 0.0;  // sd: the seed-to-seed spread; se = sd / sqrt(n)

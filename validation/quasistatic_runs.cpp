@@ -106,55 +106,20 @@ RunResult quasistatic_run(const CompressedCell& c, const QuasistaticSizes& sz, c
 
 void write_runs(const SeedRuns& s, const std::filesystem::path& file) {
     std::ofstream f(file);
-    f.precision(17);
-    f << "seed " << s.seed << "\ncomplete " << (s.complete ? 1 : 0) << "\nfree " << s.free << "\ndeposit_seconds "
-      << s.deposit_seconds << "\n";
-    for (const auto& row : s.stopped) f << "stopped\t" << row[1] << '\t' << row[2] << '\n';
-    for (std::size_t v = 0; v < s.per.size(); ++v) {
-        const RunResult& o = s.per[v];
-        f << "variant " << v << ' ' << o.compaction << ' ' << o.compaction_occupied << ' ' << o.steady << ' ' << o.start
-          << ' ' << o.kinetic_end << ' ' << o.dilation_end << ' ' << o.phi_final << ' ' << o.seconds << ' ' << o.steps
-          << ' ' << o.phi_by_cycle.size();
-        for (const double p : o.phi_by_cycle) f << ' ' << p;
-        f << '\n';
-    }
-    f << "end\n";
+    f << seed_runs_json(s).dump() << '\n';
+    f.close();
     if (!f) throw InputError(fmt::format("quasistatic: cannot write {}", file.string()));
 }
 
 SeedRuns read_runs(const std::filesystem::path& file, std::size_t variants) {
     std::ifstream f(file);
-    SeedRuns s;
-    s.per.resize(variants);
-    std::string line;
-    bool ended = false;
-    while (std::getline(f, line)) {
-        std::istringstream in(line);
-        std::string key;
-        in >> key;
-        if (key == "seed") in >> s.seed;
-        else if (key == "complete") { int c = 0; in >> c; s.complete = c != 0; }
-        else if (key == "free") in >> s.free;
-        else if (key == "deposit_seconds") in >> s.deposit_seconds;
-        else if (key == "stopped") {
-            std::string name, msg;
-            std::getline(in >> std::ws, name, '\t');
-            std::getline(in, msg);
-            s.stopped.push_back({fmt::format("{}", s.seed), name, msg});
-        } else if (key == "variant") {
-            std::size_t v = 0, np = 0;
-            in >> v;
-            if (v >= variants) throw InputError(fmt::format("quasistatic: {}: variant {} of {}", file.string(), v, variants));
-            RunResult& o = s.per[v];
-            in >> o.compaction >> o.compaction_occupied >> o.steady >> o.start >> o.kinetic_end >> o.dilation_end >>
-                o.phi_final >> o.seconds >> o.steps >> np;
-            o.phi_by_cycle.resize(np);
-            for (double& p : o.phi_by_cycle) in >> p;
-            if (!in) throw InputError(fmt::format("quasistatic: {}: a variant line is cut short", file.string()));
-        } else if (key == "end") ended = true;
+    std::stringstream text;
+    text << f.rdbuf();
+    try {
+        return seed_runs_from_json(Json::parse(text.str()), variants);
+    } catch (const std::runtime_error& e) {
+        throw InputError(fmt::format("quasistatic: {}: {}", file.string(), e.what()));
     }
-    if (!ended) throw InputError(fmt::format("quasistatic: {} is incomplete (no end line)", file.string()));
-    return s;
 }
 
 }  // namespace
@@ -183,10 +148,7 @@ SeedRuns run_seed(const QuasistaticSizes& sz, const std::vector<Variant>& varian
         } catch (const std::runtime_error& err) {
             // A guard stopped it (containment, overlap, not at rest: BlowUpError), or the
             // analysis refused a cycle end (InputError): reported; the seed is left out.
-            std::string msg = err.what();
-            for (char& ch : msg)
-                if (ch == '\n' || ch == '\t') ch = ' ';  // the per-seed file is tab- and line-separated
-            out.stopped.push_back({fmt::format("{}", seed), variants[v].name, msg});
+            out.stopped.push_back({fmt::format("{}", seed), variants[v].name, err.what()});
             out.complete = false;
             break;
         }
@@ -206,7 +168,7 @@ std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Va
         return out;
     }
     std::filesystem::create_directories(work);
-    const auto file_of = [&](std::uint64_t seed) { return work / fmt::format("seed{}", seed) / "runs.txt"; };
+    const auto file_of = [&](std::uint64_t seed) { return work / fmt::format("seed{}", seed) / "runs.json"; };
     std::map<pid_t, std::uint64_t> running;
     std::vector<std::string> failed;
     const auto wait_one = [&] {
@@ -252,6 +214,96 @@ std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Va
                                       fmt::join(failed, "; ")));
     for (const std::uint64_t seed : sz.seeds) out.push_back(read_runs(file_of(seed), variants.size()));
     return out;
+}
+
+// ---- the runs file (DIR/quasistatic.runs.json and the child processes') ----------
+
+namespace {
+
+const std::initializer_list<std::pair<const char*, double RunResult::*>> result_fields{
+    {"compaction", &RunResult::compaction},
+    {"compaction_occupied", &RunResult::compaction_occupied},
+    {"steady", &RunResult::steady},
+    {"start", &RunResult::start},
+    {"kinetic_end", &RunResult::kinetic_end},
+    {"steps", &RunResult::steps},
+    {"dilation_end", &RunResult::dilation_end},
+    {"phi_final", &RunResult::phi_final},
+    {"seconds", &RunResult::seconds},
+};
+
+}  // namespace
+
+Json seed_runs_json(const SeedRuns& s) {
+    Json j = Json::object(), per = Json::array(), stopped = Json::array();
+    j.set("seed", static_cast<std::int64_t>(s.seed)).set("complete", s.complete);
+    j.set("free", static_cast<std::int64_t>(s.free)).set("deposit_seconds", s.deposit_seconds);
+    for (const RunResult& o : s.per) {
+        Json r = Json::object();
+        for (const auto& [name, m] : result_fields) r.set(name, o.*m);
+        r.set("phi_by_cycle", o.phi_by_cycle);
+        per.push(std::move(r));
+    }
+    for (const auto& row : s.stopped) {
+        Json r = Json::object();
+        r.set("variant", row[1]).set("message", row[2]);
+        stopped.push(std::move(r));
+    }
+    j.set("per", std::move(per)).set("stopped", std::move(stopped));
+    return j;
+}
+
+SeedRuns seed_runs_from_json(const Json& j, std::size_t variants) {
+    SeedRuns s;
+    s.seed = static_cast<std::uint64_t>(j.at("seed").num());
+    s.complete = j.at("complete").flag();
+    s.free = static_cast<std::size_t>(j.at("free").num());
+    s.deposit_seconds = j.at("deposit_seconds").num();
+    const Json& per = j.at("per");
+    if (per.size() != variants)
+        throw InputError(fmt::format("quasistatic: seed {} has {} variants' results, the study {}", s.seed, per.size(), variants));
+    for (std::size_t v = 0; v < per.size(); ++v) {
+        RunResult o;
+        for (const auto& [name, m] : result_fields) o.*m = per[v].at(name).num();
+        o.phi_by_cycle = per[v].at("phi_by_cycle").nums();
+        s.per.push_back(std::move(o));
+    }
+    for (std::size_t i = 0; i < j.at("stopped").size(); ++i) {
+        const Json& r = j.at("stopped")[i];
+        s.stopped.push_back({fmt::format("{}", s.seed), r.at("variant").str(), r.at("message").str()});
+    }
+    return s;
+}
+
+Json quasistatic_setup_json(const QuasistaticSizes& sz, const std::vector<Variant>& variants) {
+    std::vector<double> seeds;
+    for (const std::uint64_t s : sz.seeds) seeds.push_back(static_cast<double>(s));
+    Json j = Json::object(), vs = Json::array();
+    j.set("edge", sz.edge).set("amplitude", sz.amplitude).set("omega", sz.omega).set("steps", sz.steps);
+    j.set("cycles", sz.cycles).set("seeds", seeds);
+    for (const Variant& v : variants) {
+        Json o = Json::object();
+        o.set("name", v.name).set("shift", v.shift).set("relax", v.relax).set("quasistatic_steps", v.quasistatic_steps);
+        o.set("fire", v.fire);
+        vs.push(std::move(o));
+    }
+    j.set("variants", std::move(vs));
+    return j;
+}
+
+void quasistatic_setup_from_json(const Json& j, QuasistaticSizes& sz, std::vector<Variant>& variants) {
+    sz.edge = j.at("edge").num();
+    sz.amplitude = j.at("amplitude").num();
+    sz.omega = j.at("omega").num();
+    sz.steps = static_cast<std::int64_t>(j.at("steps").num());
+    sz.cycles = static_cast<int>(j.at("cycles").num());
+    sz.seeds.clear();
+    for (const double s : j.at("seeds").nums()) sz.seeds.push_back(static_cast<std::uint64_t>(s));
+    variants.clear();
+    const Json& vs = j.at("variants");
+    for (std::size_t i = 0; i < vs.size(); ++i)
+        variants.push_back({vs[i].at("name").str(), static_cast<int>(vs[i].at("shift").num()), vs[i].at("relax").flag(),
+                            static_cast<int>(vs[i].at("quasistatic_steps").num()), vs[i].at("fire").flag()});
 }
 
 }  // namespace shearcell::validation

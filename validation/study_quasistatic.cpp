@@ -22,9 +22,13 @@
 //
 // The omega -> 0 end is also run directly: quasistatic shear by minimization
 // (affine tilt steps, each relaxed to rest by FIRE; `quasistatic_step`) at 32
-// and 64 steps per cycle. Criteria on it (quasistatic_limit.cpp): the fastest
-// rung's distance from the finer limit must be resolved, the slowest rung's
-// must be smaller by > 2 s.e., and the two step sizes must agree within 2 s.e.
+// and 64 steps per cycle, and 128 in full mode. Criteria on it
+// (quasistatic_limit.cpp): the fastest rung's distance from the finest limit
+// must be resolved, the slowest rung's must be smaller by > 2 s.e., and the
+// coarsest and finest step sizes must agree within 2 s.e.
+//
+// Staged: quasistatic_runs runs the seeds (the runs file DIR/quasistatic.runs.json),
+// quasistatic_analysis pairs them and writes the section.
 //
 // Seeds: each seed is deposited, cut and compressed once (`compressed_cell`);
 // its variants continue from that one compressed state through the protocol's
@@ -48,13 +52,8 @@
 
 namespace shearcell::validation {
 
-namespace {
-
-
-}  // namespace
-
-StudyResult study_quasistatic(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: the sizes and variants of the mode, and every seed's runs (no judgement).
+Json quasistatic_runs(const StudyContext& ctx) {
     QuasistaticSizes sz;
     if (!ctx.quick()) {
         sz.edge = 8.0;
@@ -69,20 +68,38 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     // report: -1.0e-5 +- 6.2e-5 per cycle from it, against -9.9e-5 at 1/8).
     std::vector<int> ladder{2, 1, 0, -1, -2};
     if (!ctx.quick()) ladder.insert(ladder.end(), {-3, -4});
-    const int relax_shift = 0;                        // relax-each-cycle at omega
+    const int relax_shift = 0;  // relax-each-cycle at omega
     std::vector<Variant> variants;
     for (const int s : ladder) variants.push_back({"continuous, " + rate_name(s), s, false});
-    const std::size_t nl = variants.size();  // the continuous ladder, fastest first
     variants.push_back({"relax after each cycle, " + rate_name(relax_shift), relax_shift, true});
+    // Quasistatic shear by minimization, the omega -> 0 end: tilt steps relaxed by FIRE, from coarse to
+    // fine, so the limit's own convergence in the step shows; the finest is the limit the rungs are
+    // measured against (full mode: 128 steps, issue 21).
+    std::vector<int> qs_steps{32, 64};
+    if (!ctx.quick()) qs_steps.push_back(128);
+    for (const int n : qs_steps)
+        variants.push_back({fmt::format("quasistatic, {} steps per cycle (FIRE)", n), 0, false, n, true});
+    Json out = Json::object(), seeds = Json::array();
+    out.set("setup", quasistatic_setup_json(sz, variants));
+    for (const SeedRuns& sr : run_seeds(sz, variants, ctx.work, ctx.jobs)) seeds.push(seed_runs_json(sr));
+    out.set("seeds", std::move(seeds));
+    return out;
+}
+
+// The analysis: the paired statistics, the report and the criteria from the runs alone.
+StudyResult quasistatic_analysis(const Json& in, const StudyContext& ctx) {
+    StudyResult r;
+    QuasistaticSizes sz;
+    std::vector<Variant> variants;
+    quasistatic_setup_from_json(in.at("setup"), sz, variants);
+    const auto nv = variants.size();
+    std::size_t nl = 0;  // the continuous ladder, fastest first
+    while (nl < nv && !variants[nl].relax && variants[nl].quasistatic_steps == 0) ++nl;
+    const int relax_shift = variants.at(nl).shift;
     std::size_t relax_partner = 0;  // the continuous run at the relax variant's rate
     for (std::size_t v = 0; v < nl; ++v)
         if (variants[v].shift == relax_shift) relax_partner = v;
-    // Quasistatic shear by minimization, the omega -> 0 end: tilt steps relaxed by FIRE, two step sizes
-    // (coarse, then fine), so the limit's own convergence in the step shows.
-    const std::size_t first_qs = variants.size();
-    for (const int n : {32, 64})
-        variants.push_back({fmt::format("quasistatic, {} steps per cycle (FIRE)", n), 0, false, n, true});
-    const auto nv = variants.size();
+    const std::size_t first_qs = nl + 1;  // the quasistatic variants (nv: none), coarse to fine
     const auto omega_of = [&](const Variant& v) { return validation::omega_of(sz, v); };
     const auto steps_of = [&](const Variant& v) { return validation::steps_of(sz, v); };
     std::vector<std::vector<RunResult>> res(nv);  // [variant][seed], the seeds whose runs all completed
@@ -90,7 +107,8 @@ StudyResult study_quasistatic(const StudyContext& ctx) {
     std::vector<std::vector<std::string>> stopped;  // seed, variant, the guard's message
     std::size_t n_free = 0;
     double deposit_seconds = 0.0;
-    for (SeedRuns& sr : run_seeds(sz, variants, ctx.work, ctx.jobs)) {
+    for (std::size_t i = 0; i < in.at("seeds").size(); ++i) {
+        SeedRuns sr = seed_runs_from_json(in.at("seeds")[i], nv);
         deposit_seconds += sr.deposit_seconds;
         for (auto& row : sr.stopped) stopped.push_back(std::move(row));
         if (!sr.complete) continue;

@@ -8,14 +8,14 @@ set -euo pipefail
 bin=$1 dir=$2 known=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for s in stiffness hardsphere containment; do
+for s in stiffness hardsphere quasistatic containment; do
   test -s "$dir/$s.runs.json"
   grep -v '^_quick mode, ' "$dir/$s.md" > "$tmp/$s.before.md"
   cp "$dir/$s.json" "$tmp/$s.before.json"
 done
 cp -r "$dir" "$tmp/copy"
-"$bin" validate --reanalyze --known-failures "$known" --out "$tmp/copy" stiffness hardsphere containment > "$tmp/log"
-for s in stiffness hardsphere containment; do
+"$bin" validate --reanalyze --known-failures "$known" --out "$tmp/copy" stiffness hardsphere quasistatic containment > "$tmp/log"
+for s in stiffness hardsphere quasistatic containment; do
   grep -v '^_quick mode, ' "$tmp/copy/$s.md" | diff "$tmp/$s.before.md" -
   diff "$tmp/$s.before.json" "$tmp/copy/$s.json"
 done

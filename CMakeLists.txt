@@ -191,6 +191,7 @@ add_library(shearcell_validation STATIC
   validation/harness.cpp
   validation/cell_fixture.cpp
   validation/study_timestep.cpp
+  validation/timestep_analysis.cpp
   validation/study_stiffness.cpp
   validation/stiffness_parts.cpp
   validation/stiffness_runs.cpp

@@ -32,7 +32,7 @@ bool StudyResult::check(const std::string& id, const std::string& what, double v
 
 const std::vector<Study>& studies() {
     static const std::vector<Study> list{
-        {"timestep", "Time-step convergence and work-precision", &study_timestep},
+        {"timestep", "Time-step convergence and work-precision", nullptr, &timestep_runs, &timestep_analysis},
         {"stiffness", "Stiffness and the hard-sphere limit", nullptr, &stiffness_runs, &stiffness_analysis},
         {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", nullptr, &hardsphere_runs,
          &hardsphere_analysis},

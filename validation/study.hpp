@@ -10,7 +10,7 @@
 // Adding a study: write validation/study_NAME.cpp with a StudyResult
 // study_NAME(const StudyContext&), declare it below and list it in studies().
 //
-// A staged study (stiffness, hardsphere, quasistatic, containment) is two functions instead: its runs,
+// A staged study (timestep, stiffness, hardsphere, quasistatic, containment) is two functions instead: its runs,
 // which return everything measured as JSON (written to DIR/NAME.runs.json), and
 // its analysis, which turns that into criteria, figures and text. `shearcell
 // validate --reanalyze` then rebuilds a study's section from the runs file of an
@@ -83,7 +83,8 @@ struct Study {
     [[nodiscard]] bool staged() const { return runs != nullptr; }
 };
 
-StudyResult study_timestep(const StudyContext&);
+Json timestep_runs(const StudyContext&);
+StudyResult timestep_analysis(const Json& runs, const StudyContext&);
 Json stiffness_runs(const StudyContext&);
 StudyResult stiffness_analysis(const Json& runs, const StudyContext&);
 Json hardsphere_runs(const StudyContext&);

@@ -8,19 +8,19 @@ set -euo pipefail
 bin=$1 dir=$2 known=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for s in stiffness hardsphere quasistatic containment; do
+for s in timestep stiffness hardsphere quasistatic containment; do
   test -s "$dir/$s.runs.json"
   grep -v '^_quick mode, ' "$dir/$s.md" > "$tmp/$s.before.md"
   cp "$dir/$s.json" "$tmp/$s.before.json"
 done
 cp -r "$dir" "$tmp/copy"
-"$bin" validate --reanalyze --known-failures "$known" --out "$tmp/copy" stiffness hardsphere quasistatic containment > "$tmp/log"
-for s in stiffness hardsphere quasistatic containment; do
+"$bin" validate --reanalyze --known-failures "$known" --out "$tmp/copy" timestep stiffness hardsphere quasistatic containment > "$tmp/log"
+for s in timestep stiffness hardsphere quasistatic containment; do
   grep -v '^_quick mode, ' "$tmp/copy/$s.md" | diff "$tmp/$s.before.md" -
   diff "$tmp/$s.before.json" "$tmp/copy/$s.json"
 done
 set +e
-"$bin" validate --reanalyze --out "$tmp/copy" timestep > /dev/null 2>&1
+"$bin" validate --reanalyze --out "$tmp/copy" energy > /dev/null 2>&1
 rc=$?
 set -e
 test "$rc" -eq 2

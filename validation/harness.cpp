@@ -37,10 +37,10 @@ const std::vector<Study>& studies() {
         {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", nullptr, &hardsphere_runs,
          &hardsphere_analysis},
         {"energy", "Energy ledger", &study_energy},
-        {"overlap", "Overlap bounds", &study_overlap},
+        {"overlap", "Overlap bounds", nullptr, &overlap_runs, &overlap_analysis},
         {"quasistatic", "Quasistatic convergence", nullptr, &quasistatic_runs, &quasistatic_analysis},
         {"containment", "Containment", nullptr, &containment_runs, &containment_analysis},
-        {"extreme", "Stiff and extreme cases", &study_extreme},
+        {"extreme", "Stiff and extreme cases", nullptr, &extreme_runs, &extreme_analysis},
     };
     return list;
 }

@@ -10,7 +10,7 @@
 // Adding a study: write validation/study_NAME.cpp with a StudyResult
 // study_NAME(const StudyContext&), declare it below and list it in studies().
 //
-// A staged study (timestep, stiffness, hardsphere, quasistatic, containment) is two functions instead: its runs,
+// A staged study (timestep, stiffness, hardsphere, overlap, quasistatic, containment, extreme) is two functions instead: its runs,
 // which return everything measured as JSON (written to DIR/NAME.runs.json), and
 // its analysis, which turns that into criteria, figures and text. `shearcell
 // validate --reanalyze` then rebuilds a study's section from the runs file of an
@@ -90,12 +90,14 @@ StudyResult stiffness_analysis(const Json& runs, const StudyContext&);
 Json hardsphere_runs(const StudyContext&);
 StudyResult hardsphere_analysis(const Json& runs, const StudyContext&);
 StudyResult study_energy(const StudyContext&);
-StudyResult study_overlap(const StudyContext&);
+Json overlap_runs(const StudyContext&);
+StudyResult overlap_analysis(const Json& runs, const StudyContext&);
 Json quasistatic_runs(const StudyContext&);
 StudyResult quasistatic_analysis(const Json& runs, const StudyContext&);
 Json containment_runs(const StudyContext&);
 StudyResult containment_analysis(const Json& runs, const StudyContext&);
-StudyResult study_extreme(const StudyContext&);
+Json extreme_runs(const StudyContext&);
+StudyResult extreme_analysis(const Json& runs, const StudyContext&);
 
 // In report order.
 [[nodiscard]] const std::vector<Study>& studies();

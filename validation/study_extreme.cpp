@@ -2,7 +2,8 @@
 // run_command on a config written here, or an engine for the stability limit);
 // it either runs correctly or stops with an error naming its cause, and the
 // table says which. Every output file a case leaves is scanned for non-finite
-// numbers (none may be there).
+// numbers (none may be there). Staged: extreme_runs runs the cases,
+// extreme_analysis judges them (the runs file DIR/extreme.runs.json).
 #include "study.hpp"
 
 #include "shearcell/app/commands.hpp"
@@ -139,15 +140,16 @@ std::string short_message(const Outcome& o) {
 
 }  // namespace
 
-StudyResult study_extreme(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: every case's outcome and the stability ladder (no judgement).
+Json extreme_runs(const StudyContext& ctx) {
     const bool q = ctx.quick();
     // A small cell at the paper's dt (omega = 10 pi with 4560 steps per cycle is
     // the paper's 4.386e-5 s); one cycle.
+    const double edge = q ? 5.0 : 8.0;
     const std::string cell = fmt::format(
         "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = {}\nseed = 2\nomega = {}\nsteps_per_cycle = {}\ncycles = 1\n"
         "checkpoint_every = 0\n",
-        q ? 5.0 : 8.0, q ? 31.41592653589793 : 3.141592653589793, q ? 4560 : 45600);
+        edge, q ? 31.41592653589793 : 3.141592653589793, q ? 4560 : 45600);
     const std::string box = "[scene.box]\ngrains = 200\nvolume_fraction = 0.6\nseed = 3\ninitial_speed = 0.05\n"
                             "[forces]\ngravity = 0.0\n[time]\nsteps = 2000\n[output]\nsample_every = 100\n";
     struct Case {
@@ -167,22 +169,13 @@ StudyResult study_extreme(const StudyContext& ctx) {
         {"explicit-Euler wall at the paper's dt (cell)", cell + "wall_method = \"explicit-euler\"\n", "stop", "explicit-euler"},
         {"CVODE wall at the paper's dt (cell)", cell, "run", ""},
     };
-    std::vector<std::vector<std::string>> rows;
-    Json table = Json::array();
-    std::size_t bad_numbers = 0, wrong = 0;
+    Json out = Json::object(), table = Json::array(), ladder = Json::array();
     for (std::size_t i = 0; i < cases.size(); ++i) {
         const Case& c = cases[i];
         const Outcome o = run_case(ctx.work / fmt::format("case{}", i), c.toml);
-        bad_numbers += o.non_finite;
-        const bool cause_named = c.cause.empty() || o.message.find(c.cause) != std::string::npos;
-        const bool as_expected = (c.expect == "run" && o.ran) || (c.expect == "stop" && !o.ran && cause_named) ||
-                                 (c.expect == "either" && (o.ran || (!o.message.empty() && cause_named)));
-        wrong += as_expected ? 0 : 1;
-        rows.push_back({c.name, o.ran ? "ran" : "stopped (" + o.kind + ")", short_message(o),
-                        o.output ? fmt::format("{}", o.non_finite) : "no file", as_expected ? "yes" : "**no**"});
         Json j = Json::object();
-        j.set("case", c.name).set("outcome", o.kind).set("message", o.message).set("non_finite", static_cast<std::int64_t>(o.non_finite));
-        j.set("expected", c.expect).set("as_expected", as_expected);
+        j.set("case", c.name).set("expected", c.expect).set("cause", c.cause).set("ran", o.ran).set("outcome", o.kind);
+        j.set("message", o.message).set("output", o.output).set("non_finite", static_cast<std::int64_t>(o.non_finite));
         table.push(std::move(j));
     }
 
@@ -201,35 +194,84 @@ StudyResult study_extreme(const StudyContext& ctx) {
     // stop being bounded? The contact network changes as grains move (contacts
     // open and close), so its omega_max wanders; the transition is expected
     // near, not exactly at, the initial estimate.
+    for (const double f : {0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25}) {
+        const StabilityRun run = run_at(scene, f * limit, 4000);
+        Json j = Json::object();
+        j.set("factor", f).set("stopped", run.stopped).set("message", run.message).set("growth", run.growth);
+        j.set("steps", run.steps).set("omega_end", run.omega_end);
+        ladder.push(std::move(j));
+    }
+    out.set("edge", edge).set("cases", std::move(table)).set("ladder_grains", static_cast<std::int64_t>(scene.grains.size()));
+    out.set("omega_max", w).set("stability_limit_dt", limit).set("binary_limit_dt", binary).set("ladder", std::move(ladder));
+    return out;
+}
+
+// The analysis: whether each case came out as it must, and where the ladder
+// stops being bounded.
+StudyResult extreme_analysis(const Json& in, const StudyContext& ctx) {
+    StudyResult r;
+    const bool q = ctx.quick();
+    const double w = in.at("omega_max").num(), limit = in.at("stability_limit_dt").num();
+    const double binary = in.at("binary_limit_dt").num();
+    std::vector<std::vector<std::string>> rows;
+    Json table = Json::array();
+    std::size_t bad_numbers = 0, wrong = 0;
+    const Json& cases = in.at("cases");
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        const Json& c = cases[i];
+        Outcome o;
+        o.ran = c.at("ran").flag();
+        o.kind = c.at("outcome").str();
+        o.message = c.at("message").str();
+        o.output = c.at("output").flag();
+        o.non_finite = static_cast<std::size_t>(c.at("non_finite").num());
+        const std::string& expect = c.at("expected").str();
+        const std::string& cause = c.at("cause").str();
+        bad_numbers += o.non_finite;
+        const bool cause_named = cause.empty() || o.message.find(cause) != std::string::npos;
+        const bool as_expected = (expect == "run" && o.ran) || (expect == "stop" && !o.ran && cause_named) ||
+                                 (expect == "either" && (o.ran || (!o.message.empty() && cause_named)));
+        wrong += as_expected ? 0 : 1;
+        rows.push_back({c.at("case").str(), o.ran ? "ran" : "stopped (" + o.kind + ")", short_message(o),
+                        o.output ? fmt::format("{}", o.non_finite) : "no file", as_expected ? "yes" : "**no**"});
+        Json j = Json::object();
+        j.set("case", c.at("case").str()).set("outcome", o.kind).set("message", o.message).set("non_finite", static_cast<std::int64_t>(o.non_finite));
+        j.set("expected", expect).set("as_expected", as_expected);
+        table.push(std::move(j));
+    }
     // Bounded: the largest mechanical energy below 10 times the initial. A
     // stable step amplifies a mode's energy by at most 1/(1 - (omega dt/2)^2)
     // (5.3 at 0.9 of the limit); past the limit a mode grows geometrically.
     constexpr double bounded_growth = 10.0;
-    std::vector<double> factors{0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25};
-    std::vector<double> growth, stopped;                              // per factor: max energy / initial; 1 if stopped
+    std::vector<double> factors, growth, stopped;                     // per factor: max energy / initial; 1 if stopped
     std::vector<double> ran_f, ran_growth, stopped_f, stopped_growth;  // the plot's two series
     double first_unstable = 0.0, last_stable = 0.0;
     double wander_lo = 1e300, wander_hi = 0.0;  // omega_max at the end of the completed runs / the initial
-    for (const double f : factors) {
-        const StabilityRun run = run_at(scene, f * limit, 4000);
-        const bool bounded = !run.stopped && run.growth < bounded_growth;
-        growth.push_back(run.growth);
-        stopped.push_back(run.stopped ? 1.0 : 0.0);
-        (run.stopped ? stopped_f : ran_f).push_back(f);
-        (run.stopped ? stopped_growth : ran_growth).push_back(run.growth);  // a stopped run: the energy at its stop
+    const Json& ladder = in.at("ladder");
+    for (std::size_t i = 0; i < ladder.size(); ++i) {
+        const Json& run = ladder[i];
+        const double f = run.at("factor").num(), g = run.at("growth").num(), omega_end = run.at("omega_end").num();
+        const bool was_stopped = run.at("stopped").flag();
+        const bool bounded = !was_stopped && g < bounded_growth;
+        factors.push_back(f);
+        growth.push_back(g);
+        stopped.push_back(was_stopped ? 1.0 : 0.0);
+        (was_stopped ? stopped_f : ran_f).push_back(f);
+        (was_stopped ? stopped_growth : ran_growth).push_back(g);  // a stopped run: the energy at its stop
         if (bounded && first_unstable == 0.0) last_stable = f;
         if (!bounded && first_unstable == 0.0) first_unstable = f;
-        if (!run.stopped) {
-            wander_lo = std::min(wander_lo, run.omega_end / w);
-            wander_hi = std::max(wander_hi, run.omega_end / w);
+        if (!was_stopped) {
+            wander_lo = std::min(wander_lo, omega_end / w);
+            wander_hi = std::max(wander_hi, omega_end / w);
         }
-        rows.push_back({fmt::format("dt = {} x 2/omega_max (packing, b = g = 0)", f), run.stopped ? "stopped (BlowUpError)" : "ran",
-                        run.stopped ? fmt::format("after {} steps, the energy up to {:.3g} times the initial: {}", run.steps,
-                                                  run.growth, run.message.substr(0, 200))
+        rows.push_back({fmt::format("dt = {} x 2/omega_max (packing, b = g = 0)", f), was_stopped ? "stopped (BlowUpError)" : "ran",
+                        was_stopped ? fmt::format("after {:.0f} steps, the energy up to {:.3g} times the initial: {}",
+                                                  run.at("steps").num(), g, run.at("message").str().substr(0, 200))
                                     : fmt::format("energy max/initial {:.4g} over 4000 steps{}; omega_max at the end {:.3f} "
-                                                  "of the initial", run.growth, bounded ? "" : ": unbounded", run.omega_end / w),
+                                                  "of the initial", g, bounded ? "" : ": unbounded", omega_end / w),
                         "-", "-"});
     }
+
     r.plots.push_back({"extreme_stability.png", "Velocity-Verlet near the stability limit of the contact network",
                        "dt / (2 / omega_max)", "max energy / initial energy", false, true,
                        {{"ran 4000 steps", ran_f, ran_growth, "o-"},
@@ -243,7 +285,7 @@ StudyResult study_extreme(const StudyContext& ctx) {
         "2/sqrt(2k/m) = {:.4g} s that `run` refuses: a dense network is stiffer than one pair. \"Expected\" says "
         "whether the outcome is the right one: a run that must work ran, a run that cannot work stopped with its "
         "cause named.\n\n{}\n",
-        q ? "quick:" : "full:", q ? 5 : 8, scene.grains.size(), w, limit, binary,
+        q ? "quick:" : "full:", in.at("edge").num(), in.at("ladder_grains").num(), w, limit, binary,
         md_table({"case", "outcome", "message", "non-finite numbers in the output", "expected"}, rows));
     r.markdown += fmt::format(
         "\nBounded means the largest mechanical energy stays below {} times the initial over the run (a stable step "
@@ -256,8 +298,9 @@ StudyResult study_extreme(const StudyContext& ctx) {
             ? "the network hardly changes over the runs, so the transition is where the fixed-network estimate puts it"
             : "the network changes as contacts open and close (the packing is compressed, overlaps up to 0.05 d, and "
               "rearranges as it expands), which moves the limit");
-    r.check("expected_outcomes", "cases with the expected outcome (of " + std::to_string(cases.size()) + ")",
-            static_cast<double>(cases.size() - wrong), static_cast<double>(cases.size()), static_cast<double>(cases.size()),
+    const auto n_cases = static_cast<double>(cases.size());
+    r.check("expected_outcomes", fmt::format("cases with the expected outcome (of {})", cases.size()),
+            n_cases - static_cast<double>(wrong), n_cases, n_cases,
             "all", "each case either runs or stops naming its cause");
     r.check("nonfinite_outputs", "non-finite numbers in any output file", static_cast<double>(bad_numbers), 0.0, 0.0, "0",
             "no NaN ever reaches an output file");

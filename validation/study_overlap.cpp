@@ -1,7 +1,8 @@
 // Study 4: overlap bounds. The distribution of contact overlaps during a shear
 // run at the paper's parameters against a stated bound, and the hard bound:
 // a run whose overlap crosses guard.hard_overlap stops with an error naming
-// the pair and the bound.
+// the pair and the bound. Staged: overlap_runs measures, overlap_analysis
+// judges (the runs file DIR/overlap.runs.json).
 #include "cell_fixture.hpp"
 #include "study.hpp"
 
@@ -35,8 +36,9 @@ void collect_overlaps(const Engine& e, std::vector<double>& out) {
 
 }  // namespace
 
-StudyResult study_overlap(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: the overlaps of one cycle (their statistics and distribution),
+// and the two guard stops.
+Json overlap_runs(const StudyContext& ctx) {
     const bool q = ctx.quick();
     // The paper's material, P, g and dt (45600 steps per 2 s cycle; the quick
     // cell runs omega = 10 pi with 4560 steps, the same dt, ten times the shear
@@ -86,15 +88,7 @@ StudyResult study_overlap(const StudyContext& ctx) {
         centre.push_back(std::sqrt(a * z));
         pdf.push_back(static_cast<double>(n) / (static_cast<double>(overlaps.size()) * (z - a)));
     }
-    const double bound = 0.05, pd_k = cfg.scene.cell.pressure * cfg.material.diameter / cfg.material.stiffness;
-    const double pdf_top = *std::max_element(pdf.begin(), pdf.end());
-    r.plots.push_back({"overlap_pdf.png", "Contact overlaps over one cycle (paper parameters)", "overlap (d)",
-                       "probability density (1/d)", true, true,
-                       {{"all contacts, 51 samples", centre, pdf, "o-"},
-                        {"stated bound 0.05 d", {bound, bound}, {1e-3, pdf_top}, "r--"},
-                        {"P d / k", {pd_k, pd_k}, {1e-3, pdf_top}, "k:"}}});
-    r.plots.push_back({"overlap_time.png", "Largest and mean overlap during the cycle", "cycle", "overlap (d)", false,
-                       true, {{"max", t_series, max_series, "o-"}, {"mean", t_series, mean_series, "s-"}}});
+    const double pd_k = cfg.scene.cell.pressure * cfg.material.diameter / cfg.material.stiffness;
 
     // The hard bound in the sheared packing: the same compressed cell sheared
     // again with guard.hard_overlap between the largest overlap at the start
@@ -114,8 +108,6 @@ StudyResult study_overlap(const StudyContext& ctx) {
             stop_step = g.engine->step_index() - shear_start;
         }
     }
-    const bool shear_stopped = stop_shear.find("between grains") != std::string::npos &&
-                               stop_shear.find("hard bound") != std::string::npos && stop_step > 0 && stop_step <= spc;
 
     // The same through `shearcell run` from a config: the guard set to half the largest overlap of the cycle.
     // It fires at the first overlap past it, which comes before the cycle (the compressed packing holds more).
@@ -137,6 +129,45 @@ StudyResult study_overlap(const StudyContext& ctx) {
             stop = e.what();
         }
     }
+    Json out = Json::object();
+    out.set("edge", edge).set("omega", omega).set("steps_per_cycle", spc).set("samples", samples);
+    out.set("overlap_scale", pd_k).set("count", static_cast<std::int64_t>(overlaps.size()));
+    out.set("mean", mean).set("p99", p99).set("p999", p999).set("max", max_seen).set("max_at_start", max_start);
+    out.set("pdf_centre", centre).set("pdf", pdf);
+    out.set("cycle", t_series).set("max_by_sample", max_series).set("mean_by_sample", mean_series);
+    out.set("shear_hard_bound", bound_shear).set("shear_hard_bound_message", stop_shear);
+    out.set("shear_hard_bound_step", stop_step).set("hard_bound_message", stop);
+    return out;
+}
+
+// The analysis: the bound, the figures and the guard checks from the runs alone.
+StudyResult overlap_analysis(const Json& in, const StudyContext&) {
+    StudyResult r;
+    const double edge = in.at("edge").num(), omega = in.at("omega").num(), pd_k = in.at("overlap_scale").num();
+    const auto spc = static_cast<std::int64_t>(in.at("steps_per_cycle").num());
+    const int samples = static_cast<int>(in.at("samples").num());
+    const auto count = static_cast<std::size_t>(in.at("count").num());
+    const double mean = in.at("mean").num(), p99 = in.at("p99").num(), p999 = in.at("p999").num();
+    const double max_seen = in.at("max").num(), max_start = in.at("max_at_start").num();
+    const std::vector<double> centre = in.at("pdf_centre").nums(), pdf = in.at("pdf").nums();
+    const std::vector<double> t_series = in.at("cycle").nums(), max_series = in.at("max_by_sample").nums();
+    const std::vector<double> mean_series = in.at("mean_by_sample").nums();
+    const double bound_shear = in.at("shear_hard_bound").num();
+    const std::string& stop_shear = in.at("shear_hard_bound_message").str();
+    const auto stop_step = static_cast<std::int64_t>(in.at("shear_hard_bound_step").num());
+    const std::string& stop = in.at("hard_bound_message").str();
+    const bool shear_stopped = stop_shear.find("between grains") != std::string::npos &&
+                               stop_shear.find("hard bound") != std::string::npos && stop_step > 0 && stop_step <= spc;
+    const double bound = 0.05;
+    const double pdf_top = *std::max_element(pdf.begin(), pdf.end());
+    r.plots.push_back({"overlap_pdf.png", "Contact overlaps over one cycle (paper parameters)", "overlap (d)",
+                       "probability density (1/d)", true, true,
+                       {{"all contacts, 51 samples", centre, pdf, "o-"},
+                        {"stated bound 0.05 d", {bound, bound}, {1e-3, pdf_top}, "r--"},
+                        {"P d / k", {pd_k, pd_k}, {1e-3, pdf_top}, "k:"}}});
+    r.plots.push_back({"overlap_time.png", "Largest and mean overlap during the cycle", "cycle", "overlap (d)", false,
+                       true, {{"max", t_series, max_series, "o-"}, {"mean", t_series, mean_series, "s-"}}});
+
     r.markdown = fmt::format(
         "A cell of L = {} d at the paper's material, P, g and dt, A = 0.1, compressed and sheared for one cycle "
         "(omega = {:.4g} rad/s); every contact's overlap sampled at {} instants: {} overlaps. P d / k = {:.3g}.\n\n"
@@ -153,11 +184,11 @@ StudyResult study_overlap(const StudyContext& ctx) {
         "The same through `shearcell run`, from a config with guard.hard_overlap = {:.3g} d (half the largest overlap "
         "of the cycle): the guard fires at the first overlap past it, before the cycle begins (the compressed "
         "packing already holds {:.3g} d): \"{}\"\n",
-        edge, omega, samples + 1, overlaps.size(), pd_k,
+        edge, omega, samples + 1, count, pd_k,
         md_table({"mean", "99 %", "99.9 %", "max"},
                  {{fmt::format("{:.3g} d", mean), fmt::format("{:.3g} d", p99), fmt::format("{:.3g} d", p999),
                    fmt::format("{:.3g} d", max_seen)}}),
-        bound / pd_k, pd_k, overlaps.size(), max_seen / mean, bound_shear, max_start,
+        bound / pd_k, pd_k, count, max_seen / mean, bound_shear, max_start,
         stop_step > 0 ? fmt::format("{} steps into the cycle ({:.3f} of it)", stop_step,
                                     static_cast<double>(stop_step) / static_cast<double>(spc))
                       : std::string("(it did not stop)"),
@@ -171,7 +202,7 @@ StudyResult study_overlap(const StudyContext& ctx) {
             "it happens");
     r.check("run_command_stop", "run command with the hard bound below its overlaps stopped naming the bound", stop.find("hard bound") != std::string::npos ? 1.0 : 0.0,
             1.0, 1.0, "1", "the config key guard.hard_overlap reaches the guard of a user's run");
-    r.json.set("mean", mean).set("p99", p99).set("p999", p999).set("max", max_seen).set("count", static_cast<std::int64_t>(overlaps.size()));
+    r.json.set("mean", mean).set("p99", p99).set("p999", p999).set("max", max_seen).set("count", static_cast<std::int64_t>(count));
     r.json.set("hard_bound_message", stop).set("shear_hard_bound", bound_shear).set("shear_hard_bound_message", stop_shear);
     r.json.set("shear_hard_bound_step", stop_step).set("max_at_start", max_start);
     return r;

@@ -181,7 +181,7 @@ set_tests_properties(validation.implicit_study_quick PROPERTIES PASS_REGULAR_EXP
 add_test(NAME validation.quick
          COMMAND sh -c "SHEARCELL=$<TARGET_FILE:shearcell> bash ${PROJECT_SOURCE_DIR}/validation/run --quick --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation && test -s ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/report.md && ls ${CMAKE_CURRENT_BINARY_DIR}/tmp/validation/timestep_positions.png")
 set_tests_properties(validation.quick PROPERTIES TIMEOUT 900)
-# The staged studies again from their runs files (validate --reanalyze): the
+# Every study again from its runs file (validate --reanalyze): the
 # same sections and results, with nothing run.
 add_test(NAME validation.reanalyze
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/reanalyze.sh $<TARGET_FILE:shearcell>

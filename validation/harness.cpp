@@ -32,15 +32,14 @@ bool StudyResult::check(const std::string& id, const std::string& what, double v
 
 const std::vector<Study>& studies() {
     static const std::vector<Study> list{
-        {"timestep", "Time-step convergence and work-precision", nullptr, &timestep_runs, &timestep_analysis},
-        {"stiffness", "Stiffness and the hard-sphere limit", nullptr, &stiffness_runs, &stiffness_analysis},
-        {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", nullptr, &hardsphere_runs,
-         &hardsphere_analysis},
-        {"energy", "Energy ledger", &study_energy},
-        {"overlap", "Overlap bounds", nullptr, &overlap_runs, &overlap_analysis},
-        {"quasistatic", "Quasistatic convergence", nullptr, &quasistatic_runs, &quasistatic_analysis},
-        {"containment", "Containment", nullptr, &containment_runs, &containment_analysis},
-        {"extreme", "Stiff and extreme cases", nullptr, &extreme_runs, &extreme_analysis},
+        {"timestep", "Time-step convergence and work-precision", &timestep_runs, &timestep_analysis},
+        {"stiffness", "Stiffness and the hard-sphere limit", &stiffness_runs, &stiffness_analysis},
+        {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", &hardsphere_runs, &hardsphere_analysis},
+        {"energy", "Energy ledger", &energy_runs, &energy_analysis},
+        {"overlap", "Overlap bounds", &overlap_runs, &overlap_analysis},
+        {"quasistatic", "Quasistatic convergence", &quasistatic_runs, &quasistatic_analysis},
+        {"containment", "Containment", &containment_runs, &containment_analysis},
+        {"extreme", "Stiff and extreme cases", &extreme_runs, &extreme_analysis},
     };
     return list;
 }
@@ -191,10 +190,6 @@ int run_harness(const HarnessOptions& opt) {
     }
     if (opt.reanalyze)
         for (const Study* s : chosen) {
-            if (!s->staged())
-                throw InputError(fmt::format("validate --reanalyze: study '{}' is not staged (it has no runs file to "
-                                             "analyse again); run it without --reanalyze",
-                                             s->name));
             if (!std::filesystem::is_regular_file(opt.out / (std::string(s->name) + ".runs.json")))
                 throw InputError(fmt::format("validate --reanalyze: no {} (run the study into that directory first)",
                                              (opt.out / (std::string(s->name) + ".runs.json")).string()));
@@ -221,17 +216,12 @@ int run_harness(const HarnessOptions& opt) {
         } else {
             std::filesystem::remove_all(ctx.work);
             std::filesystem::create_directories(ctx.work);
-            if (s->staged()) {
-                Json runs = s->runs(ctx);
-                runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full").set("date", stamp);
-                runs.set("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-                write_text(runs_file, runs.dump() + "\n");
-                r = s->analyze(Json::parse(runs.dump()), ctx);  // from the text, as --reanalyze reads it
-                secs = runs.at("seconds").num();                // the runs' time, as --reanalyze reports it
-            } else {
-                r = s->run(ctx);
-                secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            }
+            Json runs = s->runs(ctx);
+            runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full").set("date", stamp);
+            runs.set("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            write_text(runs_file, runs.dump() + "\n");
+            r = s->analyze(Json::parse(runs.dump()), ctx);  // from the text, as --reanalyze reads it
+            secs = runs.at("seconds").num();                // the runs' time, as --reanalyze reports it
         }
         const char* mode = ctx.quick() ? "quick" : "full";
         r.name = s->name;

@@ -1,21 +1,21 @@
 #pragma once
-// The validation harness (issue 6, notes/validation/): one study per file, each
-// a function from a context to a result. A result carries
-//   - criteria: measured value, the bound, pass or fail and the reason for the
-//     bound; `--quick` runs fail (exit 1) when one fails;
-//   - json: the machine-readable results, including the plots as data
-//     ({file, title, xlabel, ylabel, xlog, ylog, series: [{label, x, y}]}),
-//     which validation/plot.py draws, so every figure comes from the run;
-//   - markdown: the study's section of report.md.
-// Adding a study: write validation/study_NAME.cpp with a StudyResult
-// study_NAME(const StudyContext&), declare it below and list it in studies().
-//
-// A staged study (timestep, stiffness, hardsphere, overlap, quasistatic, containment, extreme) is two functions instead: its runs,
-// which return everything measured as JSON (written to DIR/NAME.runs.json), and
-// its analysis, which turns that into criteria, figures and text. `shearcell
-// validate --reanalyze` then rebuilds a study's section from the runs file of an
-// earlier run into the same DIR without running anything again (a changed
-// analysis or criterion on hours of full-mode runs).
+// The validation harness (issue 6, notes/validation/): one study per file (or
+// two: its runs and its analysis), each in two stages:
+//   - its runs, which return everything measured as JSON (no judgement),
+//     written to DIR/NAME.runs.json;
+//   - its analysis, which turns that JSON into a result: criteria (measured
+//     value, bound, pass or fail and the reason for the bound; `--quick` runs
+//     fail, exit 1, when one fails), json (the machine-readable results,
+//     including the plots as data, {file, title, xlabel, ylabel, xlog, ylog,
+//     series: [{label, x, y}]}, which validation/plot.py draws, so every figure
+//     comes from the run) and markdown (the study's section of report.md).
+// The harness analyses the runs file's text, so `shearcell validate
+// --reanalyze` rebuilds a section from the runs of an earlier run into the
+// same DIR without running anything again (a changed analysis or criterion on
+// hours of full-mode runs) and gets what the run itself wrote.
+// Adding a study: write Json NAME_runs(const StudyContext&) and StudyResult
+// NAME_analysis(const Json&, const StudyContext&), declare them below and list
+// them in studies().
 #include "json.hpp"
 
 #include <filesystem>
@@ -71,16 +71,13 @@ struct StudyResult {
                const std::string& bound, const std::string& reason);
 };
 
-using StudyFn = StudyResult (*)(const StudyContext&);
 using StudyRunsFn = Json (*)(const StudyContext&);
 using StudyAnalysisFn = StudyResult (*)(const Json& runs, const StudyContext&);
 struct Study {
     const char* name;
     const char* title;
-    StudyFn run = nullptr;  // a study in one piece, or:
-    StudyRunsFn runs = nullptr;           // a staged study's runs
-    StudyAnalysisFn analyze = nullptr;    // and its analysis of them
-    [[nodiscard]] bool staged() const { return runs != nullptr; }
+    StudyRunsFn runs = nullptr;         // its runs
+    StudyAnalysisFn analyze = nullptr;  // and its analysis of them
 };
 
 Json timestep_runs(const StudyContext&);
@@ -89,7 +86,8 @@ Json stiffness_runs(const StudyContext&);
 StudyResult stiffness_analysis(const Json& runs, const StudyContext&);
 Json hardsphere_runs(const StudyContext&);
 StudyResult hardsphere_analysis(const Json& runs, const StudyContext&);
-StudyResult study_energy(const StudyContext&);
+Json energy_runs(const StudyContext&);
+StudyResult energy_analysis(const Json& runs, const StudyContext&);
 Json overlap_runs(const StudyContext&);
 StudyResult overlap_analysis(const Json& runs, const StudyContext&);
 Json quasistatic_runs(const StudyContext&);
@@ -118,9 +116,8 @@ struct HarnessOptions {
     std::filesystem::path out = "validation-report";
     std::filesystem::path known_failures;  // empty: every failure counts
     int jobs = 1;                          // StudyContext::jobs
-    // Staged studies only: analyse DIR/NAME.runs.json of an earlier run (its
-    // mode, not `mode`) instead of running; InputError for a study in one piece
-    // or a missing runs file.
+    // Analyse DIR/NAME.runs.json of an earlier run (its mode, not `mode`)
+    // instead of running; InputError for a missing runs file.
     bool reanalyze = false;
 };
 int run_harness(const HarnessOptions& opt);

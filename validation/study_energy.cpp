@@ -19,6 +19,9 @@
 // the run's max |residual| estimates the scale of the distribution, which is
 // what goes as dt^2; the single run of seed 2 (the b = paper's packing) is
 // still reported, with every seed's own order as the spread.
+//
+// Staged: energy_runs runs the sweeps and the gas (DIR/energy.runs.json),
+// energy_analysis fits and judges them.
 #include "cell_fixture.hpp"
 #include "contact_events.hpp"
 #include "study.hpp"
@@ -88,18 +91,17 @@ struct Sweep {
     double order_max = 0.0, order_end = 0.0;
 };
 
-// Contact onsets are counted in the runs k <= count_to_k (-1: none).
-Sweep sweep(const std::string& label, const CompressedCell& c, const CellSimOptions& opt, double dt0, std::int64_t steps0,
-            std::int64_t every, int kmax, int count_to_k = -1) {
+// A sweep's runs at dt0 2^-k, k = 0, 1, ..., and what the report reads off them.
+Sweep summarize(const std::string& label, std::vector<CycleRun> runs, double dt0) {
     Sweep s;
     s.label = label;
-    for (int k = 0; k <= kmax; ++k) {
-        s.runs.push_back(cycle_run(c, opt, dt0, steps0, every, k, k <= count_to_k));
-        const Terms& e = s.runs.back().at.back();
-        s.dt.push_back(dt0 / std::ldexp(1.0, k));
-        s.max_res.push_back(s.runs.back().max_residual);
+    s.runs = std::move(runs);
+    for (std::size_t k = 0; k < s.runs.size(); ++k) {
+        const Terms& e = s.runs[k].at.back();
+        s.dt.push_back(dt0 / std::ldexp(1.0, static_cast<int>(k)));
+        s.max_res.push_back(s.runs[k].max_residual);
         s.end_res.push_back(std::abs(e.residual));
-        s.rms_res.push_back(s.runs.back().rms_residual);
+        s.rms_res.push_back(s.runs[k].rms_residual);
         s.rel_walls.push_back(std::abs(e.residual) / std::abs(e.walls));
         s.rel_drag.push_back(e.drag > 0.0 ? std::abs(e.residual) / e.drag : std::nan(""));
     }
@@ -108,6 +110,72 @@ Sweep sweep(const std::string& label, const CompressedCell& c, const CellSimOpti
     return s;
 }
 
+// Contact onsets are counted in the runs k <= count_to_k (-1: none).
+std::vector<CycleRun> sweep(const CompressedCell& c, const CellSimOptions& opt, double dt0, std::int64_t steps0,
+                            std::int64_t every, int kmax, int count_to_k = -1) {
+    std::vector<CycleRun> runs;
+    for (int k = 0; k <= kmax; ++k) runs.push_back(cycle_run(c, opt, dt0, steps0, every, k, k <= count_to_k));
+    return runs;
+}
+
+// ---- the runs file (DIR/energy.runs.json) ------------------------------------------
+
+const std::initializer_list<std::pair<const char*, double Terms::*>> term_fields{
+    {"t", &Terms::t},           {"kinetic", &Terms::kinetic}, {"spring", &Terms::spring}, {"gravity", &Terms::gravity},
+    {"walls", &Terms::walls},   {"drag", &Terms::drag},       {"fluid", &Terms::fluid},   {"residual", &Terms::residual},
+};
+const std::initializer_list<std::pair<const char*, double OnsetCount::*>> onset_doubles{
+    {"energy", &OnsetCount::energy},   {"energy_free", &OnsetCount::energy_free},
+    {"energy2", &OnsetCount::energy2}, {"energy2_free", &OnsetCount::energy2_free},
+};
+
+Json onsets_json(const OnsetCount& o) {
+    Json j = Json::object();
+    j.set("onsets", o.onsets).set("onsets_free", o.onsets_free);
+    for (const auto& [name, m] : onset_doubles) j.set(name, o.*m);
+    return j;
+}
+OnsetCount onsets_from(const Json& j) {
+    OnsetCount o;
+    o.onsets = static_cast<std::int64_t>(j.at("onsets").num());
+    o.onsets_free = static_cast<std::int64_t>(j.at("onsets_free").num());
+    for (const auto& [name, m] : onset_doubles) o.*m = j.at(name).num();
+    return o;
+}
+
+Json runs_json(const std::vector<CycleRun>& runs) {
+    Json out = Json::array();
+    for (const CycleRun& run : runs) {
+        Json j = Json::object();
+        for (const auto& [name, m] : term_fields) {
+            std::vector<double> v;
+            for (const Terms& t : run.at) v.push_back(t.*m);
+            j.set(name, v);
+        }
+        j.set("max_residual", run.max_residual).set("rms_residual", run.rms_residual).set("seconds", run.seconds);
+        j.set("onsets", onsets_json(run.onsets));
+        out.push(std::move(j));
+    }
+    return out;
+}
+std::vector<CycleRun> runs_from(const Json& in) {
+    std::vector<CycleRun> out;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        const Json& j = in[i];
+        CycleRun run;
+        run.at.resize(j.at("t").size());
+        for (const auto& [name, m] : term_fields) {
+            const std::vector<double> v = j.at(name).nums();
+            for (std::size_t k = 0; k < run.at.size(); ++k) run.at[k].*m = v.at(k);
+        }
+        run.max_residual = j.at("max_residual").num();
+        run.rms_residual = j.at("rms_residual").num();
+        run.seconds = j.at("seconds").num();
+        run.onsets = onsets_from(j.at("onsets"));
+        out.push_back(std::move(run));
+    }
+    return out;
+}
 
 // The b = 0 sweep over independently deposited packings: per dt, statistics
 // over the seeds of each run's max |residual| and time-RMS residual.
@@ -167,8 +235,9 @@ double rmax(const std::vector<double>& y) {
 
 }  // namespace
 
-StudyResult study_energy(const StudyContext& ctx) {
-    StudyResult r;
+// The runs: the three sweeps of one cycle, the b = 0 sweep on every seed of the
+// ensemble, and the gas (no judgement).
+Json energy_runs(const StudyContext& ctx) {
     const double cpu_started = cpu_seconds();
     const bool q = ctx.quick();
     const double omega = 10.0 * std::numbers::pi;  // rad/s: one cycle is 0.2 s
@@ -184,23 +253,68 @@ StudyResult study_energy(const StudyContext& ctx) {
     no_drag.drag = false;
     CellSimOptions plain;
     plain.drag_scheme = DragScheme::explicit_half_step;
-    const Sweep b = sweep("modified VV, b = paper's", cell, with_drag, dt0, per_cycle, every, kmax);
-    const Sweep b0 = sweep("modified VV, b = 0", cell, no_drag, dt0, per_cycle, every, kmax, 1);
-    const Sweep pl = sweep("plain VV, b = paper's", cell, plain, dt0, per_cycle, every, kmax);
+    Json out = Json::object();
+    out.set("edge", edge).set("amplitude", amplitude).set("dt0", dt0).set("kmax", kmax);
+    out.set("wall_rtol", cell.cfg.scene.cell.wall_rtol);
+    out.set("drag", runs_json(sweep(cell, with_drag, dt0, per_cycle, every, kmax)));
+    const std::vector<CycleRun> b0 = sweep(cell, no_drag, dt0, per_cycle, every, kmax, 1);
+    out.set("no_drag", runs_json(b0));
+    out.set("plain", runs_json(sweep(cell, plain, dt0, per_cycle, every, kmax)));
     // The b = 0 ensemble: seed 2 is the sweep above, the others are deposited and compressed as it was.
     const int n_seeds = q ? 6 : 8;
-    std::vector<std::uint64_t> seeds;
-    std::vector<Sweep> seed_sweeps;
+    Json seeds = Json::array();
     for (int i = 1; i <= n_seeds; ++i) {
         const auto seed = static_cast<std::uint64_t>(i);
-        seeds.push_back(seed);
+        Json j = Json::object();
+        j.set("seed", static_cast<std::int64_t>(seed));
         if (seed == 2) {
-            seed_sweeps.push_back(b0);
+            seeds.push(std::move(j.set("runs", runs_json(b0))));
             continue;
         }
         const CompressedCell other = compressed_cell(cell_config(edge, amplitude, omega, per_cycle, seed),
                                                      ctx.work / fmt::format("compress_seed{}", seed));
-        seed_sweeps.push_back(sweep(fmt::format("modified VV, b = 0, seed {}", seed), other, no_drag, dt0, per_cycle, every, kmax, 1));
+        seeds.push(std::move(j.set("runs", runs_json(sweep(other, no_drag, dt0, per_cycle, every, kmax, 1)))));
+    }
+    out.set("b0_seeds", std::move(seeds));
+
+    // The model's exact case: a gas, where nearly every contact is one binary free-free collision.
+    const Material& mat = cell.cfg.material;
+    const double n0 = derive(mat, 0.0, dt0, {}).steps_per_collision;  // at dt0
+    const std::vector<double> gas_n = q ? std::vector<double>{n0} : std::vector<double>{n0, std::sqrt(2.0) * n0, 2.0 * n0, 25.0};
+    const double gas_time = q ? 20.0 : 50.0, gas_phi = 0.2;  // s
+    const std::size_t gas_grains = 1000;
+    Json gas = Json::array();
+    for (const double n : gas_n) {
+        const GasCheck g = gas_check(n, gas_phi, gas_time, gas_grains, 7);
+        Json x = Json::object();
+        x.set("steps_per_collision", g.steps_per_collision).set("phi", g.phi).set("time", g.time);
+        x.set("onsets", onsets_json(g.onsets)).set("energy_change", g.energy_change);
+        x.set("model_mean", g.model.mean).set("model_rms", g.model.rms).set("coherent", g.coherent).set("random", g.random);
+        gas.push(std::move(x));
+    }
+    out.set("gas", std::move(gas)).set("gas_grains", static_cast<std::int64_t>(gas_grains));
+    out.set("cpu_seconds", cpu_seconds() - cpu_started);
+    return out;
+}
+
+// The analysis: the orders, the ensemble, the contact-event model and the gas
+// from the runs alone.
+StudyResult energy_analysis(const Json& in, const StudyContext& ctx) {
+    StudyResult r;
+    const bool q = ctx.quick();
+    const double edge = in.at("edge").num(), amplitude = in.at("amplitude").num(), dt0 = in.at("dt0").num();
+    const int kmax = static_cast<int>(in.at("kmax").num());
+    const Sweep b = summarize("modified VV, b = paper's", runs_from(in.at("drag")), dt0);
+    const Sweep b0 = summarize("modified VV, b = 0", runs_from(in.at("no_drag")), dt0);
+    const Sweep pl = summarize("plain VV, b = paper's", runs_from(in.at("plain")), dt0);
+    std::vector<std::uint64_t> seeds;
+    std::vector<Sweep> seed_sweeps;
+    for (std::size_t i = 0; i < in.at("b0_seeds").size(); ++i) {
+        const Json& j = in.at("b0_seeds")[i];
+        const auto seed = static_cast<std::uint64_t>(j.at("seed").num());
+        seeds.push_back(seed);
+        seed_sweeps.push_back(summarize(seed == 2 ? b0.label : fmt::format("modified VV, b = 0, seed {}", seed),
+                                        runs_from(j.at("runs")), dt0));
     }
     const Ensemble ens = ensemble(seeds, std::move(seed_sweeps));
 
@@ -229,7 +343,7 @@ StudyResult study_energy(const StudyContext& ctx) {
         "the cycle, and relative to W_walls and D_drag at the end. The wall's CVODE runs at the config's rtol "
         "{:.0e} (the ledger books the wall grains' actual moves, so the wall's tolerance does not enter the "
         "residual).\n\n{}\n",
-        amplitude, edge, kmax, dt0, cell.cfg.scene.cell.wall_rtol,
+        amplitude, edge, kmax, dt0, in.at("wall_rtol").num(),
         md_table({"run", "k", "dt (s)", "W_walls (J)", "D_drag (J)", "dE (J)", "residual at the end (J)", "max |residual| (J)",
                   "/ W_walls", "/ D_drag", "seconds"},
                  rows));
@@ -354,30 +468,35 @@ StudyResult study_energy(const StudyContext& ctx) {
         for (const CycleRun& run : ens.sweeps[i].runs) es.end_residual.push_back(run.at.back().residual);
         event_seeds.push_back(std::move(es));
     }
-    EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, cell.cfg.material);
+    EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, Material{});
     r.markdown += events.markdown;
 
     // The model's exact case: a gas, where nearly every contact is one binary free-free collision.
-    const Material& mat = cell.cfg.material;
-    const double n0 = derive(mat, 0.0, dt0, {}).steps_per_collision;  // at dt0
-    const std::vector<double> gas_n = q ? std::vector<double>{n0} : std::vector<double>{n0, std::sqrt(2.0) * n0, 2.0 * n0, 25.0};
-    const double gas_time = q ? 20.0 : 50.0, gas_phi = 0.2;  // s
-    const std::size_t gas_grains = 1000;
+    const double gas_time = in.at("gas")[0].at("time").num(), gas_phi = in.at("gas")[0].at("phi").num();
+    const auto gas_grains = static_cast<std::size_t>(in.at("gas_grains").num());
     std::vector<std::vector<std::string>> grows;
     double z_max = 0.0;
     Json gas_json = Json::array();
-    for (const double n : gas_n) {
-        const GasCheck g = gas_check(n, gas_phi, gas_time, gas_grains, 7);
+    for (std::size_t i = 0; i < in.at("gas").size(); ++i) {
+        const Json& x = in.at("gas")[i];
+        GasCheck g;
+        g.steps_per_collision = x.at("steps_per_collision").num();
+        g.onsets = onsets_from(x.at("onsets"));
+        g.energy_change = x.at("energy_change").num();
+        g.model = CollisionError{x.at("model_mean").num(), x.at("model_rms").num()};
+        g.coherent = x.at("coherent").num();
+        g.random = x.at("random").num();
+        const double n = g.steps_per_collision;
         z_max = std::max(z_max, std::abs(g.z()));
         grows.push_back({fmt::format("{:.4g}", n), fmt::format("{}", g.onsets.onsets), g3(g.onsets.energy),
                          fmt::format("{:+.3g}", g.energy_change), fmt::format("{:+.3g}", g.model.mean),
                          fmt::format("{:+.3g}", g.coherent), g3(g.random), fmt::format("{:.3g}", g.energy_change / g.coherent),
                          fmt::format("{:+.2f}", g.z())});
-        Json x = Json::object();
-        x.set("steps_per_collision", n).set("onsets", static_cast<double>(g.onsets.onsets)).set("onset_energy", g.onsets.energy);
-        x.set("energy_change", g.energy_change).set("model_mean", g.model.mean).set("model_rms", g.model.rms);
-        x.set("coherent", g.coherent).set("random", g.random).set("z", g.z());
-        gas_json.push(std::move(x));
+        Json o = Json::object();
+        o.set("steps_per_collision", n).set("onsets", static_cast<double>(g.onsets.onsets)).set("onset_energy", g.onsets.energy);
+        o.set("energy_change", g.energy_change).set("model_mean", g.model.mean).set("model_rms", g.model.rms);
+        o.set("coherent", g.coherent).set("random", g.random).set("z", g.z());
+        gas_json.push(std::move(o));
     }
     events.json.set("gas", std::move(gas_json));
     r.markdown += fmt::format(
@@ -417,7 +536,7 @@ StudyResult study_energy(const StudyContext& ctx) {
             "and a few contacts are not binary, which the model ignores; a systematic effect of that size would "
             "show as |z| > 3");
     if (q)
-        r.check("cpu_time", "quick-mode CPU time of this study (s)", cpu_seconds() - cpu_started, 0.0, 120.0, "< 120",
+        r.check("cpu_time", "quick-mode CPU time of this study (s)", in.at("cpu_seconds").num(), 0.0, 120.0, "< 120",
                 "the whole quick harness must run in under 5 minutes on one core; CPU time, so that a loaded "
                 "machine does not fail it");
 

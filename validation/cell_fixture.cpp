@@ -310,4 +310,23 @@ std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, con
     return out.finish("completed");
 }
 
+Json material_json(const Material& m) {
+    Json j = Json::object();
+    j.set("mass", m.mass).set("diameter", m.diameter).set("stiffness", m.stiffness).set("drag", m.drag);
+    j.set("contact", m.contact).set("hertz_stiffness", m.hertz_stiffness).set("hertz_overlap", m.hertz_overlap);
+    return j;
+}
+
+Material material_from_json(const Json& j) {
+    Material m;
+    m.mass = j.at("mass").num();
+    m.diameter = j.at("diameter").num();
+    m.stiffness = j.at("stiffness").num();
+    m.drag = j.at("drag").num();
+    m.contact = j.at("contact").str();
+    m.hertz_stiffness = j.at("hertz_stiffness").num();
+    m.hertz_overlap = j.at("hertz_overlap").num();
+    return m;
+}
+
 }  // namespace shearcell::validation

@@ -8,6 +8,8 @@
 // `settle` read and relax such an engine as the protocol does; and
 // `continue_protocol` runs the protocol itself on from the compressed state
 // with other shear settings.
+#include "json.hpp"
+
 #include "shearcell/core/cell_drive.hpp"
 #include "shearcell/core/engine.hpp"
 #include "shearcell/io/checkpoint.hpp"
@@ -135,6 +137,11 @@ std::int64_t quasistatic_step(CellSim& sim, const CompressedCell& c, double thet
 // material and the time step must be c's (the checkpoint's clock counts steps
 // of that dt): InputError otherwise. Writes DIR/run.h5 and returns its path.
 std::filesystem::path continue_protocol(const CompressedCell& c, Config cfg, const std::filesystem::path& dir);
+
+// A study's material in its runs file and back (its analysis reads the
+// material the runs used, not today's defaults).
+[[nodiscard]] Json material_json(const Material& m);
+[[nodiscard]] Material material_from_json(const Json& j);
 
 // Ids of the free grains of a sim, ascending (columns of positions_by_id()).
 [[nodiscard]] std::vector<std::int64_t> free_ids(const CellSim& sim);

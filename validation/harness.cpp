@@ -206,13 +206,25 @@ int run_harness(const HarnessOptions& opt) {
         double secs = 0.0;
         std::string stamp = utc_now();  // the section's date: when it was run (and, reanalysed, when analysed)
         if (opt.reanalyze) {
-            std::ifstream in(runs_file);
-            const Json runs = Json::parse(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
-            ctx.mode = runs.at("mode").str() == "full" ? Mode::full : Mode::quick;
-            r = s->analyze(runs, ctx);
-            secs = runs.at("seconds").num();  // the runs' time, not the analysis's
-            stamp = fmt::format("runs of {}, analysed again {}",
-                                runs.contains("date") ? runs.at("date").str() : std::string("an earlier run"), stamp);
+            // A runs file that cannot be read, is another study's, or lacks what
+            // the analysis needs (an older format) is bad input, named as such.
+            try {
+                std::ifstream in(runs_file);
+                const Json runs = Json::parse(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
+                if (runs.at("study").str() != s->name)
+                    throw std::runtime_error(fmt::format("it holds the runs of study '{}'", runs.at("study").str()));
+                ctx.mode = runs.at("mode").str() == "full" ? Mode::full : Mode::quick;
+                r = s->analyze(runs, ctx);
+                secs = runs.at("seconds").num();  // the runs' time, not the analysis's
+                if (runs.contains("date")) stamp = fmt::format("runs of {}, analysed again {}", runs.at("date").str(), stamp);
+                else stamp = fmt::format("runs of an earlier run, analysed again {}", stamp);
+            } catch (const InputError&) {
+                throw;
+            } catch (const BlowUpError&) {
+                throw;
+            } catch (const std::runtime_error& e) {
+                throw InputError(fmt::format("validate --reanalyze: {}: {}", runs_file.string(), e.what()));
+            }
         } else {
             std::filesystem::remove_all(ctx.work);
             std::filesystem::create_directories(ctx.work);

@@ -33,7 +33,7 @@ public:
 
     [[nodiscard]] std::string dump(int indent = 0) const;
 
-    // Reading (a staged study's runs file). parse throws std::runtime_error
+    // Reading (a study's runs file). parse throws std::runtime_error
     // naming the offset of the first thing it cannot read; the accessors throw
     // std::runtime_error naming the member or the kind they did not find.
     [[nodiscard]] static Json parse(std::string_view text);

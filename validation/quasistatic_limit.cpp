@@ -14,8 +14,9 @@ namespace {
 std::string limit_name(const std::vector<Variant>& variants, std::size_t k) {
     return fmt::format("c({}) - c(quasistatic, {})", rate_name(variants[k].shift), variants.back().quasistatic_steps);
 }
-std::string step_name(const std::vector<Variant>& variants, std::size_t first_qs) {
-    return fmt::format("c(quasistatic, {}) - c(quasistatic, {})", variants[first_qs].quasistatic_steps,
+// The step-size check: the two finest quasistatic variants (each step half the last's).
+std::string step_name(const std::vector<Variant>& variants) {
+    return fmt::format("c(quasistatic, {}) - c(quasistatic, {})", variants[variants.size() - 2].quasistatic_steps,
                        variants.back().quasistatic_steps);
 }
 
@@ -48,8 +49,8 @@ std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vec
         "with the walls held and the load on, FIRE relaxes them to the protocol's rest criterion (kinetic energy per "
         "grain below scene.cell.settle m g d, the bottom wall in force balance within 1e-3 P L^2; "
         "`quasistatic_step`, validation/cell_fixture.hpp). Every cycle end is at rest at theta = 0, so the two "
-        "rest-to-rest measures and the steady one all read packings at rest. Two step sizes show the limit's own "
-        "convergence in the step. Cost: engine steps per cycle, relaxations included (the slowest continuous rung "
+        "rest-to-rest measures and the steady one all read packings at rest. Step sizes each half the last show the "
+        "limit's own convergence in the step (the check: the two finest). Cost: engine steps per cycle, relaxations included (the slowest continuous rung "
         "takes {} per cycle), and seconds per run of {} cycles:\n\n",
         sz.cycles, steps_of(sz, variants[nl - 1]), sz.cycles);
     out += md_table({"variant", "largest tilt step (rad)", "its affine move at the bottom (d)", "engine steps/cycle",
@@ -62,11 +63,11 @@ std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vec
             lim_rows.push_back({me.key, limit_name(variants, k), e3(me.limit[k].mean), e3(me.limit[k].sd),
                                 e3(me.limit[k].se), fmt::format("{:.2f}", std::abs(me.limit[k].mean) / me.limit[k].se),
                                 resolved(me.limit[k]) ? "yes" : "no"});
-        lim_rows.push_back({me.key, step_name(variants, first_qs) + " (the step-size check)", e3(me.step.mean),
+        lim_rows.push_back({me.key, step_name(variants) + " (the step-size check)", e3(me.step.mean),
                             e3(me.step.sd), e3(me.step.se), fmt::format("{:.2f}", std::abs(me.step.mean) / me.step.se),
                             resolved(me.step) ? "yes" : "no"});
     }
-    out += "\nThe distance of each rung from the quasistatic limit (the finer step), paired per seed, and the "
+    out += "\nThe distance of each rung from the quasistatic limit (the finest step), paired per seed, and the "
            "step-size check:\n\n";
     out += md_table({"measure", "difference", "mean", "spread (sd)", "s.e.", "abs(mean)/s.e.", "resolved"}, lim_rows);
     for (const Measure& me : measures) {
@@ -84,7 +85,7 @@ std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vec
                 ? " (both distances have the same sign, so per seed this is the ladder's whole change c(fastest) - "
                   "c(slowest), signed towards the limit: the limit enters through the direction only)"
                 : " (the two distances have opposite signs: the slowest rung lies beyond the limit)",
-            step_name(variants, first_qs), pm(me.step),
+            step_name(variants), pm(me.step),
             resolved(me.step) ? "resolved: the limit is not converged in the tilt step, so the distances above carry "
                                 "that step's error"
                               : fmt::format("not resolved: a step-size error above {:.2e} per cycle is excluded",
@@ -104,8 +105,7 @@ std::string quasistatic_limit_section(const QuasistaticSizes& sz, const std::vec
     return out;
 }
 
-void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::vector<Variant>& variants, std::size_t nl,
-                                std::size_t first_qs) {
+void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::vector<Variant>& variants, std::size_t nl) {
     if (me.limit.empty()) return;
     constexpr double inf = std::numeric_limits<double>::infinity();
     r.check(me.key + ".limit_resolved", fmt::format("{}: {} in units of its paired s.e. (the fast end's distance from the quasistatic limit)", me.key,
@@ -122,7 +122,7 @@ void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::ve
             "the two distances, which share the quasistatic run, is in it)");
     r.check(me.key + ".limit_step_converged", fmt::format("{}: {} in units of its paired s.e. (the quasistatic limit converged in the tilt step; a "
                         "difference above 2 s.e. = {:.2e} per cycle would be detected)",
-                        me.key, step_name(variants, first_qs), 2.0 * me.step.se),
+                        me.key, step_name(variants), 2.0 * me.step.se),
             std::abs(me.step.mean) / me.step.se, 0.0, 2.0, "<= 2 (agree)",
             "the limit is only a reference if halving its tilt step changes it by less than the noise; agreement "
             "within 2 s.e. says only that no larger step-size error is present");

@@ -131,7 +131,7 @@ struct Measure {
     // Against quasistatic shear by minimization (the quasistatic variants, when
     // any): limit[k] = c(rung k) - c(finest quasistatic), fastest rung first; the
     // shrink test of the slowest rung's distance against the fastest's; and the
-    // step-size check c(coarsest quasistatic) - c(finest).
+    // step-size check c(second finest quasistatic) - c(finest), each step half the last.
     std::vector<Stats> limit;
     Stats limit_shrink, step;
 };
@@ -144,7 +144,7 @@ struct Measure {
                                                     const std::vector<std::vector<RunResult>>& res,
                                                     const std::vector<Measure>& measures);
 void quasistatic_limit_criteria(StudyResult& r, const Measure& me, const std::vector<Variant>& variants,
-                                std::size_t nl, std::size_t first_qs);
+                                std::size_t nl);
 
 // What the figures are drawn from (the study's own variables).
 struct QuasistaticPlotData {

@@ -86,7 +86,7 @@ std::vector<Plot> quasistatic_plots(const QuasistaticPlotData& d) {
         if (d.first_qs < nv) {
             const Stats& q = me.comp[nv - 1];
             const std::vector<double> span{wl.back() / 1.6, wl.front() * 1.1};
-            pc.series.push_back({"quasistatic limit (finer step): mean +- s.e.", span, {q.mean, q.mean}, "b--"});
+            pc.series.push_back({"quasistatic limit (finest step): mean +- s.e.", span, {q.mean, q.mean}, "b--"});
             pc.series.push_back({"", span, {q.mean - q.se, q.mean - q.se}, "b:"});
             pc.series.push_back({"", span, {q.mean + q.se, q.mean + q.se}, "b:"});
         }

@@ -159,7 +159,8 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
     for (std::size_t s = 0; s < seeds.size() && s < runs.size(); ++s)
         for (const KRun& k : runs[s])
             if (std::find(sz.omega_k.begin(), sz.omega_k.end(), k.factor) != sz.omega_k.end()) all.push_back(&k);
-    for (const KRun& k : scan) all.push_back(&k);
+    for (const KRun& k : scan)
+        if (std::find(seeds.begin(), seeds.end(), k.seed) != seeds.end()) all.push_back(&k);
     std::sort(all.begin(), all.end(), [](const KRun* a, const KRun* b) {
         return std::tie(a->seed, a->factor, a->omega) < std::tie(b->seed, b->factor, b->omega);
     });
@@ -189,6 +190,7 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
     std::string per_k;
     for (const double f : sz.omega_k) {
         std::vector<double> slopes;
+        std::vector<std::string> named;  // "seed 1: 0.95"
         for (const std::uint64_t seed : seeds) {
             std::vector<double> w, e;
             for (const KRun* k : all)
@@ -196,7 +198,10 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
                     w.push_back(k->omega);
                     e.push_back(k->zero_mean_overlap - k->rest_cycles.mean_overlap);
                 }
-            if (w.size() >= 2) slopes.push_back(loglog_slope(w, e));
+            if (w.size() >= 2) {
+                slopes.push_back(loglog_slope(w, e));
+                named.push_back(fmt::format("seed {}: {:.2f}", seed, slopes.back()));
+            }
         }
         double mean = std::nan(""), sd = std::nan("");
         if (!slopes.empty()) {
@@ -212,7 +217,7 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
         out.excess_omega_slope_sd.push_back(sd);
         per_k += fmt::format("{}omega^{:.2f}{} at {} k_paper{}", per_k.empty() ? "" : ", ", mean,
                              slopes.size() > 1 ? fmt::format(" +- {:.2f}", sd) : std::string(), f,
-                             slopes.size() > 1 ? fmt::format(" (seeds: {:.2f})", fmt::join(slopes, ", ")) : std::string());
+                             slopes.size() > 1 ? fmt::format(" ({})", fmt::join(named, ", ")) : std::string());
     }
     // Pooled slopes by a two-variable least squares: log v = a + b log k + c log omega.
     out.pinch_k_slope = out.pinch_omega_slope = std::nan("");
@@ -241,7 +246,7 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
         "at that speed v_rms / (d sqrt(2k/m)) (∝ v k^-1/2), and the largest overlap over the cycles with its partner "
         "and its free grain's distance from the nearer hinge line (d). A collisional excess grows with the speed "
         "the walls set, so as omega at fixed k, and falls as k^-1/2.\n\n{}\n"
-        "The excess goes as {} (against omega at fixed k; the mean +- the standard deviation of the seeds' slopes). The largest overlap over the cycles sits within 1.5 d "
+        "The excess goes as {} (against omega at fixed k{}). The largest overlap over the cycles sits within 1.5 d "
         "of a hinge line in {} of these {} runs (the pinch where a sidewall turns next to its corner block, fixed "
         "with the top){}.\n\n",
         seeds.size() > 1 ? "s" : "", fmt::join(seeds, ", "), fmt::join(sz.omega_factors, ", "), fmt::join(sz.omega_k, ", "),
@@ -249,7 +254,11 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
                   "collision overlap at v_rms", "excess / collision overlap", "max over the cycles", "its partner",
                   "hinge distance (d)"},
                  rows),
-        per_k, out.pinch_runs, out.runs,
+        per_k,
+        seeds.size() > 1 ? "; the mean +- the standard deviation of the seeds' slopes, over the seeds with a positive "
+                           "excess at two omegas or more"
+                         : "",
+        out.pinch_runs, out.runs,
         std::isfinite(out.pinch_k_slope)
             ? fmt::format("; those largest overlaps go as k^{:.2f} omega^{:.2f} (least squares over them): a pinch "
                           "set by geometry alone would be independent of both (0, 0), a collisional one k^-1/2 "

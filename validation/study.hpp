@@ -101,7 +101,7 @@ StudyResult extreme_analysis(const Json& runs, const StudyContext&);
 [[nodiscard]] const std::vector<Study>& studies();
 
 // The harness: runs the named studies (all when empty) into `out`, writes
-// NAME.json per study and report.md, prints one line per criterion. Returns
+// NAME.runs.json and NAME.json per study and report.md, prints one line per criterion. Returns
 // the number of failed criteria. InputError for an unknown study name.
 //
 // `known_failures` (validation/known_failures.txt): criteria known to fail,
@@ -117,7 +117,8 @@ struct HarnessOptions {
     std::filesystem::path known_failures;  // empty: every failure counts
     int jobs = 1;                          // StudyContext::jobs
     // Analyse DIR/NAME.runs.json of an earlier run (its mode, not `mode`)
-    // instead of running; InputError for a missing runs file.
+    // instead of running; InputError for a runs file that is missing, is
+    // another study's or cannot be analysed (an older format), naming it.
     bool reanalyze = false;
 };
 int run_harness(const HarnessOptions& opt);

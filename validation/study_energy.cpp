@@ -255,7 +255,7 @@ Json energy_runs(const StudyContext& ctx) {
     plain.drag_scheme = DragScheme::explicit_half_step;
     Json out = Json::object();
     out.set("edge", edge).set("amplitude", amplitude).set("dt0", dt0).set("kmax", kmax);
-    out.set("wall_rtol", cell.cfg.scene.cell.wall_rtol);
+    out.set("wall_rtol", cell.cfg.scene.cell.wall_rtol).set("material", material_json(cell.cfg.material));
     out.set("drag", runs_json(sweep(cell, with_drag, dt0, per_cycle, every, kmax)));
     const std::vector<CycleRun> b0 = sweep(cell, no_drag, dt0, per_cycle, every, kmax, 1);
     out.set("no_drag", runs_json(b0));
@@ -468,7 +468,7 @@ StudyResult energy_analysis(const Json& in, const StudyContext& ctx) {
         for (const CycleRun& run : ens.sweeps[i].runs) es.end_residual.push_back(run.at.back().residual);
         event_seeds.push_back(std::move(es));
     }
-    EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, Material{});
+    EventAnalysis events = contact_event_analysis(event_seeds, b0.dt, material_from_json(in.at("material")));
     r.markdown += events.markdown;
 
     // The model's exact case: a gas, where nearly every contact is one binary free-free collision.

@@ -25,7 +25,7 @@
 // and 64 steps per cycle, and 128 in full mode. Criteria on it
 // (quasistatic_limit.cpp): the fastest rung's distance from the finest limit
 // must be resolved, the slowest rung's must be smaller by > 2 s.e., and the
-// coarsest and finest step sizes must agree within 2 s.e.
+// two finest step sizes (64 and 128 in full mode) must agree within 2 s.e.
 //
 // Staged: quasistatic_runs runs the seeds (the runs file DIR/quasistatic.runs.json),
 // quasistatic_analysis pairs them and writes the section.
@@ -99,7 +99,8 @@ StudyResult quasistatic_analysis(const Json& in, const StudyContext& ctx) {
     std::size_t relax_partner = 0;  // the continuous run at the relax variant's rate
     for (std::size_t v = 0; v < nl; ++v)
         if (variants[v].shift == relax_shift) relax_partner = v;
-    const std::size_t first_qs = nl + 1;  // the quasistatic variants (nv: none), coarse to fine
+    std::size_t first_qs = nl;  // the quasistatic variants (nv: none), coarse to fine
+    while (first_qs < nv && variants[first_qs].quasistatic_steps == 0) ++first_qs;
     const auto omega_of = [&](const Variant& v) { return validation::omega_of(sz, v); };
     const auto steps_of = [&](const Variant& v) { return validation::steps_of(sz, v); };
     std::vector<std::vector<RunResult>> res(nv);  // [variant][seed], the seeds whose runs all completed
@@ -201,7 +202,7 @@ StudyResult quasistatic_analysis(const Json& in, const StudyContext& ctx) {
             std::vector<double> gl;
             for (std::size_t s = 0; s < ns; ++s) gl.push_back(s0 * lim.front()[s] - s1 * lim.back()[s]);
             me.limit_shrink = stats(gl);
-            me.step = stats(paired(first_qs, nv - 1, me.member));
+            me.step = stats(paired(nv - 2, nv - 1, me.member));  // the two finest tilt steps
         }
     }
     const auto pair_name = [&](std::size_t k) {
@@ -495,7 +496,7 @@ StudyResult quasistatic_analysis(const Json& in, const StudyContext& ctx) {
                 "the same convergence test on the differences over the halvings above and below omega, which pool "
                 "rungs and so resolve a smaller shrinking; linear convergence in omega predicts the slow half to be "
                 "(1 - omega_slowest/omega) / (omega_fastest/omega - 1) of the fast half");
-        if (first_qs < nv) quasistatic_limit_criteria(r, me, variants, nl, first_qs);
+        if (first_qs < nv) quasistatic_limit_criteria(r, me, variants, nl);
         r.check(me.key + ".relax_agrees", fmt::format("{}: continuous minus relax-each-cycle at {}, in units of its paired s.e. (a difference "
                             "above 2 s.e. = {:.2e} per cycle would be detected)",
                             me.key, rate_name(relax_shift), 2.0 * me.relax.se),

@@ -361,7 +361,7 @@ Json timestep_runs(const StudyContext& ctx) {
     out.set("edge", edge).set("free_grains", static_cast<std::int64_t>(ids.size())).set("dt0", plan.dt0);
     out.set("per_cycle", per_cycle).set("every", plan.every).set("horizon", plan.horizon).set("samples", plan.samples);
     out.set("kmax", kmax).set("kref", kref).set("horizon_s", t_h).set("wall_atol_s", cell.cfg.scene.cell.wall_atol_s);
-    out.set("wall_rtol_default", rtol_default).set("overlap_scale", overlap_scale).set("s_floor", s_floor);
+    out.set("material", material_json(mat)).set("wall_rtol_default", rtol_default).set("overlap_scale", overlap_scale).set("s_floor", s_floor);
     out.set("reference_contacts", static_cast<std::int64_t>(href.contacts.size()));
     out.set("modified", series_json(mod)).set("plain", series_json(pla)).set("default_rtol", series_json(dfl));
     out.set("wall_advances", static_cast<std::int64_t>(mod.runs[0].wall.advances)).set("along", std::move(along));

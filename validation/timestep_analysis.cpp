@@ -1,10 +1,10 @@
 // Study 1, its analysis (study_timestep.cpp has the runs): the observed
 // orders, the divergence, the tolerance sweeps, the implicit integrator and
 // time.dt = "auto" from the runs file alone; the report and the criteria.
+#include "cell_fixture.hpp"
 #include "study.hpp"
 
 #include "shearcell/core/auto_dt.hpp"
-#include "shearcell/core/material.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -43,9 +43,7 @@ struct DtSeries {
 StudyResult timestep_analysis(const Json& in, const StudyContext& ctx) {
     StudyResult r;
     const bool q = ctx.quick();
-    const Material mat;
-    const double d = mat.diameter;
-    (void)d;
+    const Material mat = material_from_json(in.at("material"));
     const double edge = in.at("edge").num(), dt0 = in.at("dt0").num(), t_h = in.at("horizon_s").num();
     const auto n_free = static_cast<std::size_t>(in.at("free_grains").num());
     const auto per_cycle = static_cast<std::int64_t>(in.at("per_cycle").num());

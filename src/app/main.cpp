@@ -125,8 +125,8 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
     val_cmd->add_flag("--reanalyze", val.reanalyze,
-                      "Staged studies (hardsphere, containment): rebuild their sections from DIR/NAME.runs.json of an "
-                      "earlier run, in its mode, without running again");
+                      "Rebuild the studies' sections from DIR/NAME.runs.json of an earlier run, in its mode, "
+                      "without running again");
 
     int threads = 0;
     for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd, ens_cmd})

@@ -2,7 +2,8 @@
 # `validate --reanalyze` rebuilds a study's section from its runs file alone:
 # on the quick report of validation.quick (DIR), every study's section and JSON
 # results must come out as they were (all but the stamp line with the date), and
-# a study without a runs file in the directory must be refused (exit 2).
+# a study without a runs file in the directory, or with another study's, must
+# be refused (exit 2).
 #   tests/cli/reanalyze.sh SHEARCELL DIR KNOWN_FAILURES
 set -euo pipefail
 bin=$1 dir=$2 known=$3
@@ -28,4 +29,12 @@ rc=$?
 set -e
 test "$rc" -eq 2
 grep -q "energy.runs.json" "$tmp/refused"
+# Another study's runs under the name: refused, naming the file and the study it holds.
+cp "$tmp/copy/overlap.runs.json" "$tmp/copy/energy.runs.json"
+set +e
+"$bin" validate --reanalyze --out "$tmp/copy" energy > "$tmp/refused" 2>&1
+rc=$?
+set -e
+test "$rc" -eq 2
+grep -q "energy.runs.json: it holds the runs of study 'overlap'" "$tmp/refused"
 echo "reanalyze: every study's section and results repeat from its runs file"

@@ -89,7 +89,8 @@ TEST_CASE("the omega scan's excess slope is taken seed by seed, with its spread"
     REQUIRE(o.excess_omega_slope.size() == 1);
     CHECK(o.excess_omega_slope[0] == Approx(0.75).epsilon(1e-12));
     CHECK(o.excess_omega_slope_sd[0] == Approx(0.25 * std::sqrt(2.0)).epsilon(1e-12));
-    CHECK_THAT(o.markdown, Catch::Matchers::Contains("seeds 1, 2") && Catch::Matchers::Contains("omega^0.75 +- 0.35"));
+    CHECK_THAT(o.markdown, Catch::Matchers::Contains("seeds 1, 2") && Catch::Matchers::Contains("omega^0.75 +- 0.35") &&
+                               Catch::Matchers::Contains("seed 1: 1.00, seed 2: 0.50"));
 
     // One seed: no spread.
     StiffnessSizes one = sz;

@@ -239,6 +239,48 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
             out.pinch_omega_slope = c(2);
         }
     }
+    // The pinch grain by grain: at fixed seed and k, the near-hinge largest
+    // overlap against omega (the runs of this part); at fixed seed and the
+    // study's omega, against k (the main scan, k >= k_paper, every k of it).
+    const auto near_hinge = [](const KRun& k) {
+        return k.shear_max.max_partner != Role::free && k.shear_max.max_hinge_distance < 1.5;
+    };
+    std::vector<std::string> pinch_w, pinch_k;
+    for (const std::uint64_t seed : seeds)
+        for (const double f : sz.omega_k) {
+            std::vector<double> w, v, h;
+            for (const KRun* k : all)
+                if (k->seed == seed && k->factor == f && near_hinge(*k)) {
+                    w.push_back(k->omega);
+                    v.push_back(k->shear_max_overlap);
+                    h.push_back(k->shear_max.max_hinge_distance);
+                }
+            if (w.size() < 2) continue;
+            out.pinch_omega_slopes.push_back(loglog_slope(w, v));
+            pinch_w.push_back(fmt::format("seed {} at {} k_paper: omega^{:.2f} ({} omegas, {:.2f} to {:.2f} d from the hinge)",
+                                          seed, f, out.pinch_omega_slopes.back(), w.size(),
+                                          *std::min_element(h.begin(), h.end()), *std::max_element(h.begin(), h.end())));
+        }
+    for (std::size_t s = 0; s < runs.size() && s < sz.seeds.size(); ++s) {
+        std::vector<double> kf, v, h;
+        for (const KRun& k : runs[s])
+            if (k.factor >= 1.0 && near_hinge(k)) {
+                kf.push_back(k.factor);
+                v.push_back(k.shear_max_overlap);
+                h.push_back(k.shear_max.max_hinge_distance);
+            }
+        if (kf.size() < 2) continue;
+        out.pinch_k_slopes.push_back(loglog_slope(kf, v));
+        pinch_k.push_back(fmt::format("seed {}: k^{:.2f} ({} of k = {} k_paper, {:.2f} to {:.2f} d from the hinge)",
+                                      sz.seeds[s], out.pinch_k_slopes.back(), kf.size(), fmt::join(kf, ", "),
+                                      *std::min_element(h.begin(), h.end()), *std::max_element(h.begin(), h.end())));
+    }
+    const std::string pinch_text = fmt::format(
+        " Grain by grain, where the largest overlap sits next to a hinge in several runs of one seed: against omega "
+        "at fixed k, {}; against k at the study's omega (the main scan, k >= k_paper), {}. A pinch set by the "
+        "geometry alone would not depend on either; one held by a static force, as 1/k.",
+        pinch_w.empty() ? std::string("no seed has two such runs") : fmt::format("{}", fmt::join(pinch_w, "; ")),
+        pinch_k.empty() ? std::string("no seed has two such runs") : fmt::format("{}", fmt::join(pinch_k, "; ")));
     out.markdown = fmt::format(
         "**The moving packing against omega (seed{} {}).** The same cycles at omega x {{{}}} (dt kept, so the steps "
         "per cycle change), at k = {{{}}} k_paper: at theta = 0 the excess of the mean overlap over the relaxed "
@@ -248,7 +290,7 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
         "the walls set, so as omega at fixed k, and falls as k^-1/2.\n\n{}\n"
         "The excess goes as {} (against omega at fixed k{}). The largest overlap over the cycles sits within 1.5 d "
         "of a hinge line in {} of these {} runs (the pinch where a sidewall turns next to its corner block, fixed "
-        "with the top){}.\n\n",
+        "with the top){}.{}\n\n",
         seeds.size() > 1 ? "s" : "", fmt::join(seeds, ", "), fmt::join(sz.omega_factors, ", "), fmt::join(sz.omega_k, ", "),
         md_table({"seed", "k/k_paper", "omega / omega_study", "mean, theta = 0", "relaxed after", "excess", "v_rms / (A omega L)",
                   "collision overlap at v_rms", "excess / collision overlap", "max over the cycles", "its partner",
@@ -264,7 +306,8 @@ OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vect
                           "set by geometry alone would be independent of both (0, 0), a collisional one k^-1/2 "
                           "omega^1, a static one k^-1 omega^0",
                           out.pinch_k_slope, out.pinch_omega_slope)
-            : std::string("; too few of them, at too few k and omega, for their dependence on k and omega"));
+            : std::string("; too few of them, at too few k and omega, for a fit in k and omega together"),
+        pinch_text);
     return out;
 }
 

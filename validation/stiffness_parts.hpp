@@ -120,6 +120,9 @@ struct OmegaPart {
     // over the seeds and its standard deviation (NaN with one seed).
     std::vector<double> excess_omega_slope, excess_omega_slope_sd;
     double pinch_k_slope = 0.0, pinch_omega_slope = 0.0;  // of the largest overlap near a hinge (within 1.5 d)
+    // The same grain by grain: against omega per (seed, k) with two near-hinge
+    // runs or more; against k per seed over the main scan (k >= k_paper).
+    std::vector<double> pinch_omega_slopes, pinch_k_slopes;
     int pinch_runs = 0, runs = 0;                         // runs whose largest overlap is near a hinge, of all
 };
 [[nodiscard]] OmegaPart omega_part(const std::vector<std::vector<KRun>>& runs, const std::vector<KRun>& scan,

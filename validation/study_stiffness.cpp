@@ -632,6 +632,7 @@ StudyResult stiffness_analysis(const Json& in, const StudyContext& ctx) {
     r.json.set("omega_seeds", static_cast<std::int64_t>(sz.omega_seeds));
     r.json.set("pinch_slope_k", wpart.pinch_k_slope).set("pinch_slope_omega", wpart.pinch_omega_slope);
     r.json.set("pinch_runs", wpart.pinch_runs).set("omega_part_runs", wpart.runs);
+    r.json.set("pinch_omega_slopes", wpart.pinch_omega_slopes).set("pinch_k_slopes", wpart.pinch_k_slopes);
     r.json.set("slope_max_turning_quenched_stiff", slope_quenched_max_stiff).set("quenched_window_held_out", held_out);
     r.json.set("observables", std::move(jobs));
     return r;

@@ -113,14 +113,23 @@ struct PairScratch {
     // neighbouring pairs overlap.
     template <class Law>
     void evaluate(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1) {
+        const auto m = static_cast<std::size_t>(nl.end(r1 - 1) - nl.begin(r0));
+        if (fx.size() < m)
+            for (auto* v : {&fx, &fy, &fz, &energy, &overlap}) v->resize(m);
+        evaluate_into(law, nl, xp, r0, r1, fx.data(), fy.data(), fz.data(), energy.data(), overlap.data());
+    }
+
+    // The same with the law's results written to the given arrays (pair k of
+    // the chunk at k - k0), e.g. a buffer of every pair of the list.
+    template <class Law>
+    void evaluate_into(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1,
+                       double* ox, double* oy, double* oz, double* ou, double* ov) {
         const Law lw = law;  // a local copy: the stores below cannot alias it, so its constants stay in registers
         k0 = nl.begin(r0);
         const auto m = static_cast<std::size_t>(nl.end(r1 - 1) - k0);
         if (dx.size() < m)
-            for (auto* v : {&dx, &dy, &dz, &fx, &fy, &fz, &energy, &overlap}) v->resize(m);
+            for (auto* v : {&dx, &dy, &dz}) v->resize(m);
         double *const sx = dx.data(), *const sy = dy.data(), *const sz = dz.data();
-        double *const ox = fx.data(), *const oy = fy.data(), *const oz = fz.data();
-        double *const ou = energy.data(), *const ov = overlap.data();
         const std::uint32_t* nb = nl.neighbors();
         const std::uint8_t* codes = nl.codes();
         const double* shift = nl.shift_table();
@@ -166,14 +175,15 @@ inline PairScratch& thread_scratch() {
 }
 }  // namespace detail
 
-// The buffers of the buffered pass for more than one thread (rebuilt with the
-// list): each pair's force stored by its partner grain (grain g's entries are
-// contiguous, in ascending pair order) and each row's sum.
+// The buffers of the pass for more than one thread (rebuilt with the list):
+// the law's results per pair in list order, each grain's pairs as the partner
+// (grain g's entries contiguous, in ascending pair order), and each row's sums.
 struct ContactBuffers {
-    std::vector<double> partner_force;        // 3 per listed pair: the force on the row's grain
+    std::vector<double> pair_fx, pair_fy, pair_fz, pair_energy, pair_overlap;  // per listed pair, in list order
+    std::vector<std::int64_t> partner_pairs;  // grain g's pairs as the partner, from partner_begin[g], ascending
     std::vector<double> row_force;            // 3 per grain: the sum over its own row
     std::vector<double> row_energy, row_overlap;
-    std::vector<std::int64_t> pair_slot;      // pair k -> its entry in partner_force
+    std::vector<std::int64_t> pair_slot;      // pair k -> its entry in partner_pairs
     std::vector<std::int64_t> partner_begin;  // n + 1: grain g's entries as the partner
     std::vector<std::int64_t> partner_split;  // n: the first of them in a row after g's own
     std::int64_t build = -1;                  // the list build the index belongs to
@@ -197,7 +207,9 @@ struct ContactBuffers {
         }
         for (std::size_t g = 0; g < n; ++g)
             if (partner_split[g] < 0) partner_split[g] = partner_begin[g + 1];
-        partner_force.resize(3 * static_cast<std::size_t>(pairs));
+        partner_pairs.resize(static_cast<std::size_t>(pairs));
+        for (std::int64_t k = 0; k < pairs; ++k) partner_pairs[static_cast<std::size_t>(pair_slot[static_cast<std::size_t>(k)])] = k;
+        for (auto* v : {&pair_fx, &pair_fy, &pair_fz, &pair_energy, &pair_overlap}) v->resize(static_cast<std::size_t>(pairs));
         row_force.resize(3 * n);
         row_energy.resize(n);
         row_overlap.resize(n);
@@ -206,16 +218,17 @@ struct ContactBuffers {
 };
 
 // compute_contacts with the same result to the bit as the row-by-row loop
-// above, on `threads` threads. One thread works in chunks of rows
-// (PairScratch: the law as one flat loop, on vector registers) and adds each
-// chunk's forces in the row loop's order. More threads compute the pair forces
-// row by row into a buffer (rows in parallel), then each grain gathers its
-// forces in the order the serial loop adds them (the partners' rows before its
-// own, its own row's sum, the rows after), and the energy is summed over rows
-// in order. (The chunked form on two threads was slower than this in bench,
-// 2.55e7 against 2.87e7 grain-steps/s at N = 5000, and in the L = 13 cell;
-// notes/performance.md.) Needs OpenMP for more than one thread; without it
-// this runs on one.
+// above, on `threads` threads. Every count evaluates the law in chunks of rows
+// (PairScratch: one flat loop, on vector registers). One thread adds each
+// chunk's forces in the row loop's order at once. More threads take the
+// chunks in parallel, the law's results into per-pair arrays of the whole
+// list and each row's sums; then each grain gathers its forces in the order
+// the serial loop adds them (the partners' rows before its own, its own row's
+// sum, the rows after), and the energy is summed over rows in order.
+// (Before 2026-12-18 the threaded pass evaluated the law pair by pair inline,
+// scalar, into a buffer by partner: 2-6 % slower on two threads in the L = 13
+// cell and in bench; notes/performance.md.) Needs OpenMP for more than one
+// thread; without it this runs on one.
 template <ContactLaw Law>
 ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
                               Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
@@ -258,68 +271,62 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
         return st;
     }
     if (buf.build != nl.builds() || buf.row_energy.size() != static_cast<std::size_t>(n) ||
-        buf.partner_force.size() != 3 * nl.pairs())
+        buf.pair_fx.size() != nl.pairs())
         buf.index(nl, static_cast<std::size_t>(n));
     f.resize(3, x.cols());
     double* fp = f.data();
-    double* pf = buf.partner_force.data();
-    const std::int64_t* slot = buf.pair_slot.data();
     double* rf = buf.row_force.data();
+    const auto chunks = static_cast<std::int64_t>((static_cast<std::size_t>(n) + detail::PairScratch::rows - 1) /
+                                                  detail::PairScratch::rows);
 #pragma omp parallel num_threads(threads)
     {
-        const double* xq = x.data();
-        const std::uint32_t* nbq = nl.neighbors();
-        const std::uint8_t* codes = nl.codes();
-        const double* shift = nl.shift_table();
+        detail::PairScratch& s = detail::thread_scratch();
+        double *const px = buf.pair_fx.data(), *const py = buf.pair_fy.data(), *const pz = buf.pair_fz.data();
+        double *const pu = buf.pair_energy.data(), *const pv = buf.pair_overlap.data();
+        // The chunks of rows in parallel: the law into the per-pair arrays, then
+        // each row's sums in the row loop's order.
 #pragma omp for schedule(static)
-        for (std::int64_t i = 0; i < n; ++i) {
-            const auto ui = static_cast<std::size_t>(i);
-            const double xi = xq[3 * i], yi = xq[3 * i + 1], zi = xq[3 * i + 2];
-            double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
-            const std::int64_t kshift = nl.shifted(ui), kend = nl.end(ui);
-            for (std::int64_t k = nl.begin(ui); k < kend; ++k) {
-                const std::size_t j = nbq[k];
-                double dx = xi - xq[3 * j], dy = yi - xq[3 * j + 1], dz = zi - xq[3 * j + 2];
-                if (k >= kshift) {
-                    const double* sh = shift + 3 * codes[k];
-                    dx = xi - xq[3 * j] - sh[0];
-                    dy = yi - xq[3 * j + 1] - sh[1];
-                    dz = zi - xq[3 * j + 2] - sh[2];
+        for (std::int64_t c = 0; c < chunks; ++c) {
+            const auto r0 = static_cast<std::size_t>(c) * detail::PairScratch::rows;
+            const std::size_t r1 = std::min(r0 + detail::PairScratch::rows, static_cast<std::size_t>(n));
+            const std::int64_t k0 = nl.begin(r0);
+            s.evaluate_into(lw, nl, x.data(), r0, r1, px + k0, py + k0, pz + k0, pu + k0, pv + k0);
+            for (std::size_t i = r0; i < r1; ++i) {
+                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
+                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+                    fxi += px[k];
+                    fyi += py[k];
+                    fzi += pz[k];
+                    e += pu[k];
+                    mo = mo > pv[k] ? mo : pv[k];
                 }
-                const PairForce p = lw(dx * dx + dy * dy + dz * dz);
-                const double fx = p.f_over_r * dx, fy = p.f_over_r * dy, fz = p.f_over_r * dz;
-                double* dst = pf + 3 * slot[k];
-                dst[0] = fx;
-                dst[1] = fy;
-                dst[2] = fz;
-                fxi += fx;
-                fyi += fy;
-                fzi += fz;
-                e += p.energy;
-                mo = mo > p.overlap ? mo : p.overlap;
+                rf[3 * i] = fxi;
+                rf[3 * i + 1] = fyi;
+                rf[3 * i + 2] = fzi;
+                buf.row_energy[i] = e;
+                buf.row_overlap[i] = mo;
             }
-            rf[3 * i] = fxi;
-            rf[3 * i + 1] = fyi;
-            rf[3 * i + 2] = fzi;
-            buf.row_energy[ui] = e;
-            buf.row_overlap[ui] = mo;
         }
+        // Each grain gathers its forces in the order the serial loop adds them.
+        const std::int64_t* pp = buf.partner_pairs.data();
 #pragma omp for schedule(static)
         for (std::int64_t g = 0; g < n; ++g) {
             const auto ug = static_cast<std::size_t>(g);
             double fx = 0.0, fy = 0.0, fz = 0.0;
             for (std::int64_t p = buf.partner_begin[ug]; p < buf.partner_split[ug]; ++p) {
-                fx -= pf[3 * p];
-                fy -= pf[3 * p + 1];
-                fz -= pf[3 * p + 2];
+                const std::int64_t k = pp[p];
+                fx -= px[k];
+                fy -= py[k];
+                fz -= pz[k];
             }
             fx += rf[3 * g];
             fy += rf[3 * g + 1];
             fz += rf[3 * g + 2];
             for (std::int64_t p = buf.partner_split[ug]; p < buf.partner_begin[ug + 1]; ++p) {
-                fx -= pf[3 * p];
-                fy -= pf[3 * p + 1];
-                fz -= pf[3 * p + 2];
+                const std::int64_t k = pp[p];
+                fx -= px[k];
+                fy -= py[k];
+                fz -= pz[k];
             }
             fp[3 * g] = fx;
             fp[3 * g + 1] = fy;

@@ -22,19 +22,17 @@ for s in $studies; do
   grep -v '^_quick mode, ' "$tmp/copy/$s.md" | diff "$tmp/$s.before.md" -
   diff "$tmp/$s.before.json" "$tmp/copy/$s.json"
 done
+# Refused (exit 2) with a message holding $1: energy's runs file missing, then another study's under its name.
+refused() {
+  set +e
+  "$bin" validate --reanalyze --out "$tmp/copy" energy > "$tmp/refused" 2>&1
+  local rc=$?
+  set -e
+  test "$rc" -eq 2
+  grep -q "$1" "$tmp/refused"
+}
 rm "$tmp/copy/energy.runs.json"
-set +e
-"$bin" validate --reanalyze --out "$tmp/copy" energy > "$tmp/refused" 2>&1
-rc=$?
-set -e
-test "$rc" -eq 2
-grep -q "energy.runs.json" "$tmp/refused"
-# Another study's runs under the name: refused, naming the file and the study it holds.
+refused "energy.runs.json"
 cp "$tmp/copy/overlap.runs.json" "$tmp/copy/energy.runs.json"
-set +e
-"$bin" validate --reanalyze --out "$tmp/copy" energy > "$tmp/refused" 2>&1
-rc=$?
-set -e
-test "$rc" -eq 2
-grep -q "energy.runs.json: it holds the runs of study 'overlap'" "$tmp/refused"
+refused "energy.runs.json: it holds the runs of study 'overlap'"
 echo "reanalyze: every study's section and results repeat from its runs file"

@@ -193,9 +193,11 @@ add_library(shearcell_validation STATIC
   validation/study_timestep.cpp
   validation/timestep_analysis.cpp
   validation/study_stiffness.cpp
+  validation/stiffness_analysis.cpp
   validation/stiffness_parts.cpp
   validation/stiffness_runs.cpp
   validation/study_energy.cpp
+  validation/energy_analysis.cpp
   validation/contact_events.cpp
   validation/study_overlap.cpp
   validation/study_quasistatic.cpp

@@ -37,7 +37,7 @@ const std::vector<Study>& studies() {
         {"hardsphere", "The hard-sphere limit of phi, compaction and crystallinity", &hardsphere_runs, &hardsphere_analysis},
         {"energy", "Energy ledger", &energy_runs, &energy_analysis},
         {"overlap", "Overlap bounds", &overlap_runs, &overlap_analysis},
-        {"quasistatic", "Quasistatic convergence", &quasistatic_runs, &quasistatic_analysis},
+        {"quasistatic", "Quasistatic convergence", &quasistatic_runs, &quasistatic_analysis, true},
         {"containment", "Containment", &containment_runs, &containment_analysis},
         {"extreme", "Stiff and extreme cases", &extreme_runs, &extreme_analysis},
     };
@@ -197,7 +197,7 @@ int run_harness(const HarnessOptions& opt) {
     std::filesystem::create_directories(opt.out);
     int failed = 0;
     for (const Study* s : chosen) {
-        StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name, opt.jobs};
+        StudyContext ctx{opt.mode, opt.out, opt.out / "work" / s->name, opt.jobs, opt.resume && s->resumable};
         const std::filesystem::path runs_file = opt.out / (std::string(s->name) + ".runs.json");
         fmt::print("validate: {} ({}){}\n", s->name, s->title, opt.reanalyze ? ", analysing its runs file again" : "");
         std::fflush(stdout);
@@ -226,7 +226,7 @@ int run_harness(const HarnessOptions& opt) {
                 throw InputError(fmt::format("validate --reanalyze: {}: {}", runs_file.string(), e.what()));
             }
         } else {
-            std::filesystem::remove_all(ctx.work);
+            if (!ctx.resume) std::filesystem::remove_all(ctx.work);
             std::filesystem::create_directories(ctx.work);
             Json runs = s->runs(ctx);
             runs.set("study", s->name).set("mode", ctx.quick() ? "quick" : "full").set("date", stamp);

@@ -70,11 +70,14 @@ struct SeedRuns {
 [[nodiscard]] SeedRuns run_seed(const QuasistaticSizes& sz, const std::vector<Variant>& variants, std::uint64_t seed,
                                 const std::filesystem::path& work);
 // Every seed of sz, in order: in this process with jobs = 1, else in up to
-// `jobs` child processes at a time (fork; each writes its SeedRuns to
-// work/seedN/runs.json, which this process reads back). The runs are the same
-// either way: a seed's runs depend on nothing but the seed.
+// `jobs` child processes at a time (fork). Each seed's runs go to
+// work/seedN/runs.json with the setup (sz and the variants), and are read back
+// from there. The runs are the same either way: a seed's runs depend on
+// nothing but the seed. With `resume`, a seed whose file exists is read, not
+// run (an interrupted full run goes on from its finished seeds); a file of
+// another setup is an InputError naming it, raised before anything runs.
 [[nodiscard]] std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Variant>& variants,
-                                              const std::filesystem::path& work, int jobs);
+                                              const std::filesystem::path& work, int jobs, bool resume = false);
 
 // The runs file (DIR/quasistatic.runs.json; a child process's seed file): a
 // seed's runs, and the study's sizes with its variants, as JSON and back.

@@ -8,6 +8,7 @@
 #include "shearcell/core/threads.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
+#include "shearcell/io/text_file.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -102,21 +103,36 @@ RunResult quasistatic_run(const CompressedCell& c, const QuasistaticSizes& sz, c
     return o;
 }
 
-// ---- a SeedRuns through a file (the child processes) ---------------------------
+// ---- a seed's file (work/seedN/runs.json) -------------------------------------
+// Written by the process that ran the seed, read back by the study; with
+// --resume, a seed whose file holds the same setup is not run again. The file
+// holds the setup (sizes and variants), the build and the seed's runs.
 
-void write_runs(const SeedRuns& s, const std::filesystem::path& file) {
-    std::ofstream f(file);
-    f << seed_runs_json(s).dump() << '\n';
-    f.close();
-    if (!f) throw InputError(fmt::format("quasistatic: cannot write {}", file.string()));
+void write_runs(const SeedRuns& s, const Json& setup, const std::filesystem::path& file) {
+    Json j = Json::object();
+    j.set("setup", setup).set("version", SHEARCELL_VERSION).set("runs", seed_runs_json(s));
+    const std::string text = j.dump() + "\n";
+    textio::write_atomically(file, [&](std::FILE* f) {
+        if (std::fwrite(text.data(), 1, text.size(), f) != text.size())
+            throw InputError(fmt::format("quasistatic: cannot write {}", file.string()));
+    });
 }
 
-SeedRuns read_runs(const std::filesystem::path& file, std::size_t variants) {
+// The seed's runs; InputError when the file cannot be read or holds another setup's runs.
+SeedRuns read_runs(const std::filesystem::path& file, const Json& setup, std::size_t variants) {
     std::ifstream f(file);
     std::stringstream text;
     text << f.rdbuf();
+    if (!f) throw InputError(fmt::format("quasistatic: cannot read {}", file.string()));
     try {
-        return seed_runs_from_json(Json::parse(text.str()), variants);
+        const Json j = Json::parse(text.str());
+        if (!j.contains("setup") || j.at("setup").dump() != setup.dump())
+            throw InputError(fmt::format("quasistatic: {} holds the runs of another setup (sizes, seeds or variants) than "
+                                         "this run's: remove it, or run without --resume",
+                                         file.string()));
+        return seed_runs_from_json(j.at("runs"), variants);
+    } catch (const InputError&) {
+        throw;
     } catch (const std::runtime_error& e) {
         throw InputError(fmt::format("quasistatic: {}: {}", file.string(), e.what()));
     }
@@ -161,58 +177,79 @@ SeedRuns run_seed(const QuasistaticSizes& sz, const std::vector<Variant>& varian
 }
 
 std::vector<SeedRuns> run_seeds(const QuasistaticSizes& sz, const std::vector<Variant>& variants, const std::filesystem::path& work,
-                                int jobs) {
-    std::vector<SeedRuns> out;
-    if (jobs <= 1) {
-        for (const std::uint64_t seed : sz.seeds) out.push_back(run_seed(sz, variants, seed, work));
-        return out;
-    }
+                                int jobs, bool resume) {
+    const Json setup = quasistatic_setup_json(sz, variants);
     std::filesystem::create_directories(work);
-    const auto file_of = [&](std::uint64_t seed) { return work / fmt::format("seed{}", seed) / "runs.json"; };
-    std::map<pid_t, std::uint64_t> running;
-    std::vector<std::string> failed;
-    const auto wait_one = [&] {
-        int status = 0;
-        const pid_t pid = ::wait(&status);
-        if (pid < 0) throw std::runtime_error("quasistatic: wait() failed with children running");
-        const std::uint64_t seed = running.at(pid);
-        running.erase(pid);
-        if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-            failed.push_back(fmt::format("seed {}: {}", seed,
-                                         WIFEXITED(status) ? fmt::format("exit status {}", WEXITSTATUS(status))
-                                                           : fmt::format("signal {}", WTERMSIG(status))));
-    };
+    const auto dir_of = [&](std::uint64_t seed) { return work / fmt::format("seed{}", seed); };
+    const auto file_of = [&](std::uint64_t seed) { return dir_of(seed) / "runs.json"; };
+    // The seeds to run: all, or with --resume those without a finished file
+    // (a seed whose file holds another setup is refused, before anything runs).
+    std::vector<std::uint64_t> todo;
     for (const std::uint64_t seed : sz.seeds) {
-        if (static_cast<int>(running.size()) >= jobs) wait_one();
-        std::filesystem::remove(file_of(seed));
-        std::fflush(stdout);
-        std::fflush(stderr);
-        const pid_t pid = ::fork();
-        if (pid < 0) throw std::runtime_error("quasistatic: fork() failed");
-        if (pid == 0) {
-            // OpenMP's thread pool does not survive fork(): a child that starts a
-            // parallel region after the parent ran one hangs (libgomp). Each seed's
-            // process runs on one thread; --jobs is their parallelism.
-            set_default_threads(1);
-            int code = 0;
-            try {
-                const SeedRuns s = run_seed(sz, variants, seed, work);
-                write_runs(s, file_of(seed));
-            } catch (const std::exception& e) {
-                std::fprintf(stderr, "quasistatic: seed %llu: %s\n", static_cast<unsigned long long>(seed), e.what());
-                code = 1;
-            }
+        if (resume && std::filesystem::is_regular_file(file_of(seed))) {
+            (void)read_runs(file_of(seed), setup, variants.size());
+            fmt::print("quasistatic: seed {}: its runs are in {} (--resume), not run again\n", seed, file_of(seed).string());
+            continue;
+        }
+        todo.push_back(seed);
+    }
+    std::fflush(stdout);
+    // A seed starts from a clean directory (an interrupted run's files of it are gone).
+    const auto clean = [&](std::uint64_t seed) {
+        std::filesystem::remove_all(dir_of(seed));
+        std::filesystem::create_directories(dir_of(seed));
+    };
+    if (jobs <= 1) {
+        for (const std::uint64_t seed : todo) {
+            clean(seed);
+            write_runs(run_seed(sz, variants, seed, work), setup, file_of(seed));
+        }
+    } else {
+        std::map<pid_t, std::uint64_t> running;
+        std::vector<std::string> failed;
+        const auto wait_one = [&] {
+            int status = 0;
+            const pid_t pid = ::wait(&status);
+            if (pid < 0) throw std::runtime_error("quasistatic: wait() failed with children running");
+            const std::uint64_t seed = running.at(pid);
+            running.erase(pid);
+            if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+                failed.push_back(fmt::format("seed {}: {}", seed,
+                                             WIFEXITED(status) ? fmt::format("exit status {}", WEXITSTATUS(status))
+                                                               : fmt::format("signal {}", WTERMSIG(status))));
+        };
+        for (const std::uint64_t seed : todo) {
+            if (static_cast<int>(running.size()) >= jobs) wait_one();
+            clean(seed);
             std::fflush(stdout);
             std::fflush(stderr);
-            ::_exit(code);  // not exit(): the parent's atexit handlers (HDF5's) are the parent's
+            const pid_t pid = ::fork();
+            if (pid < 0) throw std::runtime_error("quasistatic: fork() failed");
+            if (pid == 0) {
+                // OpenMP's thread pool does not survive fork(): a child that starts a
+                // parallel region after the parent ran one hangs (libgomp). Each seed's
+                // process runs on one thread; --jobs is their parallelism.
+                set_default_threads(1);
+                int code = 0;
+                try {
+                    write_runs(run_seed(sz, variants, seed, work), setup, file_of(seed));
+                } catch (const std::exception& e) {
+                    std::fprintf(stderr, "quasistatic: seed %llu: %s\n", static_cast<unsigned long long>(seed), e.what());
+                    code = 1;
+                }
+                std::fflush(stdout);
+                std::fflush(stderr);
+                ::_exit(code);  // not exit(): the parent's atexit handlers (HDF5's) are the parent's
+            }
+            running[pid] = seed;
         }
-        running[pid] = seed;
+        while (!running.empty()) wait_one();
+        if (!failed.empty())
+            throw BlowUpError(fmt::format("quasistatic: a seed's process failed ({}); its message is on stderr above",
+                                          fmt::join(failed, "; ")));
     }
-    while (!running.empty()) wait_one();
-    if (!failed.empty())
-        throw BlowUpError(fmt::format("quasistatic: a seed's process failed ({}); its message is on stderr above",
-                                      fmt::join(failed, "; ")));
-    for (const std::uint64_t seed : sz.seeds) out.push_back(read_runs(file_of(seed), variants.size()));
+    std::vector<SeedRuns> out;
+    for (const std::uint64_t seed : sz.seeds) out.push_back(read_runs(file_of(seed), setup, variants.size()));
     return out;
 }
 

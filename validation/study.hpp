@@ -32,6 +32,7 @@ struct StudyContext {
     std::filesystem::path out;   // DIR: report.md, NAME.json, NAME_*.png
     std::filesystem::path work;  // DIR/work/NAME: scratch runs of this study
     int jobs = 1;                // processes a study may run its independent seeds in (quasistatic)
+    bool resume = false;         // keep `work`: a study with independent seeds reuses those an earlier run finished
     [[nodiscard]] bool quick() const { return mode == Mode::quick; }
 };
 
@@ -78,6 +79,7 @@ struct Study {
     const char* title;
     StudyRunsFn runs = nullptr;         // its runs
     StudyAnalysisFn analyze = nullptr;  // and its analysis of them
+    bool resumable = false;             // its runs reuse what an interrupted run left in `work` (--resume)
 };
 
 Json timestep_runs(const StudyContext&);
@@ -120,6 +122,10 @@ struct HarnessOptions {
     // instead of running; InputError for a runs file that is missing, is
     // another study's or cannot be analysed (an older format), naming it.
     bool reanalyze = false;
+    // Keep DIR/work of an earlier, interrupted run: the quasistatic study
+    // reuses the seeds it finished (StudyContext::resume); the other studies
+    // run again, as they have no independent units to reuse.
+    bool resume = false;
 };
 int run_harness(const HarnessOptions& opt);
 

@@ -81,7 +81,7 @@ Json quasistatic_runs(const StudyContext& ctx) {
         variants.push_back({fmt::format("quasistatic, {} steps per cycle (FIRE)", n), 0, false, n, true});
     Json out = Json::object(), seeds = Json::array();
     out.set("setup", quasistatic_setup_json(sz, variants));
-    for (const SeedRuns& sr : run_seeds(sz, variants, ctx.work, ctx.jobs)) seeds.push(seed_runs_json(sr));
+    for (const SeedRuns& sr : run_seeds(sz, variants, ctx.work, ctx.jobs, ctx.resume)) seeds.push(seed_runs_json(sr));
     out.set("seeds", std::move(seeds));
     return out;
 }

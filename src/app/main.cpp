@@ -127,6 +127,10 @@ int main(int argc, char** argv) {
     val_cmd->add_flag("--reanalyze", val.reanalyze,
                       "Rebuild the studies' sections from DIR/NAME.runs.json of an earlier run, in its mode, "
                       "without running again");
+    val_cmd->add_flag("--resume", val.resume,
+                      "Go on with an interrupted run into DIR: the quasistatic study reuses the seeds it finished "
+                      "(DIR/work/quasistatic/seedN/runs.json, refused if of other sizes); the other studies run again")
+        ->excludes("--reanalyze");
 
     int threads = 0;
     for (CLI::App* c : {run_cmd, val_cmd, ana_cmd, info_cmd, ens_cmd})

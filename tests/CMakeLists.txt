@@ -30,6 +30,7 @@ add_executable(shearcell_tests
   protocol/test_cell_failure.cpp
   protocol/test_cell_overlaps.cpp
   protocol/test_cell_ledger.cpp
+  protocol/test_cell_auto_dt.cpp
   integrate/test_implicit.cpp
   integrate/test_implicit_run.cpp
   integrate/test_implicit_drive.cpp

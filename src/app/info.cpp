@@ -162,9 +162,12 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
     const Material& m = cfg.material;
     const bool cell = cfg.scene.kind == SceneKind::cell;
     ShearParameters shear{};
+    bool cell_auto = false;  // time.dt = "auto" in a cell: chosen during the run
     if (cell) {
         // A cell's step is its cycle over steps_per_cycle (exact cycle ends).
         const CellSceneConfig& c = cfg.scene.cell;
+        cell_auto = cfg.time.dt.automatic;
+        if (cell_auto) (void)engine_settings(cfg);  // refuses "auto" where it has no meaning
         cfg.time.dt = 2.0 * std::numbers::pi / c.omega / static_cast<double>(c.steps_per_cycle);
         cfg.time.steps = c.steps_per_cycle * c.cycles;
         shear = {c.pressure, c.amplitude, c.omega};
@@ -189,6 +192,12 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
     fmt::print("  time step dt = {:.4g} s, {} steps ({:.4g} s simulated)\n", cfg.time.dt.value, cfg.time.steps,
                cfg.time.dt * static_cast<double>(cfg.time.steps));
     if (auto_dt) fmt::print("  {}\n", auto_dt_text(cfg, *auto_dt));
+    if (cell_auto)
+        fmt::print("  time.dt = \"auto\": the run chooses the step at the compress and at each shear phase's start, "
+                   "from the contact network then, for an rms position error of {:.3g} d at {:.3g} t_c (a whole "
+                   "number of steps per cycle; the rows' dt column); the packing does not exist yet, so the figures "
+                   "here are at scene.cell.steps_per_cycle's step (the pour's)\n",
+                   cfg.time.error_target, cfg.time.error_horizon);
     fmt::print("  threads {} (the contact forces; OMP_NUM_THREADS or run --threads; the results do not depend on it)\n",
                default_threads());
     fmt::print("derived numbers:\n");

@@ -41,7 +41,12 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
 
 Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Drive> drive, const EngineState& state)
     : Engine(with_gravity(std::move(scene), state.gravity), settings, std::move(drive), Unstarted{}) {
+    if (state.dt > 0.0 && state.dt != settings.dt)
+        throw InputError(fmt::format("checkpoint at step {}: saved with dt = {:.17g} s, resumed with dt = {:.17g} s",
+                                     state.step, state.dt, settings.dt));
     step_ = state.step;
+    time_origin_ = state.time_origin;
+    step_origin_ = state.step_origin;
     const Grains saved = scene_.grains;
     start(state.list_reference.size() > 0 ? &state : nullptr);
     Grains& g = scene_.grains;
@@ -170,8 +175,19 @@ ImplicitStats Engine::implicit_stats() const {
 }
 
 EngineState Engine::state() const {
-    return {step_,        nl_.builds(),      params_.body.gravity, ledger_, last_kick_, drive_power_, gravity0_,
-            energy_scale_, nl_.reference(), nl_.displacement()};
+    return {step_,           nl_.builds(),      params_.body.gravity, ledger_,   last_kick_,  drive_power_, gravity0_,
+            energy_scale_,   nl_.reference(),   nl_.displacement(),   params_.dt, time_origin_, step_origin_};
+}
+
+void Engine::set_dt(double dt) {
+    if (settings_.method == IntegratorMethod::cvode_bdf)
+        throw std::logic_error("Engine::set_dt: cvode-bdf's sampling interval is fixed at its start");
+    if (!(dt > 0.0) || !std::isfinite(dt)) throw std::logic_error(fmt::format("Engine::set_dt: dt = {}", dt));
+    if (dt == params_.dt) return;
+    time_origin_ = time();
+    step_origin_ = step_;
+    params_.dt = dt;
+    settings_.dt = dt;
 }
 
 void Engine::update_contacts() {

@@ -18,7 +18,7 @@ namespace {
 // 2: the overlap monitor's window; 3: the neighbour list's reference positions
 // and displacement (a checkpoint no longer rebuilds the list; version 2, written
 // right after a rebuild, still resumes exactly and is read too).
-constexpr std::int64_t checkpoint_version = 3;
+constexpr std::int64_t checkpoint_version = 4;  // 4: the clock (dt, its origin) and steps_per_cycle
 
 // Eigen's 3xN column-major storage is the row-major N x 3 array of the file.
 std::vector<double> flat(const Eigen::Matrix3Xd& m) { return {m.data(), m.data() + m.size()}; }
@@ -199,6 +199,10 @@ void write_checkpoint(const h5::Group& root, const CellCheckpoint& c) {
     g.set_attr("rows", c.rows);
     g.set_attr("step", c.engine.step);
     g.set_attr("builds", c.engine.builds);
+    g.set_attr("steps_per_cycle", c.steps_per_cycle);
+    g.set_attr("step_origin", c.engine.step_origin);
+    g.set_attr("dt", c.engine.dt);
+    g.set_attr("time_origin", c.engine.time_origin);
     each_double(c, [&](const char* name, double v) { g.set_attr(name, v); });
     set_stats(g, c.wall_stats);
     write_grains(g.create_group("grains"), c.grains);
@@ -223,8 +227,8 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
     if (!root.exists("checkpoint")) throw InputError(fmt::format("{}: no /checkpoint group", file));
     const h5::Group g = root.open_group("checkpoint");
     const std::int64_t version = g.attr_string("format") == "shearcell-checkpoint" ? g.attr_int("format_version") : 0;
-    if (version != checkpoint_version && version != 2)
-        throw InputError(fmt::format("{}: /checkpoint is not a version 2 or {} shearcell checkpoint", file,
+    if (version < 2 || version > checkpoint_version)
+        throw InputError(fmt::format("{}: /checkpoint is not a version 2 to {} shearcell checkpoint", file,
                                      checkpoint_version));
     if (g.attr_int("complete") != 1) throw InputError(fmt::format("{}: /checkpoint is incomplete", file));
     CellCheckpoint c;
@@ -244,6 +248,18 @@ CellCheckpoint read_checkpoint(const h5::Group& root) {
         v = g.attr_double(name);
         if (!std::isfinite(v)) refuse(fmt::format("@{} is {}", name, v));
     });
+    if (version >= 4) {  // the clock; before, dt was the config's and the origin 0
+        c.steps_per_cycle = g.attr_int("steps_per_cycle");
+        c.engine.step_origin = g.attr_int("step_origin");
+        c.engine.dt = g.attr_double("dt");
+        c.engine.time_origin = g.attr_double("time_origin");
+        if (c.steps_per_cycle < 10) refuse(fmt::format("@steps_per_cycle = {} is below 10", c.steps_per_cycle));
+        if (c.engine.step_origin < 0 || c.engine.step_origin > c.engine.step)
+            refuse(fmt::format("@step_origin = {} is not within 0 .. @step = {}", c.engine.step_origin, c.engine.step));
+        if (!(c.engine.dt > 0.0) || !std::isfinite(c.engine.dt)) refuse(fmt::format("@dt = {} is not a time step", c.engine.dt));
+        if (!(c.engine.time_origin >= 0.0) || !std::isfinite(c.engine.time_origin))
+            refuse(fmt::format("@time_origin = {} is not a time", c.engine.time_origin));
+    }
     c.wall_stats = get_stats(g);
     c.grains = read_grains(g.open_group("grains"));
     for (const Eigen::Matrix3Xd* m : {&c.grains.x, &c.grains.v, &c.grains.a, &c.grains.f})

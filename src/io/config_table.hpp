@@ -242,7 +242,7 @@ void describe(Config& c, V& v) {
     v(cl.wall_atol_v, "scene.cell.wall_atol_v", "m/s", gt(0), "CVODE absolute tolerance on ds/dt (inertial law)");
     v(cl.amplitude, "scene.cell.amplitude", "rad", ge(0).lt(0.5), "shear amplitude A of theta = A sin(omega t)");
     v(cl.omega, "scene.cell.omega", "rad/s", gt(0), "shear angular frequency");
-    v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt");
+    v(cl.steps_per_cycle, "scene.cell.steps_per_cycle", "", ge(10), "grain steps per shear cycle; sets dt (with time.dt = \"auto\": only the pour's)");
     v(cl.cycles, "scene.cell.cycles", "", ge(0), "cycles of each \"shear\" phase of the timeline");
     v(cl.phases, "scene.cell.phases", "", any,
       "the timeline: deposit, cut, compress, then any sequence of shear (scene.cell.cycles cycles), "
@@ -279,8 +279,10 @@ void describe(Config& c, V& v) {
 
     v(c.time.dt, "time.dt", "s", gt(0),
       "time step of box and import scenes (a cell's is its cycle over scene.cell.steps_per_cycle); "
-      "default: the paper's 2 s period over 45600 steps. \"auto\": chosen at the start from the initial "
-      "contact network for time.error_target (velocity-Verlet, inertial; notes/validation, auto dt)");
+      "default: the paper's 2 s period over 45600 steps. \"auto\": chosen from the contact network for "
+      "time.error_target (velocity-Verlet, inertial; notes/validation, auto dt): at the start of a box or "
+      "import run; in a cell at the compress and at each shear phase's start, a whole number of steps per "
+      "cycle (the rows' dt column)");
     v(c.time.steps, "time.steps", "", ge(0), "number of steps to run (box and import scenes)");
     v(c.time.error_target, "time.error_target", "d", gt(0).lt(1),
       "time.dt = \"auto\": the rms position error of the free grains at the horizon below, in d");

@@ -58,11 +58,6 @@ EngineSettings engine_settings(const Config& cfg) {
     const std::string file = cfg.source.string();
     const bool overdamped = cfg.scene.dynamics == Dynamics::overdamped;
     if (cfg.time.dt.automatic) {
-        if (cfg.scene.kind == SceneKind::cell)
-            throw InputError(fmt::format("{}: time.dt = \"auto\" is for box and import scenes: a cell's dt is its "
-                                         "cycle over scene.cell.steps_per_cycle (its error: "
-                                         "scene.cell.error_check_every)",
-                                         file));
         if (overdamped || cfg.integrator.method != IntegratorMethod::verlet)
             throw InputError(fmt::format("{}: time.dt = \"auto\" chooses a velocity-Verlet step for inertial "
                                          "grains (integrator.method = \"verlet\", scene.dynamics = \"inertial\"); "
@@ -109,15 +104,17 @@ EngineSettings engine_settings(const Config& cfg) {
     return s;
 }
 
-AutoDtChoice resolve_auto_dt(const Config& cfg, const Scene& scene, EngineSettings& s) {
+AutoDtChoice auto_dt_now(const Config& cfg, const Engine& engine) {
     AutoDtChoice out;
-    {
-        const Engine probe(scene, s);  // the scene's neighbour list and contacts at t = 0
-        out.network = network_frequency(probe);
-    }
+    out.network = network_frequency(engine);
     const double t_c = std::numbers::pi / out.network.omega_0;
     out.horizon = cfg.time.error_horizon * t_c;
     out.choice = choose_dt(out.network, cfg.time.error_target, out.horizon);
+    return out;
+}
+
+AutoDtChoice resolve_auto_dt(const Config& cfg, const Scene& scene, EngineSettings& s) {
+    const AutoDtChoice out = auto_dt_now(cfg, Engine(scene, s));  // the scene's list and contacts at t = 0
     s.dt = out.choice.dt;
     return out;
 }

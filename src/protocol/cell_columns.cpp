@@ -123,6 +123,11 @@ std::vector<CellColumn> cell_columns(const Config& cfg) {
                          [name](const S& s) { return summary_value(s, name); }});
         }
     }
+    if (cfg.time.dt.automatic)
+        c.push_back({"dt", "s",
+                     "(time.dt = \"auto\") the grain time step: chosen at the compress and at each shear phase's start "
+                     "for time.error_target, a whole number of steps per cycle",
+                     [](const S& s) { return s.engine.dt(); }});
     if (cfg.scene.cell.error_check_every > 0) {
         c.push_back({"error_cycle", "1",
                      "(scene.cell.error_check_every) the cycle whose start the last error check reran (0: none yet)",

@@ -82,7 +82,10 @@ EngineSettings check_cell_config(const Config& cfg) {
         throw InputError(fmt::format("{}: scene.cell.error_check_every needs integrator.method = \"verlet\": "
                                      "cvode-bdf chooses its own steps within time.dt, to its tolerances",
                                      cfg.source.string()));
-    if (cfg.time.dt.automatic) (void)engine_settings(cfg);  // refuses it for a cell, saying why
+    // time.dt = "auto": velocity-Verlet only (engine_settings refuses the rest);
+    // the pour runs at steps_per_cycle's dt, and CellRun chooses the step of
+    // the compress and of each shear phase from the contact network at its start.
+    if (cfg.time.dt.automatic) (void)engine_settings(cfg);
     Config with_dt = cfg;
     with_dt.time.dt = cell_dt(cfg.scene.cell);
     (void)cell_geometry(cfg);
@@ -155,7 +158,8 @@ double load_residual(const CellDrive& drive, double load, double weight, double 
 ErrorCheck check_discretization(const CellCopySource& src, double cycle) {
     const Config& cfg = src.cfg;
     const double t_c = std::numbers::pi / std::sqrt(2.0 * scale_stiffness(cfg.material) / cfg.material.mass);
-    const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / src.es.dt));
+    const double dt = src.engine.dt();  // the run's step now (time.dt = "auto": the phase's)
+    const auto horizon = std::max<std::int64_t>(1, std::llround(error_check_horizon * t_c / dt));
     struct End {
         Eigen::Matrix3Xd x;  // m, in the copy's grain order
         std::vector<std::int64_t> id;
@@ -169,9 +173,11 @@ ErrorCheck check_discretization(const CellCopySource& src, double cycle) {
                                        src.drive.wall()->state()),
                         BottomLoad{src.ramp, src.weight});
         EngineSettings es = src.es;
-        es.dt = std::ldexp(src.es.dt, -halvings);  // exact: the copy's time is step x dt, as the run's
+        es.dt = std::ldexp(dt, -halvings);  // exact: the copy's clock reads the run's time at its start
         EngineState state = src.engine.state();
         state.step <<= halvings;
+        state.step_origin <<= halvings;
+        state.dt = es.dt;
         Engine e(cell_scene(cfg, src.geo, src.kin, src.engine.grains()), es, drive, state);
         e.run(horizon << halvings);
         return End{e.grains().x, e.grains().id, occupied_fraction(e, src.geo, src.kin, drive->state(e.time()))};
@@ -211,6 +217,17 @@ ErrorCheck check_discretization(const CellCopySource& src, double cycle) {
     const double rms_ab = n_free > 0 ? std::sqrt(ab2 / n_free) : 0.0, rms_bc = n_free > 0 ? std::sqrt(bc2 / n_free) : 0.0;
     return {cycle, 4.0 / 3.0 * ab / d, 4.0 / 3.0 * rms_ab / d, 4.0 / 3.0 * std::abs(a.phi - b.phi),
             rms_ab > 0.0 && rms_bc > 0.0 ? std::log2(rms_ab / rms_bc) : 0.0};
+}
+
+CellAutoDt cell_auto_dt(const Config& cfg, const Engine& engine) {
+    CellAutoDt out{auto_dt_now(cfg, engine), 0};
+    const double period = 2.0 * std::numbers::pi / cfg.scene.cell.omega;
+    out.steps_per_cycle = std::max<std::int64_t>(10, static_cast<std::int64_t>(std::ceil(period / out.auto_dt.choice.dt)));
+    AutoDt& c = out.auto_dt.choice;
+    c.dt = period / static_cast<double>(out.steps_per_cycle);  // at most the choice: the error at most the target
+    c.predicted_error = predicted_error(out.auto_dt.network, c.dt, out.auto_dt.horizon);
+    c.omega_dt = std::max(out.auto_dt.network.omega_max, out.auto_dt.network.omega_0) * c.dt;
+    return out;
 }
 
 void write_escapes(const h5::Group& root, const ContainmentError& e, double cycle, std::int64_t step) {

@@ -56,8 +56,9 @@ public:
         : cfg_(cfg), cc_(cfg.scene.cell), out_(out), control_(control), es_(check_cell_config(cfg)),
           geo_(cell_geometry(cfg)), columns_(cell_columns(cfg)),
           analysis_options_(analysis_options(cfg)),
-          monitor_(cfg.guard.warn_fraction * cfg.guard.hard_overlap, cc_.steps_per_cycle),
-          sample_steps_(std::max<std::int64_t>(1, cc_.steps_per_cycle / 456)) {}
+          monitor_(cfg.guard.warn_fraction * cfg.guard.hard_overlap, cc_.steps_per_cycle) {
+        set_steps_per_cycle(cc_.steps_per_cycle);
+    }
 
     CellRunEnd run() {
         try {
@@ -155,7 +156,7 @@ private:
     // The cycles run, with the part of the current one: 6.43 is 0.43 into cycle 7.
     [[nodiscard]] double cycle_position() const {
         const double part = shearing_ ? static_cast<double>(engine_->step_index() - cycle_start_step_) /
-                                            static_cast<double>(cc_.steps_per_cycle)
+                                            static_cast<double>(steps_per_cycle_)
                                       : 0.0;
         return static_cast<double>(cycle_) + part;
     }
@@ -216,6 +217,7 @@ private:
     // The load ramps from what the bottom carries with the wall held up to P L^2.
     void compress() {
         const Material& mat = cfg_.material;
+        choose_dt("compress");
         engine_->step();
         const double n_bottom = static_cast<double>(count_walls(cut_.wall)[static_cast<std::size_t>(WallId::bottom)]);
         weight_ = n_bottom * mat.mass * (cc_.gravity_after_deposit ? cfg_.forces.gravity : 0.0);
@@ -233,7 +235,10 @@ private:
     // `cycles` cycles of theta = A sin(omega (t - t_start)), `done` of them
     // already run (a resumed phase keeps its t_start). Returns true on a halt.
     bool shear(std::size_t phase, std::int64_t cycles, std::int64_t done) {
-        if (done == 0) start_shear();
+        if (done == 0) {
+            choose_dt("shear");
+            start_shear();
+        }
         for (std::int64_t c = done + 1; c <= cycles; ++c) {
             const auto tc = Clock::now();
             cycle_clock_ = tc;
@@ -242,7 +247,7 @@ private:
             cycle_start_step_ = engine_->step_index();
             cycles_left_ = cycles - c + 1 + shear_cycles_after(phase);
             if (cc_.error_check_every > 0 && (cycle_ + 1) % cc_.error_check_every == 0) error_check();
-            advance(cc_.steps_per_cycle, where("shear"));
+            advance(steps_per_cycle_, where("shear"));
             ++cycle_;
             shearing_ = false;
             drive_->reinit_wall(engine_->time());
@@ -255,7 +260,7 @@ private:
             }
             const double secs = std::chrono::duration<double>(Clock::now() - tc).count();
             const double rate =
-                static_cast<double>(engine_->grains().size() * static_cast<std::size_t>(cc_.steps_per_cycle)) / secs;
+                static_cast<double>(engine_->grains().size() * static_cast<std::size_t>(steps_per_cycle_)) / secs;
             const bool last = c == cycles;
             if (cycle_ % cc_.sample_every == 0 || last) row(rate);
             if (cc_.frame_every > 0 && cycle_ % cc_.frame_every == 0) frame(fmt::format("cycle_{}", cycle_));
@@ -415,6 +420,7 @@ private:
         c.phase_cycles = phase_cycles;
         c.cycle = cycle_;
         c.rows = static_cast<std::int64_t>(out_.rows());
+        c.steps_per_cycle = steps_per_cycle_;
         c.grains = engine_->grains();
         c.engine = engine_->state();
         c.cut = cut_;
@@ -509,7 +515,7 @@ private:
     void settle(const char* phase, double not_before) {
         const double n_free = static_cast<double>(engine_->grains().count(Role::free));
         const RestCriterion rest = RestCriterion::of(cfg_);
-        const std::int64_t limit = engine_->step_index() + 200 * cc_.steps_per_cycle;
+        const std::int64_t limit = engine_->step_index() + 200 * steps_per_cycle_;
         // FIRE only in relax phases (compress settles under the ramp by the drag).
         const bool fire = cc_.relax_method == RelaxMethod::fire && std::string_view(phase) == "relax";
         Engine::FireState fire_state;
@@ -518,7 +524,7 @@ private:
         bool settling = false;  // past not_before: the ETA counts from here
         while (true) {
             poll_interrupt();
-            const std::int64_t chunk = std::max<std::int64_t>(cc_.steps_per_cycle / 100, 10);
+            const std::int64_t chunk = std::max<std::int64_t>(steps_per_cycle_ / 100, 10);
             for (std::int64_t k = 0; k < chunk; ++k) {
                 engine_->step();
                 if (fire) engine_->fire_update(fire_state);
@@ -596,6 +602,10 @@ private:
         weight_ = c.wall_weight;
         drive_->set_load(make_wall(c.wall_time, c.wall), BottomLoad{ramp_, weight_});
         drive_->wall()->restore_stats(c.wall_stats);
+        if (cfg_.time.dt.automatic && c.steps_per_cycle > 0) {  // the step the phase chose (format 4)
+            set_steps_per_cycle(c.steps_per_cycle);
+            es_.dt = c.engine.dt;
+        }
         build_engine(c.grains, &c.engine);
         // The restored engine's first contacts are the checkpoint step's, whose
         // overlap the window had already taken before it was saved.
@@ -618,6 +628,25 @@ private:
     void start_shear() {
         drive_->set_shear(ShearDrive{cc_.amplitude, cc_.omega}, engine_->time());
         drive_->reinit_wall(engine_->time());
+    }
+
+    // time.dt = "auto": the step for time.error_target from the contact network
+    // now, a whole number of steps per cycle (cell_parts.hpp cell_auto_dt); the
+    // phase runs on it, and a checkpoint keeps it.
+    void choose_dt(const char* phase) {
+        if (!cfg_.time.dt.automatic) return;
+        const CellAutoDt a = cell_auto_dt(cfg_, *engine_);
+        set_steps_per_cycle(a.steps_per_cycle);
+        es_.dt = a.auto_dt.choice.dt;
+        engine_->set_dt(es_.dt);
+        fmt::print("{}: {}{}\n", phase, auto_dt_text(cfg_, a.auto_dt),
+                   std::string_view(phase) == "shear" ? fmt::format("; {} steps per cycle", a.steps_per_cycle) : "");
+    }
+
+    void set_steps_per_cycle(std::int64_t n) {
+        steps_per_cycle_ = n;
+        sample_steps_ = std::max<std::int64_t>(1, n / 456);
+        monitor_.set_steps_per_cycle(n);
     }
 
     void hold_walls() {
@@ -657,7 +686,8 @@ private:
     double shear_seconds_ = 0.0;           // wall seconds of the shear cycles run by this process
     std::int64_t shear_cycles_run_ = 0;    // and their number (the cycle line's estimate)
     OverlapMonitor monitor_;
-    std::int64_t sample_steps_;            // steps between the monitor's samples
+    std::int64_t steps_per_cycle_ = 0;     // scene.cell.steps_per_cycle, or the shear phase's (time.dt = "auto")
+    std::int64_t sample_steps_ = 1;        // steps between the monitor's samples
     std::int64_t last_sample_step_ = -1;   // the step of its last sample
     OverlapMonitor::Window last_row_;      // the figures of the last row
     struct RowLedger {

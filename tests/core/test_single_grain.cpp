@@ -1,6 +1,7 @@
 // One free grain without contacts: gravity, Stokes drag and the affine fluid,
 // against the closed-form solution and against the scheme's own recurrence.
 #include "shearcell/core/engine.hpp"
+#include "shearcell/core/error.hpp"
 #include "support/scenes.hpp"
 #include "support/tolerance.hpp"
 
@@ -188,4 +189,45 @@ TEST_CASE("switching gravity off keeps the ledger closed and leaves drag alone",
     const double r = (1.0 - mat.drag * dt / (2 * mat.mass)) / (1.0 + mat.drag * dt / (2 * mat.mass));
     CHECK(e.grains().v(1, 0) == Approx(v0 * std::pow(r, 1000)).epsilon(1e-12));
     CHECK(std::abs(e.ledger().residual()) < 1e-6 * e.ledger().drag_dissipated);
+}
+
+// Engine::set_dt (time.dt = "auto" in a cell changes the step at a phase
+// start): the recurrence above holds per step with each step's own R, and its
+// fixed point -v_T does not depend on h, so n1 steps at h1 and then n2 at h2
+// give v = -v_T + (v_1 + v_T) R2^n2 with v_1 = -v_T (1 - R1^n1); the clock goes
+// on as n1 dt1 + n2 dt2. A state saved after the change restarts the engine
+// bit for bit with the new dt, and is refused with another one.
+TEST_CASE("single grain: a change of dt between steps keeps the clock and the scheme, and restarts exactly",
+          "[engine]") {
+    const Falling f;
+    const double tau = f.tau(), vt = f.v_terminal();
+    const double h1 = 0.01, h2 = 0.004;
+    const std::int64_t n1 = 70, n2 = 130;
+    Engine e = falling_engine(f, h1 * tau);
+    e.run(n1);
+    const double v1 = e.grains().v(1, 0);
+    e.set_dt(h2 * tau);
+    CHECK(e.dt() == h2 * tau);
+    CHECK(e.time() == static_cast<double>(n1) * (h1 * tau));  // the origin moved to the change
+    e.run(n2);
+    const auto R = [](double h) { return (1.0 - h / 2) / (1.0 + h / 2); };
+    SHEARCELL_CHECK_CLOSE(v1, -vt * (1.0 - std::pow(R(h1), static_cast<double>(n1))), 1e-12, vt);
+    SHEARCELL_CHECK_CLOSE(e.grains().v(1, 0), -vt + (v1 + vt) * std::pow(R(h2), static_cast<double>(n2)), 1e-12, vt);
+    SHEARCELL_CHECK_CLOSE(e.time(), static_cast<double>(n1) * h1 * tau + static_cast<double>(n2) * h2 * tau, 1e-14,
+                          tau);
+    CHECK(e.step_index() == n1 + n2);
+
+    const EngineState saved = e.state();
+    CHECK(saved.dt == h2 * tau);
+    CHECK(saved.step_origin == n1);
+    Scene s = e.scene();
+    s.grains = e.grains();
+    Engine restarted(s, settings(h2 * tau, 0.2 * f.mat.diameter), nullptr, saved);
+    CHECK(restarted.time() == e.time());
+    e.run(50);
+    restarted.run(50);
+    CHECK(restarted.time() == e.time());
+    CHECK(restarted.grains().x == e.grains().x);
+    CHECK(restarted.grains().v == e.grains().v);
+    CHECK_THROWS_AS(Engine(s, settings(h1 * tau, 0.2 * f.mat.diameter), nullptr, saved), InputError);
 }

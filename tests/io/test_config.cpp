@@ -383,12 +383,15 @@ TEST_CASE("time.dt takes a number or \"auto\", and \"auto\" only where it can be
     CHECK_FALSE(parse("[time]\ndt = \"auto\"\n", {"time.dt=2e-5"}).time.dt.automatic);
     CHECK_THROWS_WITH(parse("[time]\ndt = \"fast\"\n"), Contains("time.dt") && Contains("or \"auto\""));
     CHECK_THROWS_WITH(parse("[time]\nerror_target = 0\n"), Contains("time.error_target"));
-    // Where dt is not a free Verlet step: a cell (its cycle over steps_per_cycle),
-    // cvode-bdf (its own steps) and overdamped grains (forward Euler).
-    CHECK_THROWS_WITH(engine_settings(parse("[scene]\nkind = \"cell\"\n[time]\ndt = \"auto\"\n")),
-                      Contains("a cell's dt is its cycle"));
-    CHECK_THROWS_WITH(check_cell_config(parse("[scene]\nkind = \"cell\"\n[time]\ndt = \"auto\"\n")),
-                      Contains("a cell's dt is its cycle"));
+    // A cell takes it (each phase chooses; tests/protocol/test_cell_auto_dt.cpp),
+    // its pour at steps_per_cycle's step; with cvode-bdf grains it is refused.
+    const Config cell = parse("[scene]\nkind = \"cell\"\n[time]\ndt = \"auto\"\n");
+    CHECK(check_cell_config(cell).dt == 2.0 / 45600.0);
+    CHECK_THROWS_WITH(check_cell_config(parse("[scene]\nkind = \"cell\"\n[integrator]\nmethod = \"cvode-bdf\"\n"
+                                              "[time]\ndt = \"auto\"\n")),
+                      Contains("velocity-Verlet step"));
+    // Where dt is not a free Verlet step: cvode-bdf (its own steps) and
+    // overdamped grains (forward Euler).
     CHECK_THROWS_WITH(engine_settings(parse("[integrator]\nmethod = \"cvode-bdf\"\n[time]\ndt = \"auto\"\n")),
                       Contains("velocity-Verlet step"));
     CHECK_THROWS_WITH(engine_settings(parse("[scene]\ndynamics = \"overdamped\"\n[time]\ndt = \"auto\"\n")),

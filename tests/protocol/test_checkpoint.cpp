@@ -48,30 +48,6 @@ RunOptions resume(const fs::path& config, const fs::path& dir) {
     return o;
 }
 
-// Every time-series column (but the throughput, which is wall-clock) and
-// every frame dataset equal to the last bit; "" or the first difference.
-std::string first_difference(const fs::path& a, const fs::path& b) {
-    const test::Series sa = test::read_series(a), sb = test::read_series(b);
-    if (sa.names != sb.names) return "column names";
-    for (const std::string& n : sa.names) {
-        if (n == "grain_steps_per_s") continue;
-        const auto &x = sa[n], &y = sb[n];
-        if (x.size() != y.size()) return n + ": rows " + std::to_string(x.size()) + " vs " + std::to_string(y.size());
-        if (std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) != 0) return n;
-    }
-    const h5::File fa(a, h5::File::Mode::read_only), fb(b, h5::File::Mode::read_only);
-    const h5::Group ga = fa.root().open_group("frames"), gb = fb.root().open_group("frames");
-    if (ga.members() != gb.members()) return "frame names";
-    for (const std::string& f : ga.members())
-        for (const char* d : {"position", "velocity", "image", "id", "role"}) {
-            const std::string p = f + "/" + d;
-            const std::vector<double> x = ga.read_doubles(p), y = gb.read_doubles(p);
-            if (x.size() != y.size() || std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) != 0)
-                return "frames/" + p;
-        }
-    return "";
-}
-
 // The uninterrupted run of `four_cycles`, in a directory of the test's own
 // (ctest runs test cases in parallel processes).
 fs::path reference_run(const std::string& test_name) {
@@ -101,7 +77,7 @@ TEST_CASE("a cell run halted at a checkpoint and resumed repeats the uninterrupt
     }
     REQUIRE(run_command(resume(cfg, dir / "out")) == 0);
     const fs::path file = dir / "out" / "run.h5";
-    CHECK(first_difference(reference_run("checkpoint_halt_resume"), file) == "");
+    CHECK(test::first_difference(reference_run("checkpoint_halt_resume"), file) == "");
     const h5::File f(file, h5::File::Mode::read_only);
     CHECK(f.root().attr_string("status") == "completed");
     CHECK_FALSE(f.root().exists("checkpoint"));
@@ -142,7 +118,7 @@ TEST_CASE("a cvode-bdf cell run closes its ledger and repeats bit for bit when h
     halt.halt_after_cycle = 1;
     REQUIRE(run_command(halt) == 0);
     REQUIRE(run_command(resume(cfg, dir / "out")) == 0);
-    CHECK(first_difference(dir / "ref" / "run.h5", dir / "out" / "run.h5") == "");
+    CHECK(test::first_difference(dir / "ref" / "run.h5", dir / "out" / "run.h5") == "");
 }
 
 TEST_CASE("a damaged newest checkpoint is passed over for the previous one, and the run still repeats exactly",
@@ -165,7 +141,7 @@ TEST_CASE("a damaged newest checkpoint is passed over for the previous one, and 
         CHECK(read_checkpoint(ck.root()).cycle == 2);
     }
     REQUIRE(run_command(resume(cfg, dir / "out")) == 0);
-    CHECK(first_difference(reference_run("checkpoint_damaged"), dir / "out" / "run.h5") == "");
+    CHECK(test::first_difference(reference_run("checkpoint_damaged"), dir / "out" / "run.h5") == "");
 
     // With both damaged there is nothing to resume from, and the message says why.
     const fs::path dir2 = test::scratch_dir("checkpoint_both_damaged");
@@ -232,8 +208,8 @@ TEST_CASE("a cell run repeats to the bit with 1, 2 and 3 threads, and resumes ex
         set_default_threads(threads);
         REQUIRE(run_command(options(cfg, dir / fmt::format("t{}", threads))) == 0);
     }
-    CHECK(first_difference(dir / "t1" / "run.h5", dir / "t2" / "run.h5") == "");
-    CHECK(first_difference(dir / "t1" / "run.h5", dir / "t3" / "run.h5") == "");
+    CHECK(test::first_difference(dir / "t1" / "run.h5", dir / "t2" / "run.h5") == "");
+    CHECK(test::first_difference(dir / "t1" / "run.h5", dir / "t3" / "run.h5") == "");
     {
         const h5::File f(dir / "t3" / "run.h5", h5::File::Mode::read_only);
         CHECK(f.root().attr_int("threads") == 3);
@@ -245,5 +221,5 @@ TEST_CASE("a cell run repeats to the bit with 1, 2 and 3 threads, and resumes ex
     REQUIRE(run_command(halt) == 0);
     set_default_threads(3);
     REQUIRE(run_command(resume(cfg, dir / "mixed")) == 0);
-    CHECK(first_difference(dir / "t1" / "run.h5", dir / "mixed" / "run.h5") == "");
+    CHECK(test::first_difference(dir / "t1" / "run.h5", dir / "mixed" / "run.h5") == "");
 }

@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -57,6 +58,30 @@ inline std::string first_non_finite(const Series& s) {
     for (std::size_t k = 0; k < s.names.size(); ++k)
         for (std::size_t r = 0; r < s.columns[k].size(); ++r)
             if (!std::isfinite(s.columns[k][r])) return s.names[k] + "[" + std::to_string(r) + "]";
+    return "";
+}
+
+// Every time-series column (but the throughput, which is wall-clock) and
+// every frame dataset equal to the last bit; "" or the first difference.
+inline std::string first_difference(const std::filesystem::path& a, const std::filesystem::path& b) {
+    const Series sa = read_series(a), sb = read_series(b);
+    if (sa.names != sb.names) return "column names";
+    for (const std::string& n : sa.names) {
+        if (n == "grain_steps_per_s") continue;
+        const auto &x = sa[n], &y = sb[n];
+        if (x.size() != y.size()) return n + ": rows " + std::to_string(x.size()) + " vs " + std::to_string(y.size());
+        if (std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) != 0) return n;
+    }
+    const h5::File fa(a, h5::File::Mode::read_only), fb(b, h5::File::Mode::read_only);
+    const h5::Group ga = fa.root().open_group("frames"), gb = fb.root().open_group("frames");
+    if (ga.members() != gb.members()) return "frame names";
+    for (const std::string& f : ga.members())
+        for (const char* d : {"position", "velocity", "image", "id", "role"}) {
+            const std::string p = f + "/" + d;
+            const std::vector<double> x = ga.read_doubles(p), y = gb.read_doubles(p);
+            if (x.size() != y.size() || std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) != 0)
+                return "frames/" + p;
+        }
     return "";
 }
 

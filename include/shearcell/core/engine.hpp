@@ -55,6 +55,11 @@ struct EngineState {
     double energy_scale = 0.0;   // J
     Eigen::Matrix3Xd list_reference;     // m, the grains at the last list build (VerletList::reference())
     Eigen::Matrix3Xd list_displacement;  // m, their motion since (VerletList::displacement())
+    // The clock (Engine::set_dt): time = time_origin + (step - step_origin) dt.
+    // dt = 0 (a checkpoint from before set_dt existed): the settings' dt, origin 0.
+    double dt = 0.0;             // s
+    double time_origin = 0.0;    // s
+    std::int64_t step_origin = 0;
 };
 
 struct EngineSettings {
@@ -163,8 +168,15 @@ public:
     // (Drive::grain_label) and where, in units of d, for messages.
     [[nodiscard]] std::string describe_grain(Eigen::Index i) const;
     [[nodiscard]] std::int64_t step_index() const { return step_; }
-    [[nodiscard]] double time() const { return static_cast<double>(step_) * params_.dt; }
+    // t = t_origin + (step - step_origin) dt: step x dt until set_dt moves the origin.
+    [[nodiscard]] double time() const { return time_origin_ + static_cast<double>(step_ - step_origin_) * params_.dt; }
     [[nodiscard]] double dt() const { return params_.dt; }
+    // A new time step from the next step on (between steps; velocity-Verlet
+    // and overdamped stepping, whose steps depend on the state at their start
+    // alone): the clock goes on from time() at dt. time.dt = "auto" in a cell
+    // chooses a step at each phase start (protocol/cell_run.cpp). cvode-bdf
+    // (dt is its sampling interval, its history tied to it): std::logic_error.
+    void set_dt(double dt);
     // J: the energy the ledger residual is measured against (guards, reports).
     [[nodiscard]] double energy_scale() const { return energy_scale_; }
     // The implicit integrator (null with method = verlet).
@@ -202,6 +214,8 @@ private:
     Scene scene_;
     EngineSettings settings_;
     StepParams params_;
+    double time_origin_ = 0.0;       // s, time() at step_origin_ (set_dt)
+    std::int64_t step_origin_ = 0;
     ContactModel law_;
     VerletList nl_;
     EnergyLedger ledger_;

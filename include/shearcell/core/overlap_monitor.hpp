@@ -63,6 +63,7 @@ public:
 
     // warn_at: overlap in d past which to warn; steps_per_cycle: to print the cycle.
     OverlapMonitor(double warn_at, std::int64_t steps_per_cycle) : warn_at_(warn_at), steps_per_cycle_(steps_per_cycle) {}
+    void set_steps_per_cycle(std::int64_t n) { steps_per_cycle_ = n; }  // time.dt = "auto": each shear phase's
 
     // Where the run is, for the warning line: a shear cycle (`cycle` started at
     // step `cycle_start_step`: "cycle 12 + 0.345"), or another phase by name.

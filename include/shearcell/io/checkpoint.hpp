@@ -36,6 +36,9 @@ struct CellCheckpoint {
     std::int64_t phase_cycles = 0;
     std::int64_t cycle = 0;
     std::int64_t rows = 0;   // time-series rows written before it (a consistency check)
+    // Grain steps per shear cycle at the checkpoint: scene.cell.steps_per_cycle,
+    // or with time.dt = "auto" the phase's choice (0 in a checkpoint of format 2 or 3).
+    std::int64_t steps_per_cycle = 0;
 
     Grains grains;           // the engine's grains, in list order
     EngineState engine;

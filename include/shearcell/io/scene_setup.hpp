@@ -21,6 +21,8 @@ struct AutoDtChoice {
     double horizon = 0.0;  // s
 };
 [[nodiscard]] AutoDtChoice resolve_auto_dt(const Config& cfg, const Scene& scene, EngineSettings& s);
+// The same for `engine`'s current contact network (a cell's phase start).
+[[nodiscard]] AutoDtChoice auto_dt_now(const Config& cfg, const Engine& engine);
 // One line for the terminal and info: the step, its predicted error and the margin.
 [[nodiscard]] std::string auto_dt_text(const Config& cfg, const AutoDtChoice& a);
 

@@ -10,6 +10,7 @@
 #include "shearcell/core/error.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 #include "shearcell/io/config.hpp"
+#include "shearcell/io/scene_setup.hpp"
 #include "shearcell/protocol/cell_columns.hpp"
 #include "shearcell/wall/wall_integrator.hpp"
 
@@ -108,6 +109,16 @@ struct CellCopySource {
     double weight;  // N, m_b g
 };
 [[nodiscard]] ErrorCheck check_discretization(const CellCopySource& src, double cycle);
+
+// time.dt = "auto" in a cell: the step for time.error_target from `engine`'s
+// contact network now (io/scene_setup.hpp auto_dt_now), rounded down to a
+// whole number of steps per cycle (cycle ends stay exact step indices), with
+// the predicted error and omega dt at that step.
+struct CellAutoDt {
+    AutoDtChoice auto_dt;
+    std::int64_t steps_per_cycle = 0;
+};
+[[nodiscard]] CellAutoDt cell_auto_dt(const Config& cfg, const Engine& engine);
 
 // The containment guard's list of escaped grains into root's /cell/escaped
 // (notes/output-format.md), at `cycle` (fractional) and `step`.

@@ -8,6 +8,7 @@ add_executable(shearcell_tests
   support/test_tolerance.cpp
   support/test_validation_json.cpp
   support/test_stiffness_runs.cpp
+  support/test_quasistatic_resume.cpp
   core/test_contact.cpp
   contact/test_hertz.cpp
   core/test_single_grain.cpp

@@ -77,12 +77,18 @@ TEST_CASE("time.dt = auto in a cell: a run halted and resumed repeats the uninte
     const fs::path dir = test::scratch_dir("cell_auto_dt_resume");
     const fs::path cfg = test::write_file(dir / "cell.toml", auto_cell(1e-5));
     REQUIRE(run_command(options(cfg, dir / "ref")) == 0);
-    RunOptions halt = options(cfg, dir / "out");
-    halt.halt_after_cycle = 1;
-    REQUIRE(run_command(halt) == 0);
-    RunOptions resume;
-    resume.config = cfg;
-    resume.resume = dir / "out";
-    REQUIRE(run_command(resume) == 0);
-    CHECK(test::first_difference(dir / "ref" / "run.h5", dir / "out" / "run.h5") == "");
+    // Halted after compress (the resumed run chooses the shear phase's step) and
+    // within the shear phase (it goes on with the step the checkpoint holds).
+    for (const int cycle : {0, 1}) {
+        const fs::path out = dir / fmt::format("halt{}", cycle);
+        RunOptions halt = options(cfg, out);
+        halt.halt_after_cycle = cycle;
+        REQUIRE(run_command(halt) == 0);
+        RunOptions resume;
+        resume.config = cfg;
+        resume.resume = out;
+        REQUIRE(run_command(resume) == 0);
+        INFO("halted after cycle " << cycle);
+        CHECK(test::first_difference(dir / "ref" / "run.h5", out / "run.h5") == "");
+    }
 }

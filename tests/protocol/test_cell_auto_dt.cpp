@@ -8,7 +8,6 @@
 // independent measurement, not by the model that chose it. A finer target
 // gives a smaller step, and a run halted and resumed repeats the
 // uninterrupted one bit for bit.
-#include "shearcell/app/commands.hpp"
 #include "support/run_files.hpp"
 #include "support/tolerance.hpp"
 
@@ -29,13 +28,6 @@ std::string auto_cell(double target) {
                                           target);
 }
 
-RunOptions options(const fs::path& config, const fs::path& out) {
-    RunOptions o;
-    o.config = config;
-    o.out = out;
-    return o;
-}
-
 }  // namespace
 
 TEST_CASE("time.dt = auto in a cell: the shear phase's step meets the target, measured by the run's error check",
@@ -45,7 +37,7 @@ TEST_CASE("time.dt = auto in a cell: the shear phase's step meets the target, me
     std::vector<double> shear_dt;
     for (const double target : {1e-5, 1e-6}) {
         const fs::path out = dir / fmt::format("t{:g}", target);
-        REQUIRE(run_command(options(test::write_file(dir / "cell.toml", auto_cell(target)), out)) == 0);
+        REQUIRE(run_command(test::run_options(test::write_file(dir / "cell.toml", auto_cell(target)), out)) == 0);
         const test::Series s = test::read_series(out / "run.h5");
         REQUIRE(s.rows() == 3);  // after compress, cycles 1 and 2
         const std::vector<double>& dt = s["dt"];
@@ -76,18 +68,13 @@ TEST_CASE("time.dt = auto in a cell: a run halted and resumed repeats the uninte
           "[protocol][auto_dt][checkpoint]") {
     const fs::path dir = test::scratch_dir("cell_auto_dt_resume");
     const fs::path cfg = test::write_file(dir / "cell.toml", auto_cell(1e-5));
-    REQUIRE(run_command(options(cfg, dir / "ref")) == 0);
+    REQUIRE(run_command(test::run_options(cfg, dir / "ref")) == 0);
     // Halted after compress (the resumed run chooses the shear phase's step) and
     // within the shear phase (it goes on with the step the checkpoint holds).
     for (const int cycle : {0, 1}) {
         const fs::path out = dir / fmt::format("halt{}", cycle);
-        RunOptions halt = options(cfg, out);
-        halt.halt_after_cycle = cycle;
-        REQUIRE(run_command(halt) == 0);
-        RunOptions resume;
-        resume.config = cfg;
-        resume.resume = out;
-        REQUIRE(run_command(resume) == 0);
+        REQUIRE(run_command(test::run_options(cfg, out, cycle)) == 0);
+        REQUIRE(run_command(test::run_options(cfg, {}, -1, out)) == 0);
         INFO("halted after cycle " << cycle);
         CHECK(test::first_difference(dir / "ref" / "run.h5", out / "run.h5") == "");
     }

@@ -1,6 +1,7 @@
 #pragma once
 // Reading run files back in tests: the time series by column name, and
 // writing small config files.
+#include "shearcell/app/commands.hpp"
 #include "shearcell/io/hdf5_file.hpp"
 
 #include <catch2/catch.hpp>
@@ -19,6 +20,18 @@ namespace shearcell::test {
 // tests append their own keys.
 inline const std::string small_cell = "[scene]\nkind = \"cell\"\n[scene.cell]\nedge = 5.0\nseed = 2\n"
                                       "omega = 31.41592653589793\nsteps_per_cycle = 4560\n";
+
+// `shearcell run CONFIG --out OUT [--halt-after-cycle N]`, or with `resume`
+// set, `--resume RESUME`.
+inline RunOptions run_options(const std::filesystem::path& config, const std::filesystem::path& out,
+                              std::int64_t halt_after_cycle = -1, const std::filesystem::path& resume = {}) {
+    RunOptions o;
+    o.config = config;
+    o.out = out;
+    o.halt_after_cycle = halt_after_cycle;
+    o.resume = resume;
+    return o;
+}
 
 inline std::filesystem::path write_file(const std::filesystem::path& p, const std::string& text) {
     std::ofstream(p) << text;

@@ -11,6 +11,7 @@ python3-matplotlib: run with /usr/bin/python3).
 """
 import json
 import math
+import re
 import pathlib
 import sys
 
@@ -24,16 +25,33 @@ def clean(values):
     return [v if v is not None and math.isfinite(v) else float("nan") for v in values]
 
 
+def colour(style):
+    """The colour a style names: matplotlib's cycle "C<n>" or one of "bgrcmyk"; None: the next in the cycle."""
+    m = re.search(r"C\d", style)
+    if m:
+        return m.group(0)
+    letters = [c for c in style if c in "bgrcmyk"]
+    return letters[0] if letters else None
+
+
 def draw(plot, out):
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
     xs, ys = [], []
-    for i, s in enumerate(plot["series"]):
+    marked = 0  # series drawn with a marker so far: each its own
+    for s in plot["series"]:
         x, y = clean(s["x"]), clean(s["y"])
         style = s.get("style", "o-")
         line = "".join(c for c in style if c in "-:.") or ""
         line = "-" if line == "." else line
-        ax.plot(x, y, linestyle=line or "none", marker=plot_style.MARKERS[i % len(plot_style.MARKERS)], ms=4,
-                label=s["label"])
+        # An error bar (no label, two points at one x) in its series' colour, without markers.
+        bar = not s["label"] and len(x) == 2 and x[0] == x[1]
+        kw = {"color": colour(style)} if colour(style) else {}
+        if bar:
+            ax.plot(x, y, linestyle=line or "-", marker="none", lw=1.0, alpha=0.7, **kw)
+        else:
+            ax.plot(x, y, linestyle=line or "none", marker=plot_style.MARKERS[marked % len(plot_style.MARKERS)], ms=4,
+                    label=s["label"], **kw)
+            marked += 1
         xs += x
         ys += y
     if plot.get("xlog"):

@@ -245,6 +245,28 @@ std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     return out;
 }
 
+// The bits of a stored number must lie inside its bytes: HDF5 1.10.8
+// converts by the type's precision and offset without checking them against
+// its size, and a damaged type (an 8-byte integer of 65535 bits at offset
+// 65535: the run-file fuzzer, 2026-12-18) makes H5T__bit_find read far past
+// the buffer. A float's sign, exponent and mantissa must lie inside its
+// precision.
+void check_number_bits(hid_t type, H5T_class_t c, std::size_t bytes, const Where& w) {
+    const std::size_t precision = H5Tget_precision(type);
+    const int offset = H5Tget_offset(type);
+    if (precision == 0 || offset < 0 || static_cast<std::size_t>(offset) + precision > 8 * bytes)
+        fail(w.file, w.object,
+             fmt::format("has {}-byte numbers of {} bits at bit {} (damaged?)", bytes, precision, offset));
+    if (c != H5T_FLOAT) return;
+    std::size_t spos = 0, epos = 0, esize = 0, mpos = 0, msize = 0;
+    if (H5Tget_fields(type, &spos, &epos, &esize, &mpos, &msize) < 0 || esize == 0 || msize == 0 ||
+        spos >= precision || epos + esize > precision || mpos + msize > precision)
+        fail(w.file, w.object,
+             fmt::format("has floating-point numbers whose sign, exponent or mantissa bits lie outside their {} "
+                         "bits (damaged?)",
+                         precision));
+}
+
 // Numeric read of a whole attribute (is_attr) or dataset into T, converting
 // from the stored type; integers only when `need_integer`.
 template <class T>
@@ -260,6 +282,7 @@ std::vector<T> read_numbers(hid_t obj, bool is_attr, hid_t mem_type, bool need_i
     const std::size_t stored = H5Tget_size(ft.get());
     if (stored == 0 || stored > 16)
         fail(w.file, w.object, fmt::format("has {}-byte numbers (damaged?)", stored));
+    check_number_bits(ft.get(), c, stored, w);
     check_claim(static_cast<double>(points) * static_cast<double>(std::max(sizeof(T), stored)), w);
     std::vector<T> out(points);
     if (out.empty()) return out;

@@ -1,0 +1,98 @@
+// A stored number's type whose bits lie outside its bytes is refused before
+// HDF5 converts it. HDF5 1.10.8 converts by the type's precision and offset
+// without checking them against its size: an 8-byte integer attribute of
+// 65535 bits at bit 65535 (the run-file fuzzer's finding of 2026-12-18,
+// tests/fuzz/corpus/run_file/regression_integer_bits_past_size.h5) made
+// H5T__bit_find read far past its buffer.
+#include "shearcell/io/hdf5_file.hpp"
+#include "support/messages.hpp"
+#include "support/tolerance.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using shearcell::h5::File;
+using shearcell::h5::Group;
+
+namespace {
+
+// The file format's datatype messages, version 1 (HDF5 file format
+// specification, section IV.A.2.d): class and version, three bytes of class
+// flags, the size (4 bytes), then the class's properties. A little-endian
+// signed 8-byte integer: flags 0x08, bit offset 0, precision 64. An IEEE
+// little-endian double: flags 0x20 0x3f, offset 0, precision 64, exponent at
+// bit 52 of 11 bits, mantissa at 0 of 52 bits, bias 1023.
+const std::string int64_type("\x10\x08\x00\x00\x08\x00\x00\x00\x00\x00\x40\x00", 12);
+const std::string double_type("\x11\x20\x3f\x00\x08\x00\x00\x00\x00\x00\x40\x00\x34\x0b\x00\x34", 16);
+
+// `good`'s bytes with the only copy of `type` after `after` edited by `edit`
+// (given the type's first byte), written to `p`.
+template <class Edit>
+fs::path damaged(const fs::path& good, const fs::path& p, const std::string& type, const std::string& after,
+                 const Edit& edit) {
+    std::string bytes = shearcell::test::file_bytes(good);
+    const std::size_t from = bytes.find(after);
+    REQUIRE(from != std::string::npos);
+    const std::size_t at = bytes.find(type, from);
+    REQUIRE(at != std::string::npos);
+    REQUIRE(bytes.find(type, at + 1) == std::string::npos);
+    edit(bytes.data() + at);
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+}
+
+std::string refusal(const fs::path& p, double (*read)(const Group&)) {
+    const std::string msg = shearcell::test::input_error([&] {
+        const File f(p, File::Mode::read_only);
+        (void)read(f.root());
+    });
+    INFO(msg);
+    CHECK(msg.find(p.string()) != std::string::npos);
+    return msg;
+}
+
+double read_count(const Group& g) { return static_cast<double>(g.attr_int("count")); }
+double read_values(const Group& g) { return g.read_doubles("values").at(1); }
+
+}  // namespace
+
+TEST_CASE("h5 layer: a number type whose bits lie outside its bytes is refused before HDF5 converts it",
+          "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_number_bits");
+    const fs::path good = dir / "good.h5";
+    {
+        const File f(good, File::Mode::create_truncate);
+        f.root().set_attr("count", std::int64_t{7});
+        f.root().write("values", std::vector<double>{0.5, 2.0}, 2, 1);
+    }
+    {
+        const File f(good, File::Mode::read_only);
+        REQUIRE(read_count(f.root()) == 7.0);
+        REQUIRE(read_values(f.root()) == 2.0);
+    }
+    const auto u16 = [](char* at, std::uint16_t v) { std::memcpy(at, &v, 2); };
+
+    // The fuzzer's integer: 65535 bits at bit 65535 of 8 bytes.
+    const fs::path wide = damaged(good, dir / "wide.h5", int64_type, "count", [&](char* t) {
+        u16(t + 8, 65535);
+        u16(t + 10, 65535);
+    });
+    CHECK(refusal(wide, read_count).find("8-byte numbers of 65535 bits at bit 65535") != std::string::npos);
+    // In range each, past the end together: 40 bits at bit 32.
+    const fs::path shifted = damaged(good, dir / "shifted.h5", int64_type, "count", [&](char* t) {
+        u16(t + 8, 32);
+        u16(t + 10, 40);
+    });
+    CHECK(refusal(shifted, read_count).find("of 40 bits at bit 32") != std::string::npos);
+    // A double whose exponent runs past its 64 bits (52 + 48).
+    const fs::path exponent = damaged(good, dir / "exponent.h5", double_type, "", [](char* t) { t[13] = 48; });
+    CHECK(refusal(exponent, read_values).find("exponent or mantissa bits lie outside their 64 bits") !=
+          std::string::npos);
+}

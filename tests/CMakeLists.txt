@@ -79,11 +79,18 @@ if(SHEARCELL_WIDE_PASS_BUILT)
   add_test(NAME cli.wide_pass_symbols
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wide_pass_symbols.sh $<TARGET_FILE:shearcell_lib>)
 endif()
-set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "grain-steps/s: [0-9.e+]+\n$")
+set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION
+                     "bench: per step: drift [0-9.]+ us, list builds [0-9.]+ us, contacts [0-9.]+ us, kick [0-9.]+ us.*grain-steps/s: [0-9.e+]+\n$")
 # Above 10^4 grains the packing is tiled (k^3 relaxed copies, O(N)): 20000 = 8 x 2500.
 add_test(NAME cli.bench_tiled COMMAND shearcell bench --grains 20000 --steps 20 --repeat 1)
 set_tests_properties(cli.bench_tiled PROPERTIES PASS_REGULAR_EXPRESSION
                      "20000 free grains.*tiled 2 x 2 x 2 \\(copies of 2500 grains\\).*grain-steps/s: [0-9.e+]+\n$")
+# run --phases: where each shear cycle's time went, per grain step.
+add_test(NAME cli.demo_phases
+         COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set scene.cell.cycles=1 --phases --threads 2
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo_phases --force)
+set_tests_properties(cli.demo_phases PROPERTIES PASS_REGULAR_EXPRESSION
+                     "cycle 1 per step \\(2 threads\\): drift [0-9.]+ us, wall drive [0-9.]+ us, list builds [0-9.]+ us, contacts [0-9.]+ us, kick [0-9.]+ us, the rest -?[0-9.]+ us\ncycle 1: ")
 add_test(NAME cli.demo_runs
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
 # ... and no free grain leaves the cell (printed only when every row counts them all).

@@ -123,8 +123,10 @@ int bench_command(const BenchOptions& opt) {
                static_cast<double>(warm.contacts().contacts) / grains);
 
     std::vector<double> rates;
+    StepPhases phases;  // over every timed repeat
     for (int r = 0; r < opt.repeat; ++r) {
         Engine engine = warm;
+        engine.time_phases(true);
         const std::int64_t builds0 = engine.neighbors().builds();
         const auto t0 = std::chrono::steady_clock::now();
         engine.run(opt.steps);
@@ -137,7 +139,22 @@ int bench_command(const BenchOptions& opt) {
                    static_cast<double>(engine.neighbors().pairs()) / grains,
                    static_cast<double>(engine.contacts().contacts) / grains,
                    engine.contacts().max_overlap);
+        const StepPhases& p = engine.phase_times();
+        phases.drift += p.drift;
+        phases.neighbours += p.neighbours;
+        phases.contacts += p.contacts;
+        phases.kick += p.kick;
+        phases.steps += p.steps;
     }
+    // Where a step's time goes, and what one threaded pass costs with nothing
+    // in it (each step has three: drift, contacts, kick): notes/performance.md.
+    const double us = 1e6 / static_cast<double>(std::max<std::int64_t>(phases.steps, 1));
+    fmt::print("bench: per step: drift {:.1f} us, list builds {:.1f} us, contacts {:.1f} us, kick {:.1f} us",
+               phases.drift * us, phases.neighbours * us, phases.contacts * us, phases.kick * us);
+    if (threads > 1)
+        fmt::print("; an empty threaded pass on {} threads costs {:.2f} us here", threads,
+                   1e6 * region_overhead_seconds(threads));
+    fmt::print("\n");
     std::sort(rates.begin(), rates.end());
     const std::size_t m = rates.size();
     const double median = m % 2 ? rates[m / 2] : 0.5 * (rates[m / 2 - 1] + rates[m / 2]);

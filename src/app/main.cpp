@@ -43,6 +43,9 @@ int main(int argc, char** argv) {
     run_cmd->add_option("--halt-after-cycle", run.halt_after_cycle,
                         "Cell runs: stop at the first checkpoint at or after cycle N, leaving DIR ready for --resume")
         ->check(CLI::NonNegativeNumber);
+    run_cmd->add_flag("--phases", run.phases,
+                      "Cell runs: after each shear cycle, print where its time went per grain step (drift, wall "
+                      "drive, list builds, contacts, kick, the rest)");
 
     std::filesystem::path info_config;
     std::vector<std::string> info_overrides;

@@ -77,6 +77,7 @@ int run_cell_command(const Config& cfg, const RunOptions& opt, const std::filesy
     CellRunControl control;
     control.resume = checkpoint ? &*checkpoint : nullptr;
     control.halt_after_cycle = opt.halt_after_cycle;
+    control.phases = opt.phases;
     CellRunEnd end{};
     // The checkpoint holds the resolved config: no config file or --set is needed to continue.
     const std::string resume_with = fmt::format("shearcell run --resume {}", dir.string());
@@ -124,6 +125,10 @@ int run_command(const RunOptions& opt) {
     if (!opt.resume.empty() || opt.halt_after_cycle >= 0)
         throw InputError(fmt::format("{}: --resume and --halt-after-cycle are for cell runs (scene.kind = \"cell\"); "
                                      "box and import runs are short and write no checkpoints",
+                                     opt.config.string()));
+    if (opt.phases)
+        throw InputError(fmt::format("{}: --phases times a cell run's shear cycles (scene.kind = \"cell\"); for a "
+                                     "box, `shearcell bench` prints the same breakdown",
                                      opt.config.string()));
     EngineSettings settings = engine_settings(cfg);  // refuses an impossible dt before any output
 

@@ -5,6 +5,7 @@
 #include "shearcell/integrate/overdamped.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <fmt/format.h>
 #include <cmath>
 #include <string_view>
@@ -376,6 +377,29 @@ void Engine::close_step(const KickResult& kr) {
     check_energy(ledger_, scene_.grains, energy_scale_, settings_.energy_growth, {step_, time()});
 }
 
+namespace {
+
+// Adds the wall time since the previous lap to a StepPhases field; off, it
+// reads no clock.
+class PhaseClock {
+public:
+    explicit PhaseClock(bool on) : on_(on) {
+        if (on_) last_ = std::chrono::steady_clock::now();
+    }
+    void lap(double& seconds) {
+        if (!on_) return;
+        const auto now = std::chrono::steady_clock::now();
+        seconds += std::chrono::duration<double>(now - last_).count();
+        last_ = now;
+    }
+
+private:
+    bool on_;
+    std::chrono::steady_clock::time_point last_;
+};
+
+}  // namespace
+
 void Engine::step() {
     if (settings_.method == IntegratorMethod::cvode_bdf) return step_implicit();
     if (settings_.dynamics == Dynamics::overdamped) {
@@ -384,14 +408,21 @@ void Engine::step() {
     }
     Grains& g = scene_.grains;
     const double drive_power_before = drive_power_;  // W, at t_n
+    PhaseClock clock(time_phases_);
     const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
+    clock.lap(phases_.drift);
     ++step_;
     if (!dr.finite) report_non_finite(g, {step_, time()});
     const double max2 = drive_ ? std::max(dr.max_displacement2, place_driven()) : dr.max_displacement2;
+    clock.lap(phases_.drive);
     if (nl_.needs_rebuild(max2)) nl_.build(g, scene_.box);
+    clock.lap(phases_.neighbours);
     update_contacts();
+    clock.lap(phases_.contacts);
     follow_fluid();  // u_{n+1} for the kick
     const KickResult kr = kick(g, params_);
+    clock.lap(phases_.kick);
+    phases_.steps += time_phases_;
     if (!kr.finite) report_non_finite(g, {step_, time()});
 
     const double half_dt = 0.5 * params_.dt;

@@ -247,7 +247,10 @@ private:
             cycle_start_step_ = engine_->step_index();
             cycles_left_ = cycles - c + 1 + shear_cycles_after(phase);
             if (cc_.error_check_every > 0 && (cycle_ + 1) % cc_.error_check_every == 0) error_check();
+            if (control_.phases) engine_->time_phases(true);
+            const auto t_steps = Clock::now();
             advance(steps_per_cycle_, where("shear"));
+            if (control_.phases) print_phases(std::chrono::duration<double>(Clock::now() - t_steps).count());
             ++cycle_;
             shearing_ = false;
             drive_->reinit_wall(engine_->time());
@@ -295,6 +298,20 @@ private:
             if (cc_.checkpoint_every > 0 && cycle_ % cc_.checkpoint_every == 0 && checkpoint(phase, c)) return true;
         }
         return false;
+    }
+
+    // --phases: the cycle's steps, per grain step, by part; "the rest" is the
+    // cycle's time outside the engine's step (row samples, the overlap
+    // monitor, the live status).
+    void print_phases(double seconds) {
+        const StepPhases& p = engine_->phase_times();
+        const double us = 1e6 / static_cast<double>(std::max<std::int64_t>(p.steps, 1));
+        const double rest = seconds - (p.drift + p.drive + p.neighbours + p.contacts + p.kick);
+        status_.clear();
+        fmt::print("cycle {} per step ({} threads): drift {:.1f} us, wall drive {:.1f} us, list builds {:.1f} us, "
+                   "contacts {:.1f} us, kick {:.1f} us, the rest {:.1f} us\n",
+                   cycle_ + 1, engine_->threads(), p.drift * us, p.drive * us, p.neighbours * us, p.contacts * us,
+                   p.kick * us, rest * us);
     }
 
     // Shear cycles in the phases after `phase` (for the cycle line's estimate of what is left).

@@ -37,6 +37,8 @@ expect 2 "needs about .* MB of memory" "$bin" run "$src/configs/demo.toml" --set
 expect 0 "warning: that is more than this machine" "$bin" info "$src/configs/demo.toml" --set scene.cell.edge=1e6
 # info on a config whose dt is far too large describes it, with warnings (exit 0).
 expect 0 "warning: dt = " "$bin" info "$src/configs/demo.toml" --set scene.cell.steps_per_cycle=100
+# --phases times a cell's shear cycles; a box has bench for that.
+expect 2 "--phases times a cell run's shear cycles" "$bin" run "$src/configs/examples/box.toml" --phases --out phases_box
 # A packing asked for above what frictionless spheres reach without overlap.
 printf '[scene]\nkind = "box"\n[scene.box]\ngrains = 200\nvolume_fraction = 0.7399\n' > jam.toml
 expect 2 "random packing jammed with overlaps up to" "$bin" run jam.toml --out jam

@@ -11,6 +11,8 @@
 #include "support/scenes.hpp"
 
 #include <catch2/catch.hpp>
+
+#include <chrono>
 #include <cstring>
 
 using namespace shearcell;
@@ -90,8 +92,18 @@ TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threa
         st.threads = threads;
         Engine e(s, st);
         CHECK(e.threads() == threads);
+        // The last run also times its steps' parts (bench, run --phases): that
+        // must not change a bit, and the parts lie within the run's time.
+        if (threads == 3) e.time_phases(true);
+        const auto t0 = std::chrono::steady_clock::now();
         e.run(400);  // several list rebuilds
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         CHECK(e.neighbors().builds() > 2);
+        const StepPhases& p = e.phase_times();
+        CHECK(p.steps == (threads == 3 ? 400 : 0));
+        for (const double part : {p.drift, p.drive, p.neighbours, p.contacts, p.kick}) CHECK(part >= 0.0);
+        CHECK(p.drift + p.drive + p.neighbours + p.contacts + p.kick <= wall);
+        if (threads == 3) CHECK(p.contacts > 0.0);
         if (threads == 1) {
             x1 = e.grains().x;
             v1 = e.grains().v;
@@ -117,6 +129,15 @@ TEST_CASE("threads: a random packing (FIRE) is the same to the bit on 1, 2 and 3
             CHECK(same_bits(x1, s.grains.x));
     }
     set_default_threads(1);
+}
+
+TEST_CASE("threads: an empty threaded pass costs a positive, finite time", "[threads]") {
+    for (const int threads : {1, 2}) {
+        const double t = region_overhead_seconds(threads, 50);
+        INFO(threads << " threads: " << t << " s");
+        CHECK(t > 0.0);
+        CHECK(t < 1e-2);  // milliseconds would be a pool that sleeps between passes
+    }
 }
 
 TEST_CASE("threads: the default comes from --threads, else OMP_NUM_THREADS, else 1", "[threads]") {

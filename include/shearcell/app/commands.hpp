@@ -18,6 +18,7 @@ struct RunOptions {
     bool force = false;
     std::filesystem::path resume;       // --resume DIR: continue from DIR's last checkpoint (cell runs)
     std::int64_t halt_after_cycle = -1; // --halt-after-cycle N: stop at the first checkpoint at or after cycle N
+    bool phases = false;                // --phases: where each shear cycle's time went (cell runs)
     bool log = true;                    // copy stdout and stderr into DIR/run.log (io/console.hpp) once DIR is open
 };
 int run_command(const RunOptions& opt);

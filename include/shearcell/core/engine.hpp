@@ -98,6 +98,18 @@ private:
     }
 };
 
+// Wall time spent in each part of the explicit (velocity-Verlet) steps since
+// Engine::time_phases(true), for `bench` and `run --phases`: where a step's
+// time goes and which parts gain from threads (notes/performance.md).
+struct StepPhases {
+    double drift = 0.0;       // s: positions, and the rebuild test's displacements
+    double drive = 0.0;       // s: the drive places its grains (the cell: the bottom wall's CVODE advance and the walls)
+    double neighbours = 0.0;  // s: list rebuilds
+    double contacts = 0.0;    // s: contact forces, flat walls and the drive's backstops
+    double kick = 0.0;        // s: velocities and accelerations
+    std::int64_t steps = 0;
+};
+
 class Engine {
 public:
     // `drive`: the prescribed motion of the driven grains (null: they keep their
@@ -186,6 +198,13 @@ public:
     // switched or FIRE changes the velocities: CVODE's history is void there).
     [[nodiscard]] ImplicitStats implicit_stats() const;
     [[nodiscard]] const EngineSettings& settings() const { return settings_; }
+    // Starts (or stops) timing the explicit steps' parts, from zero; the cost
+    // is a clock read per part.
+    void time_phases(bool on) {
+        time_phases_ = on;
+        phases_ = {};
+    }
+    [[nodiscard]] const StepPhases& phase_times() const { return phases_; }
 
 private:
     // The members from a scene, before start() (both public constructors).
@@ -233,6 +252,8 @@ private:
     std::uint64_t implicit_epoch_ = 0;   // the drive's epoch it was made for
     bool implicit_stale_ = false;        // the state changed under it between steps
     std::int64_t driven_builds_ = -1;    // the list build whose driven ids were checked
+    bool time_phases_ = false;
+    StepPhases phases_;
     Eigen::Matrix3Xd driven_before_;     // by index: the driven grains' positions before place(), m
     Eigen::Matrix3Xd driven_move_;       // by id: each driven grain's move over the step, m
     double driven_work_left_ = 0.0;      // J: sum F_n . move, the first half of the step's work

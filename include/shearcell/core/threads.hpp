@@ -52,4 +52,9 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
     return total;
 }
 
+// Seconds one blocked() pass with no work costs on `threads` threads (the
+// thread team's start and join), the median of 5 sets of `repeats`: what each
+// threaded pass of a step pays on this machine before it gains anything.
+[[nodiscard]] double region_overhead_seconds(int threads, int repeats = 2000);
+
 }  // namespace shearcell

@@ -30,6 +30,7 @@ namespace shearcell {
 struct CellRunControl {
     const CellCheckpoint* resume = nullptr;  // continue from this checkpoint (its rows are in `out`)
     std::int64_t halt_after_cycle = -1;      // stop at the first checkpoint at or after this cycle; -1: never
+    bool phases = false;                     // print where each shear cycle's time went (Engine::phase_times)
 };
 
 enum class CellRunEnd { completed, halted };

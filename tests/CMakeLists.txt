@@ -39,7 +39,7 @@ add_executable(shearcell_tests
   io/test_config.cpp
   io/test_import_export.cpp
   io/test_hdf5.cpp
-  io/test_hdf5_number_types.cpp
+  io/test_hdf5_decoding.cpp
   io/test_xdmf.cpp
   io/test_run_command.cpp
   io/test_ensemble.cpp

@@ -218,18 +218,39 @@ Attribute parse_attribute(const unsigned char* d, std::size_t size, unsigned mes
 // The local heap that a group's symbol-table message names (section III.D:
 // "HEAP", a version, 3 reserved bytes, the data segment's size, the free
 // list's offset, the data segment's address): HDF5 allocates the data
-// segment as large as the heap claims before it reads it.
+// segment as large as the heap claims before it reads it, and then follows
+// the free list (each free block: the next one's offset, 1 for none, and the
+// block's size) with no check for a loop, allocating a node per block: a
+// block that names itself takes all memory (the run-file fuzzer, 2026-12-18).
 std::string local_heap_damage(const RawFile& f, const Layout& l, const unsigned char* m, std::size_t size) {
     if (size < 2 * l.sizeof_addr) return "is damaged: a group's symbol-table message is too short";
     const std::uint64_t heap = le(m + l.sizeof_addr, l.sizeof_addr);
-    const std::optional<Bytes> h = f.read(l.base + heap, 8 + 2 * l.sizeof_size + l.sizeof_addr);
+    const std::size_t ss = l.sizeof_size;
+    const std::optional<Bytes> h = f.read(l.base + heap, 8 + 2 * ss + l.sizeof_addr);
     if (!h || std::memcmp(h->data(), "HEAP", 4) != 0) return {};  // HDF5 refuses it on its own
-    const std::uint64_t bytes = le(h->data() + 8, l.sizeof_size);
-    const std::uint64_t data = le(h->data() + 8 + 2 * l.sizeof_size, l.sizeof_addr);
+    const std::uint64_t bytes = le(h->data() + 8, ss);
+    const std::uint64_t data = le(h->data() + 8 + 2 * ss, l.sizeof_addr);
     if (bytes > f.size() || l.base + data > f.size() - bytes)
         return fmt::format("is damaged: the local heap at {} claims {} bytes at {}, past the end of the file ({} "
                            "bytes)",
                            heap, bytes, data, f.size());
+    constexpr std::uint64_t none = 1;  // H5HL_FREE_NULL
+    std::uint64_t block = le(h->data() + 8 + ss, ss);
+    if (block == none) return {};
+    const std::optional<Bytes> segment = f.read(l.base + data, static_cast<std::size_t>(bytes));
+    if (!segment) return {};
+    // Every block holds two lengths, so a list longer than bytes / (2 ss) visits one twice.
+    for (std::uint64_t visited = 0; block != none; ++visited) {
+        if (block > bytes || bytes - block < 2 * ss)
+            return fmt::format("is damaged: the free list of the local heap at {} names a block at {}, past its "
+                               "{} bytes",
+                               heap, block, bytes);
+        if (visited > bytes / (2 * ss))
+            return fmt::format("is damaged: the free list of the local heap at {} loops (block {} again)", heap,
+                               block);
+        block = le(segment->data() + block, ss);
+        if (block == 0) return {};  // HDF5 refuses it on its own ("free block size is zero?")
+    }
     return {};
 }
 

@@ -1,9 +1,13 @@
-// A stored number's type whose bits lie outside its bytes is refused before
-// HDF5 converts it. HDF5 1.10.8 converts by the type's precision and offset
-// without checking them against its size: an 8-byte integer attribute of
-// 65535 bits at bit 65535 (the run-file fuzzer's finding of 2026-12-18,
-// tests/fuzz/corpus/run_file/regression_integer_bits_past_size.h5) made
-// H5T__bit_find read far past its buffer.
+// Parts of a file that HDF5 1.10.8 decodes without checking them, each
+// refused before HDF5 reads it (the run-file fuzzer's findings of
+// 2026-12-18, kept as seeds in tests/fuzz/corpus/run_file/):
+// - a stored number's type whose bits lie outside its bytes: HDF5 converts
+//   by the type's precision and offset, and an 8-byte integer attribute of
+//   65535 bits at bit 65535 made H5T__bit_find read far past its buffer
+//   (regression_integer_bits_past_size.h5);
+// - a group's local heap whose free list loops: HDF5 follows it allocating
+//   a node per block until memory runs out (regression_heap_free_list_loop.h5).
+// The other damaged parts are in test_hdf5.cpp.
 #include "shearcell/io/hdf5_file.hpp"
 #include "support/messages.hpp"
 #include "support/tolerance.hpp"
@@ -58,6 +62,12 @@ std::string refusal(const fs::path& p, double (*read)(const Group&)) {
     return msg;
 }
 
+// The refusal's words for a free list at `heap` that returns to `block`.
+std::string fmt_loop(std::size_t heap, std::uint64_t block) {
+    return "the free list of the local heap at " + std::to_string(heap) + " loops (block " + std::to_string(block) +
+           " again)";
+}
+
 double read_count(const Group& g) { return static_cast<double>(g.attr_int("count")); }
 double read_values(const Group& g) { return g.read_doubles("values").at(1); }
 
@@ -95,4 +105,34 @@ TEST_CASE("h5 layer: a number type whose bits lie outside its bytes is refused b
     const fs::path exponent = damaged(good, dir / "exponent.h5", double_type, "", [](char* t) { t[13] = 48; });
     CHECK(refusal(exponent, read_values).find("exponent or mantissa bits lie outside their 64 bits") !=
           std::string::npos);
+}
+
+TEST_CASE("h5 layer: a group whose local heap's free list loops is refused before HDF5 follows it", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_heap_free_list");
+    const fs::path good = dir / "good.h5";
+    {
+        const File f(good, File::Mode::create_truncate);
+        f.root().create_group("a").set_attr("n", 1.0);
+    }
+    std::string bytes = shearcell::test::file_bytes(good);
+    // The root group's local heap comes first (section III.D): "HEAP", its
+    // version and 3 reserved bytes, then the data segment's size, the free
+    // list's head and the segment's address (8 bytes each in our files). A
+    // free block starts with the next block's offset (1: none).
+    const std::size_t heap = bytes.find("HEAP");
+    REQUIRE(heap != std::string::npos);
+    std::uint64_t size = 0, head = 0, data = 0, next = 0;
+    std::memcpy(&size, bytes.data() + heap + 8, 8);
+    std::memcpy(&head, bytes.data() + heap + 16, 8);
+    std::memcpy(&data, bytes.data() + heap + 24, 8);
+    REQUIRE(head < size);
+    std::memcpy(&next, bytes.data() + data + head, 8);
+    REQUIRE(next == 1);
+    std::memcpy(bytes.data() + data + head, &head, 8);  // the block names itself
+    const fs::path loop = dir / "loop.h5";
+    std::ofstream(loop, std::ios::binary) << bytes;
+    const std::string msg = shearcell::test::input_error([&] { const File f(loop, File::Mode::read_only); });
+    INFO(msg);
+    CHECK(msg.find(loop.string()) != std::string::npos);
+    CHECK(msg.find(fmt_loop(heap, head)) != std::string::npos);
 }

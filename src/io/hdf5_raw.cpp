@@ -98,7 +98,11 @@ std::optional<Layout> layout_of(hid_t loc) {
 std::string heap_damage(const RawFile& f, const Layout& l, const unsigned char* desc) {
     const std::uint64_t length = le(desc, 4), addr = le(desc + 4, l.sizeof_addr);
     const std::uint64_t index = le(desc + 4 + l.sizeof_addr, 4);
-    if (length == 0) return {};  // nothing is read from the heap
+    // A null descriptor (address 0) reads nothing. A zero length at an
+    // address does: HDF5 1.10.8 still looks the object up by its index (an
+    // index past the collection crashed H5HG_read: the run-file fuzzer,
+    // 2026-12-18) and copies it into a buffer of the stored length.
+    if (addr == 0) return {};
     const std::size_t head = 8 + l.sizeof_size;
     const std::uint64_t at = l.base + addr;
     const std::optional<Bytes> h = f.read(at, head);

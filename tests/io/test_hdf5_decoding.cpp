@@ -6,13 +6,17 @@
 //   65535 bits at bit 65535 made H5T__bit_find read far past its buffer
 //   (regression_integer_bits_past_size.h5);
 // - a group's local heap whose free list loops: HDF5 follows it allocating
-//   a node per block until memory runs out (regression_heap_free_list_loop.h5).
+//   a node per block until memory runs out (regression_heap_free_list_loop.h5);
+// - a variable-length string of length 0 whose descriptor names a heap
+//   object the collection lacks: HDF5 looks the index up anyway, and
+//   H5HG_read crashed (regression_empty_string_bad_index.h5).
 // The other damaged parts are in test_hdf5.cpp.
 #include "shearcell/io/hdf5_file.hpp"
 #include "support/messages.hpp"
 #include "support/tolerance.hpp"
 
 #include <catch2/catch.hpp>
+#include <hdf5.h>
 
 #include <cstdint>
 #include <cstring>
@@ -135,4 +139,40 @@ TEST_CASE("h5 layer: a group whose local heap's free list loops is refused befor
     INFO(msg);
     CHECK(msg.find(loop.string()) != std::string::npos);
     CHECK(msg.find(fmt_loop(heap, head)) != std::string::npos);
+}
+
+TEST_CASE("h5 layer: an empty string reads back, and one naming a missing heap object is refused", "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_empty_string");
+    const fs::path good = dir / "good.h5";
+    {
+        const File f(good, File::Mode::create_truncate);
+        f.root().set_attr("empty", std::string());
+        f.root().write_string("nothing", "");
+        f.root().write_string("text", "abc");
+    }
+    std::uint64_t at = 0;  // the raw data of "text": its descriptor (length, collection, index)
+    {
+        const File f(good, File::Mode::read_only);
+        CHECK(f.root().attr_string("empty").empty());
+        CHECK(f.root().read_string("nothing").empty());
+        CHECK(f.root().read_string("text") == "abc");
+        const hid_t d = H5Dopen2(f.root().id(), "text", H5P_DEFAULT);
+        REQUIRE(d >= 0);
+        at = H5Dget_offset(d);
+        H5Dclose(d);
+    }
+    REQUIRE(at != HADDR_UNDEF);
+    std::string bytes = shearcell::test::file_bytes(good);
+    const std::uint32_t zero = 0, index = 999;
+    std::memcpy(bytes.data() + at, &zero, 4);
+    std::memcpy(bytes.data() + at + 12, &index, 4);
+    const fs::path bad = dir / "bad_index.h5";
+    std::ofstream(bad, std::ios::binary) << bytes;
+    const std::string msg = shearcell::test::input_error([&] {
+        const File f(bad, File::Mode::read_only);
+        (void)f.root().read_string("text");
+    });
+    INFO(msg);
+    CHECK(msg.find(bad.string()) != std::string::npos);
+    CHECK(msg.find("names global heap object 999, which the collection at") != std::string::npos);
 }

@@ -217,6 +217,20 @@ void check_vlen_dataset(hid_t dataset, const Where& w) {
     if (c.length) check_claim(static_cast<double>(*c.length), w);
 }
 
+// HDF5 1.10.8 copies a compact dataset's values out of its layout message
+// without checking the message's size against the dataspace: one holding
+// fewer bytes (none: a null buffer) crashed H5D__select_read (the run-file
+// fuzzer, 2026-12-18). A contiguous dataset's storage HDF5 checks itself.
+void check_compact_size(hid_t dataset, std::size_t points, std::size_t bytes_each, const Where& w) {
+    const Handle plist = own(H5Dget_create_plist(dataset), H5Pclose, w, "cannot read layout");
+    if (H5Pget_layout(plist.get()) != H5D_COMPACT) return;
+    const hsize_t held = H5Dget_storage_size(dataset);
+    if (static_cast<double>(held) < static_cast<double>(points) * static_cast<double>(bytes_each))
+        fail(w.file, w.object,
+             fmt::format("is damaged: its compact storage holds {} bytes, less than its {} values of {} bytes", held,
+                         points, bytes_each));
+}
+
 // Reads a scalar string from an attribute (is_attr) or a dataset, whether it
 // was written variable-length (ours, h5py's default) or fixed-length.
 std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
@@ -238,6 +252,7 @@ std::string read_string_from(hid_t obj, bool is_attr, const Where& w) {
     }
     const std::size_t size = H5Tget_size(ft.get());
     check_claim(static_cast<double>(size), w);
+    if (!is_attr) check_compact_size(obj, 1, size, w);
     std::string out(size, '\0');
     check(is_attr ? H5Aread(obj, ft.get(), out.data()) : H5Dread(obj, ft.get(), all, all, H5P_DEFAULT, out.data()),
           w, "cannot read string");
@@ -283,6 +298,7 @@ std::vector<T> read_numbers(hid_t obj, bool is_attr, hid_t mem_type, bool need_i
     if (stored == 0 || stored > 16)
         fail(w.file, w.object, fmt::format("has {}-byte numbers (damaged?)", stored));
     check_number_bits(ft.get(), c, stored, w);
+    if (!is_attr) check_compact_size(obj, points, stored, w);
     check_claim(static_cast<double>(points) * static_cast<double>(std::max(sizeof(T), stored)), w);
     std::vector<T> out(points);
     if (out.empty()) return out;

@@ -9,7 +9,10 @@
 //   a node per block until memory runs out (regression_heap_free_list_loop.h5);
 // - a variable-length string of length 0 whose descriptor names a heap
 //   object the collection lacks: HDF5 looks the index up anyway, and
-//   H5HG_read crashed (regression_empty_string_bad_index.h5).
+//   H5HG_read crashed (regression_empty_string_bad_index.h5);
+// - a compact dataset whose layout message holds fewer bytes than its
+//   dataspace needs: HDF5 copies from the message's buffer anyway, and a
+//   null one crashed H5D__select_read (regression_compact_size.h5).
 // The other damaged parts are in test_hdf5.cpp.
 #include "shearcell/io/hdf5_file.hpp"
 #include "support/messages.hpp"
@@ -175,4 +178,47 @@ TEST_CASE("h5 layer: an empty string reads back, and one naming a missing heap o
     INFO(msg);
     CHECK(msg.find(bad.string()) != std::string::npos);
     CHECK(msg.find("names global heap object 999, which the collection at") != std::string::npos);
+}
+
+TEST_CASE("h5 layer: a compact dataset holding fewer bytes than its values is refused before HDF5 copies them",
+          "[io][hdf5]") {
+    const fs::path dir = shearcell::test::scratch_dir("h5_compact_size");
+    const fs::path good = dir / "good.h5";
+    const std::vector<std::int64_t> values{0x1111111111111111, 0x2222222222222222, 0x3333333333333333};
+    {
+        // shearcell writes contiguous datasets; h5py and others may write compact ones.
+        const hid_t f = H5Fcreate(good.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+        const hsize_t n = values.size();
+        const hid_t space = H5Screate_simple(1, &n, nullptr);
+        const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+        H5Pset_layout(plist, H5D_COMPACT);
+        const hid_t d = H5Dcreate2(f, "id", H5T_STD_I64LE, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+        REQUIRE(d >= 0);
+        H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+        H5Dclose(d);
+        H5Pclose(plist);
+        H5Sclose(space);
+        H5Fclose(f);
+    }
+    {
+        const File f(good, File::Mode::read_only);
+        CHECK(f.root().read_ints("id") == values);
+    }
+    // The layout message, version 3, compact (section IV.A.2.i): 3, 0, the
+    // data's size (2 bytes), then the data.
+    std::string bytes = shearcell::test::file_bytes(good);
+    const std::size_t data = bytes.find(std::string(8, '\x11'));
+    REQUIRE(data != std::string::npos);
+    REQUIRE(data >= 4);
+    REQUIRE(bytes.compare(data - 4, 4, std::string("\x03\x00\x18\x00", 4)) == 0);
+    bytes[data - 2] = 8;  // one value's bytes for three values
+    const fs::path bad = dir / "short.h5";
+    std::ofstream(bad, std::ios::binary) << bytes;
+    const std::string msg = shearcell::test::input_error([&] {
+        const File f(bad, File::Mode::read_only);
+        (void)f.root().read_ints("id");
+    });
+    INFO(msg);
+    CHECK(msg.find(bad.string()) != std::string::npos);
+    CHECK(msg.find("its compact storage holds 8 bytes, less than its 3 values of 8 bytes") != std::string::npos);
 }

@@ -17,6 +17,7 @@ option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
 option(SHEARCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitize)" OFF)
 option(SHEARCELL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; scripts/fuzz)" OFF)
+option(SHEARCELL_LLVM_OPENMP "Run the threads on LLVM's OpenMP runtime (libomp, Debian libomp5-14) instead of GCC's libgomp (notes/performance.md)" OFF)
 
 # ---- options and warnings, linked PRIVATE to every target of ours -----------
 add_library(shearcell_options INTERFACE)
@@ -72,6 +73,13 @@ set_target_properties(voro::voro PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "${VORO_INCLUDE_DIR}")
 # OpenMP: the threaded contact-force pass (contact/pair_loop.hpp).
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# LLVM's runtime implements GCC's GOMP_* entry points too. Linked ahead of
+# libgomp (which -fopenmp and SuiteSparse still bring), it serves every
+# parallel region of the process; the regions and their results are the same.
+if(SHEARCELL_LLVM_OPENMP)
+  find_library(SHEARCELL_LIBOMP NAMES omp libomp.so.5 PATHS /usr/lib/llvm-14/lib REQUIRED)
+  message(STATUS "OpenMP runtime: ${SHEARCELL_LIBOMP}")
+endif()
 
 # OpenMPI (Debian libopenmpi-dev), optional: `mpirun -n K shearcell ensemble`
 # (src/app/ensemble_mpi.cpp). Without it, ensembles run serially or with --jobs.
@@ -151,7 +159,7 @@ add_library(shearcell_lib STATIC
 target_include_directories(shearcell_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(shearcell_lib PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(shearcell_lib
-  PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX
+  PUBLIC $<$<BOOL:${SHEARCELL_LLVM_OPENMP}>:${SHEARCELL_LIBOMP}> Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE shearcell_options tomlplusplus::tomlplusplus HDF5::HDF5
           # the bottom-wall load law (src/wall/cvode_wall.cpp); dense 1x1/2x2 Newton systems
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
@@ -180,6 +188,9 @@ string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)
 set(_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_bt}} -fno-math-errno -ffp-contract=off -fopenmp")
 if(SHEARCELL_NATIVE)
   string(APPEND _flags " -O3 -march=native")
+endif()
+if(SHEARCELL_LLVM_OPENMP)
+  string(APPEND _flags " (libomp)")
 endif()
 set_source_files_properties(src/app/bench.cpp src/app/analyze.cpp PROPERTIES
   COMPILE_DEFINITIONS "SHEARCELL_BUILD_FLAGS=\"${CMAKE_BUILD_TYPE}: ${_flags}\"")

@@ -59,7 +59,9 @@ fs::path damaged(const fs::path& good, const fs::path& p, const std::string& typ
     return p;
 }
 
-std::string refusal(const fs::path& p, double (*read)(const Group&)) {
+// The InputError of reading `p` with read(root), which must name the file.
+template <class Read>
+std::string refusal(const fs::path& p, const Read& read) {
     const std::string msg = shearcell::test::input_error([&] {
         const File f(p, File::Mode::read_only);
         (void)read(f.root());
@@ -138,10 +140,8 @@ TEST_CASE("h5 layer: a group whose local heap's free list loops is refused befor
     std::memcpy(bytes.data() + data + head, &head, 8);  // the block names itself
     const fs::path loop = dir / "loop.h5";
     std::ofstream(loop, std::ios::binary) << bytes;
-    const std::string msg = shearcell::test::input_error([&] { const File f(loop, File::Mode::read_only); });
-    INFO(msg);
-    CHECK(msg.find(loop.string()) != std::string::npos);
-    CHECK(msg.find(fmt_loop(heap, head)) != std::string::npos);
+    // Refused on opening: the root group's header is walked before H5Fopen.
+    CHECK(refusal(loop, [](const Group&) { return 0; }).find(fmt_loop(heap, head)) != std::string::npos);
 }
 
 TEST_CASE("h5 layer: an empty string reads back, and one naming a missing heap object is refused", "[io][hdf5]") {
@@ -171,13 +171,8 @@ TEST_CASE("h5 layer: an empty string reads back, and one naming a missing heap o
     std::memcpy(bytes.data() + at + 12, &index, 4);
     const fs::path bad = dir / "bad_index.h5";
     std::ofstream(bad, std::ios::binary) << bytes;
-    const std::string msg = shearcell::test::input_error([&] {
-        const File f(bad, File::Mode::read_only);
-        (void)f.root().read_string("text");
-    });
-    INFO(msg);
-    CHECK(msg.find(bad.string()) != std::string::npos);
-    CHECK(msg.find("names global heap object 999, which the collection at") != std::string::npos);
+    CHECK(refusal(bad, [](const Group& g) { return g.read_string("text"); })
+              .find("names global heap object 999, which the collection at") != std::string::npos);
 }
 
 TEST_CASE("h5 layer: a compact dataset holding fewer bytes than its values is refused before HDF5 copies them",
@@ -214,11 +209,6 @@ TEST_CASE("h5 layer: a compact dataset holding fewer bytes than its values is re
     bytes[data - 2] = 8;  // one value's bytes for three values
     const fs::path bad = dir / "short.h5";
     std::ofstream(bad, std::ios::binary) << bytes;
-    const std::string msg = shearcell::test::input_error([&] {
-        const File f(bad, File::Mode::read_only);
-        (void)f.root().read_ints("id");
-    });
-    INFO(msg);
-    CHECK(msg.find(bad.string()) != std::string::npos);
-    CHECK(msg.find("its compact storage holds 8 bytes, less than its 3 values of 8 bytes") != std::string::npos);
+    CHECK(refusal(bad, [](const Group& g) { return g.read_ints("id"); })
+              .find("its compact storage holds 8 bytes, less than its 3 values of 8 bytes") != std::string::npos);
 }

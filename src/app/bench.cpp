@@ -139,12 +139,7 @@ int bench_command(const BenchOptions& opt) {
                    static_cast<double>(engine.neighbors().pairs()) / grains,
                    static_cast<double>(engine.contacts().contacts) / grains,
                    engine.contacts().max_overlap);
-        const StepPhases& p = engine.phase_times();
-        phases.drift += p.drift;
-        phases.neighbours += p.neighbours;
-        phases.contacts += p.contacts;
-        phases.kick += p.kick;
-        phases.steps += p.steps;
+        phases += engine.phase_times();
     }
     // Where a step's time goes, and what one threaded pass costs with nothing
     // in it (each step has three: drift, contacts, kick): notes/performance.md.

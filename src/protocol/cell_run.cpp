@@ -306,7 +306,7 @@ private:
     void print_phases(double seconds) {
         const StepPhases& p = engine_->phase_times();
         const double us = 1e6 / static_cast<double>(std::max<std::int64_t>(p.steps, 1));
-        const double rest = seconds - (p.drift + p.drive + p.neighbours + p.contacts + p.kick);
+        const double rest = seconds - p.total();
         status_.clear();
         fmt::print("cycle {} per step ({} threads): drift {:.1f} us, wall drive {:.1f} us, list builds {:.1f} us, "
                    "contacts {:.1f} us, kick {:.1f} us, the rest {:.1f} us\n",

@@ -102,7 +102,7 @@ TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threa
         const StepPhases& p = e.phase_times();
         CHECK(p.steps == (threads == 3 ? 400 : 0));
         for (const double part : {p.drift, p.drive, p.neighbours, p.contacts, p.kick}) CHECK(part >= 0.0);
-        CHECK(p.drift + p.drive + p.neighbours + p.contacts + p.kick <= wall);
+        CHECK(p.total() <= wall);
         if (threads == 3) CHECK(p.contacts > 0.0);
         if (threads == 1) {
             x1 = e.grains().x;

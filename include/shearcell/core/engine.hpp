@@ -108,6 +108,17 @@ struct StepPhases {
     double contacts = 0.0;    // s: contact forces, flat walls and the drive's backstops
     double kick = 0.0;        // s: velocities and accelerations
     std::int64_t steps = 0;
+
+    [[nodiscard]] double total() const { return drift + drive + neighbours + contacts + kick; }
+    StepPhases& operator+=(const StepPhases& o) {
+        drift += o.drift;
+        drive += o.drive;
+        neighbours += o.neighbours;
+        contacts += o.contacts;
+        kick += o.kick;
+        steps += o.steps;
+        return *this;
+    }
 };
 
 class Engine {

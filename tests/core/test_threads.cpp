@@ -1,6 +1,8 @@
 // The chunked contact-force pass (contact/pair_loop.hpp) gives the row-by-row
-// loop's result to the bit, for any thread count and either vector width: the forces are gathered per
-// grain in the serial loop's order, the energy is summed over rows in order.
+// loop's result to the bit, for any thread count and either vector width: each
+// grain's forces are added in the serial loop's order (a thread after the
+// grain's first keeps its part for later), the energy is summed over chunks of
+// rows in order.
 // A box run then repeats to the bit with 1, 2 and 3 threads (the cell run's
 // test is in tests/protocol/test_checkpoint.cpp).
 #include "shearcell/contact/hertz.hpp"
@@ -14,6 +16,10 @@
 
 #include <chrono>
 #include <cstring>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 using namespace shearcell;
 using namespace shearcell::test;
@@ -63,6 +69,26 @@ void check_pass_against_row_loop(const Law& law, Scene& s, const VerletList& nl)
         (void)compute_contacts(law, nl, s.grains.x, f1);
     }
     enable_wide_pass(avx);
+#ifdef _OPENMP
+    // Called inside another parallel region (no nesting: a team of one), the
+    // pass asked for 3 threads does the three shares on the one it gets.
+    {
+        const ContactStats ref = compute_contacts(law, nl, s.grains.x, f1);
+        ContactBuffers buf;
+        Eigen::Matrix3Xd ft;
+        ContactStats st;
+        omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+        {
+#pragma omp single
+            st = compute_contacts(law, nl, s.grains.x, ft, buf, 3);
+        }
+        CHECK(buf.threads == 3);
+        CHECK(same_bits(f1, ft));
+        CHECK(same_bits(ref.energy, st.energy));
+        CHECK(same_bits(ref.max_overlap, st.max_overlap));
+    }
+#endif
 }
 
 TEST_CASE("threads: the chunked force pass equals the row-by-row loop to the bit", "[threads][contact]") {

@@ -14,6 +14,10 @@
 #include <utility>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace shearcell {
 
 // What the per-step force loop reports (energy for the ledger, the largest
@@ -31,6 +35,10 @@ struct ContactStats {
 };
 
 namespace detail {
+// The rows of one chunk of the pass (PairScratch below): the energy is summed
+// over a chunk's rows, then over the chunks, in every variant of the pass.
+inline constexpr std::size_t chunk_rows = 64;
+
 // One listed pair: the law, Newton's third law, and the statistics. Separate so
 // the two loops below (inside the box / across a face) share it.
 struct PairAccumulator {
@@ -70,7 +78,9 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl,
     const auto n = static_cast<std::size_t>(x.cols());
 
     detail::PairAccumulator acc;
-    double energy = 0.0;  // summed row by row, as the threaded pass below does
+    // The energy is summed row by row within chunks of rows, then over the
+    // chunks, as the chunked pass below does.
+    double energy = 0.0, chunk_energy = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
         acc.fxi = acc.fyi = acc.fzi = 0.0;
@@ -88,7 +98,11 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl,
         fp[3 * i] += acc.fxi;
         fp[3 * i + 1] += acc.fyi;
         fp[3 * i + 2] += acc.fzi;
-        energy += acc.energy;
+        chunk_energy += acc.energy;
+        if ((i + 1) % detail::chunk_rows == 0 || i + 1 == n) {
+            energy += chunk_energy;
+            chunk_energy = 0.0;
+        }
     }
     ContactStats st;
     st.energy = energy;
@@ -100,7 +114,7 @@ namespace detail {
 // One chunk of rows' pairs, pair k of the chunk at k - k0: first the
 // separations, then what the law gives. Small enough to stay in the L1 cache.
 struct PairScratch {
-    static constexpr std::size_t rows = 64;  // rows per chunk: about 300 pairs, 19 KB of scratch
+    static constexpr std::size_t rows = chunk_rows;  // about 300 pairs, 19 KB of scratch
     std::int64_t k0 = 0;
     std::vector<double> dx, dy, dz, fx, fy, fz, energy, overlap;
 
@@ -175,169 +189,205 @@ inline PairScratch& thread_scratch() {
 }
 }  // namespace detail
 
-// The buffers of the pass for more than one thread (rebuilt with the list):
-// the law's results per pair in list order, each grain's pairs as the partner
-// (grain g's entries contiguous, in ascending pair order), and each row's sums.
-struct ContactBuffers {
-    std::vector<double> pair_fx, pair_fy, pair_fz, pair_energy, pair_overlap;  // per listed pair, in list order
-    std::vector<std::int64_t> partner_pairs;  // grain g's pairs as the partner, from partner_begin[g], ascending
-    std::vector<double> row_force;            // 3 per grain: the sum over its own row
-    std::vector<double> row_energy, row_overlap;
-    std::vector<std::int64_t> pair_slot;      // pair k -> its entry in partner_pairs
-    std::vector<std::int64_t> partner_begin;  // n + 1: grain g's entries as the partner
-    std::vector<std::int64_t> partner_split;  // n: the first of them in a row after g's own
-    std::int64_t build = -1;                  // the list build the index belongs to
+namespace detail {
+// A grain's contribution kept for later (ContactBuffers below).
+struct Kept {
+    std::size_t grain;
+    double fx, fy, fz;
+};
 
-    void index(const VerletList& nl, std::size_t n) {
+// One chunk of rows [r0, r1) the row loop's way: the law into the scratch,
+// then each pair's force added to its row's sum and taken from its partner in
+// pair order, and the row's sum added to the row's grain at the row's end.
+// With Split, a grain whose first contribution is not this thread's
+// (owner[g] != thread) gets its contributions appended to `later` instead, to
+// be added after the earlier threads are done, in this order. Returns the
+// chunk's energy, its rows' sums added in order.
+template <bool Split, class Law>
+double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, double* fp, std::size_t r0, std::size_t r1,
+                     double& max_overlap, const std::uint16_t* owner, std::uint16_t thread, Kept*& later) {
+    PairScratch& s = thread_scratch();
+    s.evaluate(law, nl, xp, r0, r1);
+    const std::uint32_t* nb = nl.neighbors();
+    const double *const sx = s.fx.data(), *const sy = s.fy.data(), *const sz = s.fz.data();
+    const double *const su = s.energy.data(), *const sv = s.overlap.data();
+    const std::int64_t k0 = s.k0;
+    double mo = max_overlap, energy = 0.0;
+    for (std::size_t i = r0; i < r1; ++i) {
+        double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0;
+        for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::size_t j = nb[k], q = static_cast<std::size_t>(k - k0);
+            fxi += sx[q];
+            fyi += sy[q];
+            fzi += sz[q];
+            // a - b is a + (-b) to the bit, so a contribution kept for later is its negation.
+            if (!Split || owner[j] == thread) {
+                fp[3 * j] -= sx[q];
+                fp[3 * j + 1] -= sy[q];
+                fp[3 * j + 2] -= sz[q];
+            } else {
+                *later++ = {j, -sx[q], -sy[q], -sz[q]};
+            }
+            e += su[q];
+            mo = mo > sv[q] ? mo : sv[q];
+        }
+        if (!Split || owner[i] == thread) {
+            fp[3 * i] += fxi;
+            fp[3 * i + 1] += fyi;
+            fp[3 * i + 2] += fzi;
+        } else {
+            *later++ = {i, fxi, fyi, fzi};
+        }
+        energy += e;
+    }
+    max_overlap = mo;
+    return energy;
+}
+}  // namespace detail
+
+// What the pass on more than one thread needs to know of the list (rebuilt
+// with the list or a new thread count). Thread t takes rows [row_begin[t],
+// row_begin[t + 1]), whole chunks of PairScratch::rows, about the same number
+// of pairs each. A grain's forces are added in the row loop's order, rows
+// ascending, so the first thread whose rows touch it (its owner) adds its
+// part at once; a later thread's part is kept, in order, and added after.
+// Grains are ordered by cell, so those are the grains near the seams between
+// threads' rows: a few per cent.
+struct ContactBuffers {
+    std::vector<std::size_t> row_begin;     // threads + 1
+    std::vector<std::uint16_t> owner;       // per grain: the first thread whose rows touch it
+    std::vector<std::uint32_t> owned;       // grains by owner, ascending; thread t's from owned_begin[t]
+    std::vector<std::size_t> owned_begin;   // threads + 1
+    std::vector<detail::Kept> later;        // the kept contributions, thread by thread
+    std::vector<std::size_t> later_begin;   // threads + 1
+    std::vector<double> chunk_energy;       // per chunk of rows
+    std::int64_t build = -1;                // the list build the index belongs to
+    int threads = 0;
+
+    void index(const VerletList& nl, std::size_t n, int t_count) {
+        const auto nt = static_cast<std::size_t>(t_count);
         const std::uint32_t* nb = nl.neighbors();
         const auto pairs = static_cast<std::int64_t>(nl.pairs());
-        partner_begin.assign(n + 1, 0);
-        for (std::int64_t k = 0; k < pairs; ++k) ++partner_begin[nb[k] + 1];
-        for (std::size_t g = 0; g < n; ++g) partner_begin[g + 1] += partner_begin[g];
-        pair_slot.resize(static_cast<std::size_t>(pairs));
-        partner_split.assign(n, -1);
-        std::vector<std::int64_t> next(partner_begin.begin(), partner_begin.end() - 1);
-        std::size_t row = 0;
-        for (std::int64_t k = 0; k < pairs; ++k) {
-            while (k >= nl.end(row)) ++row;
-            const std::uint32_t g = nb[k];
-            // Pairs come in ascending k: the first of g's in a row after g's own starts the second part.
-            if (partner_split[g] < 0 && row > g) partner_split[g] = next[g];
-            pair_slot[static_cast<std::size_t>(k)] = next[g]++;
+        constexpr std::size_t chunk = detail::PairScratch::rows;
+        row_begin.assign(nt + 1, n);
+        row_begin[0] = 0;
+        std::size_t r = 0;
+        for (std::size_t t = 1; t < nt; ++t) {
+            const std::int64_t target = pairs * static_cast<std::int64_t>(t) / t_count;
+            while (r < n && nl.begin(r) < target) r += chunk;
+            row_begin[t] = std::min(r, n);
         }
-        for (std::size_t g = 0; g < n; ++g)
-            if (partner_split[g] < 0) partner_split[g] = partner_begin[g + 1];
-        partner_pairs.resize(static_cast<std::size_t>(pairs));
-        for (std::int64_t k = 0; k < pairs; ++k) partner_pairs[static_cast<std::size_t>(pair_slot[static_cast<std::size_t>(k)])] = k;
-        for (auto* v : {&pair_fx, &pair_fy, &pair_fz, &pair_energy, &pair_overlap}) v->resize(static_cast<std::size_t>(pairs));
-        row_force.resize(3 * n);
-        row_energy.resize(n);
-        row_overlap.resize(n);
+        owner.assign(n, static_cast<std::uint16_t>(nt));
+        later_begin.assign(nt + 1, 0);
+        for (std::size_t t = 0; t < nt; ++t) {
+            const auto th = static_cast<std::uint16_t>(t);
+            std::size_t kept = 0;
+            for (std::size_t i = row_begin[t]; i < row_begin[t + 1]; ++i) {
+                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+                    std::uint16_t& o = owner[nb[k]];
+                    if (o > th) o = th;
+                    kept += o != th;
+                }
+                if (owner[i] > th) owner[i] = th;
+                kept += owner[i] != th;
+            }
+            later_begin[t + 1] = later_begin[t] + kept;
+        }
+        owned_begin.assign(nt + 1, 0);
+        for (std::size_t g = 0; g < n; ++g) ++owned_begin[owner[g] + 1];
+        for (std::size_t t = 0; t < nt; ++t) owned_begin[t + 1] += owned_begin[t];
+        owned.resize(n);
+        std::vector<std::size_t> next(owned_begin.begin(), owned_begin.end() - 1);
+        for (std::size_t g = 0; g < n; ++g) owned[next[owner[g]]++] = static_cast<std::uint32_t>(g);
+        later.resize(later_begin[nt]);
+        chunk_energy.resize((n + chunk - 1) / chunk);
         build = nl.builds();
+        threads = t_count;
     }
 };
 
 // compute_contacts with the same result to the bit as the row-by-row loop
 // above, on `threads` threads. Every count evaluates the law in chunks of rows
-// (PairScratch: one flat loop, on vector registers). One thread adds each
-// chunk's forces in the row loop's order at once. More threads take the
-// chunks in parallel, the law's results into per-pair arrays of the whole
-// list and each row's sums; then each grain gathers its forces in the order
-// the serial loop adds them (the partners' rows before its own, its own row's
-// sum, the rows after), and the energy is summed over rows in order.
-// (Before 2026-12-18 the threaded pass evaluated the law pair by pair inline,
-// scalar, into a buffer by partner: 2-6 % slower on two threads in the L = 13
-// cell and in bench; notes/performance.md.) Needs OpenMP for more than one
-// thread; without it this runs on one.
+// (PairScratch: one flat loop, on vector registers) and adds each chunk's
+// forces in the row loop's order at once (detail::scatter_chunk). More threads
+// take contiguous runs of chunks; a grain's contributions from a thread after
+// its owner (ContactBuffers) are kept and added once the threads are done, and
+// the energy is summed over each chunk's rows, then over the chunks.
+// (Before 2026-12-18 the threads wrote every pair's force to arrays of the
+// whole list, each grain gathered its own through an index, and the energy
+// was summed over rows: two threads' contact pass was 1.35 times as fast as
+// one thread's at N = 5000, now 1.46; notes/performance.md.) Needs OpenMP for
+// more than one thread; without it this runs on one.
 template <ContactLaw Law>
 ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
                               Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
     const Law lw = law;
-    threads = std::max(threads, 1);
-    const auto n = static_cast<std::int64_t>(x.cols());
+    const auto n = static_cast<std::size_t>(x.cols());
+    constexpr std::size_t chunk = detail::PairScratch::rows;
+    threads = std::clamp(threads, 1, static_cast<int>(std::max<std::size_t>((n + chunk - 1) / chunk, 1)));
+    const double* xp = x.data();
+    ContactStats st;
     if (threads == 1) {
         f.setZero(3, x.cols());
-        const double* xp = x.data();
         double* fp = f.data();
-        const std::uint32_t* nb = nl.neighbors();
-        detail::PairScratch& s = detail::thread_scratch();
-        double energy = 0.0, max_overlap = 0.0;
-        const auto rows = static_cast<std::size_t>(n);
-        for (std::size_t r0 = 0; r0 < rows; r0 += detail::PairScratch::rows) {
-            const std::size_t r1 = std::min(r0 + detail::PairScratch::rows, rows);
-            s.evaluate(lw, nl, xp, r0, r1);
-            for (std::size_t i = r0; i < r1; ++i) {
-                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0;
-                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
-                    const std::size_t j = nb[k], q = static_cast<std::size_t>(k - s.k0);
-                    fxi += s.fx[q];
-                    fyi += s.fy[q];
-                    fzi += s.fz[q];
-                    fp[3 * j] -= s.fx[q];
-                    fp[3 * j + 1] -= s.fy[q];
-                    fp[3 * j + 2] -= s.fz[q];
-                    e += s.energy[q];
-                    max_overlap = max_overlap > s.overlap[q] ? max_overlap : s.overlap[q];
-                }
-                fp[3 * i] += fxi;
-                fp[3 * i + 1] += fyi;
-                fp[3 * i + 2] += fzi;
-                energy += e;
-            }
-        }
-        ContactStats st;
-        st.energy = energy;
-        st.max_overlap = max_overlap;
+        detail::Kept* none = nullptr;
+        for (std::size_t r0 = 0; r0 < n; r0 += chunk)
+            st.energy += detail::scatter_chunk<false>(lw, nl, xp, fp, r0, std::min(r0 + chunk, n), st.max_overlap,
+                                                      nullptr, 0, none);
         return st;
     }
-    if (buf.build != nl.builds() || buf.row_energy.size() != static_cast<std::size_t>(n) ||
-        buf.pair_fx.size() != nl.pairs())
-        buf.index(nl, static_cast<std::size_t>(n));
+    if (buf.build != nl.builds() || buf.threads != threads || buf.owner.size() != n) buf.index(nl, n, threads);
     f.resize(3, x.cols());
     double* fp = f.data();
-    double* rf = buf.row_force.data();
-    const auto chunks = static_cast<std::int64_t>((static_cast<std::size_t>(n) + detail::PairScratch::rows - 1) /
-                                                  detail::PairScratch::rows);
+    struct alignas(64) Part {
+        double energy = 0.0, max_overlap = 0.0;
+    };
+    std::vector<Part> part(static_cast<std::size_t>(threads));
 #pragma omp parallel num_threads(threads)
     {
-        detail::PairScratch& s = detail::thread_scratch();
-        double *const px = buf.pair_fx.data(), *const py = buf.pair_fy.data(), *const pz = buf.pair_fz.data();
-        double *const pu = buf.pair_energy.data(), *const pv = buf.pair_overlap.data();
-        // The chunks of rows in parallel: the law into the per-pair arrays, then
-        // each row's sums in the row loop's order.
-#pragma omp for schedule(static)
-        for (std::int64_t c = 0; c < chunks; ++c) {
-            const auto r0 = static_cast<std::size_t>(c) * detail::PairScratch::rows;
-            const std::size_t r1 = std::min(r0 + detail::PairScratch::rows, static_cast<std::size_t>(n));
-            const std::int64_t k0 = nl.begin(r0);
-            s.evaluate_into(lw, nl, x.data(), r0, r1, px + k0, py + k0, pz + k0, pu + k0, pv + k0);
-            for (std::size_t i = r0; i < r1; ++i) {
-                double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0, mo = 0.0;
-                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
-                    fxi += px[k];
-                    fyi += py[k];
-                    fzi += pz[k];
-                    e += pu[k];
-                    mo = mo > pv[k] ? mo : pv[k];
-                }
-                rf[3 * i] = fxi;
-                rf[3 * i + 1] = fyi;
-                rf[3 * i + 2] = fzi;
-                buf.row_energy[i] = e;
-                buf.row_overlap[i] = mo;
+#ifdef _OPENMP
+        const auto t = static_cast<std::size_t>(omp_get_thread_num()), team = static_cast<std::size_t>(omp_get_num_threads());
+#else
+        const std::size_t t = 0, team = 1;
+#endif
+        // Each share of the work in turn, should the team be smaller than asked
+        // (inside another parallel region, say): the result is the same.
+        for (std::size_t w = t; w < static_cast<std::size_t>(threads); w += team) {
+            for (std::size_t k = buf.owned_begin[w]; k < buf.owned_begin[w + 1]; ++k) {
+                double* fg = fp + 3 * static_cast<std::size_t>(buf.owned[k]);
+                fg[0] = fg[1] = fg[2] = 0.0;
+            }
+            double max_overlap = 0.0;
+            detail::Kept* later = buf.later.data() + buf.later_begin[w];
+            const std::size_t r_end = buf.row_begin[w + 1];
+            for (std::size_t r0 = buf.row_begin[w]; r0 < r_end; r0 += chunk) {
+                const std::size_t r1 = std::min(r0 + chunk, r_end);
+                buf.chunk_energy[r0 / chunk] =
+                    w == 0 ? detail::scatter_chunk<false>(lw, nl, xp, fp, r0, r1, max_overlap, nullptr, 0, later)
+                           : detail::scatter_chunk<true>(lw, nl, xp, fp, r0, r1, max_overlap, buf.owner.data(),
+                                                         static_cast<std::uint16_t>(w), later);
+            }
+            part[w].max_overlap = max_overlap;
+        }
+#pragma omp barrier
+        // The chunks' energies are a few cache lines; the per-row sums were
+        // 8 bytes a row to move between cores, 26 us a step at N = 5000.
+        if (t == 0)
+            for (const double e : buf.chunk_energy) part[0].energy += e;
+        if (t + 1 == team) {
+            // The kept contributions, thread after thread, each in its order.
+            const std::size_t kept = buf.later_begin[static_cast<std::size_t>(threads)];
+            for (std::size_t k = 0; k < kept; ++k) {
+                const detail::Kept& c = buf.later[k];
+                double* fg = fp + 3 * c.grain;
+                fg[0] += c.fx;
+                fg[1] += c.fy;
+                fg[2] += c.fz;
             }
         }
-        // Each grain gathers its forces in the order the serial loop adds them.
-        const std::int64_t* pp = buf.partner_pairs.data();
-#pragma omp for schedule(static)
-        for (std::int64_t g = 0; g < n; ++g) {
-            const auto ug = static_cast<std::size_t>(g);
-            double fx = 0.0, fy = 0.0, fz = 0.0;
-            for (std::int64_t p = buf.partner_begin[ug]; p < buf.partner_split[ug]; ++p) {
-                const std::int64_t k = pp[p];
-                fx -= px[k];
-                fy -= py[k];
-                fz -= pz[k];
-            }
-            fx += rf[3 * g];
-            fy += rf[3 * g + 1];
-            fz += rf[3 * g + 2];
-            for (std::int64_t p = buf.partner_split[ug]; p < buf.partner_begin[ug + 1]; ++p) {
-                const std::int64_t k = pp[p];
-                fx -= px[k];
-                fy -= py[k];
-                fz -= pz[k];
-            }
-            fp[3 * g] = fx;
-            fp[3 * g + 1] = fy;
-            fp[3 * g + 2] = fz;
-        }
     }
-    ContactStats st;
-    for (std::int64_t i = 0; i < n; ++i) {
-        st.energy += buf.row_energy[static_cast<std::size_t>(i)];
-        st.max_overlap = std::max(st.max_overlap, buf.row_overlap[static_cast<std::size_t>(i)]);
-    }
+    st.energy = part[0].energy;
+    for (const Part& p : part) st.max_overlap = std::max(st.max_overlap, p.max_overlap);
     return st;
 }
 

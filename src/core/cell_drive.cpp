@@ -65,15 +65,16 @@ double CellDrive::fluid_shear_rate(double t) const {
     return kin_.affine_shear_rate(CellState{theta(t), theta_dot(t), 0.0, 0.0});
 }
 
-DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
-    return backstop_forces(state(t), g, f, true);
+DriveForces CellDrive::add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f, const VerletList* nl) {
+    return backstop_forces(state(t), g, f, true, nl);
 }
 
 DriveForces CellDrive::add_forces_at(double t, const DriveDofs& q, const Grains& g, Eigen::Matrix3Xd& f) {
     return backstop_forces(state_at(t, q), g, f, false);
 }
 
-DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record) {
+DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record,
+                                       const VerletList* nl) {
     if (!backstops_) return {};
     if (record && touched_.size() != wall_.size()) touched_.assign(wall_.size(), 0);
     const CellGeometry& geo = kin_.geometry();
@@ -89,25 +90,37 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
     auto rotating = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& h) {
         return Eigen::Vector3d(q.theta_dot * (x.y() - h.y()), -q.theta_dot * (x.x() - h.x()), 0.0);
     };
-    // Each grain's pushes touch only its own force and flag: in blocks on the
-    // drive's threads, the sums in block order (core/threads.hpp).
+    const double hlx = hl.x(), hly = hl.y(), hrx = hr.x(), hry = hr.y(), t = geo.t, lx = geo.lx();
+    const Role* role = g.role.data();
+    const double* xp = g.x.data();
+    // Free grain k's distance from the nearest face, in scalars.
+    auto nearest = [&](std::size_t k) {
+        const double px = xp[3 * k], py = xp[3 * k + 1];
+        return std::min(std::min(std::min(py - y_bottom, y_top - py), std::min(px, lx - px)),
+                        std::min(c * (px - hlx) - sn * (py - hly) + t, t - (c * (px - hrx) - sn * (py - hry))));
+    };
+    // Almost every grain is farther than d/2 from every face. The cull tests
+    // that with a margin far above rounding, so a culled grain is one the
+    // pushes below would all have skipped.
+    const double reach = half_d + 1e-9 * d;
+    if (nl != nullptr) {
+        // How far a face may have come since near_ was collected: the bottom
+        // along y, a sidewall by |d theta| times the distance from its hinge.
+        const double lever = std::hypot(lx, y_top) + 2.0 * d;
+        const double face_budget = 0.1 * d;
+        const bool stale = near_.build != nl->builds() || near_.count != g.size() || near_.epoch != epoch_ ||
+                           std::abs(y_bottom - near_.y_bottom) + std::abs(q.theta - near_.theta) * lever >= face_budget;
+        if (stale) {
+            near_.grains.clear();
+            const double keep = reach + nl->skin() + face_budget;
+            for (std::size_t k = 0; k < g.size(); ++k)
+                if (role[k] == Role::free && !(nearest(k) > keep)) near_.grains.push_back(k);
+            near_ = {std::move(near_.grains), nl->builds(), g.size(), epoch_, y_bottom, q.theta};
+        }
+    }
     return with_law(law_, [&](const auto& law) {
-      // Almost every grain is farther than d/2 from every face. The cull tests
-      // that in scalars with a margin far above rounding, so a culled grain is
-      // one the pushes below would all have skipped.
-      const double hlx = hl.x(), hly = hl.y(), hrx = hr.x(), hry = hr.y(), t = geo.t, lx = geo.lx();
-      const double reach = half_d + 1e-9 * d;
-      const Role* role = g.role.data();
-      const double* xp = g.x.data();
-      return blocked<DriveForces>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
-        DriveForces out;
-        for (auto i = static_cast<Eigen::Index>(lo); i < static_cast<Eigen::Index>(hi); ++i) {
-            const auto k = static_cast<std::size_t>(i);
-            if (role[k] != Role::free) continue;
-            const double px = xp[3 * k], py = xp[3 * k + 1];
-            const double near = std::min(std::min(std::min(py - y_bottom, y_top - py), std::min(px, lx - px)),
-                                         std::min(c * (px - hlx) - sn * (py - hly) + t, t - (c * (px - hrx) - sn * (py - hry))));
-            if (near > reach) continue;
+      // The pushes on free grain i (within reach of a face).
+      auto push_grain = [&](Eigen::Index i, DriveForces& out) {
             const Eigen::Vector3d x = g.x.col(i);
             bool touching = false;
             // Distance h in front of a face with inward normal n, the face's
@@ -149,7 +162,23 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
                 push(geo.lx() - x.x(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero(), 1.0 - w, -dw_dy);
             }
             if (touching && record) touched_[static_cast<std::size_t>(g.id[static_cast<std::size_t>(i)])] = 1;
-        }
+      };
+      // Each grain's pushes touch only its own force and flag: in blocks (core/
+      // threads.hpp), the sums in block order, so near_'s few grains on one
+      // thread give the bits of every grain on the drive's threads.
+      if (nl != nullptr) {
+          const std::vector<std::size_t>& near = near_.grains;
+          return blocked<DriveForces>(g.size(), 1, [&](std::size_t lo, std::size_t hi) {
+              DriveForces out;
+              for (auto it = std::lower_bound(near.begin(), near.end(), lo); it != near.end() && *it < hi; ++it)
+                  if (!(nearest(*it) > reach)) push_grain(static_cast<Eigen::Index>(*it), out);
+              return out;
+          });
+      }
+      return blocked<DriveForces>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
+        DriveForces out;
+        for (std::size_t k = lo; k < hi; ++k)
+            if (role[k] == Role::free && !(nearest(k) > reach)) push_grain(static_cast<Eigen::Index>(k), out);
         return out;
       });
     });

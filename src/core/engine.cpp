@@ -207,7 +207,9 @@ void Engine::update_contacts() {
         contacts_.max_overlap = std::max(contacts_.max_overlap, ps.max_overlap);
     }
     if (drive_) {
-        const DriveForces df = drive_->add_forces(time(), scene_.grains, scene_.grains.f);
+        // The implicit integrator keeps its list by its own test, so it passes none.
+        const DriveForces df = drive_->add_forces(time(), scene_.grains, scene_.grains.f,
+                                                  settings_.method == IntegratorMethod::cvode_bdf ? nullptr : &nl_);
         contacts_.energy += df.energy;
         drive_power_ = df.power;
         peak_overlap_ = std::max(peak_overlap_, df.max_overlap);

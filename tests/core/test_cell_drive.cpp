@@ -10,6 +10,8 @@
 #include "shearcell/core/error.hpp"
 
 #include <catch2/catch.hpp>
+
+#include <cstring>
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -306,10 +308,23 @@ TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, 
     for (const int refine : {4, 8}) {
         Engine engine = engine_for(true, refine, drive);
         double w = 0.0;
+        int pushed = 0, differ = 0;
         for (int s = 0; s < 600 * refine; ++s) {
             REQUIRE_NOTHROW(engine.step());
             w = std::max(w, std::abs(engine.ledger().residual()));
+            // The step tries only the grains the drive keeps near its planes
+            // (given the list); every grain gives the same bits.
+            const Grains& g = engine.grains();
+            Eigen::Matrix3Xd all = Eigen::Matrix3Xd::Zero(3, g.cols()), near = all;
+            const DriveForces a = drive->add_forces(engine.time(), g, all, nullptr);
+            const DriveForces b = drive->add_forces(engine.time(), g, near, &engine.neighbors());
+            pushed += a.energy > 0.0;
+            differ += std::memcmp(all.data(), near.data(), sizeof(double) * static_cast<std::size_t>(all.size())) != 0 ||
+                      std::memcmp(&a.energy, &b.energy, sizeof a.energy) != 0 ||
+                      std::memcmp(&a.power, &b.power, sizeof a.power) != 0 || a.grain != b.grain;
         }
+        CHECK(pushed > 50 * refine);
+        CHECK(differ == 0);
         worst.push_back(w);
         const CellState qe = drive->state(engine.time());
         std::size_t outside = 0;
@@ -329,6 +344,48 @@ TEST_CASE("backstop planes move with their walls, stop grains that pass a hole, 
     const double order = std::log2(worst[0] / worst[1]);
     CHECK(order > 1.7);
     CHECK(order < 2.3);
+}
+
+// Given the list, the backstops try only the free grains the drive keeps near
+// them (CellDrive::NearBackstops): within reach + skin + 0.1 d of a face when
+// collected, collected again at each list build and once a face has moved
+// 0.1 d. A grain at rest 0.25 d beyond that, in the hole of a missing
+// sidewall, is reached by the plane as the sidewall tilts towards it: it is
+// pushed, and at every angle the forces are those of trying every grain, to the bit.
+TEST_CASE("the backstops keep the grains near them, and a tilting sidewall reaches one it was far from",
+          "[engine][cell][backstop]") {
+    Material mat;
+    const double d = mat.diameter;
+    const CellScene c = lattice_cell(mat);
+    const CutCell holed = without_wall(c.cut, WallId::left);
+    const CellKinematics kin = CellKinematics::from_cut(c.geo, holed.wall, holed.grains.x);
+    const Eigen::Vector3d h = kin.hinge(WallId::left);
+    const double lever = 0.6 * h.y(), skin = 0.1 * d;  // the grain's depth below the hinge
+    REQUIRE(h.y() - lever > 1.5 * d);                 // clear of the bottom plane at y = 0
+    Grains g = holed.grains;
+    std::size_t k = 0;
+    while (g.role[k] != Role::free) ++k;
+    const std::int64_t probe = g.id[k];
+    g.x.col(static_cast<Eigen::Index>(k)) =
+        Eigen::Vector3d(h.x() - c.geo.t + 0.5 * d + skin + 0.1 * d + 0.25 * d, h.y() - lever, 0.5 * c.geo.lz());
+    const double amplitude = std::asin(0.7 * d / lever), period = 1.0;
+    CellDrive drive(holed, kin, ShearDrive{amplitude, 2.0 * std::numbers::pi / period},
+                    LinearSpring{mat.stiffness, d});
+    drive.set_backstops(true);
+    VerletList nl(d, skin);
+    nl.build(g, c.geo.box());
+    int pushed = 0, differ = 0;
+    for (int s = 0; s <= 400; ++s) {
+        const double t = period * s / 400.0;
+        Eigen::Matrix3Xd all = Eigen::Matrix3Xd::Zero(3, g.cols()), near = all;
+        const DriveForces a = drive.add_forces(t, g, all, nullptr);
+        const DriveForces b = drive.add_forces(t, g, near, &nl);
+        pushed += a.grain == probe;
+        differ += std::memcmp(all.data(), near.data(), sizeof(double) * static_cast<std::size_t>(all.size())) != 0 ||
+                  std::memcmp(&a.energy, &b.energy, sizeof a.energy) != 0 || a.grain != b.grain;
+    }
+    CHECK(pushed > 20);  // 111 of the 401 angles, those around theta = -A
+    CHECK(differ == 0);
 }
 
 // The affine fluid of a cell follows its walls (CellDrive::fluid_shear_rate):

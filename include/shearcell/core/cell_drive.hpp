@@ -107,7 +107,7 @@ public:
     // The bottom's grains carry the load law's Q; the fixed corners' sidewall
     // grains move with s but do not (Drive::loads).
     [[nodiscard]] bool loads(std::int64_t id) const override;
-    DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) override;
+    DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f, const VerletList* nl) override;
     // The affine fluid follows the sidewalls: gamma_dot = theta_dot / cos^2 theta
     // (CellKinematics::affine_shear_rate), at rest at the hinge height.
     [[nodiscard]] double fluid_shear_rate(double t) const override;
@@ -158,8 +158,22 @@ private:
         Eigen::Vector3d shift;      // m: separation = r_bottom - x_free - shift
     };
     class Load;
-    // The backstop planes' forces in wall state q; `record` marks the touched grains.
-    DriveForces backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record);
+    // The backstop planes' forces in wall state q; `record` marks the touched
+    // grains. With `nl` (add_forces), only the grains of near_ are tried.
+    DriveForces backstop_forces(const CellState& q, const Grains& g, Eigen::Matrix3Xd& f, bool record,
+                                const VerletList* nl = nullptr);
+    // The free grains that may come within reach of a backstop before the list's
+    // next build: those within reach + skin + face_budget of one at the pose
+    // they were collected at. A grain outside moves at most skin since (skin / 2
+    // then and now), and a face at most face_budget, or they are collected anew.
+    struct NearBackstops {
+        std::vector<std::size_t> grains;  // indices, ascending
+        std::int64_t build = -1;          // the list build they belong to
+        std::size_t count = 0;            // g.size() then
+        std::uint64_t epoch = 0;
+        double y_bottom = 0.0, theta = 0.0;  // m, rad: the pose then
+    };
+    NearBackstops near_;
     // The walls at t with the bottom at q (the implicit integrator's trial state).
     [[nodiscard]] CellState state_at(double t, const DriveDofs& q) const;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);

@@ -86,9 +86,12 @@ public:
 
     // Adds to f (N) the forces that walls of the drive other than its grains
     // (the shear cell's backstop planes) exert on the free grains at the step
-    // end t (s), after the pair loop. The default has none.
-    virtual DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f) {
-        (void)t, (void)g, (void)f;
+    // end t (s), after the pair loop. The default has none. `nl`, when given,
+    // is the Verlet list the step has just checked: every grain is within
+    // skin / 2 of where it stood at its last build (Engine::step), so a drive
+    // may keep the grains near its walls from one build to the next.
+    virtual DriveForces add_forces(double t, const Grains& g, Eigen::Matrix3Xd& f, const VerletList* nl) {
+        (void)t, (void)g, (void)f, (void)nl;
         return {};
     }
 

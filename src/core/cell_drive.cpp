@@ -166,15 +166,10 @@ DriveForces CellDrive::backstop_forces(const CellState& q, const Grains& g, Eige
       // Each grain's pushes touch only its own force and flag: in blocks (core/
       // threads.hpp), the sums in block order, so near_'s few grains on one
       // thread give the bits of every grain on the drive's threads.
-      if (nl != nullptr) {
-          const std::vector<std::size_t>& near = near_.grains;
-          return blocked<DriveForces>(g.size(), 1, [&](std::size_t lo, std::size_t hi) {
-              DriveForces out;
-              for (auto it = std::lower_bound(near.begin(), near.end(), lo); it != near.end() && *it < hi; ++it)
-                  if (!(nearest(*it) > reach)) push_grain(static_cast<Eigen::Index>(*it), out);
-              return out;
+      if (nl != nullptr)
+          return blocked_members<DriveForces>(near_.grains, g.size(), 1, [&](std::size_t k, DriveForces& out) {
+              if (!(nearest(k) > reach)) push_grain(static_cast<Eigen::Index>(k), out);
           });
-      }
       return blocked<DriveForces>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
         DriveForces out;
         for (std::size_t k = lo; k < hi; ++k)
@@ -337,7 +332,12 @@ void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
 // the unit separation), and dr_j/ds = n, so dQ/ds = -sum n^T K n.
 class CellDrive::Load final : public LoadModel {
 public:
-    Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), g_(g), t0_(t0), dt_(dt) {}
+    Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), g_(g), t0_(t0), dt_(dt) {
+        // Each pair's free grain's move over the step, the same for every call.
+        moves_.reserve(c_.pairs_.size());
+        for (const BottomPair& p : c_.pairs_)
+            moves_.push_back(g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free));
+    }
 
     [[nodiscard]] LoadSample evaluate(double s, double tau) const override { return sample(s, tau, true); }
     // The grains' push along n alone, at tau (for output).
@@ -345,39 +345,55 @@ public:
 
 private:
     [[nodiscard]] LoadSample sample(double s, double tau, bool with_load) const {
-        const double lambda = dt_ > 0.0 ? (tau - t0_) / dt_ : 1.0;
         const double theta = c_.theta(tau);
-        const CellPose q(CellState{theta, c_.theta_dot(tau), s, 0.0});
         const Eigen::Vector3d n = sidewall_direction(theta);
-        double force = 0.0, stiffness = 0.0;
+        // CVODE asks again for a state it has just had about a third of the time.
+        if (!(last_.valid && last_.s == s && last_.tau == tau)) last_ = {true, s, tau, grains_push(s, tau, theta, n)};
+        const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
+        // The fluid at the bottom's reference point r_b = H_mid + s n, along n:
+        // gamma_dot (y_b - y_h) n_x = gamma_dot s cos(theta) sin(theta).
+        const double u_n = c_.affine_fluid_ ? c_.fluid_shear_rate(tau) * s * n.y() * n.x() : 0.0;
+        return {last_.push.force + external, -last_.push.stiffness, u_n};
+    }
+
+    struct Push {
+        double force = 0.0, stiffness = 0.0;  // N, N/m: the grains' push along n and its derivative
+    };
+    [[nodiscard]] Push grains_push(double s, double tau, double theta, const Eigen::Vector3d& n) const {
+        const double lambda = dt_ > 0.0 ? (tau - t0_) / dt_ : 1.0;
+        const CellPose q(CellState{theta, c_.theta_dot(tau), s, 0.0});
+        Push out;
         with_law(c_.law_, [&](const auto& law) {
             const double d2 = law.cutoff2();
-            for (const BottomPair& p : c_.pairs_) {
+            for (std::size_t k = 0; k < c_.pairs_.size(); ++k) {
+                const BottomPair& p = c_.pairs_[k];
                 const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
                 const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
                 // x_i(tau) between x_n = x_{n+1} - (v_n dt + a_n dt^2/2) and x_{n+1}.
-                const Eigen::Vector3d move = g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free);
-                const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * move) - p.shift;
+                const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * moves_[k]) - p.shift;
                 const double r2 = sep.squaredNorm();
                 if (r2 >= d2) continue;
                 const double r = std::sqrt(r2);
                 const Eigen::Vector3d rhat = sep / r;
                 const double rn = rhat.dot(n);
                 const PairStiffness ks = law.stiffness(r);  // F/r = -normal ratio
-                force += -(ks.normal * ks.ratio) * sep.dot(n);
-                stiffness += ks.normal * (rn * rn + ks.ratio * (1.0 - rn * rn));
+                out.force += -(ks.normal * ks.ratio) * sep.dot(n);
+                out.stiffness += ks.normal * (rn * rn + ks.ratio * (1.0 - rn * rn));
             }
         });
-        const double external = with_load ? (c_.load_.force(tau) - c_.load_.weight) * n.y() : 0.0;
-        // The fluid at the bottom's reference point r_b = H_mid + s n, along n:
-        // gamma_dot (y_b - y_h) n_x = gamma_dot s cos(theta) sin(theta).
-        const double u_n = c_.affine_fluid_ ? c_.fluid_shear_rate(tau) * s * n.y() * n.x() : 0.0;
-        return {force + external, -stiffness, u_n};
+        return out;
     }
 
     const CellDrive& c_;
     const Grains& g_;
     double t0_, dt_;
+    std::vector<Eigen::Vector3d> moves_;  // by pair, m
+    struct Last {
+        bool valid = false;
+        double s = 0.0, tau = 0.0;
+        Push push;
+    };
+    mutable Last last_;
 };
 
 void CellDrive::check_containment(const Grains& g, const CellState& q, double t) const {
@@ -406,8 +422,12 @@ void CellDrive::check_containment(const Grains& g, const CellState& q, double t)
 void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
     // dt = 0 is an engine's first placement (the drive may have served another
     // engine before): start over.
-    if (pairs_build_ != nl.builds() || dt == 0.0) {
+    if (pairs_build_ != nl.builds() || dt == 0.0 || driven_count_ != g.size()) {
         collect_bottom_pairs(g, nl);
+        driven_.clear();
+        for (std::size_t i = 0; i < g.size(); ++i)
+            if (g.role[i] == Role::driven) driven_.push_back(i);
+        driven_count_ = g.size();
         check_containment(g, state(t - dt), t - dt);  // walls as at the step start
     }
     // The wall's own clock is the step start (t - dt rounds differently).
@@ -416,16 +436,12 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
     if (advancing_ && dt > 0.0) advancing_->advance(t0, t, load);
     const CellPose q(state(t));
     bottom_force_ = load.contact_force(q.q.s, t);
-    (void)blocked<int>(g.size(), threads(), [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i) {
-            if (g.role[i] != Role::driven) continue;
-            const auto id = g.id[i];
-            const auto c = static_cast<Eigen::Index>(i);
-            const WallId w = wall_[static_cast<std::size_t>(id)];
-            g.x.col(c) = kin_.position(w, reference_.col(id), q);
-            g.v.col(c) = kin_.velocity(w, reference_.col(id), q);
-        }
-        return 0;
+    (void)blocked_members<int>(driven_, g.size(), threads(), [&](std::size_t i, int&) {
+        const auto id = g.id[i];
+        const auto c = static_cast<Eigen::Index>(i);
+        const WallId w = wall_[static_cast<std::size_t>(id)];
+        g.x.col(c) = kin_.position(w, reference_.col(id), q);
+        g.v.col(c) = kin_.velocity(w, reference_.col(id), q);
     });
 }
 

@@ -288,21 +288,30 @@ void Engine::set_gravity(double gravity) {
     last_kick_ = rates();
 }
 
+const std::vector<std::size_t>& Engine::driven() {
+    const Grains& g = scene_.grains;
+    if (driven_builds_ == nl_.builds() && driven_count_ == g.size()) return driven_;
+    driven_.clear();  // the grains were reordered
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        if (g.role[i] != Role::driven) continue;
+        if (g.id[i] < 0 || g.id[i] >= g.cols())  // a drive's scenes are cut cells
+            throw InputError(fmt::format("engine: a driven grain has id {}, outside 0..{}", g.id[i], g.cols() - 1));
+        driven_.push_back(i);
+    }
+    driven_builds_ = nl_.builds();
+    driven_count_ = g.size();
+    return driven_;
+}
+
 double Engine::place_driven() {
     Grains& g = scene_.grains;
-    if (driven_builds_ != nl_.builds()) {  // the grains were reordered
-        for (std::size_t i = 0; i < g.size(); ++i)
-            if (g.role[i] == Role::driven && (g.id[i] < 0 || g.id[i] >= g.cols()))  // a drive's scenes are cut cells
-                throw InputError(fmt::format("engine: a driven grain has id {}, outside 0..{}", g.id[i], g.cols() - 1));
-        driven_builds_ = nl_.builds();
-    }
+    const std::vector<std::size_t>& driven = this->driven();
     if (driven_before_.cols() != g.cols()) driven_before_.resize(3, g.cols());
     if (driven_move_.cols() != g.cols()) driven_move_.setZero(3, g.cols());
     // In the blocks of the step's other per-grain passes, on their threads (core/threads.hpp).
-    (void)blocked<int>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i)
-            if (g.role[i] == Role::driven) driven_before_.col(static_cast<Eigen::Index>(i)) = g.x.col(static_cast<Eigen::Index>(i));
-        return 0;
+    (void)blocked_members<int>(driven, g.size(), threads_, [&](std::size_t k, int&) {
+        const auto i = static_cast<Eigen::Index>(k);
+        driven_before_.col(i) = g.x.col(i);
     });
     drive_->place(time(), params_.dt, g, nl_);
     Eigen::Matrix3Xd& since = nl_.displacement();
@@ -314,18 +323,13 @@ double Engine::place_driven() {
             return *this;
         }
     };
-    const Sums sums = blocked<Sums>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
-        Sums out;
-        for (std::size_t k = lo; k < hi; ++k) {
-            if (g.role[k] != Role::driven) continue;
-            const auto i = static_cast<Eigen::Index>(k);
-            const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(i);
-            since.col(i) += move;
-            out.max2 = std::max(out.max2, since.col(i).squaredNorm());
-            driven_move_.col(g.id[k]) = move;
-            out.work += g.f.col(i).dot(move);  // g.f still holds F_n
-        }
-        return out;
+    const Sums sums = blocked_members<Sums>(driven, g.size(), threads_, [&](std::size_t k, Sums& out) {
+        const auto i = static_cast<Eigen::Index>(k);
+        const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(i);
+        since.col(i) += move;
+        out.max2 = std::max(out.max2, since.col(i).squaredNorm());
+        driven_move_.col(g.id[k]) = move;
+        out.work += g.f.col(i).dot(move);  // g.f still holds F_n
     });
     driven_work_left_ = sums.work;
     return sums.max2;
@@ -437,11 +441,9 @@ void Engine::step() {
         // A drive moves its grains along paths the engine does not see (the loaded
         // wall relaxes within a step), so their work is the trapezoid in space,
         // -(F_n + F_{n+1})/2 . move, not in time of -F . v.
-        const double right = blocked<double>(g.size(), threads_, [&](std::size_t lo, std::size_t hi) {
-            double sum = 0.0;
-            for (std::size_t i = lo; i < hi; ++i)
-                if (g.role[i] == Role::driven) sum += g.f.col(static_cast<Eigen::Index>(i)).dot(driven_move_.col(g.id[i]));
-            return sum;
+        // (after a list build, in the grains' new order)
+        const double right = blocked_members<double>(driven(), g.size(), threads_, [&](std::size_t i, double& sum) {
+            sum += g.f.col(static_cast<Eigen::Index>(i)).dot(driven_move_.col(g.id[i]));
         });
         ledger_.work_driven -= 0.5 * (driven_work_left_ + right);
         // The drive's planes (backstops) move along known paths: trapezoid in time.

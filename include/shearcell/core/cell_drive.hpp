@@ -196,7 +196,9 @@ private:
     CoupledWall* coupled_ = nullptr;         // wall_law_ when the implicit integrator moves it
     BottomLoad load_;
     std::vector<BottomPair> pairs_;
-    std::int64_t pairs_build_ = -1;   // the list build pairs_ belongs to
+    std::int64_t pairs_build_ = -1;   // the list build pairs_ and driven_ belong to
+    std::vector<std::size_t> driven_;  // the driven grains' indices then, ascending
+    std::size_t driven_count_ = 0;     // g.size() then
     double bottom_force_ = 0.0;
     bool backstops_ = false;
     bool affine_fluid_ = false;

@@ -262,7 +262,11 @@ private:
     LedgerIntegrals implicit_base_;      // J: the path integrals when the current one started
     std::uint64_t implicit_epoch_ = 0;   // the drive's epoch it was made for
     bool implicit_stale_ = false;        // the state changed under it between steps
-    std::int64_t driven_builds_ = -1;    // the list build whose driven ids were checked
+    // The driven grains' indices in the current order (ascending), their ids checked.
+    [[nodiscard]] const std::vector<std::size_t>& driven();
+    std::int64_t driven_builds_ = -1;    // the list build driven_ belongs to
+    std::size_t driven_count_ = 0;       // g.size() then
+    std::vector<std::size_t> driven_;    // the driven grains' indices, ascending
     bool time_phases_ = false;
     StepPhases phases_;
     Eigen::Matrix3Xd driven_before_;     // by index: the driven grains' positions before place(), m

@@ -52,6 +52,19 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
     return total;
 }
 
+// blocked() over the grains of `members` (indices below n, ascending) only:
+// each(i, sums) for each of them, block by block in grain order, so the sums
+// are those of a blocked() pass that skips the other grains.
+template <class Sums, class Fn>
+Sums blocked_members(const std::vector<std::size_t>& members, std::size_t n, int threads, Fn&& each) {
+    return blocked<Sums>(n, threads, [&](std::size_t lo, std::size_t hi) {
+        Sums out{};
+        for (auto it = std::lower_bound(members.begin(), members.end(), lo); it != members.end() && *it < hi; ++it)
+            each(*it, out);
+        return out;
+    });
+}
+
 // Seconds one blocked() pass with no work costs on `threads` threads (the
 // thread team's start and join), the median of 5 sets of `repeats`: what each
 // threaded pass of a step pays on this machine before it gains anything.

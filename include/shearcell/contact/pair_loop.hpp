@@ -5,6 +5,7 @@
 #include "shearcell/contact/contact_law.hpp"
 #include "shearcell/contact/wide_pass.hpp"
 #include "shearcell/core/box.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <Eigen/Core>
@@ -247,8 +248,8 @@ double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, dou
 
 // What the pass on more than one thread needs to know of the list (rebuilt
 // with the list or a new thread count). Thread t takes rows [row_begin[t],
-// row_begin[t + 1]), whole chunks of PairScratch::rows, about the same number
-// of pairs each. A grain's forces are added in the row loop's order, rows
+// row_begin[t + 1]): the grains of its share of the per-grain passes
+// (thread_share, core/threads.hpp), whole chunks of PairScratch::rows. A grain's forces are added in the row loop's order, rows
 // ascending, so the first thread whose rows touch it (its owner) adds its
 // part at once; a later thread's part is kept, in order, and added after.
 // Grains are ordered by cell, so those are the grains near the seams between
@@ -267,16 +268,13 @@ struct ContactBuffers {
     void index(const VerletList& nl, std::size_t n, int t_count) {
         const auto nt = static_cast<std::size_t>(t_count);
         const std::uint32_t* nb = nl.neighbors();
-        const auto pairs = static_cast<std::int64_t>(nl.pairs());
         constexpr std::size_t chunk = detail::PairScratch::rows;
+        static_assert(grain_block % chunk == 0);
+        // The rows of the grains the thread drifts and kicks (core/threads.hpp),
+        // so their positions and forces stay in its cache.
         row_begin.assign(nt + 1, n);
-        row_begin[0] = 0;
-        std::size_t r = 0;
-        for (std::size_t t = 1; t < nt; ++t) {
-            const std::int64_t target = pairs * static_cast<std::int64_t>(t) / t_count;
-            while (r < n && nl.begin(r) < target) r += chunk;
-            row_begin[t] = std::min(r, n);
-        }
+        const std::size_t blocks = (n + grain_block - 1) / grain_block;
+        for (std::size_t t = 0; t < nt; ++t) row_begin[t] = std::min(n, thread_share(t, nt, blocks).first * grain_block);
         owner.assign(n, static_cast<std::uint16_t>(nt));
         later_begin.assign(nt + 1, 0);
         for (std::size_t t = 0; t < nt; ++t) {

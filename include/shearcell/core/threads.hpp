@@ -10,6 +10,10 @@
 #include <utility>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace shearcell {
 
 [[nodiscard]] int default_threads();
@@ -20,13 +24,23 @@ void set_default_threads(int n);
 // The grains per block of a per-grain pass (blocked() below).
 inline constexpr std::size_t grain_block = 512;
 
+// The blocks [first, last) that share t of `threads` takes of `blocks`:
+// contiguous runs, the first blocks % threads shares one block longer. Every
+// threaded per-grain pass splits its grains so (blocked() below, the contact
+// pass of contact/pair_loop.hpp), so each thread finds the grains it handles in
+// its own cache.
+inline std::pair<std::size_t, std::size_t> thread_share(std::size_t t, std::size_t threads, std::size_t blocks) {
+    const std::size_t q = blocks / threads, r = blocks % threads;
+    const std::size_t first = t * q + std::min(t, r);
+    return {first, first + q + (t < r ? 1 : 0)};
+}
+
 // A per-grain pass over fixed blocks of grain_block grains, on `threads`
 // threads: block(lo, hi) handles grains [lo, hi) in grain order and returns
 // its sums; the blocks' sums are added in block order. Every thread count (one
 // included) so gives the same bits, as long as block() writes only its own
-// grains. The static schedule hands each thread about the grains whose contact
-// rows it computes (contact/pair_loop.hpp), so their data stay in its cache.
-// Sums: default-constructible with +=. Without OpenMP it runs on one thread.
+// grains. Thread t takes share t (thread_share). Sums: default-constructible
+// with +=. Without OpenMP it runs on one thread.
 template <class Sums, class Fn>
 Sums blocked(std::size_t n, int threads, Fn&& block) {
     const auto blocks = static_cast<std::int64_t>((n + grain_block - 1) / grain_block);
@@ -43,10 +57,21 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
         return total;
     }
     std::vector<Sums> part(static_cast<std::size_t>(blocks));
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::int64_t b = 0; b < blocks; ++b) {
-        const auto [lo, hi] = range(b);
-        part[static_cast<std::size_t>(b)] = block(lo, hi);
+#pragma omp parallel num_threads(threads)
+    {
+#ifdef _OPENMP
+        const auto t = static_cast<std::size_t>(omp_get_thread_num()), team = static_cast<std::size_t>(omp_get_num_threads());
+#else
+        const std::size_t t = 0, team = 1;
+#endif
+        // Each share in turn, should the team be smaller than asked.
+        for (std::size_t w = t; w < static_cast<std::size_t>(threads); w += team) {
+            const auto [first, last] = thread_share(w, static_cast<std::size_t>(threads), static_cast<std::size_t>(blocks));
+            for (std::size_t b = first; b < last; ++b) {
+                const auto [lo, hi] = range(static_cast<std::int64_t>(b));
+                part[b] = block(lo, hi);
+            }
+        }
     }
     for (const Sums& s : part) total += s;
     return total;

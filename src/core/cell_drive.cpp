@@ -419,7 +419,15 @@ void CellDrive::check_containment(const Grains& g, const CellState& q, double t)
     throw ContainmentError(what, t, std::move(out));
 }
 
-void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
+void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) { place_into(t, dt, g, nl, nullptr); }
+
+void CellDrive::place_recording(double t, double dt, Grains& g, const VerletList& nl,
+                                const std::vector<std::size_t>& driven, Eigen::Matrix3Xd& before) {
+    (void)driven;  // the same grains as driven_, found at the same list build
+    place_into(t, dt, g, nl, &before);
+}
+
+void CellDrive::place_into(double t, double dt, Grains& g, const VerletList& nl, Eigen::Matrix3Xd* before) {
     // dt = 0 is an engine's first placement (the drive may have served another
     // engine before): start over.
     if (pairs_build_ != nl.builds() || dt == 0.0 || driven_count_ != g.size()) {
@@ -440,6 +448,7 @@ void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) {
         const auto id = g.id[i];
         const auto c = static_cast<Eigen::Index>(i);
         const WallId w = wall_[static_cast<std::size_t>(id)];
+        if (before != nullptr) before->col(c) = g.x.col(c);
         g.x.col(c) = kin_.position(w, reference_.col(id), q);
         g.v.col(c) = kin_.velocity(w, reference_.col(id), q);
     });

@@ -309,11 +309,7 @@ double Engine::place_driven() {
     if (driven_before_.cols() != g.cols()) driven_before_.resize(3, g.cols());
     if (driven_move_.cols() != g.cols()) driven_move_.setZero(3, g.cols());
     // In the blocks of the step's other per-grain passes, on their threads (core/threads.hpp).
-    (void)blocked_members<int>(driven, g.size(), threads_, [&](std::size_t k, int&) {
-        const auto i = static_cast<Eigen::Index>(k);
-        driven_before_.col(i) = g.x.col(i);
-    });
-    drive_->place(time(), params_.dt, g, nl_);
+    drive_->place_recording(time(), params_.dt, g, nl_, driven, driven_before_);
     Eigen::Matrix3Xd& since = nl_.displacement();
     struct Sums {
         double max2 = 0.0, work = 0.0;

@@ -95,6 +95,9 @@ public:
     void reinit_wall(double t);
 
     void place(double t, double dt, Grains& g, const VerletList& nl) override;
+    // The old positions are read in the placing pass.
+    void place_recording(double t, double dt, Grains& g, const VerletList& nl, const std::vector<std::size_t>& driven,
+                         Eigen::Matrix3Xd& before) override;
     // "free", "left sidewall", "right sidewall", "bottom wall", "top wall".
     [[nodiscard]] std::string grain_label(std::int64_t id, Role role) const override;
 
@@ -174,6 +177,8 @@ private:
         double y_bottom = 0.0, theta = 0.0;  // m, rad: the pose then
     };
     NearBackstops near_;
+    // place() with the old positions of the driven grains into `before` when given.
+    void place_into(double t, double dt, Grains& g, const VerletList& nl, Eigen::Matrix3Xd* before);
     // The walls at t with the bottom at q (the implicit integrator's trial state).
     [[nodiscard]] CellState state_at(double t, const DriveDofs& q) const;
     void collect_bottom_pairs(const Grains& g, const VerletList& nl);

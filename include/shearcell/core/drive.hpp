@@ -6,12 +6,14 @@
 // velocities feed the energy ledger (work of the driven grains). One virtual
 // call per step; nothing per grain is virtual.
 #include "shearcell/core/grains.hpp"
+#include "shearcell/core/threads.hpp"
 #include "shearcell/neighbor/verlet_list.hpp"
 
 #include <array>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace shearcell {
 
@@ -68,6 +70,17 @@ public:
     // start, before the first list build, when `nl` is empty). `nl` is the
     // current Verlet list: a drive with a load law finds the wall's contacts in it.
     virtual void place(double t, double dt, Grains& g, const VerletList& nl) = 0;
+    // place(), and the positions the grains of `driven` (the driven grains'
+    // indices, ascending) had before it into before.col(i): what the engine
+    // calls each step. The default copies them first; a drive that places its
+    // grains in a pass of its own may do both in that pass.
+    virtual void place_recording(double t, double dt, Grains& g, const VerletList& nl,
+                                 const std::vector<std::size_t>& driven, Eigen::Matrix3Xd& before) {
+        (void)blocked_members<int>(driven, g.size(), threads_, [&](std::size_t k, int&) {
+            before.col(static_cast<Eigen::Index>(k)) = g.x.col(static_cast<Eigen::Index>(k));
+        });
+        place(t, dt, g, nl);
+    }
 
     // What the grain with this id is, for messages ("left sidewall", ...).
     // The default names its role.

@@ -15,9 +15,6 @@
 #include <utility>
 #include <vector>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace shearcell {
 
@@ -343,13 +340,7 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
     std::vector<Part> part(static_cast<std::size_t>(threads));
 #pragma omp parallel num_threads(threads)
     {
-#ifdef _OPENMP
-        const auto t = static_cast<std::size_t>(omp_get_thread_num()), team = static_cast<std::size_t>(omp_get_num_threads());
-#else
-        const std::size_t t = 0, team = 1;
-#endif
-        // Each share of the work in turn, should the team be smaller than asked
-        // (inside another parallel region, say): the result is the same.
+        const auto [t, team] = team_place();
         for (std::size_t w = t; w < static_cast<std::size_t>(threads); w += team) {
             for (std::size_t k = buf.owned_begin[w]; k < buf.owned_begin[w + 1]; ++k) {
                 double* fg = fp + 3 * static_cast<std::size_t>(buf.owned[k]);

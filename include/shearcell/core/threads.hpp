@@ -35,6 +35,21 @@ inline std::pair<std::size_t, std::size_t> thread_share(std::size_t t, std::size
     return {first, first + q + (t < r ? 1 : 0)};
 }
 
+// Inside a parallel region: this thread's number and the team's size (0 and
+// 1 without OpenMP). A pass asked for T threads does shares t, t + team, ...
+// on thread t, so a smaller team (a region inside another, say) gives the
+// same result.
+struct TeamPlace {
+    std::size_t thread = 0, team = 1;
+};
+inline TeamPlace team_place() {
+#ifdef _OPENMP
+    return {static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads())};
+#else
+    return {};
+#endif
+}
+
 // A per-grain pass over fixed blocks of grain_block grains, on `threads`
 // threads: block(lo, hi) handles grains [lo, hi) in grain order and returns
 // its sums; the blocks' sums are added in block order. Every thread count (one
@@ -59,13 +74,8 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
     std::vector<Sums> part(static_cast<std::size_t>(blocks));
 #pragma omp parallel num_threads(threads)
     {
-#ifdef _OPENMP
-        const auto t = static_cast<std::size_t>(omp_get_thread_num()), team = static_cast<std::size_t>(omp_get_num_threads());
-#else
-        const std::size_t t = 0, team = 1;
-#endif
-        // Each share in turn, should the team be smaller than asked.
-        for (std::size_t w = t; w < static_cast<std::size_t>(threads); w += team) {
+        const TeamPlace me = team_place();
+        for (std::size_t w = me.thread; w < static_cast<std::size_t>(threads); w += me.team) {
             const auto [first, last] = thread_share(w, static_cast<std::size_t>(threads), static_cast<std::size_t>(blocks));
             for (std::size_t b = first; b < last; ++b) {
                 const auto [lo, hi] = range(static_cast<std::int64_t>(b));

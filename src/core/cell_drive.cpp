@@ -436,6 +436,7 @@ void CellDrive::place_into(double t, double dt, Grains& g, const VerletList& nl,
         for (std::size_t i = 0; i < g.size(); ++i)
             if (g.role[i] == Role::driven) driven_.push_back(i);
         driven_count_ = g.size();
+        near_.build = -1;  // a new engine's list may count its builds from where an old one's did
         check_containment(g, state(t - dt), t - dt);  // walls as at the step start
     }
     // The wall's own clock is the step start (t - dt rounds differently).

@@ -66,7 +66,10 @@ grep -q "holds an ensemble already" again.log
 grep -q "0 to run, 4 ended before" noop.log
 
 # Killed part-way under MPI, then resumed.
-sed 's/cycles = 2/cycles = 12/' tiny.toml > longer.toml
+# Long enough that a member with two checkpoints is still in its shear
+# cycles after the random wait below (12 cycles were not, once the cell ran
+# at 0.05 s a cycle).
+sed 's/cycles = 2/cycles = 30/' tiny.toml > longer.toml
 # True once some member has two checkpoints and is still running.
 mid_run() {
   for d in "$1"/*/; do [[ -e $d/checkpoint.prev.h5 && ! -e $d/run.h5 ]] && return 0; done

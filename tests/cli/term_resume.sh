@@ -69,8 +69,9 @@ grep -q "SIGTERM: finishing cycle $stopped" term.log
 grep -q "^resume: cycle $stopped," resume.log || { echo "term_resume: stopped at cycle $stopped, but: $(grep '^resume' resume.log)"; exit 1; }
 /usr/bin/python3 "$src/tests/cli/same_run_files.py" whole/run.h5 term/run.h5
 # Two: it stops at once (mid-cycle) and resumes from the last scheduled
-# checkpoint. Cycles of 0.5 s or so here, so the second signal comes in time.
-slow=(--set scene.cell.cycles=5 --set scene.cell.steps_per_cycle=22800 --set scene.cell.seed=3)
+# checkpoint. Cycles of 0.6 s or so here (the first signal comes up to 0.3 s
+# into one), so the second signal comes in time.
+slow=(--set scene.cell.cycles=5 --set scene.cell.steps_per_cycle=45600 --set scene.cell.seed=3)
 "$bin" run cell.toml "${slow[@]}" --out whole2 > whole2.log
 # Writing a checkpoint does not perturb the run: other checkpoint times, the same bits.
 "$bin" run cell.toml "${slow[@]}" --set scene.cell.checkpoint_every=3 --out every3 > every3.log

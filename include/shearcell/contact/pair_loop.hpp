@@ -132,7 +132,9 @@ struct PairScratch {
     }
 
     // The same with the law's results written to the given arrays (pair k of
-    // the chunk at k - k0), e.g. a buffer of every pair of the list.
+    // the chunk at k - k0). Only evaluate() calls it now (the per-pair buffer
+    // of the old threaded pass is gone); the two could be one function, left
+    // apart because this pass's speed moved with its inlining (12 % when forced).
     template <class Law>
     void evaluate_into(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1,
                        double* ox, double* oy, double* oz, double* ou, double* ov) {

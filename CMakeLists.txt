@@ -101,6 +101,7 @@ add_library(shearcell_lib STATIC
   src/core/overlap_monitor.cpp
   src/core/planes.cpp
   src/core/contact_model.cpp
+  src/contact/contact_buffers.cpp
   src/contact/wide_pass.cpp
   src/contact/wide_pass_switch.cpp
   src/cell/geometry.cpp

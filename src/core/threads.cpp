@@ -3,11 +3,17 @@
 #include "shearcell/core/error.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <fmt/format.h>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <pthread.h>
 #include <vector>
 
 namespace shearcell {
@@ -28,7 +34,185 @@ int from_environment() {
     return n > max_threads ? max_threads : n;
 }
 
+
+// The team. Thread 0 is whoever calls run_team; the others are the pool's,
+// started on first use and kept for the process. A pass: the caller stores
+// the job, bumps `epoch`, runs share 0, and waits until `done` counts every
+// pool thread. A waiting pool thread spins on `epoch` for team_spin_seconds, then
+// sleeps on it (std::atomic::wait: a futex), and the caller wakes sleepers
+// only when there are any, so passes in a row cost a few cache-line moves.
+void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+// Spins until ready() holds, yielding the core after a while (another process
+// may need it: tests run two at a time on two cores).
+template <class Ready>
+void spin_until(Ready&& ready) {
+    for (int k = 0; !ready(); ++k) {
+        if (k < 4096)
+            cpu_relax();
+        else
+            std::this_thread::yield();
+    }
+}
+
+class Pool {
+public:
+    Pool() = default;
+    Pool(const Pool&) = delete;
+    Pool& operator=(const Pool&) = delete;
+
+    std::mutex& busy() { return busy_; }
+
+    // Under busy(): runs job on `threads` threads, this one as thread 0.
+    void run(int threads, detail::TeamJob job);
+    void barrier();
+
+private:
+    void grow(int workers);
+    void work(int index, std::uint32_t seen);
+
+    std::mutex busy_;
+    std::vector<std::thread> threads_;
+    // The pass: one cache line, so a waiting thread gets it with the epoch.
+    alignas(64) std::atomic<std::uint32_t> epoch_{0};
+    int team_ = 1;
+    detail::TeamJob job_{};
+    alignas(64) std::atomic<int> sleepers_{0};
+    alignas(64) std::atomic<int> done_{0};
+    alignas(64) std::atomic<int> arrived_{0};
+    alignas(64) std::atomic<std::uint32_t> generation_{0};
+};
+
+thread_local TeamPlace here{};         // where the running pass put this thread
+thread_local Pool* here_pool = nullptr;  // its pool, for team_barrier
+
+void Pool::grow(int workers) {
+    threads_.reserve(static_cast<std::size_t>(workers));
+    while (static_cast<int>(threads_.size()) < workers) {
+        const int index = static_cast<int>(threads_.size()) + 1;
+        threads_.emplace_back([this, index, e = epoch_.load()] { work(index, e); });
+        threads_.back().detach();  // sleeps at exit; the process ends it
+    }
+}
+
+// Every pool thread answers every pass (done_), so none lags a pass behind
+// and reads a later pass's job as its own.
+void Pool::work(int index, std::uint32_t seen) {
+    for (;;) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::chrono::duration<double> spin(team_spin_seconds);
+        std::uint32_t e = seen;
+        for (int k = 0; (e = epoch_.load(std::memory_order_acquire)) == seen; ++k) {
+            cpu_relax();
+            if ((k & 255) == 255 && std::chrono::steady_clock::now() - t0 > spin) {
+                sleepers_.fetch_add(1);  // seq_cst, paired with run()'s bump and check
+                while ((e = epoch_.load()) == seen) epoch_.wait(seen);
+                sleepers_.fetch_sub(1);
+                break;
+            }
+        }
+        seen = e;
+        if (index >= team_) {
+            done_.fetch_add(1, std::memory_order_release);
+            continue;
+        }
+        here = {static_cast<std::size_t>(index), static_cast<std::size_t>(team_)};
+        here_pool = this;
+        try {
+            job_.call(job_.context, here);
+        } catch (...) {
+            std::terminate();  // as an exception leaving an OpenMP region
+        }
+        here = {};
+        here_pool = nullptr;
+        done_.fetch_add(1, std::memory_order_release);
+    }
+}
+
+void Pool::run(int threads, detail::TeamJob job) {
+    grow(threads - 1);
+    job_ = job;
+    team_ = threads;
+    done_.store(0, std::memory_order_relaxed);
+    epoch_.fetch_add(1);  // seq_cst: a thread going to sleep either sees it or is seen below
+    if (sleepers_.load() > 0) epoch_.notify_all();
+    here = {0, static_cast<std::size_t>(threads)};
+    here_pool = this;
+    struct Join {
+        Pool& p;
+        int others;
+        ~Join() {
+            here = {};
+            here_pool = nullptr;
+            spin_until([&] { return p.done_.load(std::memory_order_acquire) == others; });
+        }
+    } join{*this, static_cast<int>(threads_.size())};
+    job.call(job.context, here);
+}
+
+void Pool::barrier() {
+    const std::uint32_t g = generation_.load(std::memory_order_acquire);
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == team_) {
+        arrived_.store(0, std::memory_order_relaxed);
+        generation_.fetch_add(1, std::memory_order_release);
+        return;
+    }
+    spin_until([&] { return generation_.load(std::memory_order_acquire) != g; });
+}
+
+// The process's pool. A forked child has none of its parent's threads: it
+// starts its own (the parent's, leaked, is never touched again).
+std::atomic<Pool*> current_pool{nullptr};
+
+Pool& pool() {
+    Pool* p = current_pool.load(std::memory_order_acquire);
+    if (p != nullptr) return *p;
+    static std::mutex guard;
+    const std::lock_guard lock(guard);
+    if ((p = current_pool.load()) == nullptr) {
+        static const int registered = pthread_atfork(nullptr, nullptr, [] { current_pool.store(nullptr); });
+        (void)registered;
+        p = new Pool();
+        current_pool.store(p, std::memory_order_release);
+    }
+    return *p;
+}
+
 }  // namespace
+
+TeamPlace team_place() { return here; }
+
+void team_barrier() {
+    if (here.team > 1) here_pool->barrier();
+}
+
+namespace {
+
+// All shares on this thread: one thread, a pass inside a pass, or another
+// thread's pass holding the team. Inside a pass, this thread's place is the
+// inner team's ({0, 1}, so team_barrier() waits for nobody) until it returns.
+void run_alone(detail::TeamJob job) {
+    struct Restore {
+        TeamPlace outer = here;
+        ~Restore() { here = outer; }
+    } restore;
+    here = TeamPlace{};
+    job.call(job.context, here);
+}
+
+}  // namespace
+
+void detail::run_team(int threads, TeamJob job) {
+    if (threads <= 1 || here_pool != nullptr) return run_alone(job);
+    Pool& p = pool();
+    std::unique_lock lock(p.busy(), std::try_to_lock);
+    if (!lock.owns_lock()) return run_alone(job);
+    p.run(threads, job);
+}
 
 int default_threads() { return chosen > 0 ? chosen : from_environment(); }
 

@@ -14,8 +14,12 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -69,24 +73,59 @@ void check_pass_against_row_loop(const Law& law, Scene& s, const VerletList& nl)
         (void)compute_contacts(law, nl, s.grains.x, f1);
     }
     enable_wide_pass(avx);
-#ifdef _OPENMP
-    // Called inside another parallel region (no nesting: a team of one), the
-    // pass asked for 3 threads does the three shares on the one it gets.
+    // Called inside a pass of the team (a team of one), the pass asked for 3
+    // threads does the three shares on the thread it runs on.
     {
         const ContactStats ref = compute_contacts(law, nl, s.grains.x, f1);
         ContactBuffers buf;
         Eigen::Matrix3Xd ft;
         ContactStats st;
-        omp_set_max_active_levels(1);
-#pragma omp parallel num_threads(2)
-        {
-#pragma omp single
-            st = compute_contacts(law, nl, s.grains.x, ft, buf, 3);
-        }
+        run_team(2, [&](TeamPlace me) {
+            if (me.thread == 0) st = compute_contacts(law, nl, s.grains.x, ft, buf, 3);
+        });
         CHECK(buf.threads == 3);
         CHECK(same_bits(f1, ft));
         CHECK(same_bits(ref.energy, st.energy));
         CHECK(same_bits(ref.max_overlap, st.max_overlap));
+    }
+    // Every split of the rows into whole chunks gives the same bits (the pass
+    // moves its seams by the times it measures).
+    {
+        const ContactStats ref = compute_contacts(law, nl, s.grains.x, f1);
+        const auto n = static_cast<std::size_t>(s.grains.size());
+        constexpr std::size_t c = detail::PairScratch::rows;
+        const std::vector<std::vector<std::size_t>> splits{
+            {0, c, n}, {0, 5 * c, n}, {0, c, 2 * c, n}, {0, 2 * c, 3 * c, 6 * c, n}};
+        for (const auto& rows : splits) {
+            ContactBuffers buf;
+            const int threads = static_cast<int>(rows.size()) - 1;
+            buf.index(nl, n, threads, rows);
+            Eigen::Matrix3Xd ft;
+            const ContactStats st = compute_contacts(law, nl, s.grains.x, ft, buf, threads);
+            INFO(threads << " threads, second seam at row " << rows[1]);
+            CHECK(buf.row_begin == rows);  // the pass kept the given split
+            CHECK(same_bits(f1, ft));
+            CHECK(same_bits(ref.energy, st.energy));
+            CHECK(same_bits(ref.max_overlap, st.max_overlap));
+        }
+    }
+#ifdef _OPENMP
+    // Two threads of another pool calling the pass at once: one gets the team,
+    // the other runs its shares alone; both give the serial bits.
+    {
+        const ContactStats ref = compute_contacts(law, nl, s.grains.x, f1);
+        ContactBuffers buf[2];
+        Eigen::Matrix3Xd ft[2];
+        ContactStats st[2];
+#pragma omp parallel num_threads(2)
+        {
+            const int t = omp_get_thread_num();
+            for (int k = 0; k < 20; ++k) st[t] = compute_contacts(law, nl, s.grains.x, ft[t], buf[t], 2);
+        }
+        for (int t = 0; t < 2; ++t) {
+            CHECK(same_bits(f1, ft[t]));
+            CHECK(same_bits(ref.energy, st[t].energy));
+        }
     }
 #endif
 }
@@ -155,6 +194,86 @@ TEST_CASE("threads: a random packing (FIRE) is the same to the bit on 1, 2 and 3
             CHECK(same_bits(x1, s.grains.x));
     }
     set_default_threads(1);
+}
+
+TEST_CASE("threads: the team runs every place once, and its barrier orders the writes", "[threads]") {
+    for (const int threads : {2, 3, 4}) {
+        INFO(threads << " threads");
+        for (int pass = 0; pass < 200; ++pass) {
+            std::vector<int> ran(static_cast<std::size_t>(threads), 0), seen(static_cast<std::size_t>(threads), -1);
+            std::vector<std::size_t> team(static_cast<std::size_t>(threads), 0);
+            run_team(threads, [&](TeamPlace me) {
+                for (std::size_t w = me.thread; w < ran.size(); w += me.team) {
+                    ++ran[w];
+                    team[w] = me.team;
+                }
+                team_barrier();
+                // Each place reads what the next one wrote before the barrier.
+                for (std::size_t w = me.thread; w < ran.size(); w += me.team) seen[w] = ran[(w + 1) % ran.size()];
+            });
+            CHECK(std::all_of(ran.begin(), ran.end(), [](int r) { return r == 1; }));
+            CHECK(std::all_of(seen.begin(), seen.end(), [](int r) { return r == 1; }));
+            CHECK(std::all_of(team.begin(), team.end(), [&](std::size_t t) { return t == team[0]; }));
+        }
+        CHECK(team_place().team == 1);  // outside a pass
+    }
+    // A pass inside a pass runs on its caller alone.
+    std::size_t inner = 0;
+    run_team(2, [&](TeamPlace me) {
+        if (me.thread == 0) run_team(2, [&](TeamPlace in) { inner = in.team; });
+    });
+    CHECK(inner == 1);
+}
+
+TEST_CASE("threads: a forked child runs passes on a team of its own", "[threads]") {
+    // The quasistatic study forks its runs; the parent's team threads do not
+    // exist in the child, which must start its own rather than wait for them.
+    int sum = 0;
+    run_team(2, [&](TeamPlace me) {
+        if (me.thread == 0) sum += 1;
+    });
+    const pid_t child = fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+        alarm(20);  // a child waiting for its parent's threads dies of SIGALRM
+        std::vector<int> ran(2, 0);
+        run_team(2, [&](TeamPlace me) {
+            for (std::size_t w = me.thread; w < 2; w += me.team) ran[w] = static_cast<int>(me.team);
+            team_barrier();
+        });
+        _exit(ran[0] == 2 && ran[1] == 2 ? 0 : 3);
+    }
+    int status = 0;
+    REQUIRE(waitpid(child, &status, 0) == child);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    CHECK(sum == 1);
+}
+
+TEST_CASE("threads: the contact pass moves its seam away from the slower share", "[threads][contact]") {
+    Scene s = dense_packing(1200, 0.64, 1e-3, 5);
+    VerletList nl(s.material.diameter, 0.1 * s.material.diameter);
+    nl.build(s.grains, s.box);
+    const auto n = static_cast<std::size_t>(s.grains.size());
+    ContactBuffers buf;
+    buf.index(nl, n, 2);
+    const std::size_t first = buf.row_begin[1];
+    CHECK(first % detail::PairScratch::rows == 0);
+    // The first share took three times the second's time: its seam moves down,
+    // half-way to where the times would be equal, in whole chunks.
+    buf.clock[0].seconds = 3.0;
+    buf.clock[1].seconds = 1.0;
+    buf.index(nl, n, 2);
+    const std::size_t moved = buf.row_begin[1];
+    CHECK(moved < first);
+    CHECK(moved % detail::PairScratch::rows == 0);
+    const double equal = (2.0 / 3.0) * static_cast<double>(first);  // half the time is 2/3 of the first share's rows
+    CHECK(std::abs(static_cast<double>(moved) - 0.5 * (static_cast<double>(first) + equal)) <=
+          detail::PairScratch::rows);
+    // Equal times leave it where it is.
+    buf.clock[0].seconds = buf.clock[1].seconds = 1.0;
+    buf.index(nl, n, 2);
+    CHECK(buf.row_begin[1] == moved);
 }
 
 TEST_CASE("threads: an empty threaded pass costs a positive, finite time", "[threads]") {

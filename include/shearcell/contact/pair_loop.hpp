@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -247,13 +248,23 @@ double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, dou
 
 // What the pass on more than one thread needs to know of the list (rebuilt
 // with the list or a new thread count). Thread t takes rows [row_begin[t],
-// row_begin[t + 1]): the grains of its share of the per-grain passes
-// (thread_share, core/threads.hpp), whole chunks of PairScratch::rows. A grain's forces are added in the row loop's order, rows
-// ascending, so the first thread whose rows touch it (its owner) adds its
-// part at once; a later thread's part is kept, in order, and added after.
-// Grains are ordered by cell, so those are the grains near the seams between
-// threads' rows: a few per cent.
+// row_begin[t + 1]), whole chunks of PairScratch::rows. A grain's forces are
+// added in the row loop's order, rows ascending, so the first thread whose
+// rows touch it (its owner) adds its part at once; a later thread's part is
+// kept, in order, and added after the barrier. Grains are ordered by cell, so
+// those are the grains near the seams between threads' rows: a few per cent.
+//
+// The first split is the grains of each thread's share of the per-grain
+// passes (thread_share, core/threads.hpp), so their positions and forces stay
+// in its cache. A later thread's rows cost more (it tests each grain's owner
+// and keeps, and the last adds the kept parts), so each index moves the seams
+// by the time each share took since the one before: half-way to equal times,
+// in whole chunks. The split changes no bit of the result (every chunk is the
+// same, only which thread runs it differs).
 struct ContactBuffers {
+    struct alignas(64) Clock {
+        double seconds = 0.0;  // this share's time on its rows (and the last's on the kept parts)
+    };
     std::vector<std::size_t> row_begin;     // threads + 1
     std::vector<std::uint16_t> owner;       // per grain: the first thread whose rows touch it
     std::vector<std::uint32_t> owned;       // grains by owner, ascending; thread t's from owned_begin[t]
@@ -261,46 +272,16 @@ struct ContactBuffers {
     std::vector<detail::Kept> later;        // the kept contributions, thread by thread
     std::vector<std::size_t> later_begin;   // threads + 1
     std::vector<double> chunk_energy;       // per chunk of rows
+    std::vector<Clock> clock;               // per share, since the last index
     std::int64_t build = -1;                // the list build the index belongs to
     int threads = 0;
 
-    void index(const VerletList& nl, std::size_t n, int t_count) {
-        const auto nt = static_cast<std::size_t>(t_count);
-        const std::uint32_t* nb = nl.neighbors();
-        constexpr std::size_t chunk = detail::PairScratch::rows;
-        static_assert(grain_block % chunk == 0);
-        // The rows of the grains the thread drifts and kicks (core/threads.hpp),
-        // so their positions and forces stay in its cache.
-        row_begin.assign(nt + 1, n);
-        const std::size_t blocks = (n + grain_block - 1) / grain_block;
-        for (std::size_t t = 0; t < nt; ++t) row_begin[t] = std::min(n, thread_share(t, nt, blocks).first * grain_block);
-        owner.assign(n, static_cast<std::uint16_t>(nt));
-        later_begin.assign(nt + 1, 0);
-        for (std::size_t t = 0; t < nt; ++t) {
-            const auto th = static_cast<std::uint16_t>(t);
-            std::size_t kept = 0;
-            for (std::size_t i = row_begin[t]; i < row_begin[t + 1]; ++i) {
-                for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
-                    std::uint16_t& o = owner[nb[k]];
-                    if (o > th) o = th;
-                    kept += o != th;
-                }
-                if (owner[i] > th) owner[i] = th;
-                kept += owner[i] != th;
-            }
-            later_begin[t + 1] = later_begin[t] + kept;
-        }
-        owned_begin.assign(nt + 1, 0);
-        for (std::size_t g = 0; g < n; ++g) ++owned_begin[owner[g] + 1];
-        for (std::size_t t = 0; t < nt; ++t) owned_begin[t + 1] += owned_begin[t];
-        owned.resize(n);
-        std::vector<std::size_t> next(owned_begin.begin(), owned_begin.end() - 1);
-        for (std::size_t g = 0; g < n; ++g) owned[next[owner[g]]++] = static_cast<std::uint32_t>(g);
-        later.resize(later_begin[nt]);
-        chunk_energy.resize((n + chunk - 1) / chunk);
-        build = nl.builds();
-        threads = t_count;
-    }
+    // For the list's current build, the split balanced from `clock` (the
+    // first split for a new thread count or grain count).
+    void index(const VerletList& nl, std::size_t n, int t_count);
+    // For a given split (tests): rows[0] = 0, rows[t_count] = n, ascending, the
+    // others multiples of PairScratch::rows.
+    void index(const VerletList& nl, std::size_t n, int t_count, std::vector<std::size_t> rows);
 };
 
 // compute_contacts with the same result to the bit as the row-by-row loop
@@ -313,8 +294,8 @@ struct ContactBuffers {
 // (Before 2026-12-18 the threads wrote every pair's force to arrays of the
 // whole list, each grain gathered its own through an index, and the energy
 // was summed over rows: two threads' contact pass was 1.35 times as fast as
-// one thread's at N = 5000, now 1.46; notes/performance.md.) Needs OpenMP for
-// more than one thread; without it this runs on one.
+// one thread's at N = 5000, now 1.46; notes/performance.md.) The threads are
+// the process's team (run_team, core/threads.hpp).
 template <ContactLaw Law>
 ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen::Matrix3Xd& x,
                               Eigen::Matrix3Xd& f, ContactBuffers& buf, int threads) {
@@ -340,14 +321,14 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
         double energy = 0.0, max_overlap = 0.0;
     };
     std::vector<Part> part(static_cast<std::size_t>(threads));
-#pragma omp parallel num_threads(threads)
-    {
-        const auto [t, team] = team_place();
+    run_team(threads, [&](TeamPlace me) {
+        const auto [t, team] = me;
         for (std::size_t w = t; w < static_cast<std::size_t>(threads); w += team) {
             for (std::size_t k = buf.owned_begin[w]; k < buf.owned_begin[w + 1]; ++k) {
                 double* fg = fp + 3 * static_cast<std::size_t>(buf.owned[k]);
                 fg[0] = fg[1] = fg[2] = 0.0;
             }
+            const auto start = std::chrono::steady_clock::now();
             double max_overlap = 0.0;
             detail::Kept* later = buf.later.data() + buf.later_begin[w];
             const std::size_t r_end = buf.row_begin[w + 1];
@@ -359,14 +340,16 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
                                                          static_cast<std::uint16_t>(w), later);
             }
             part[w].max_overlap = max_overlap;
+            buf.clock[w].seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         }
-#pragma omp barrier
+        team_barrier();
         // The chunks' energies are a few cache lines; the per-row sums were
         // 8 bytes a row to move between cores, 26 us a step at N = 5000.
         if (t == 0)
             for (const double e : buf.chunk_energy) part[0].energy += e;
         if (t + 1 == team) {
             // The kept contributions, thread after thread, each in its order.
+            const auto start = std::chrono::steady_clock::now();
             const std::size_t kept = buf.later_begin[static_cast<std::size_t>(threads)];
             for (std::size_t k = 0; k < kept; ++k) {
                 const detail::Kept& c = buf.later[k];
@@ -375,8 +358,10 @@ ContactStats compute_contacts(const Law& law, const VerletList& nl, const Eigen:
                 fg[1] += c.fy;
                 fg[2] += c.fz;
             }
+            buf.clock[static_cast<std::size_t>(threads) - 1].seconds +=
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         }
-    }
+    });
     st.energy = part[0].energy;
     for (const Part& p : part) st.max_overlap = std::max(st.max_overlap, p.max_overlap);
     return st;

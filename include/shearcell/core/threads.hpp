@@ -7,12 +7,10 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace shearcell {
 
@@ -35,27 +33,54 @@ inline std::pair<std::size_t, std::size_t> thread_share(std::size_t t, std::size
     return {first, first + q + (t < r ? 1 : 0)};
 }
 
-// Inside a parallel region: this thread's number and the team's size (0 and
-// 1 without OpenMP). A pass asked for T threads does shares t, t + team, ...
-// on thread t, so a smaller team (a region inside another, say) gives the
-// same result.
+// The process's team of threads for the engine's passes. OpenMP's regions
+// cost about 3 us each on the 2-core VM this was measured on (libgomp: the
+// team's start and join), and a step has several (drift, contacts, kick, the
+// cell drive's passes); the team's threads instead wait for the next pass
+// spinning for a while (team_spin_seconds), then asleep, and a pass starts
+// by bumping one counter (notes/performance.md, "One team for the run").
+//
+// Where a pass runs: this thread's number and the team's size ({0, 1}
+// outside a pass). A pass asked for T threads does shares t, t + team, ...
+// on thread t, so a smaller team gives the same result: a pass started inside
+// another, or while another thread of the process runs one, runs on its
+// caller alone (team {0, 1}).
 struct TeamPlace {
     std::size_t thread = 0, team = 1;
 };
-inline TeamPlace team_place() {
-#ifdef _OPENMP
-    return {static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads())};
-#else
-    return {};
-#endif
+[[nodiscard]] TeamPlace team_place();
+
+namespace detail {
+struct TeamJob {
+    void (*call)(void* context, TeamPlace place);
+    void* context;
+};
+void run_team(int threads, TeamJob job);
+}  // namespace detail
+
+// body(TeamPlace) on `threads` threads at once (the caller is thread 0);
+// returns when every thread is done. body must not throw on a team thread
+// other than 0 (as in an OpenMP region, that ends the process).
+template <class Fn>
+void run_team(int threads, Fn&& body) {
+    using F = std::remove_reference_t<Fn>;
+    detail::run_team(threads, {[](void* c, TeamPlace p) { (*static_cast<F*>(c))(p); }, &body});
 }
+
+// Inside run_team's body: waits until every thread of the team has arrived
+// here, and makes their writes before it visible to all after it. Nothing on
+// a team of one.
+void team_barrier();
+
+// How long a team thread spins waiting for the next pass before it sleeps.
+inline constexpr double team_spin_seconds = 2e-4;
 
 // A per-grain pass over fixed blocks of grain_block grains, on `threads`
 // threads: block(lo, hi) handles grains [lo, hi) in grain order and returns
 // its sums; the blocks' sums are added in block order. Every thread count (one
 // included) so gives the same bits, as long as block() writes only its own
 // grains. Thread t takes share t (thread_share). Sums: default-constructible
-// with +=. Without OpenMP it runs on one thread.
+// with +=.
 template <class Sums, class Fn>
 Sums blocked(std::size_t n, int threads, Fn&& block) {
     const auto blocks = static_cast<std::int64_t>((n + grain_block - 1) / grain_block);
@@ -72,9 +97,7 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
         return total;
     }
     std::vector<Sums> part(static_cast<std::size_t>(blocks));
-#pragma omp parallel num_threads(threads)
-    {
-        const TeamPlace me = team_place();
+    run_team(threads, [&](TeamPlace me) {
         for (std::size_t w = me.thread; w < static_cast<std::size_t>(threads); w += me.team) {
             const auto [first, last] = thread_share(w, static_cast<std::size_t>(threads), static_cast<std::size_t>(blocks));
             for (std::size_t b = first; b < last; ++b) {
@@ -82,7 +105,7 @@ Sums blocked(std::size_t n, int threads, Fn&& block) {
                 part[b] = block(lo, hi);
             }
         }
-    }
+    });
     for (const Sums& s : part) total += s;
     return total;
 }

@@ -17,7 +17,7 @@ option(SHEARCELL_NATIVE "Build with -O3 -march=native (not portable)" OFF)
 option(SHEARCELL_TESTS "Build the Catch2 tests" ON)
 option(SHEARCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitize)" OFF)
 option(SHEARCELL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; scripts/fuzz)" OFF)
-option(SHEARCELL_LLVM_OPENMP "Run the threads on LLVM's OpenMP runtime (libomp, Debian libomp5-14) instead of GCC's libgomp (notes/performance.md)" OFF)
+option(SHEARCELL_LLVM_OPENMP "Run the analysis's OpenMP threads on LLVM's runtime (libomp, Debian libomp5-14) instead of GCC's libgomp (notes/performance.md)" OFF)
 
 # ---- options and warnings, linked PRIVATE to every target of ours -----------
 add_library(shearcell_options INTERFACE)
@@ -71,7 +71,8 @@ add_library(voro::voro UNKNOWN IMPORTED)
 set_target_properties(voro::voro PROPERTIES
   IMPORTED_LOCATION "${VORO_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${VORO_INCLUDE_DIR}")
-# OpenMP: the threaded contact-force pass (contact/pair_loop.hpp).
+# OpenMP: the analysis's threads (voro++ blocks, the per-grain order
+# parameters). The engine's passes run on a team of our own (core/threads.hpp).
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 # LLVM's runtime implements GCC's GOMP_* entry points too. Linked ahead of
 # libgomp (which -fopenmp and SuiteSparse still bring), it serves every

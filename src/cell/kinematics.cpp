@@ -53,8 +53,7 @@ Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, co
             const double along = dy / s0_ * q.stretch;  // xi e
             return {h.x() + c * dx + sn * dy + along * sn, h.y() - sn * dx + c * dy + along * c, r0.z()};
         }
-        case WallId::bottom:
-            return {r0.x() + q.s * sn, r0.y() + q.s * c - s0_, r0.z()};
+        case WallId::bottom: return bottom_position(r0, p);
         case WallId::none:
         case WallId::top: break;
     }

@@ -317,10 +317,12 @@ void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
             if ((i_bottom ? g.role[j] : g.role[i]) != Role::free) continue;
             // The list's separation is x_i - x_j - shift(code).
             const Eigen::Vector3d sh(table + 3 * nl.codes()[k]);
+            const std::size_t b = i_bottom ? i : j;
+            const Eigen::Vector3d r0 = reference_.col(g.id[b]);
             if (i_bottom)
-                pairs_.push_back({static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j), sh});
+                pairs_.push_back({static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j), sh, r0});
             else
-                pairs_.push_back({static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i), -sh});
+                pairs_.push_back({static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i), -sh, r0});
         }
     pairs_build_ = nl.builds();
 }
@@ -332,11 +334,12 @@ void CellDrive::collect_bottom_pairs(const Grains& g, const VerletList& nl) {
 // the unit separation), and dr_j/ds = n, so dQ/ds = -sum n^T K n.
 class CellDrive::Load final : public LoadModel {
 public:
-    Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), g_(g), t0_(t0), dt_(dt) {
-        // Each pair's free grain's move over the step, the same for every call.
-        moves_.reserve(c_.pairs_.size());
+    Load(const CellDrive& drive, const Grains& g, double t0, double dt) : c_(drive), t0_(t0), dt_(dt) {
+        // Each pair's free grain at the step's end and its move over the step,
+        // the same for every call (the drive moves no free grain), side by side.
+        free_.reserve(c_.pairs_.size());
         for (const BottomPair& p : c_.pairs_)
-            moves_.push_back(g_.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g_.a.col(p.free));
+            free_.push_back({g.x.col(p.free), g.v.col(p.free) * dt_ + 0.5 * dt_ * dt_ * g.a.col(p.free)});
     }
 
     [[nodiscard]] LoadSample evaluate(double s, double tau) const override { return sample(s, tau, true); }
@@ -367,10 +370,9 @@ private:
             const double d2 = law.cutoff2();
             for (std::size_t k = 0; k < c_.pairs_.size(); ++k) {
                 const BottomPair& p = c_.pairs_[k];
-                const auto id = g_.id[static_cast<std::size_t>(p.bottom)];
-                const Eigen::Vector3d rb = c_.kin_.position(WallId::bottom, c_.reference_.col(id), q);
+                const Eigen::Vector3d rb = c_.kin_.bottom_position(p.r0, q);
                 // x_i(tau) between x_n = x_{n+1} - (v_n dt + a_n dt^2/2) and x_{n+1}.
-                const Eigen::Vector3d sep = rb - (g_.x.col(p.free) - (1.0 - lambda) * moves_[k]) - p.shift;
+                const Eigen::Vector3d sep = rb - (free_[k].x - (1.0 - lambda) * free_[k].move) - p.shift;
                 const double r2 = sep.squaredNorm();
                 if (r2 >= d2) continue;
                 const double r = std::sqrt(r2);
@@ -385,9 +387,11 @@ private:
     }
 
     const CellDrive& c_;
-    const Grains& g_;
     double t0_, dt_;
-    std::vector<Eigen::Vector3d> moves_;  // by pair, m
+    struct Free {
+        Eigen::Vector3d x, move;  // m: x_{n+1}, and v_n dt + a_n dt^2 / 2
+    };
+    std::vector<Free> free_;  // by pair
     struct Last {
         bool valid = false;
         double s = 0.0, tau = 0.0;

@@ -165,8 +165,17 @@ void Pool::barrier() {
 }
 
 // The process's pool. A forked child has none of its parent's threads: it
-// starts its own (the parent's, leaked, is never touched again).
+// starts its own. The parent's is never touched again; it stays reachable from
+// `retired_pools` (so a leak checker does not count it).
 std::atomic<Pool*> current_pool{nullptr};
+std::vector<Pool*>* retired_pools = nullptr;
+
+void retire_after_fork() {
+    Pool* p = current_pool.exchange(nullptr);
+    if (p == nullptr) return;
+    if (retired_pools == nullptr) retired_pools = new std::vector<Pool*>();
+    retired_pools->push_back(p);
+}
 
 Pool& pool() {
     Pool* p = current_pool.load(std::memory_order_acquire);
@@ -174,7 +183,7 @@ Pool& pool() {
     static std::mutex guard;
     const std::lock_guard lock(guard);
     if ((p = current_pool.load()) == nullptr) {
-        static const int registered = pthread_atfork(nullptr, nullptr, [] { current_pool.store(nullptr); });
+        static const int registered = pthread_atfork(nullptr, nullptr, retire_after_fork);
         (void)registered;
         p = new Pool();
         current_pool.store(p, std::memory_order_release);

@@ -99,6 +99,10 @@ public:
     // Position (m) and exact velocity (m/s) of a grain of wall w whose reference
     // (theta = 0, s = s0) position is r0 (m). w = none returns r0 and zero.
     [[nodiscard]] Eigen::Vector3d position(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const;
+    // position(WallId::bottom, r0, p), inline for the load law's pair loop.
+    [[nodiscard]] Eigen::Vector3d bottom_position(const Eigen::Vector3d& r0, const CellPose& p) const {
+        return {r0.x() + p.q.s * p.sin_theta, r0.y() + p.q.s * p.cos_theta - s0_, r0.z()};
+    }
     [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const;
     // xi = (y0 - y_h) / s0 of a sidewall grain with reference position r0: its
     // depth below the hinge over the bottom reference's (the share of the corner

@@ -159,6 +159,7 @@ private:
     struct BottomPair {
         Eigen::Index bottom, free;  // indices in the grains' current order
         Eigen::Vector3d shift;      // m: separation = r_bottom - x_free - shift
+        Eigen::Vector3d r0;         // m: the bottom grain's reference position
     };
     class Load;
     // The backstop planes' forces in wall state q; `record` marks the touched

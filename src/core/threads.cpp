@@ -14,6 +14,7 @@
 #include <mutex>
 #include <thread>
 #include <pthread.h>
+#include <sched.h>
 #include <vector>
 
 namespace shearcell {
@@ -38,21 +39,37 @@ int from_environment() {
 // The team. Thread 0 is whoever calls run_team; the others are the pool's,
 // started on first use and kept for the process. A pass: the caller stores
 // the job, bumps `epoch`, runs share 0, and waits until `done` counts every
-// pool thread. A waiting pool thread spins on `epoch` for team_spin_seconds, then
-// sleeps on it (std::atomic::wait: a futex), and the caller wakes sleepers
-// only when there are any, so passes in a row cost a few cache-line moves.
+// pool thread. A waiting pool thread spins on `epoch`, then yields the core
+// between looks, for team_spin_seconds in all, then sleeps on it
+// (std::atomic::wait: a futex), and the caller wakes sleepers only when there
+// are any, so passes in a row cost a few cache-line moves.
 void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif
 }
 
-// Spins until ready() holds, yielding the core after a while (another process
-// may need it: tests run two at a time on two cores).
+// A waiting thread spins (about 19 ns a `pause` here), then yields the core
+// each time round (a yield costs about 1.1 us on this VM, and returns at once
+// when nobody else wants the core). A team no larger than the CPUs this
+// process may use spins about 20 us first: the waits inside a step are mostly
+// shorter. A larger team yields after about 1 us, since the thread it waits
+// for may need the very core it spins on: a cell run on 3 threads on the
+// 2-core machine took 97 s in its test with 4096 spins first, 15 s with 64.
+constexpr int spins_fitting = 1024, spins_oversubscribed = 64;
+
+int usable_cpus() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(0, sizeof set, &set) != 0) return static_cast<int>(std::thread::hardware_concurrency());
+    return CPU_COUNT(&set);
+}
+
+// Spins until ready() holds.
 template <class Ready>
-void spin_until(Ready&& ready) {
+void spin_until(int spins, Ready&& ready) {
     for (int k = 0; !ready(); ++k) {
-        if (k < 4096)
+        if (k < spins)
             cpu_relax();
         else
             std::this_thread::yield();
@@ -77,9 +94,11 @@ private:
 
     std::mutex busy_;
     std::vector<std::thread> threads_;
+    int cpus_ = std::max(usable_cpus(), 1);
     // The pass: one cache line, so a waiting thread gets it with the epoch.
     alignas(64) std::atomic<std::uint32_t> epoch_{0};
     int team_ = 1;
+    int spins_ = spins_fitting;  // of every wait in this pass
     detail::TeamJob job_{};
     alignas(64) std::atomic<int> sleepers_{0};
     alignas(64) std::atomic<int> done_{0};
@@ -106,9 +125,14 @@ void Pool::work(int index, std::uint32_t seen) {
         const auto t0 = std::chrono::steady_clock::now();
         const std::chrono::duration<double> spin(team_spin_seconds);
         std::uint32_t e = seen;
+        const int spins = static_cast<int>(threads_.size()) + 1 > cpus_ ? spins_oversubscribed : spins_fitting;
         for (int k = 0; (e = epoch_.load(std::memory_order_acquire)) == seen; ++k) {
-            cpu_relax();
-            if ((k & 255) == 255 && std::chrono::steady_clock::now() - t0 > spin) {
+            if (k < spins) {
+                cpu_relax();
+                continue;
+            }
+            std::this_thread::yield();
+            if ((k & 15) == 15 && std::chrono::steady_clock::now() - t0 > spin) {
                 sleepers_.fetch_add(1);  // seq_cst, paired with run()'s bump and check
                 while ((e = epoch_.load()) == seen) epoch_.wait(seen);
                 sleepers_.fetch_sub(1);
@@ -137,6 +161,7 @@ void Pool::run(int threads, detail::TeamJob job) {
     grow(threads - 1);
     job_ = job;
     team_ = threads;
+    spins_ = threads > cpus_ ? spins_oversubscribed : spins_fitting;
     done_.store(0, std::memory_order_relaxed);
     epoch_.fetch_add(1);  // seq_cst: a thread going to sleep either sees it or is seen below
     if (sleepers_.load() > 0) epoch_.notify_all();
@@ -148,7 +173,7 @@ void Pool::run(int threads, detail::TeamJob job) {
         ~Join() {
             here = {};
             here_pool = nullptr;
-            spin_until([&] { return p.done_.load(std::memory_order_acquire) == others; });
+            spin_until(p.spins_, [&] { return p.done_.load(std::memory_order_acquire) == others; });
         }
     } join{*this, static_cast<int>(threads_.size())};
     job.call(job.context, here);
@@ -161,7 +186,7 @@ void Pool::barrier() {
         generation_.fetch_add(1, std::memory_order_release);
         return;
     }
-    spin_until([&] { return generation_.load(std::memory_order_acquire) != g; });
+    spin_until(spins_, [&] { return generation_.load(std::memory_order_acquire) != g; });
 }
 
 // The process's pool. A forked child has none of its parent's threads: it

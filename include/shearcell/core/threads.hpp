@@ -37,7 +37,8 @@ inline std::pair<std::size_t, std::size_t> thread_share(std::size_t t, std::size
 // cost about 3 us each on the 2-core VM this was measured on (libgomp: the
 // team's start and join), and a step has several (drift, contacts, kick, the
 // cell drive's passes); the team's threads instead wait for the next pass
-// spinning for a while (team_spin_seconds), then asleep, and a pass starts
+// spinning (yielding the core between looks) for a while
+// (team_spin_seconds), then asleep, and a pass starts
 // by bumping one counter (notes/performance.md, "One team for the run").
 //
 // Where a pass runs: this thread's number and the team's size ({0, 1}
@@ -72,7 +73,8 @@ void run_team(int threads, Fn&& body) {
 // a team of one.
 void team_barrier();
 
-// How long a team thread spins waiting for the next pass before it sleeps.
+// How long a team thread waits for the next pass, spinning and yielding,
+// before it sleeps.
 inline constexpr double team_spin_seconds = 2e-4;
 
 // A per-grain pass over fixed blocks of grain_block grains, on `threads`

@@ -10,7 +10,6 @@
 #include <cstring>
 #include <exception>
 #include <fmt/format.h>
-#include <memory>
 #include <mutex>
 #include <thread>
 #include <pthread.h>
@@ -55,7 +54,7 @@ void cpu_relax() {
 // process may use spins about 20 us first: the waits inside a step are mostly
 // shorter. A larger team yields after about 1 us, since the thread it waits
 // for may need the very core it spins on: a cell run on 3 threads on the
-// 2-core machine took 97 s in its test with 4096 spins first, 15 s with 64.
+// 2-core machine took 97 s in its test with 4096 spins first, 16 s with 64.
 constexpr int spins_fitting = 1024, spins_oversubscribed = 64;
 
 int usable_cpus() {
@@ -94,6 +93,7 @@ private:
 
     std::mutex busy_;
     std::vector<std::thread> threads_;
+    std::atomic<int> members_{1};  // threads_ and the caller (read by the waiting threads)
     int cpus_ = std::max(usable_cpus(), 1);
     // The pass: one cache line, so a waiting thread gets it with the epoch.
     alignas(64) std::atomic<std::uint32_t> epoch_{0};
@@ -115,6 +115,7 @@ void Pool::grow(int workers) {
         const int index = static_cast<int>(threads_.size()) + 1;
         threads_.emplace_back([this, index, e = epoch_.load()] { work(index, e); });
         threads_.back().detach();  // sleeps at exit; the process ends it
+        members_.store(index + 1, std::memory_order_relaxed);
     }
 }
 
@@ -125,7 +126,7 @@ void Pool::work(int index, std::uint32_t seen) {
         const auto t0 = std::chrono::steady_clock::now();
         const std::chrono::duration<double> spin(team_spin_seconds);
         std::uint32_t e = seen;
-        const int spins = static_cast<int>(threads_.size()) + 1 > cpus_ ? spins_oversubscribed : spins_fitting;
+        const int spins = members_.load(std::memory_order_relaxed) > cpus_ ? spins_oversubscribed : spins_fitting;
         for (int k = 0; (e = epoch_.load(std::memory_order_acquire)) == seen; ++k) {
             if (k < spins) {
                 cpu_relax();

@@ -187,6 +187,7 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
     }
     BodyForces body = terms_;
     if (body.affine() && drive_) body.fluid.shear_rate = drive_->fluid_shear_rate(t);
+    const double inv_m = body.inverse_mass(), bm = body.drag_rate();
     double dissipation = 0.0, fluid = 0.0;
     for (std::int64_t k = 0; k < n_; ++k) {
         const Eigen::Index i = grain_of(k);
@@ -195,7 +196,7 @@ bool GrainSystem::rhs(double t, const double* y, double* ydot, const VerletList&
         if (dynamics_ == Dynamics::inertial) {
             const double* v = y + 3 * n_ + 3 * k;
             double* dv = ydot + 3 * n_ + 3 * k;
-            const Vec3d a = body.with_drag(body.free_acceleration(f_.col(i).data()), v, ux);
+            const Vec3d a = BodyForces::with_drag(body.free_acceleration(f_.col(i).data(), inv_m), v, ux, bm);
             dv[0] = a.x;
             dv[1] = a.y;
             dv[2] = a.z;

@@ -13,7 +13,7 @@ BodyForces paper_terms(FluidModel model) { return {2e-5, 1.28e-3, 9.81, Fluid{mo
 
 // m/s^2: the acceleration F_c/m + F_body/m of a grain at height y with velocity v.
 Vec3d acceleration(const BodyForces& b, const double* f, double y, const double* v) {
-    return b.with_drag(b.free_acceleration(f), v, b.fluid_vx(y));
+    return BodyForces::with_drag(b.free_acceleration(f, b.inverse_mass()), v, b.fluid_vx(y), b.drag_rate());
 }
 
 }  // namespace

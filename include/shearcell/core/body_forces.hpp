@@ -36,16 +36,20 @@ struct BodyForces {
     [[nodiscard]] double fluid_vx(double y) const { return affine() ? fluid.shear_rate * (y - fluid.y_ref) : 0.0; }
     [[nodiscard]] double fluid_gradient() const { return affine() ? fluid.shear_rate : 0.0; }
 
+    [[nodiscard]] double inverse_mass() const { return 1.0 / mass; }  // 1/kg
+
     // m/s^2: F_c/m - g ŷ, the acceleration without the drag (f: the contact
-    // force, N). Gravity = false drops the term at compile time (g = 0).
+    // force, N; inv_m = inverse_mass()). Gravity = false drops the term at
+    // compile time (g = 0). The per-grain functions take 1/m and b/m from
+    // their caller: a loop over grains that skips some computes them once
+    // (GCC does not move a division out of a branch of a loop, since under
+    // -ftrapping-math it could trap).
     template <bool Gravity = true>
-    [[nodiscard]] Vec3d free_acceleration(const double* f) const {
-        const double inv_m = 1.0 / mass;
+    [[nodiscard]] Vec3d free_acceleration(const double* f, double inv_m) const {
         return {f[0] * inv_m, f[1] * inv_m + (Gravity ? -gravity : 0.0), f[2] * inv_m};
     }
-    // m/s^2: fa - (b/m)(v - u), the drag added at velocity v, fluid u_x.
-    [[nodiscard]] Vec3d with_drag(const Vec3d& fa, const double* v, double u_x) const {
-        const double bm = drag_rate();
+    // m/s^2: fa - (b/m)(v - u), the drag added at velocity v, fluid u_x (bm = drag_rate()).
+    [[nodiscard]] static Vec3d with_drag(const Vec3d& fa, const double* v, double u_x, double bm) {
         return {fa.x - bm * (v[0] - u_x), fa.y - bm * v[1], fa.z - bm * v[2]};
     }
 

@@ -34,10 +34,11 @@ D4 operator/(D4 a, D4 b) { return D4(_mm256_div_pd(a.v, b.v)); }
 bool wide_pass_enabled();
 
 template <class Law>
-std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m) {
+std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap) {
     if (!wide_pass_enabled()) return 0;
     const Law lw = law;
     const std::size_t n4 = m - m % 4;
+    __m256d mo = _mm256_set1_pd(max_overlap);
     for (std::size_t q = 0; q < n4; q += 4) {
         const D4 x(_mm256_loadu_pd(a.dx + q)), y(_mm256_loadu_pd(a.dy + q)), z(_mm256_loadu_pd(a.dz + q));
         const auto p = lw(x * x + y * y + z * z);
@@ -45,8 +46,10 @@ std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m) {
         _mm256_storeu_pd(a.fy + q, (p.f_over_r * y).v);
         _mm256_storeu_pd(a.fz + q, (p.f_over_r * z).v);
         _mm256_storeu_pd(a.energy + q, p.energy.v);
-        _mm256_storeu_pd(a.overlap + q, p.overlap.v);
+        mo = _mm256_max_pd(mo, p.overlap.v);
     }
+    const __m128d two = _mm_max_pd(_mm256_castpd256_pd128(mo), _mm256_extractf128_pd(mo, 1));
+    max_overlap = _mm_cvtsd_f64(_mm_max_sd(two, _mm_unpackhi_pd(two, two)));
     _mm256_zeroupper();
     return n4;
 }
@@ -55,7 +58,7 @@ std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m) {
 #else
 namespace shearcell {
 template <class Law>
-std::size_t evaluate_wide(const Law&, const PairArrays&, std::size_t) {
+std::size_t evaluate_wide(const Law&, const PairArrays&, std::size_t, double&) {
     return 0;
 }
 }  // namespace shearcell

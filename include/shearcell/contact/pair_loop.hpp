@@ -113,23 +113,24 @@ namespace detail {
 // One chunk of rows' pairs, pair k of the chunk at k - k0: first the
 // separations, then what the law gives. Small enough to stay in the L1 cache.
 struct PairScratch {
-    static constexpr std::size_t rows = chunk_rows;  // about 300 pairs, 19 KB of scratch
+    static constexpr std::size_t rows = chunk_rows;  // about 300 pairs, 17 KB of scratch
     std::int64_t k0 = 0;
-    std::vector<double> dx, dy, dz, fx, fy, fz, energy, overlap;
+    std::vector<double> dx, dy, dz, fx, fy, fz, energy;
 
-    // Rows [r0, r1): the separations row by row (the image shift of every pair
-    // subtracted: code 13, the pairs inside the box, is the zero shift, and
-    // x - 0 is x to the bit), then the law over the chunk's pairs as one flat
-    // loop, four pairs at a time (AVX, wide_pass.hpp) or two (SSE2) for a
-    // PairedContactLaw: no row boundary and no
-    // loop-carried sum in it, so the square roots and divisions of
-    // neighbouring pairs overlap.
+    // Rows [r0, r1): the separations row by row (a row's pairs inside the box
+    // first, then those across a face with their image shift subtracted), then
+    // the law over the chunk's pairs as one flat loop, four pairs at a time
+    // (AVX, wide_pass.hpp) or two (SSE2) for a PairedContactLaw: no row
+    // boundary and no loop-carried sum in it, so the square roots and
+    // divisions of neighbouring pairs overlap. Returns the chunk's largest
+    // overlap (a maximum is the same in any order; the energy's sum is not,
+    // so it is left per pair for the rows).
     template <class Law>
-    void evaluate(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1) {
+    double evaluate(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1) {
         const auto m = static_cast<std::size_t>(nl.end(r1 - 1) - nl.begin(r0));
         if (fx.size() < m)
-            for (auto* v : {&fx, &fy, &fz, &energy, &overlap}) v->resize(m);
-        evaluate_into(law, nl, xp, r0, r1, fx.data(), fy.data(), fz.data(), energy.data(), overlap.data());
+            for (auto* v : {&fx, &fy, &fz, &energy}) v->resize(m);
+        return evaluate_into(law, nl, xp, r0, r1, fx.data(), fy.data(), fz.data(), energy.data());
     }
 
     // The same with the law's results written to the given arrays (pair k of
@@ -137,8 +138,8 @@ struct PairScratch {
     // of the old threaded pass is gone); the two could be one function, left
     // apart because this pass's speed moved with its inlining (12 % when forced).
     template <class Law>
-    void evaluate_into(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1,
-                       double* ox, double* oy, double* oz, double* ou, double* ov) {
+    double evaluate_into(const Law& law, const VerletList& nl, const double* xp, std::size_t r0, std::size_t r1,
+                         double* ox, double* oy, double* oz, double* ou) {
         const Law lw = law;  // a local copy: the stores below cannot alias it, so its constants stay in registers
         k0 = nl.begin(r0);
         const auto m = static_cast<std::size_t>(nl.end(r1 - 1) - k0);
@@ -150,7 +151,14 @@ struct PairScratch {
         const double* shift = nl.shift_table();
         for (std::size_t i = r0; i < r1; ++i) {
             const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
-            for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
+            const std::int64_t ks = nl.shifted(i);
+            for (std::int64_t k = nl.begin(i); k < ks; ++k) {
+                const std::size_t j = nb[k], q = static_cast<std::size_t>(k - k0);
+                sx[q] = xi - xp[3 * j];
+                sy[q] = yi - xp[3 * j + 1];
+                sz[q] = zi - xp[3 * j + 2];
+            }
+            for (std::int64_t k = ks; k < nl.end(i); ++k) {
                 const std::size_t j = nb[k], q = static_cast<std::size_t>(k - k0);
                 const double* sh = shift + 3 * codes[k];
                 sx[q] = xi - xp[3 * j] - sh[0];
@@ -159,8 +167,10 @@ struct PairScratch {
             }
         }
         std::size_t q = 0;
+        double mo = 0.0;
         if constexpr (PairedContactLaw<Law>) {
-            q = evaluate_wide(lw, PairArrays{sx, sy, sz, ox, oy, oz, ou, ov}, m);
+            q = evaluate_wide(lw, PairArrays{sx, sy, sz, ox, oy, oz, ou}, m, mo);
+            simd::D2 mo2(mo);
             for (; q + 1 < m; q += 2) {
                 const simd::D2 x = simd::D2::load(sx + q), y = simd::D2::load(sy + q), z = simd::D2::load(sz + q);
                 const BasicPairForce<simd::D2> p = lw(x * x + y * y + z * z);
@@ -168,8 +178,9 @@ struct PairScratch {
                 (p.f_over_r * y).store(oy + q);
                 (p.f_over_r * z).store(oz + q);
                 p.energy.store(ou + q);
-                p.overlap.store(ov + q);
+                mo2 = simd::max(mo2, p.overlap);
             }
+            mo = simd::max_lane(mo2);
         }
         for (; q < m; ++q) {
             const PairForce p = lw(sx[q] * sx[q] + sy[q] * sy[q] + sz[q] * sz[q]);
@@ -177,8 +188,9 @@ struct PairScratch {
             oy[q] = p.f_over_r * sy[q];
             oz[q] = p.f_over_r * sz[q];
             ou[q] = p.energy;
-            ov[q] = p.overlap;
+            mo = mo > p.overlap ? mo : p.overlap;
         }
+        return mo;
     }
 };
 
@@ -208,12 +220,13 @@ template <bool Split, class Law>
 double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, double* fp, std::size_t r0, std::size_t r1,
                      double& max_overlap, const std::uint16_t* owner, std::uint16_t thread, Kept*& later) {
     PairScratch& s = thread_scratch();
-    s.evaluate(law, nl, xp, r0, r1);
+    const double chunk_max = s.evaluate(law, nl, xp, r0, r1);
+    max_overlap = max_overlap > chunk_max ? max_overlap : chunk_max;
     const std::uint32_t* nb = nl.neighbors();
     const double *const sx = s.fx.data(), *const sy = s.fy.data(), *const sz = s.fz.data();
-    const double *const su = s.energy.data(), *const sv = s.overlap.data();
+    const double *const su = s.energy.data();
     const std::int64_t k0 = s.k0;
-    double mo = max_overlap, energy = 0.0;
+    double energy = 0.0;
     for (std::size_t i = r0; i < r1; ++i) {
         double fxi = 0.0, fyi = 0.0, fzi = 0.0, e = 0.0;
         for (std::int64_t k = nl.begin(i); k < nl.end(i); ++k) {
@@ -230,7 +243,6 @@ double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, dou
                 *later++ = {j, -sx[q], -sy[q], -sz[q]};
             }
             e += su[q];
-            mo = mo > sv[q] ? mo : sv[q];
         }
         if (!Split || owner[i] == thread) {
             fp[3 * i] += fxi;
@@ -241,7 +253,6 @@ double scatter_chunk(const Law& law, const VerletList& nl, const double* xp, dou
         }
         energy += e;
     }
-    max_overlap = mo;
     return energy;
 }
 }  // namespace detail

@@ -43,6 +43,10 @@ struct D2 {
 [[nodiscard]] inline D2 operator-(D2 a, D2 b) { return D2(_mm_sub_pd(a.v, b.v)); }
 [[nodiscard]] inline D2 operator*(D2 a, D2 b) { return D2(_mm_mul_pd(a.v, b.v)); }
 [[nodiscard]] inline D2 operator/(D2 a, D2 b) { return D2(_mm_div_pd(a.v, b.v)); }
+// The larger lane by lane, and the larger lane (for maxima, which are the same
+// in any order; not in the laws).
+[[nodiscard]] inline D2 max(D2 a, D2 b) { return D2(_mm_max_pd(a.v, b.v)); }
+[[nodiscard]] inline double max_lane(D2 a) { return _mm_cvtsd_f64(_mm_max_sd(a.v, _mm_unpackhi_pd(a.v, a.v))); }
 #else
 struct D2 {
     double l, h;
@@ -66,6 +70,8 @@ struct D2 {
 [[nodiscard]] inline D2 operator-(D2 a, D2 b) { return D2::of(a.l - b.l, a.h - b.h); }
 [[nodiscard]] inline D2 operator*(D2 a, D2 b) { return D2::of(a.l * b.l, a.h * b.h); }
 [[nodiscard]] inline D2 operator/(D2 a, D2 b) { return D2::of(a.l / b.l, a.h / b.h); }
+[[nodiscard]] inline D2 max(D2 a, D2 b) { return D2::of(a.l > b.l ? a.l : b.l, a.h > b.h ? a.h : b.h); }
+[[nodiscard]] inline double max_lane(D2 a) { return a.l > a.h ? a.l : a.h; }
 #endif
 
 }  // namespace shearcell::simd

@@ -13,13 +13,14 @@ namespace shearcell {
 // The chunk's per-pair arrays: separations in, the law's results out.
 struct PairArrays {
     const double *dx, *dy, *dz;
-    double *fx, *fy, *fz, *energy, *overlap;
+    double *fx, *fy, *fz, *energy;
 };
 
 // The law over pairs [0, m - m % 4) of `a`; returns how many it did (0 where
-// the pass is not built or not enabled). Defined for the laws of ContactModel.
+// the pass is not built or not enabled) and raises max_overlap to their
+// largest overlap. Defined for the laws of ContactModel.
 template <class Law>
-std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m);
+std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap);
 
 // Whether evaluate_wide runs: built (x86-64 with a compiler that takes -mavx),
 // the CPU has AVX, and it was not turned off. enable_wide_pass(false) makes

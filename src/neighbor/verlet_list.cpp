@@ -55,14 +55,30 @@ void VerletList::build(Grains& g, const Box& box, bool reorder) {
         // Cells are visited in order; with the spatial sort their grains are
         // contiguous, so both loops below walk memory mostly forwards.
         CellList::Neighbor around[27];
-        std::vector<std::pair<std::uint32_t, std::uint8_t>> across;  // pairs of grain i across a face
+        int count = 0;
+        std::size_t around_cell = cells.cell_count();  // none yet
+        // Grain i's candidates that pass, inside the box and across a face,
+        // in the order they are met. Each candidate is written and the count
+        // moves on only if it is within the radius: no branch on the distance,
+        // which is taken for about one candidate in five.
+        std::vector<std::uint32_t> inside;
+        std::vector<std::pair<std::uint32_t, std::uint8_t>> across;
         for (std::size_t i = lo; i < hi; ++i) {
             // Half stencil: grain i's own cell (partners j > i) and the 13 forward
-            // cells (all partners), so each pair is examined once.
-            const int count = cells.neighbors(cells.cell_of(i), around, true);
+            // cells (all partners), so each pair is examined once. Grains of
+            // one cell are consecutive, and share it.
+            const std::size_t cell = cells.cell_of(i);
+            if (cell != around_cell) {
+                count = cells.neighbors(cell, around, true);
+                around_cell = cell;
+            }
+            std::size_t candidates = 0;
+            for (int q = 0; q < count; ++q) candidates += cells.start(around[q].cell + 1) - cells.start(around[q].cell);
+            if (inside.size() < candidates) inside.resize(candidates);
+            if (across.size() < candidates) across.resize(candidates);
             const bool i_free = role[i] == Role::free;
             const double xi = xp[3 * i], yi = xp[3 * i + 1], zi = xp[3 * i + 2];
-            across.clear();
+            std::size_t n_in = 0, n_across = 0;
             for (int q = 0; q < count; ++q) {
                 const std::uint8_t code = around[q].code;
                 const double* sh = shift_table_.data() + 3 * code;
@@ -73,19 +89,22 @@ void VerletList::build(Grains& g, const Box& box, bool reorder) {
                     if (!i_free && role[j] != Role::free) continue;  // wall-wall: never computed
                     const double dx = xi - xp[3 * j] - sh[0], dy = yi - xp[3 * j + 1] - sh[1],
                                  dz = zi - xp[3 * j + 2] - sh[2];
-                    if (dx * dx + dy * dy + dz * dz >= r2max) continue;
+                    const bool near = dx * dx + dy * dy + dz * dz < r2max;
                     if (code == 13) {
-                        out.neighbors.push_back(j);
-                        out.codes.push_back(13);
+                        inside[n_in] = j;
+                        n_in += near;
                     } else {
-                        across.emplace_back(j, code);
+                        across[n_across] = {j, code};
+                        n_across += near;
                     }
                 }
             }
+            out.neighbors.insert(out.neighbors.end(), inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(n_in));
+            out.codes.insert(out.codes.end(), n_in, std::uint8_t{13});
             out.shifted[i - lo] = static_cast<std::int64_t>(out.neighbors.size());
-            for (const auto& [j, code] : across) {
-                out.neighbors.push_back(j);
-                out.codes.push_back(code);
+            for (std::size_t a = 0; a < n_across; ++a) {
+                out.neighbors.push_back(across[a].first);
+                out.codes.push_back(across[a].second);
             }
             out.end[i - lo] = static_cast<std::int64_t>(out.neighbors.size());
         }

@@ -42,41 +42,25 @@ Eigen::Vector3d CellKinematics::bottom_reference(double theta, double s) const {
     return geo_.hinge_mid() + s * sidewall_direction(theta);
 }
 
-Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const {
-    const CellState& q = p.q;
-    const double c = p.cos_theta, sn = p.sin_theta;
-    switch (w) {
-        case WallId::left:
-        case WallId::right: {
-            const Eigen::Vector3d h = hinge(w);
-            const double dx = r0.x() - h.x(), dy = r0.y() - h.y();
-            const double along = dy / s0_ * q.stretch;  // xi e
-            return {h.x() + c * dx + sn * dy + along * sn, h.y() - sn * dx + c * dy + along * c, r0.z()};
-        }
-        case WallId::bottom: return bottom_position(r0, p);
-        case WallId::none:
-        case WallId::top: break;
+WallPoint CellKinematics::wall_point(WallId w, const Eigen::Vector3d& r0) const {
+    WallPoint a{w, r0};
+    if (w == WallId::left || w == WallId::right) {
+        const Eigen::Vector3d h = hinge(w);
+        a.hx = h.x();
+        a.hy = h.y();
+        a.dx = r0.x() - h.x();
+        a.dy = r0.y() - h.y();
+        a.xi = a.dy / s0_;
     }
-    return r0;
+    return a;
+}
+
+Eigen::Vector3d CellKinematics::position(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const {
+    return position(wall_point(w, r0), p);
 }
 
 Eigen::Vector3d CellKinematics::velocity(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const {
-    const CellState& q = p.q;
-    const double c = p.cos_theta, sn = p.sin_theta;
-    switch (w) {
-        case WallId::left:
-        case WallId::right: {
-            const Eigen::Vector3d h = hinge(w);
-            const double dx = r0.x() - h.x(), dy = r0.y() - h.y(), xi = dy / s0_;
-            return {q.theta_dot * (-sn * dx + c * dy) + xi * (q.stretch_dot * sn + q.stretch * q.theta_dot * c),
-                    q.theta_dot * (-c * dx - sn * dy) + xi * (q.stretch_dot * c - q.stretch * q.theta_dot * sn), 0.0};
-        }
-        case WallId::bottom:
-            return {q.s_dot * sn + q.s * q.theta_dot * c, q.s_dot * c - q.s * q.theta_dot * sn, 0.0};
-        case WallId::none:
-        case WallId::top: break;
-    }
-    return Eigen::Vector3d::Zero();
+    return velocity(wall_point(w, r0), p);
 }
 
 Eigen::Vector3d CellKinematics::d_position_ds(WallId w, const CellState& q) const {

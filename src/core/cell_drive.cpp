@@ -423,6 +423,39 @@ void CellDrive::check_containment(const Grains& g, const CellState& q, double t)
     throw ContainmentError(what, t, std::move(out));
 }
 
+namespace {
+
+// The wall grains' placement pass: its inputs are a parameter, so they stay in
+// registers (a lambda's captures are read through its closure, which the
+// stores to x and v might alias).
+struct WallGrains {
+    const CellKinematics* kin;
+    const std::size_t* index;  // the driven grains, ascending
+    const WallPoint* point;    // theirs
+    std::size_t count;
+    double *x, *v, *before;    // before: null, or where x goes first
+};
+
+// Places the wall grains among grains [lo, hi).
+void place_wall_grains(const WallGrains in, const CellPose& q, std::size_t lo, std::size_t hi) {
+    const CellKinematics& kin = *in.kin;
+    double *const x = in.x, *const v = in.v, *const before = in.before;
+    const std::size_t* end = in.index + in.count;
+    for (const std::size_t* it = std::lower_bound(in.index, end, lo); it != end && *it < hi; ++it) {
+        const std::size_t c = 3 * *it;
+        const WallPoint& a = in.point[it - in.index];
+        if (before != nullptr)
+            for (int k = 0; k < 3; ++k) before[c + k] = x[c + k];
+        const Eigen::Vector3d r = kin.position(a, q), u = CellKinematics::velocity(a, q);
+        for (int k = 0; k < 3; ++k) {
+            x[c + k] = r[k];
+            v[c + k] = u[k];
+        }
+    }
+}
+
+}  // namespace
+
 void CellDrive::place(double t, double dt, Grains& g, const VerletList& nl) { place_into(t, dt, g, nl, nullptr); }
 
 void CellDrive::place_recording(double t, double dt, Grains& g, const VerletList& nl,
@@ -437,8 +470,13 @@ void CellDrive::place_into(double t, double dt, Grains& g, const VerletList& nl,
     if (pairs_build_ != nl.builds() || dt == 0.0 || driven_count_ != g.size()) {
         collect_bottom_pairs(g, nl);
         driven_.clear();
+        placed_.clear();
         for (std::size_t i = 0; i < g.size(); ++i)
-            if (g.role[i] == Role::driven) driven_.push_back(i);
+            if (g.role[i] == Role::driven) {
+                driven_.push_back(i);
+                const auto id = static_cast<std::size_t>(g.id[i]);
+                placed_.push_back(kin_.wall_point(wall_[id], reference_.col(static_cast<Eigen::Index>(id))));
+            }
         driven_count_ = g.size();
         near_.build = -1;  // a new engine's list may count its builds from where an old one's did
         check_containment(g, state(t - dt), t - dt);  // walls as at the step start
@@ -449,13 +487,11 @@ void CellDrive::place_into(double t, double dt, Grains& g, const VerletList& nl,
     if (advancing_ && dt > 0.0) advancing_->advance(t0, t, load);
     const CellPose q(state(t));
     bottom_force_ = load.contact_force(q.q.s, t);
-    (void)blocked_members<int>(driven_, g.size(), threads(), [&](std::size_t i, int&) {
-        const auto id = g.id[i];
-        const auto c = static_cast<Eigen::Index>(i);
-        const WallId w = wall_[static_cast<std::size_t>(id)];
-        if (before != nullptr) before->col(c) = g.x.col(c);
-        g.x.col(c) = kin_.position(w, reference_.col(id), q);
-        g.v.col(c) = kin_.velocity(w, reference_.col(id), q);
+    const WallGrains walls{&kin_, driven_.data(), placed_.data(), driven_.size(), g.x.data(), g.v.data(),
+                           before != nullptr ? before->data() : nullptr};
+    (void)blocked<int>(g.size(), threads(), [walls, &q](std::size_t lo, std::size_t hi) {
+        place_wall_grains(walls, q, lo, hi);
+        return 0;
     });
 }
 

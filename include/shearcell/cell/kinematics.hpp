@@ -76,6 +76,16 @@ struct CellPose {
         : q(state), cos_theta(std::cos(state.theta)), sin_theta(std::sin(state.theta)) {}
 };
 
+// A wall grain's reference position in the terms its motion uses, taken once
+// (at a list build) for a pass that places the wall's grains at every step:
+// its offset from its sidewall's hinge and its depth share dy / s0.
+struct WallPoint {
+    WallId wall;
+    Eigen::Vector3d r0;             // m, the reference position (theta = 0, s = s0)
+    double hx = 0, hy = 0;          // m, the sidewall's hinge (sidewalls only)
+    double dx = 0, dy = 0, xi = 0;  // m, m: r0 - hinge; xi = dy / s0 (sidewalls only)
+};
+
 class CellKinematics {
 public:
     // s0: the bottom wall's s at the cut (theta = 0), m; negative.
@@ -104,6 +114,39 @@ public:
         return {r0.x() + p.q.s * p.sin_theta, r0.y() + p.q.s * p.cos_theta - s0_, r0.z()};
     }
     [[nodiscard]] Eigen::Vector3d velocity(WallId w, const Eigen::Vector3d& r0, const CellPose& p) const;
+    // The same from a grain's WallPoint (position() and velocity() above call
+    // these: the formulas are written here only).
+    [[nodiscard]] WallPoint wall_point(WallId w, const Eigen::Vector3d& r0) const;
+    [[nodiscard]] Eigen::Vector3d position(const WallPoint& a, const CellPose& p) const {
+        const double c = p.cos_theta, sn = p.sin_theta;
+        switch (a.wall) {
+            case WallId::left:
+            case WallId::right: {
+                const double along = a.xi * p.q.stretch;  // xi e
+                return {a.hx + c * a.dx + sn * a.dy + along * sn, a.hy - sn * a.dx + c * a.dy + along * c, a.r0.z()};
+            }
+            case WallId::bottom: return bottom_position(a.r0, p);
+            case WallId::none:
+            case WallId::top: break;
+        }
+        return a.r0;
+    }
+    [[nodiscard]] static Eigen::Vector3d velocity(const WallPoint& a, const CellPose& p) {
+        const CellState& q = p.q;
+        const double c = p.cos_theta, sn = p.sin_theta;
+        switch (a.wall) {
+            case WallId::left:
+            case WallId::right:
+                return {q.theta_dot * (-sn * a.dx + c * a.dy) + a.xi * (q.stretch_dot * sn + q.stretch * q.theta_dot * c),
+                        q.theta_dot * (-c * a.dx - sn * a.dy) + a.xi * (q.stretch_dot * c - q.stretch * q.theta_dot * sn),
+                        0.0};
+            case WallId::bottom:
+                return {q.s_dot * sn + q.s * q.theta_dot * c, q.s_dot * c - q.s * q.theta_dot * sn, 0.0};
+            case WallId::none:
+            case WallId::top: break;
+        }
+        return Eigen::Vector3d::Zero();
+    }
     // xi = (y0 - y_h) / s0 of a sidewall grain with reference position r0: its
     // depth below the hinge over the bottom reference's (the share of the corner
     // offset it moves by).

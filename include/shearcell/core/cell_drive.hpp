@@ -204,6 +204,7 @@ private:
     std::vector<BottomPair> pairs_;
     std::int64_t pairs_build_ = -1;   // the list build pairs_ and driven_ belong to
     std::vector<std::size_t> driven_;  // the driven grains' indices then, ascending
+    std::vector<WallPoint> placed_;    // theirs, in that order
     std::size_t driven_count_ = 0;     // g.size() then
     double bottom_force_ = 0.0;
     bool backstops_ = false;

@@ -104,6 +104,7 @@ add_library(shearcell_lib STATIC
   src/core/contact_model.cpp
   src/contact/contact_buffers.cpp
   src/contact/wide_pass.cpp
+  src/contact/wide_pass512.cpp
   src/contact/wide_pass_switch.cpp
   src/cell/geometry.cpp
   src/cell/cut.cpp
@@ -175,15 +176,21 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_MPI)
   target_link_libraries(shearcell_lib PRIVATE MPI::MPI_CXX)
 endif()
-# The contact law's four-pair AVX pass (include/shearcell/contact/wide_pass.hpp):
-# the one file built with -mavx, run only where the CPU has AVX, so the build
-# stays portable x86-64 and gives the same bits on every CPU.
+# The contact law's four-pair AVX and eight-pair AVX-512F passes
+# (include/shearcell/contact/wide_pass.hpp): the two files built with -mavx and
+# -mavx512f, each run only where the CPU has it, so the build stays portable
+# x86-64 and gives the same bits on every CPU.
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-mavx SHEARCELL_HAS_MAVX)
+check_cxx_compiler_flag(-mavx512f SHEARCELL_HAS_MAVX512F)
 if(SHEARCELL_HAS_MAVX AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   set_source_files_properties(src/contact/wide_pass.cpp PROPERTIES COMPILE_OPTIONS -mavx)
   target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_WIDE_PASS)
   set(SHEARCELL_WIDE_PASS_BUILT ON)
+  if(SHEARCELL_HAS_MAVX512F)
+    set_source_files_properties(src/contact/wide_pass512.cpp PROPERTIES COMPILE_OPTIONS -mavx512f)
+    target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_WIDE_PASS512)
+  endif()
 endif()
 # The flags the benchmark reports.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bt)

@@ -2,7 +2,8 @@
 // compiled with -mavx: keep it to the law's four-lane instantiation and the
 // AVX type, which exist only here (an inline function of a shared header used
 // here could be emitted with AVX code and picked by the linker for every
-// caller). The CPU test and the switch are in wide_pass_switch.cpp.
+// caller; tests/cli/wide_pass_symbols.sh checks). The CPU test and the switch
+// are in wide_pass_switch.cpp, the eight-lane pass in wide_pass512.cpp.
 #include "shearcell/contact/wide_pass.hpp"
 
 #include "shearcell/core/contact_model.hpp"
@@ -31,15 +32,16 @@ D4 operator*(D4 a, D4 b) { return D4(_mm256_mul_pd(a.v, b.v)); }
 D4 operator/(D4 a, D4 b) { return D4(_mm256_div_pd(a.v, b.v)); }
 }  // namespace
 
-bool wide_pass_enabled();
+int pair_pass_lanes();
 
 template <class Law>
 std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap) {
-    if (!wide_pass_enabled()) return 0;
+    const int lanes = pair_pass_lanes();
+    if (lanes < 4) return 0;
     const Law lw = law;
-    const std::size_t n4 = m - m % 4;
+    const std::size_t n4 = m - m % 4, q8 = lanes >= 8 ? evaluate_wide8(lw, a, m, max_overlap) : 0;
     __m256d mo = _mm256_set1_pd(max_overlap);
-    for (std::size_t q = 0; q < n4; q += 4) {
+    for (std::size_t q = q8; q < n4; q += 4) {
         const D4 x(_mm256_loadu_pd(a.dx + q)), y(_mm256_loadu_pd(a.dy + q)), z(_mm256_loadu_pd(a.dz + q));
         const auto p = lw(x * x + y * y + z * z);
         _mm256_storeu_pd(a.fx + q, (p.f_over_r * x).v);

@@ -39,17 +39,18 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 }  // namespace
 
 // The row-by-row loop is the reference: the chunked pass (one thread or more)
-// evaluates the law on two pairs at a time (SSE2) or four (AVX, where the CPU
-// has it), and must give its forces, energy and largest overlap to the bit.
+// evaluates the law on two pairs at a time (SSE2), four (AVX) or eight
+// (AVX-512F), as far as the CPU has them, and must give its forces, energy and
+// largest overlap to the bit.
 template <class Law>
 void check_pass_against_row_loop(const Law& law, Scene& s, const VerletList& nl) {
     Eigen::Matrix3Xd f1;
     const ContactStats serial = compute_contacts(law, nl, s.grains.x, f1);
     CHECK(serial.max_overlap > 1e-2);
-    const bool avx = wide_pass_enabled();
+    const int widest = pair_pass_lanes();
     INFO("pair pass on this CPU: " << pair_pass_name());
-    for (const bool wide : {false, true}) {
-        enable_wide_pass(wide);
+    for (const int lanes : {2, 4, 8}) {
+        set_pair_pass_lanes(lanes);
         ContactBuffers buf;
         for (const int threads : {1, 2, 3, 4}) {
             Eigen::Matrix3Xd ft;
@@ -72,7 +73,7 @@ void check_pass_against_row_loop(const Law& law, Scene& s, const VerletList& nl)
         s.grains.x = x0;
         (void)compute_contacts(law, nl, s.grains.x, f1);
     }
-    enable_wide_pass(avx);
+    set_pair_pass_lanes(widest);
     // Called inside a pass of the team (a team of one), the pass asked for 3
     // threads does the three shares on the thread it runs on.
     {

@@ -55,7 +55,15 @@ void cpu_relax() {
 // shorter. A larger team yields after about 1 us, since the thread it waits
 // for may need the very core it spins on: a cell run on 3 threads on the
 // 2-core machine took 97 s in its test with 4096 spins first, 16 s with 64.
+// A wait that lasts beyond wait_yield_seconds of yields sleeps (a futex): a
+// yielding thread keeps its core busy, so where another process holds the
+// other core, the thread waited for stays queued behind it for the scheduler's
+// slices, while a sleeping one leaves its core idle and the kernel moves the
+// thread waited for onto it. Measured, a two-thread L = 13 cycle beside one
+// busy process: 21.9 s with yields only, 20.0 s so, against 5.8 s alone (and
+// 6.3 s on one thread): a team beside other work still loses most of its time.
 constexpr int spins_fitting = 1024, spins_oversubscribed = 64;
+constexpr double wait_yield_seconds = 50e-6;
 
 int usable_cpus() {
     cpu_set_t set;
@@ -64,15 +72,34 @@ int usable_cpus() {
     return CPU_COUNT(&set);
 }
 
-// Spins until ready() holds.
-template <class Ready>
-void spin_until(int spins, Ready&& ready) {
+// Waits until ready() holds, which only a change of `word` can make true:
+// `spins` pauses, then yields, then sleeps on `word`, counted in `sleepers`;
+// whoever changes word calls wake() after.
+template <class Word, class Ready>
+void wait_until(int spins, std::atomic<Word>& word, std::atomic<int>& sleepers, Ready&& ready) {
+    using clock = std::chrono::steady_clock;
+    clock::time_point t0{};
     for (int k = 0; !ready(); ++k) {
-        if (k < spins)
+        if (k < spins) {
             cpu_relax();
-        else
-            std::this_thread::yield();
+            continue;
+        }
+        std::this_thread::yield();
+        if ((k & 15) != 15) continue;
+        const clock::time_point now = clock::now();
+        if (t0 == clock::time_point{}) t0 = now;
+        if (now - t0 < std::chrono::duration<double>(wait_yield_seconds)) continue;
+        sleepers.fetch_add(1);  // seq_cst, paired with wake()'s change and check
+        for (Word w = word.load(); !ready(); w = word.load()) word.wait(w);
+        sleepers.fetch_sub(1);
+        return;
     }
+}
+
+// After a seq_cst change of `word`: wakes the threads asleep in wait_until.
+template <class Word>
+void wake(std::atomic<Word>& word, const std::atomic<int>& sleepers) {
+    if (sleepers.load() > 0) word.notify_all();
 }
 
 class Pool {
@@ -101,6 +128,7 @@ private:
     int spins_ = spins_fitting;  // of every wait in this pass
     detail::TeamJob job_{};
     alignas(64) std::atomic<int> sleepers_{0};
+    alignas(64) std::atomic<int> waiters_{0};  // asleep in a join or a barrier (wait_until)
     alignas(64) std::atomic<int> done_{0};
     alignas(64) std::atomic<int> arrived_{0};
     alignas(64) std::atomic<std::uint32_t> generation_{0};
@@ -142,7 +170,8 @@ void Pool::work(int index, std::uint32_t seen) {
         }
         seen = e;
         if (index >= team_) {
-            done_.fetch_add(1, std::memory_order_release);
+            done_.fetch_add(1);
+            wake(done_, waiters_);
             continue;
         }
         here = {static_cast<std::size_t>(index), static_cast<std::size_t>(team_)};
@@ -154,7 +183,8 @@ void Pool::work(int index, std::uint32_t seen) {
         }
         here = {};
         here_pool = nullptr;
-        done_.fetch_add(1, std::memory_order_release);
+        done_.fetch_add(1);
+        wake(done_, waiters_);
     }
 }
 
@@ -174,7 +204,7 @@ void Pool::run(int threads, detail::TeamJob job) {
         ~Join() {
             here = {};
             here_pool = nullptr;
-            spin_until(p.spins_, [&] { return p.done_.load(std::memory_order_acquire) == others; });
+            wait_until(p.spins_, p.done_, p.waiters_, [&] { return p.done_.load(std::memory_order_acquire) == others; });
         }
     } join{*this, static_cast<int>(threads_.size())};
     job.call(job.context, here);
@@ -184,10 +214,11 @@ void Pool::barrier() {
     const std::uint32_t g = generation_.load(std::memory_order_acquire);
     if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == team_) {
         arrived_.store(0, std::memory_order_relaxed);
-        generation_.fetch_add(1, std::memory_order_release);
+        generation_.fetch_add(1);
+        wake(generation_, waiters_);
         return;
     }
-    spin_until(spins_, [&] { return generation_.load(std::memory_order_acquire) != g; });
+    wait_until(spins_, generation_, waiters_, [&] { return generation_.load(std::memory_order_acquire) != g; });
 }
 
 // The process's pool. A forked child has none of its parent's threads: it

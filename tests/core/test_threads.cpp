@@ -18,6 +18,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <thread>
+#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -224,6 +226,30 @@ TEST_CASE("threads: the team runs every place once, and its barrier orders the w
         if (me.thread == 0) run_team(2, [&](TeamPlace in) { inner = in.team; });
     });
     CHECK(inner == 1);
+}
+
+TEST_CASE("threads: a join and a barrier that wait long sleep and are woken", "[threads]") {
+    // Waits beyond the spins and yields sleep on a futex (core/threads.cpp); a
+    // lost wake-up would hang here. Each pass, one place or the other is late
+    // by 2 ms, before the barrier or before the end.
+    for (int pass = 0; pass < 20; ++pass) {
+        std::vector<int> ran(2, 0), seen(2, -1);
+        const std::size_t late = static_cast<std::size_t>(pass) % 2;
+        const bool before_barrier = pass % 4 < 2;
+        run_team(2, [&](TeamPlace me) {
+            for (std::size_t w = me.thread; w < 2; w += me.team) {
+                if (w == late && before_barrier) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                ran[w] = 1;
+            }
+            team_barrier();
+            for (std::size_t w = me.thread; w < 2; w += me.team) {
+                seen[w] = ran[1 - w];
+                if (w == late && !before_barrier) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            }
+        });
+        CHECK(ran == std::vector<int>{1, 1});
+        CHECK(seen == std::vector<int>{1, 1});
+    }
 }
 
 TEST_CASE("threads: a forked child runs passes on a team of its own", "[threads]") {

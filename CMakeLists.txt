@@ -190,6 +190,7 @@ if(SHEARCELL_HAS_MAVX AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   if(SHEARCELL_HAS_MAVX512F)
     set_source_files_properties(src/contact/wide_pass512.cpp PROPERTIES COMPILE_OPTIONS -mavx512f)
     target_compile_definitions(shearcell_lib PRIVATE SHEARCELL_WIDE_PASS512)
+    set(SHEARCELL_WIDE_PASS512_BUILT ON)
   endif()
 endif()
 # The flags the benchmark reports.

@@ -76,8 +76,12 @@ add_test(NAME cli.unknown_key_exits_2
          COMMAND sh -c "$<TARGET_FILE:shearcell> run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set material.stifness=1 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_unknown; test $? -eq 2")
 add_test(NAME cli.bench_smoke COMMAND shearcell bench --grains 300 --steps 50 --repeat 1)
 if(SHEARCELL_WIDE_PASS_BUILT)
+  set(_wide wide_pass)
+  if(SHEARCELL_WIDE_PASS512_BUILT)
+    list(APPEND _wide wide_pass512)
+  endif()
   add_test(NAME cli.wide_pass_symbols
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wide_pass_symbols.sh $<TARGET_FILE:shearcell_lib>)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wide_pass_symbols.sh $<TARGET_FILE:shearcell_lib> ${_wide})
 endif()
 set_tests_properties(cli.bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION
                      "bench: per step: drift [0-9.]+ us, list builds [0-9.]+ us, contacts [0-9.]+ us, kick [0-9.]+ us.*grain-steps/s: [0-9.e+]+\n$")

@@ -32,14 +32,17 @@ D4 operator*(D4 a, D4 b) { return D4(_mm256_mul_pd(a.v, b.v)); }
 D4 operator/(D4 a, D4 b) { return D4(_mm256_div_pd(a.v, b.v)); }
 }  // namespace
 
-int pair_pass_lanes();
-
 template <class Law>
 std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap) {
     const int lanes = pair_pass_lanes();
     if (lanes < 4) return 0;
     const Law lw = law;
-    const std::size_t n4 = m - m % 4, q8 = lanes >= 8 ? evaluate_wide8(lw, a, m, max_overlap) : 0;
+#if defined(SHEARCELL_WIDE_PASS512)
+    const std::size_t q8 = lanes >= 8 ? evaluate_wide8(lw, a, m, max_overlap) : 0;
+#else
+    const std::size_t q8 = 0;
+#endif
+    const std::size_t n4 = m - m % 4;
     __m256d mo = _mm256_set1_pd(max_overlap);
     for (std::size_t q = q8; q < n4; q += 4) {
         const D4 x(_mm256_loadu_pd(a.dx + q)), y(_mm256_loadu_pd(a.dy + q)), z(_mm256_loadu_pd(a.dz + q));

@@ -2,7 +2,8 @@
 // With SHEARCELL_WIDE_PASS512 this file is compiled with -mavx512f, and like
 // wide_pass.cpp it holds only the law's eight-lane instantiation and its
 // register type (tests/cli/wide_pass_symbols.sh checks); evaluate_wide calls
-// it where pair_pass_lanes() is 8.
+// it where pair_pass_lanes() is 8. Without SHEARCELL_WIDE_PASS512 it is empty
+// (and nothing calls it).
 #include "shearcell/contact/wide_pass.hpp"
 
 #include "shearcell/core/contact_model.hpp"
@@ -56,17 +57,6 @@ std::size_t evaluate_wide8(const Law& law, const PairArrays& a, std::size_t m, d
     return n8;
 }
 
-}  // namespace shearcell
-#else
-namespace shearcell {
-template <class Law>
-std::size_t evaluate_wide8(const Law&, const PairArrays&, std::size_t, double&) {
-    return 0;
-}
-}  // namespace shearcell
-#endif
-
-namespace shearcell {
 // One instantiation per law of ContactModel, as in wide_pass.cpp.
 template <class V>
 struct InstantiateWide8;
@@ -75,4 +65,6 @@ struct InstantiateWide8<std::variant<L...>> {
     static constexpr auto table = std::tuple{&evaluate_wide8<L>...};
 };
 template struct InstantiateWide8<ContactModel>;
+
 }  // namespace shearcell
+#endif

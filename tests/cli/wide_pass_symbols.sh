@@ -5,10 +5,11 @@
 # AVX would then stop on an illegal instruction. So the objects may define
 # only evaluate_wide<Law>, evaluate_wide8<Law> and their instantiation tables
 # (contact/wide_pass.hpp).
-#   wide_pass_symbols.sh LIBRARY
+#   wide_pass_symbols.sh LIBRARY OBJECT...   (OBJECT: wide_pass, wide_pass512, as built)
 set -euo pipefail
 lib=$1
-for obj in wide_pass wide_pass512; do
+shift
+for obj in "$@"; do
   defined=$(nm -C --defined-only "$lib" | awk -v o="$obj.cpp.o:" '$0 == o {on = 1; next} /^$/ {next} /\.o:$/ {on = 0} on')
   [[ -n $defined ]] || { echo "wide_pass_symbols: no $obj.cpp.o in $lib"; exit 1; }
   echo "$defined"

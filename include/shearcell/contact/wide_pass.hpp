@@ -23,7 +23,8 @@ struct PairArrays {
 // of ContactModel.
 template <class Law>
 std::size_t evaluate_wide(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap);
-// The eight-lane part: pairs [0, m - m % 8) (wide_pass512.cpp; 0 where not built).
+// The eight-lane part: pairs [0, m - m % 8) (wide_pass512.cpp; defined only
+// where it is built, SHEARCELL_WIDE_PASS512).
 template <class Law>
 std::size_t evaluate_wide8(const Law& law, const PairArrays& a, std::size_t m, double& max_overlap);
 

@@ -84,27 +84,56 @@ void SpatialGrid::within(std::size_t i, double radius, std::vector<Neighbor>& ou
             count[au] = std::clamp(hi, 0, n - 1) - first[au] + 1;
         }
     }
-    const auto cell_at = [&](int a, int k) {
+    // The minimum image as a select per axis, with no branch: the shift is
+    // -L, +L or -0.0 (x + -0.0 is x for every x, signed zeros too), and
+    // x - L is x + (-L), so dr has the bits Box::min_image gives. A closed
+    // axis never shifts (its half length is infinite).
+    std::array<double, 3> len{}, half{};
+    for (int a = 0; a < 3; ++a) {
+        const auto au = static_cast<std::size_t>(a);
+        len[au] = box_.hi[a] - box_.lo[a];
+        half[au] = box_.periodic[au] ? 0.5 * len[au] : std::numeric_limits<double>::infinity();
+    }
+    const auto wrap = [&](int a, int k) {
         const int n = n_[static_cast<std::size_t>(a)];
-        return static_cast<std::size_t>(((k % n) + n) % n);
+        return ((k % n) + n) % n;
     };
-    const Eigen::Vector3d xi = x_->col(static_cast<Eigen::Index>(i));
+    const double* xs = x_->data();
+    const double xi0 = xs[3 * i], xi1 = xs[3 * i + 1], xi2 = xs[3 * i + 2];
     const double r2max = radius * radius;
+    const auto n0 = n_[0];
+    const int f0 = wrap(0, first[0]);
+    // The x range of a row of cells is one run of order_ (two where it wraps),
+    // visited in the cells' order: the grains come as they did cell by cell.
+    const int run1 = std::min(count[0], n0 - f0);
+    const int run2 = count[0] - run1;
+    std::size_t kept = 0;
+    const auto scan = [&](std::uint32_t from, std::uint32_t to) {
+        out.resize(kept + (to - from));
+        for (std::uint32_t k = from; k < to; ++k) {
+            const std::uint32_t j = order_[k];
+            const double* xj = xs + 3 * static_cast<std::size_t>(j);
+            double d0 = xj[0] - xi0, d1 = xj[1] - xi1, d2 = xj[2] - xi2;
+            d0 += d0 > half[0] ? -len[0] : (d0 < -half[0] ? len[0] : -0.0);
+            d1 += d1 > half[1] ? -len[1] : (d1 < -half[1] ? len[1] : -0.0);
+            d2 += d2 > half[2] ? -len[2] : (d2 < -half[2] ? len[2] : -0.0);
+            const double r2 = d0 * d0 + d1 * d1 + d2 * d2;  // Eigen's squaredNorm order
+            Neighbor& nb = out[kept];
+            nb.index = j;
+            nb.dr = Eigen::Vector3d(d0, d1, d2);
+            nb.r2 = r2;
+            kept += static_cast<std::size_t>((r2 <= r2max) & (j != i));
+        }
+    };
     for (int kz = 0; kz < count[2]; ++kz)
-        for (int ky = 0; ky < count[1]; ++ky)
-            for (int kx = 0; kx < count[0]; ++kx) {
-                const std::size_t c = (cell_at(2, first[2] + kz) * static_cast<std::size_t>(n_[1]) +
-                                       cell_at(1, first[1] + ky)) *
-                                          static_cast<std::size_t>(n_[0]) +
-                                      cell_at(0, first[0] + kx);
-                for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
-                    const std::uint32_t j = order_[k];
-                    if (j == i) continue;
-                    const Eigen::Vector3d dr = box_.min_image(Eigen::Vector3d(x_->col(j) - xi));
-                    const double r2 = dr.squaredNorm();
-                    if (r2 <= r2max) out.push_back({j, dr, r2});
-                }
-            }
+        for (int ky = 0; ky < count[1]; ++ky) {
+            const std::size_t row = (static_cast<std::size_t>(wrap(2, first[2] + kz)) * static_cast<std::size_t>(n_[1]) +
+                                     static_cast<std::size_t>(wrap(1, first[1] + ky))) *
+                                    static_cast<std::size_t>(n0);
+            scan(start_[row + static_cast<std::size_t>(f0)], start_[row + static_cast<std::size_t>(f0 + run1)]);
+            if (run2 > 0) scan(start_[row], start_[row + static_cast<std::size_t>(run2)]);
+        }
+    out.resize(kept);
 }
 
 void SpatialGrid::nearest(std::size_t i, std::size_t k, std::vector<Neighbor>& out) const {

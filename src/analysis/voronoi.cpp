@@ -83,6 +83,12 @@ VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int
         for (std::int64_t b = 0; b < n_blocks; ++b) {
             Block& o = blocks_out[static_cast<std::size_t>(b)];
             const std::size_t k0 = static_cast<std::size_t>(b) * block_size, k1 = std::min(k0 + block_size, n_free);
+            o.volume.reserve(k1 - k0);
+            o.faces.reserve(k1 - k0);
+            o.count.reserve(k1 - k0);
+            o.neighbor.reserve(16 * (k1 - k0));  // a dense packing's cell has about 14 faces
+            o.area.reserve(16 * (k1 - k0));
+            o.normal.reserve(16 * (k1 - k0));
             for (std::size_t k = k0; k < k1 && o.failed < 0; ++k) {
                 const int ijk = order.o[2 * k], q = order.o[2 * k + 1];
                 if (static_cast<std::uint32_t>(con->id[ijk][q]) != free_grains[k]) {
@@ -119,6 +125,12 @@ VoronoiCells voronoi_cells(const Eigen::Matrix3Xd& x, const std::vector<std::int
     out.faces.reserve(n_free);
     out.offset.reserve(n_free + 1);
     out.offset.push_back(0);
+    // Sized once: no growth copies of the face arrays (millions of entries).
+    std::size_t n_faces = 0;
+    for (const Block& o : blocks_out) n_faces += o.neighbor.size();
+    out.neighbor.reserve(n_faces);
+    out.area.reserve(n_faces);
+    out.normal.reserve(n_faces);
     for (const Block& o : blocks_out) {
         if (o.failed >= 0)
             throw InputError(fmt::format("analysis: voro++ could not compute the Voronoi cell of grain id {}",

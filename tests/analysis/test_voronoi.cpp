@@ -250,12 +250,22 @@ TEST_CASE("The grid's range and nearest searches agree with brute force", "[anal
             }
         const SpatialGrid grid(g.x, box, std::cbrt(box.volume() / static_cast<double>(g.size())));
         std::vector<Neighbor> found;
-        std::size_t mismatches = 0;
+        std::size_t mismatches = 0, other_bits = 0;
         for (const double radius : {0.4 * d, 1.0 * d, 1.7 * d, 3.1 * d}) {
             for (std::size_t i = 0; i < g.size(); ++i) {
                 grid.within(i, radius, found);
                 std::vector<std::uint32_t> got;
-                for (const auto& nb : found) got.push_back(nb.index);
+                for (const auto& nb : found) {
+                    got.push_back(nb.index);
+                    // The separation has Box::min_image's bits, and r2 its squared norm's.
+                    const Eigen::Vector3d dr = box.min_image(Eigen::Vector3d(
+                        g.x.col(static_cast<Eigen::Index>(nb.index)) - g.x.col(static_cast<Eigen::Index>(i))));
+                    const double r2 = dr.squaredNorm();
+                    other_bits += std::memcmp(dr.data(), nb.dr.data(), sizeof(dr)) == 0 &&
+                                          std::memcmp(&r2, &nb.r2, sizeof(r2)) == 0
+                                      ? 0
+                                      : 1;
+                }
                 std::sort(got.begin(), got.end());
                 std::vector<std::uint32_t> want;
                 for (std::size_t j = 0; j < g.size(); ++j) {
@@ -267,6 +277,7 @@ TEST_CASE("The grid's range and nearest searches agree with brute force", "[anal
             }
         }
         CHECK(mismatches == 0);
+        CHECK(other_bits == 0);
         for (const std::size_t k : {1, 12, 14}) {
             std::size_t wrong = 0;
             for (std::size_t i = 0; i < g.size(); ++i) {

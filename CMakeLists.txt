@@ -92,10 +92,12 @@ add_library(shearcell_lib STATIC
   src/core/derived.cpp
   src/core/auto_dt.cpp
   src/core/threads.cpp
+  src/core/pass_threads.cpp
   src/core/interrupt.cpp
   src/core/packing.cpp
   src/core/scene.cpp
   src/core/engine.cpp
+  src/core/contact_pass.cpp
   src/core/guards.cpp
   src/core/observables.cpp
   src/core/cell_drive.cpp

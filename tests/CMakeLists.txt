@@ -22,6 +22,7 @@ add_executable(shearcell_tests
   core/test_observables.cpp
   core/test_body_forces.cpp
   core/test_threads.cpp
+  core/test_pass_threads.cpp
   core/test_auto_dt.cpp
   neighbor/test_neighbor_list.cpp
   cell/test_cell.cpp
@@ -94,7 +95,7 @@ add_test(NAME cli.demo_phases
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --set scene.cell.cycles=1 --phases --threads 2
                  --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo_phases --force)
 set_tests_properties(cli.demo_phases PROPERTIES PASS_REGULAR_EXPRESSION
-                     "cycle 1 per step \\(2 threads\\): drift [0-9.]+ us, wall drive [0-9.]+ us, list builds [0-9.]+ us, contacts [0-9.]+ us, kick [0-9.]+ us, the rest -?[0-9.]+ us\ncycle 1: ")
+                     "cycle 1 per step \\(2 threads; passes now on drift [12], drive [12], contacts [12], kick [12]\\): drift [0-9.]+ us, wall drive [0-9.]+ us, list builds [0-9.]+ us, contacts [0-9.]+ us, kick [0-9.]+ us, the rest -?[0-9.]+ us\ncycle 1: ")
 add_test(NAME cli.demo_runs
          COMMAND shearcell run ${PROJECT_SOURCE_DIR}/configs/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_demo --force)
 # ... and no free grain leaves the cell (printed only when every row counts them all).

@@ -81,6 +81,9 @@ int bench_command(const BenchOptions& opt) {
     if (opt.steps < 1 || opt.repeat < 1) throw InputError("bench: --steps and --repeat must be >= 1");
     if (opt.threads < 0) throw InputError(fmt::format("bench: --threads {} must be >= 1", opt.threads));
     if (opt.threads > 0) set_default_threads(opt.threads);  // the packing's FIRE too
+    // What the engine does on this many threads: every pass on all of them
+    // (a run instead times its passes and may put some on one, core/pass_threads.hpp).
+    set_adaptive_threads(false);
     const int threads = default_threads();
     Scene scene;
     scene.material = Material{};  // the paper's Table I
@@ -102,7 +105,7 @@ int bench_command(const BenchOptions& opt) {
     fmt::print("bench: packing relaxed in {} FIRE iterations{} ({:.2f} s), max overlap {:.2e} d\n",
                pack.fire_iterations, tiling, pack_s, pack.max_overlap);
     // Threaded: the contact-force pass, the drift and the kick; the list build runs on one.
-    fmt::print("bench: build {}; threads {} (contact forces, drift, kick); contact law on {}\n",
+    fmt::print("bench: build {}; threads {} (contact forces, drift, kick, all on every thread); contact law on {}\n",
                SHEARCELL_BUILD_FLAGS, threads, pair_pass_name());
 
     // FIRE relaxes the packing only to 1e-2 d (it is slow near jamming). A quench

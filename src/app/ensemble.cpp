@@ -426,6 +426,7 @@ int run_with_jobs(EnsembleRun& run, const EnsembleOptions& opt, const fs::path& 
             const std::string name = run.ensemble().members[static_cast<std::size_t>(i)].name;
             std::vector<std::string> args{exe, "ensemble", opt.file.string(), "--out", dir.string(),
                                           "--member", name, "--threads", std::to_string(default_threads())};
+            if (!adaptive_threads()) args.emplace_back("--fixed-threads");
             std::vector<char*> argv;
             for (std::string& a : args) argv.push_back(a.data());
             argv.push_back(nullptr);

@@ -141,6 +141,11 @@ int main(int argc, char** argv) {
                       "Threads of the engine's passes and the per-grain analysis (default: OMP_NUM_THREADS, "
                       "else 1); the results do not depend on it")
             ->check(CLI::Range(1, 1024));
+    bool fixed_threads = false;
+    for (CLI::App* c : {run_cmd, val_cmd, ens_cmd})
+        c->add_flag("--fixed-threads", fixed_threads,
+                    "Run every pass of a step on all --threads threads; by default each pass runs on all of them "
+                    "or on one, whichever its timings show faster (a busy machine); the results do not depend on it");
 
     try {
         app.parse(argc, argv);
@@ -151,6 +156,7 @@ int main(int argc, char** argv) {
     }
     try {
         if (threads > 0) set_default_threads(threads);
+        if (fixed_threads) set_adaptive_threads(false);
         // Ctrl-C or a batch system's SIGTERM ends a run at a step boundary,
         // its files marked "interrupted" (core/interrupt.hpp); exit 130 or 143.
         if (*run_cmd || *ens_cmd) install_interrupt_handlers();

@@ -1,5 +1,6 @@
 #include "shearcell/core/engine.hpp"
 
+#include "shearcell/core/contact_pass.hpp"
 #include "shearcell/core/error.hpp"
 #include "shearcell/core/threads.hpp"
 #include "shearcell/integrate/overdamped.hpp"
@@ -30,6 +31,7 @@ Engine::Engine(Scene scene, const EngineSettings& settings, std::shared_ptr<Driv
       nl_(scene_.material.diameter, settings.skin),
       drive_(std::move(drive)) {
     threads_ = settings.threads > 0 ? settings.threads : default_threads();
+    pass_threads_ = PassThreads(threads_, adaptive_threads());
     params_.threads = threads_;
     nl_.set_threads(threads_);
     if (drive_) drive_->set_threads(threads_);
@@ -192,9 +194,8 @@ void Engine::set_dt(double dt) {
 }
 
 void Engine::update_contacts() {
-    contacts_ = with_law(law_, [&](const auto& law) {
-        return compute_contacts(law, nl_, scene_.grains.x, scene_.grains.f, contact_buffers_, threads_);
-    });
+    contacts_ = contact_pass(law_, nl_, scene_.grains.x, scene_.grains.f, contact_buffers_,
+                             pass_threads_.threads(StepPass::contacts));
     if (!scene_.planes.empty()) {
         const PlaneStats ps = add_plane_forces(scene_.planes, law_, scene_.grains, scene_.grains.f);
         contacts_.energy += ps.energy;
@@ -319,7 +320,7 @@ double Engine::place_driven() {
             return *this;
         }
     };
-    const Sums sums = blocked_members<Sums>(driven, g.size(), threads_, [&](std::size_t k, Sums& out) {
+    const Sums sums = blocked_members<Sums>(driven, g.size(), drive_->threads(), [&](std::size_t k, Sums& out) {
         const auto i = static_cast<Eigen::Index>(k);
         const Eigen::Vector3d move = g.x.col(i) - driven_before_.col(i);
         since.col(i) += move;
@@ -381,7 +382,7 @@ void Engine::close_step(const KickResult& kr) {
 
 namespace {
 
-// Adds the wall time since the previous lap to a StepPhases field; off, it
+// Sets the wall time since the previous lap into a pass's slot; off, it
 // reads no clock.
 class PhaseClock {
 public:
@@ -391,7 +392,7 @@ public:
     void lap(double& seconds) {
         if (!on_) return;
         const auto now = std::chrono::steady_clock::now();
-        seconds += std::chrono::duration<double>(now - last_).count();
+        seconds = std::chrono::duration<double>(now - last_).count();
         last_ = now;
     }
 
@@ -410,21 +411,34 @@ void Engine::step() {
     }
     Grains& g = scene_.grains;
     const double drive_power_before = drive_power_;  // W, at t_n
-    PhaseClock clock(time_phases_);
+    // Each pass on the thread count pass_threads_ chose for it (the same bits on any).
+    const PassThreads& use = pass_threads_;
+    StepPhases lap;
+    PhaseClock clock(time_phases_ || use.adapting());
+    params_.threads = use.threads(StepPass::drift);
     const DriftResult dr = drift(g, nl_.displacement(), scene_.box, params_);
-    clock.lap(phases_.drift);
+    clock.lap(lap.drift);
     ++step_;
     if (!dr.finite) report_non_finite(g, {step_, time()});
+    if (drive_) drive_->set_threads(use.threads(StepPass::drive));
     const double max2 = drive_ ? std::max(dr.max_displacement2, place_driven()) : dr.max_displacement2;
-    clock.lap(phases_.drive);
-    if (nl_.needs_rebuild(max2)) nl_.build(g, scene_.box);
-    clock.lap(phases_.neighbours);
+    clock.lap(lap.drive);
+    const bool rebuild = nl_.needs_rebuild(max2);
+    nl_.set_threads(use.threads(StepPass::contacts));
+    if (rebuild) nl_.build(g, scene_.box);
+    clock.lap(lap.neighbours);
+    if (drive_) drive_->set_threads(use.threads(StepPass::contacts));  // its backstops' pass
     update_contacts();
-    clock.lap(phases_.contacts);
+    clock.lap(lap.contacts);
     follow_fluid();  // u_{n+1} for the kick
+    params_.threads = use.threads(StepPass::kick);
     const KickResult kr = kick(g, params_);
-    clock.lap(phases_.kick);
-    phases_.steps += time_phases_;
+    clock.lap(lap.kick);
+    if (time_phases_) {
+        lap.steps = 1;
+        phases_ += lap;
+    }
+    pass_threads_.record({lap.drift, lap.drive, lap.contacts, lap.kick}, rebuild);
     if (!kr.finite) report_non_finite(g, {step_, time()});
 
     const double half_dt = 0.5 * params_.dt;
@@ -438,7 +452,8 @@ void Engine::step() {
         // wall relaxes within a step), so their work is the trapezoid in space,
         // -(F_n + F_{n+1})/2 . move, not in time of -F . v.
         // (after a list build, in the grains' new order)
-        const double right = blocked_members<double>(driven(), g.size(), threads_, [&](std::size_t i, double& sum) {
+        const double right = blocked_members<double>(driven(), g.size(), use.threads(StepPass::drive),
+                                                      [&](std::size_t i, double& sum) {
             sum += g.f.col(static_cast<Eigen::Index>(i)).dot(driven_move_.col(g.id[i]));
         });
         ledger_.work_driven -= 0.5 * (driven_work_left_ + right);

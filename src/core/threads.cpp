@@ -282,6 +282,14 @@ void detail::run_team(int threads, TeamJob job) {
 
 int default_threads() { return chosen > 0 ? chosen : from_environment(); }
 
+namespace {
+std::atomic<bool> adapt_passes{true};
+}  // namespace
+
+bool adaptive_threads() { return adapt_passes.load(std::memory_order_relaxed); }
+
+void set_adaptive_threads(bool on) { adapt_passes.store(on, std::memory_order_relaxed); }
+
 void set_default_threads(int n) {
     if (n < 1 || n > max_threads) throw InputError(fmt::format("--threads {}: must be 1 to {}", n, max_threads));
     chosen = n;

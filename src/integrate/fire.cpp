@@ -1,6 +1,6 @@
 #include "shearcell/integrate/fire.hpp"
 
-#include "shearcell/contact/pair_loop.hpp"
+#include "shearcell/core/contact_pass.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -20,8 +20,7 @@ FireResult fire_minimize(Grains& g, const Box& box, const ContactModel& law, Ver
     FireResult res{0, 0.0, 0.0, false};
     ContactBuffers buffers;
     for (res.iterations = 0; res.iterations < s.max_iterations; ++res.iterations) {
-        const ContactStats st =
-            with_law(law, [&](const auto& l) { return compute_contacts(l, nl, g.x, g.f, buffers, s.threads); });
+        const ContactStats st = contact_pass(law, nl, g.x, g.f, buffers, s.threads);
         double power = 0.0, vnorm2 = 0.0, fnorm2 = 0.0, fmax2 = 0.0;
         for (Eigen::Index i = 0; i < n; ++i) {
             if (g.role[static_cast<std::size_t>(i)] != Role::free) continue;

@@ -194,6 +194,9 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     // The threads of the contact-force pass (core/threads.hpp): a fact of the
     // run, not of its results, so not in the config.
     root.set_attr("threads", default_threads());
+    // 1: each step pass ran on all of them or on one, as its timings chose
+    // (core/pass_threads.hpp); 0: --fixed-threads.
+    root.set_attr("threads_adaptive", adaptive_threads() ? 1 : 0);
     root.write_string("config", info.resolved_config);
 
     const h5::Group ts = root.create_group("timeseries");
@@ -258,6 +261,7 @@ RunOutput::RunOutput(const std::filesystem::path& dir, const RunOutputInfo& info
     root.set_attr("status", "running");
     root.set_attr("resumed_from", from.checkpoint.filename().string());
     root.set_attr("threads", default_threads());  // this part's
+    root.set_attr("threads_adaptive", adaptive_threads() ? 1 : 0);
     rows_ = root.open_group("timeseries").shape(columns_.front()).front();
     const h5::Group frames = root.open_group("frames");
     for (const std::string& name : frames.members()) {

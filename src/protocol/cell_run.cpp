@@ -308,10 +308,11 @@ private:
         const double us = 1e6 / static_cast<double>(std::max<std::int64_t>(p.steps, 1));
         const double rest = seconds - p.total();
         status_.clear();
-        fmt::print("cycle {} per step ({} threads): drift {:.1f} us, wall drive {:.1f} us, list builds {:.1f} us, "
+        const PassThreads& use = engine_->pass_threads();
+        fmt::print("cycle {} per step ({} threads{}): drift {:.1f} us, wall drive {:.1f} us, list builds {:.1f} us, "
                    "contacts {:.1f} us, kick {:.1f} us, the rest {:.1f} us\n",
-                   cycle_ + 1, engine_->threads(), p.drift * us, p.drive * us, p.neighbours * us, p.contacts * us,
-                   p.kick * us, rest * us);
+                   cycle_ + 1, engine_->threads(), use.adapting() ? "; passes now on " + use.describe() : "",
+                   p.drift * us, p.drive * us, p.neighbours * us, p.contacts * us, p.kick * us, rest * us);
     }
 
     // Shear cycles in the phases after `phase` (for the cycle line's estimate of what is left).

@@ -5,7 +5,7 @@
 
 Every group, dataset and attribute must be in both and equal to the bit
 (NaN equal to NaN), except what records how the run was made rather than what
-it computed: the root attributes `created` (a timestamp), `threads` and
+it computed: the root attributes `created` (a timestamp), `threads`, `threads_adaptive` and
 `resumed_from` (only in a resumed run: the checkpoint it started from), and
 the time-series column `grain_steps_per_s` (the measured throughput), and the
 objects named by --skip (two runs of different configs: --skip /config).
@@ -16,7 +16,7 @@ import sys
 import h5py
 import numpy as np
 
-SKIP_ATTRS = {"/": {"created", "threads", "resumed_from"}}
+SKIP_ATTRS = {"/": {"created", "threads", "threads_adaptive", "resumed_from"}}
 SKIP_OBJECTS = {"/timeseries/grain_steps_per_s"}
 
 

@@ -179,6 +179,11 @@ TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threa
             continue;
         }
         INFO(threads << " threads");
+        // The engine timed its passes and tried them on one thread and on all
+        // (core/pass_threads.hpp) at least once in the 400 steps: the counts
+        // changed between steps, and no bit did.
+        CHECK(e.pass_threads().adapting());
+        CHECK(e.pass_threads().decisions() >= 1);
         CHECK(same_bits(x1, e.grains().x));
         CHECK(same_bits(v1, e.grains().v));
         CHECK(same_bits(spring1, e.ledger().spring));

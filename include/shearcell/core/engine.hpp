@@ -21,6 +21,7 @@
 #include "shearcell/core/contact_model.hpp"
 #include "shearcell/core/drive.hpp"
 #include "shearcell/core/guards.hpp"
+#include "shearcell/core/pass_threads.hpp"
 #include "shearcell/core/scene.hpp"
 #include "shearcell/integrate/implicit_integrator.hpp"
 #include "shearcell/integrate/ledger.hpp"
@@ -216,6 +217,8 @@ public:
         phases_ = {};
     }
     [[nodiscard]] const StepPhases& phase_times() const { return phases_; }
+    // The thread count each explicit-step pass runs on now (core/pass_threads.hpp).
+    [[nodiscard]] const PassThreads& pass_threads() const { return pass_threads_; }
 
 private:
     // The members from a scene, before start() (both public constructors).
@@ -251,6 +254,7 @@ private:
     EnergyLedger ledger_;
     ContactStats contacts_;              // from the force loop: energy, max overlap
     int threads_ = 1;                    // of the contact-force pass (settings.threads resolved)
+    PassThreads pass_threads_;           // of each explicit-step pass: threads_ or one
     ContactBuffers contact_buffers_;     // the chunked force pass's scratch (and its index, threads_ > 1)
     mutable ContactStats full_stats_;
     mutable std::int64_t full_stats_step_ = -1;

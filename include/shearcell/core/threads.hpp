@@ -19,6 +19,11 @@ namespace shearcell {
 // InputError unless 1 <= n <= 1024.
 void set_default_threads(int n);
 
+// Whether engines made from now on choose each step pass's thread count from
+// its timings (core/pass_threads.hpp; on unless set off: `--fixed-threads`).
+[[nodiscard]] bool adaptive_threads();
+void set_adaptive_threads(bool on);
+
 // The grains per block of a per-grain pass (blocked() below).
 inline constexpr std::size_t grain_block = 512;
 

@@ -52,6 +52,19 @@ void PassThreads::record(const std::array<double, step_pass_count>& seconds, boo
     if (!adapt_ || rebuilt) return;
     window_[static_cast<std::size_t>(filled_++)] = seconds;
     if (mode_ == Mode::hold) --hold_left_;
+    if ((mode_ == Mode::one || mode_ == Mode::mix) && filled_ == early_steps) {
+        // Clearly slower than the best so far (one thread on many cores):
+        // the rest of the trial would only cost time.
+        const bool one_better = mode_ == Mode::mix && one_.step < team_.step;
+        const double best = one_better ? one_.step : team_.step;
+        std::array<double, early_steps> first{};
+        for (std::size_t s = 0; s < early_steps; ++s) first[s] = total(window_[s]);
+        if (median(first.data(), first.size()) > early_ratio * best) {
+            filled_ = 0;
+            count_.fill(one_better ? 1 : threads_);
+            return hold();
+        }
+    }
     if (filled_ < trial_steps) return;
     filled_ = 0;
     const Times m = window_medians();

@@ -34,6 +34,17 @@ void run(PassThreads& pt, const Machine& m, std::int64_t steps) {
     for (std::int64_t s = 0; s < steps; ++s) pt.record(m.step(pt), false);
 }
 
+// Steps until the next decision (at most `limit`).
+std::int64_t until_decision(PassThreads& pt, const Machine& m, std::int64_t limit) {
+    const std::int64_t before = pt.decisions();
+    std::int64_t s = 0;
+    while (pt.decisions() == before && s < limit) {
+        pt.record(m.step(pt), false);
+        ++s;
+    }
+    return s;
+}
+
 std::array<int, step_pass_count> counts(const PassThreads& pt) {
     std::array<int, step_pass_count> c{};
     for (std::size_t p = 0; p < step_pass_count; ++p) c[p] = pt.threads(static_cast<StepPass>(p));
@@ -86,7 +97,7 @@ TEST_CASE("pass threads: one slow step does not decide, a lasting slowdown start
     PassThreads pt(2, true);
     run(pt, quiet, 10);
     pt.record({5e-3, 0.0, 0.0, 0.0}, false);  // a late wake-up in the trial on all threads
-    run(pt, quiet, 2 * trial - 11);
+    (void)until_decision(pt, quiet, 4 * trial);
     REQUIRE(pt.decisions() == 1);
     CHECK(counts(pt) == std::array{2, 2, 2, 2});
 
@@ -95,21 +106,30 @@ TEST_CASE("pass threads: one slow step does not decide, a lasting slowdown start
     CHECK(pt.decisions() == 1);
     CHECK(counts(pt) == std::array{2, 2, 2, 2});
 
-    // Another process starts: the hold's windows get slower than its first,
-    // the trials run again before the hold is over, and choose one thread.
-    run(pt, quiet, trial);
-    const Machine busy{{60e-6, 90e-6, 120e-6, 70e-6}, quiet.one};
-    run(pt, busy, 2 * trial);  // the slow window, then the trial on all threads
+    // The hold's first windows, quiet, set its pace. Then another process
+    // starts: the trials run again long before the hold's end, and choose
+    // one thread.
+    run(pt, quiet, 2 * trial);
     CHECK(pt.decisions() == 1);
-    CHECK(counts(pt) == std::array{1, 1, 1, 1});  // the trial on one, long before the hold's end
-    run(pt, busy, trial);
+    const Machine busy{{60e-6, 90e-6, 120e-6, 70e-6}, quiet.one};
+    const std::int64_t took = until_decision(pt, busy, PassThreads::hold_steps);
     CHECK(pt.decisions() == 2);
+    CHECK(took <= 4 * trial);
     CHECK(counts(pt) == std::array{1, 1, 1, 1});
 
     // It ends: the next trials (at the hold's end) go back to two threads.
-    run(pt, quiet, PassThreads::hold_steps + 2 * trial);
+    (void)until_decision(pt, quiet, 2 * PassThreads::hold_steps);
     CHECK(pt.decisions() == 3);
     CHECK(counts(pt) == std::array{2, 2, 2, 2});
+}
+
+TEST_CASE("pass threads: a trial on one thread that is clearly slower stops early", "[threads]") {
+    // Sixteen threads, each pass about 15 times as fast as on one.
+    const Machine many{{1e-6, 2e-6, 5e-6, 1e-6}, {15e-6, 30e-6, 75e-6, 15e-6}};
+    PassThreads pt(16, true);
+    const std::int64_t took = until_decision(pt, many, 4 * trial);
+    CHECK(took == trial + PassThreads::early_steps);
+    CHECK(counts(pt) == std::array{16, 16, 16, 16});
 }
 
 TEST_CASE("pass threads: one thread, or adapting off, keeps every pass on the engine's count", "[threads]") {

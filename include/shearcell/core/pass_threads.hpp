@@ -18,8 +18,11 @@
 // `hold_steps_max`, while the trials keep choosing the same). The trials run
 // again at once when the median step of a window of `trial_steps` gets
 // `retrial_ratio` times longer than in the hold's first window (the
-// machine's load changed). Steps that rebuilt the neighbour list are not
-// timed (their drive pass does more work).
+// machine's load changed). A trial that is clearly slower than the one on
+// all threads stops early (on many cores a step on one thread costs many
+// steps' time). Steps that rebuilt the neighbour list are not timed (their
+// drive pass does more work). Only T and one are tried: on a many-core
+// machine shared with other work, T / 2 might beat both.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -36,6 +39,10 @@ public:
     static constexpr std::int64_t hold_steps = 4096;  // a multiple of trial_steps
     static constexpr std::int64_t hold_steps_max = 65536;
     static constexpr double retrial_ratio = 1.3;
+    // A trial on one thread or of a mix stops after early_steps when its
+    // median step is early_ratio times the trial's on all threads.
+    static constexpr std::int64_t early_steps = 8;
+    static constexpr double early_ratio = 1.5;
 
     PassThreads() = default;
     // threads: the engine's count. adapt false (or one thread): every pass on

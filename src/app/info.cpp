@@ -198,7 +198,8 @@ int info_command(const std::filesystem::path& config, const std::vector<std::str
                    "number of steps per cycle; the rows' dt column); the packing does not exist yet, so the figures "
                    "here are at scene.cell.steps_per_cycle's step (the pour's)\n",
                    cfg.time.error_target, cfg.time.error_horizon);
-    fmt::print("  threads {} (the contact forces; OMP_NUM_THREADS or run --threads; the results do not depend on it)\n",
+    fmt::print("  threads {} (the engine's passes; OMP_NUM_THREADS or run --threads; each pass on all of them or on "
+               "one, as its timings choose, unless --fixed-threads; the results do not depend on it)\n",
                default_threads());
     fmt::print("derived numbers:\n");
     fmt::print("  collision time t_c = pi/sqrt(2k/m)     {:.4g} s\n", dn.collision_time);

@@ -280,12 +280,18 @@ private:
             const std::string eta =
                 left > 0 ? fmt::format(" ({} more: about {})", left, duration_text(per_cycle * static_cast<double>(left)))
                          : std::string();
+            // A run that fell back to one thread says so (a busy machine: core/pass_threads.hpp).
+            const PassThreads& use = engine_->pass_threads();
+            const std::string threads =
+                use.reduced() ? fmt::format("; passes on fewer threads, as timed: {} (of {})", use.describe(),
+                                            engine_->threads())
+                              : std::string();
             status_.clear();
             fmt::print("cycle {}: {:.2f} s{}, {}phi_occupied = {:.4f}, s = {:.6g} m, peak overlap {:.4f} d (largest "
-                       "sampled: {} at ({:.2f}, {:.2f}) d)\n",
+                       "sampled: {} at ({:.2f}, {:.2f}) d){}\n",
                        cycle_, secs, eta, phi, occupied_fraction(*engine_, geo_, *kin_, q), q.s, last_row_.peak,
                        contact_kind_name(last_row_.largest_kind()), last_row_.largest().place.x(),
-                       last_row_.largest().place.y());
+                       last_row_.largest().place.y(), threads);
             in_cycle_ = false;
             if (finishing_ != 0) {
                 // A signal came during the cycle: the checkpoint here (whatever

@@ -153,40 +153,41 @@ TEST_CASE("threads: a box run with drag repeats to the bit with 1, 2 and 3 threa
     s.material.drag = 1.28e-3;
     s.fluid = Fluid{FluidModel::affine, 2.0, 0.01};
     random_velocities(s.grains, 2e-2, 9);
-    Eigen::Matrix3Xd x1, v1;
-    double spring1 = 0.0;
-    for (const int threads : {1, 2, 3}) {
+    const auto engine = [&](int threads) {
         EngineSettings st = settings(2.0 / 45600.0, 0.1 * s.material.diameter);
         st.threads = threads;
-        Engine e(s, st);
+        return Engine(s, st);
+    };
+    for (const int threads : {2, 3}) {
+        Engine e = engine(threads);
         CHECK(e.threads() == threads);
         // The last run also times its steps' parts (bench, run --phases): that
         // must not change a bit, and the parts lie within the run's time.
         if (threads == 3) e.time_phases(true);
+        // Until the engine has timed its passes on all threads and on one and
+        // chosen (core/pass_threads.hpp: at least 25 ms a trial): its counts
+        // changed between steps.
+        std::int64_t steps = 0;
         const auto t0 = std::chrono::steady_clock::now();
-        e.run(400);  // several list rebuilds
+        while (e.pass_threads().decisions() < 1 && steps < 400000) {
+            e.run(400);  // several list rebuilds
+            steps += 400;
+        }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        CHECK(e.pass_threads().adapting());
+        CHECK(e.pass_threads().decisions() >= 1);
         CHECK(e.neighbors().builds() > 2);
         const StepPhases& p = e.phase_times();
-        CHECK(p.steps == (threads == 3 ? 400 : 0));
+        CHECK(p.steps == (threads == 3 ? steps : 0));
         for (const double part : {p.drift, p.drive, p.neighbours, p.contacts, p.kick}) CHECK(part >= 0.0);
         CHECK(p.total() <= wall);
         if (threads == 3) CHECK(p.contacts > 0.0);
-        if (threads == 1) {
-            x1 = e.grains().x;
-            v1 = e.grains().v;
-            spring1 = e.ledger().spring;
-            continue;
-        }
-        INFO(threads << " threads");
-        // The engine timed its passes and tried them on one thread and on all
-        // (core/pass_threads.hpp) at least once in the 400 steps: the counts
-        // changed between steps, and no bit did.
-        CHECK(e.pass_threads().adapting());
-        CHECK(e.pass_threads().decisions() >= 1);
-        CHECK(same_bits(x1, e.grains().x));
-        CHECK(same_bits(v1, e.grains().v));
-        CHECK(same_bits(spring1, e.ledger().spring));
+        Engine one = engine(1);
+        one.run(steps);
+        INFO(threads << " threads, " << steps << " steps");
+        CHECK(same_bits(one.grains().x, e.grains().x));
+        CHECK(same_bits(one.grains().v, e.grains().v));
+        CHECK(same_bits(one.ledger().spring, e.ledger().spring));
     }
 }
 

@@ -21,7 +21,7 @@ TEST_CASE("An analysed frame round-trips through HDF5", "[analysis][io]") {
     analysis::AnalysisOptions o;
     o.diameter = d;
     const auto a = analysis::analyze_frame(l.grains, l.box, o);
-    const std::filesystem::path file = std::filesystem::path(test::scratch_dir("analysis_io")) / "a.h5";
+    const std::filesystem::path file = std::filesystem::path(test::scratch_dir("analysis_io_frame")) / "a.h5";
     {
         const h5::File f(file, h5::File::Mode::create_truncate);
         write_analysis(f.root().create_group("analysis"), a);
@@ -59,7 +59,7 @@ TEST_CASE("A run frame's analysis also covers every row of the frame, for the vi
     o.diameter = d;
     const auto a = analysis::analyze_frame(l.grains, l.box, o);
     std::vector<std::int64_t> rows(l.grains.id.rbegin(), l.grains.id.rend());
-    const std::filesystem::path file = std::filesystem::path(test::scratch_dir("analysis_io")) / "rows.h5";
+    const std::filesystem::path file = std::filesystem::path(test::scratch_dir("analysis_io_rows")) / "rows.h5";
     {
         const h5::File f(file, h5::File::Mode::create_truncate);
         write_analysis(f.root().create_group("analysis"), a, {.frame_ids = &rows});
@@ -94,7 +94,7 @@ TEST_CASE("A run frame's analysis also covers every row of the frame, for the vi
     CHECK(k == a.id.size());
     // A frame that lacks one of the analysed grains is refused.
     rows.pop_back();
-    const h5::File bad(std::filesystem::path(test::scratch_dir("analysis_io")) / "short.h5",
+    const h5::File bad(std::filesystem::path(test::scratch_dir("analysis_io_short")) / "short.h5",
                        h5::File::Mode::create_truncate);
     CHECK_THROWS_AS(write_analysis(bad.root().create_group("analysis"), a, {.frame_ids = &rows}), InputError);
 }

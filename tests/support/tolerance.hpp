@@ -20,7 +20,9 @@ struct Comparison {
 [[nodiscard]] Comparison compare(std::span<const double> a, std::span<const double> b, double tol,
                                  double floor = 1.0);
 
-// A fresh, empty directory under the build tree for one test.
+// A fresh, empty directory under the build tree for one test. ctest runs
+// each test case in its own process, in parallel: a name per test case (two
+// sharing one remove each other's files).
 [[nodiscard]] std::string scratch_dir(const std::string& name);
 
 }  // namespace shearcell::test

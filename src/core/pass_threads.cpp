@@ -85,7 +85,7 @@ void PassThreads::record(const std::array<double, step_pass_count>& seconds, boo
             std::array<int, step_pass_count> mix{};
             for (std::size_t p = 0; p < step_pass_count; ++p) mix[p] = one_.mean(p) < team_.mean(p) ? 1 : threads_;
             if (std::all_of(mix.begin(), mix.end(), [&](int c) { return c == mix[0]; })) {
-                count_.fill(one_.mean_step() < team_.mean_step() ? 1 : threads_);
+                count_.fill(one_.mean_step() < one_margin * team_.mean_step() ? 1 : threads_);
                 return hold();
             }
             // A mix is timed on its own: a pass on one thread after a pass on
@@ -97,7 +97,7 @@ void PassThreads::record(const std::array<double, step_pass_count>& seconds, boo
         }
         case Mode::mix: {
             const double team = team_.mean_step(), one = one_.mean_step();
-            if (!(t.mean_step() < std::min(team, one))) count_.fill(one < team ? 1 : threads_);
+            if (!(t.mean_step() < one_margin * std::min(team, one))) count_.fill(one < one_margin * team ? 1 : threads_);
             return hold();
         }
         case Mode::hold: {

@@ -71,6 +71,14 @@ TEST_CASE("pass threads: every pass on all threads when they are faster, on one 
     CHECK(counts(pt) == std::array{2, 2, 2, 2});
     CHECK_FALSE(pt.reduced());
 
+    // One thread 1.5 % faster (within PassThreads::one_margin): kept on two,
+    // since a trial's noise is of that size.
+    const Machine close{{25e-6, 25e-6, 25e-6, 25e-6}, {24.6e-6, 24.6e-6, 24.6e-6, 24.6e-6}};
+    PassThreads near(2, true);
+    (void)until_decision(near, close, 100000);
+    CHECK(near.decisions() == 1);
+    CHECK(counts(near) == std::array{2, 2, 2, 2});
+
     // Beside a busy process every hand-off waits: all on one thread.
     const Machine busy{{60e-6, 90e-6, 120e-6, 70e-6}, quiet.one};
     PassThreads alone(2, true);

@@ -41,6 +41,10 @@ public:
     static constexpr double hold_seconds = 1.0;
     static constexpr double hold_seconds_max = 16.0;
     static constexpr double retrial_ratio = 1.3;
+    // Fewer threads than T are chosen only when their mean step is below
+    // one_margin times the trial's on T: where two threads gain a few per
+    // cent, a noisy trial must not lose that gain.
+    static constexpr double one_margin = 0.97;
     // A trial on one thread or of a mix stops after early_steps when its
     // mean step is early_ratio times the best trial's.
     static constexpr std::int64_t early_steps = 8;
